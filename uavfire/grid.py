@@ -1,0 +1,245 @@
+"""The voxel grid: flat occupancy, neighbour offsets and step costs, the move rule.
+
+Conventions (DESIGN.md "Grid"): x east, y north, z up; occupancy of shape
+``(nz, ny, nx)``, C-ordered ``uint8``; 0 = free, 1 = building, 2 = no-fly zone or
+outside the altitude band. Voxel ``(x, y, z)`` has its centre at
+``origin_m + (x + 0.5, y + 0.5, z + 0.5) * cell_m``: the paper (section 2.2) uses
+cell centres as waypoints.
+
+Kernels never see a :class:`VoxelGrid`. They receive a :class:`PaddedGrid`'s flat
+arrays: the occupancy with a one-voxel blocked border (so a neighbour read never
+leaves the array and needs no bounds branch), the 26 flat offsets, step lengths in
+cells, and for every move the bit mask of the 3x3x3 block that must be free.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+FREE = 0
+BUILDING = 1
+NO_FLY = 2
+
+SQRT2 = float(np.sqrt(2.0))
+SQRT3 = float(np.sqrt(3.0))
+
+
+def _moves() -> np.ndarray:
+    """The 26 unit moves ``(dx, dy, dz)``, axis moves first, then 2-axis, then 3-axis."""
+    d = [(dx, dy, dz) for dz in (-1, 0, 1) for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
+    d = [m for m in d if m != (0, 0, 0)]
+    d.sort(key=lambda m: sum(abs(c) for c in m))
+    return np.array(d, dtype=np.int64)
+
+
+#: The 26 moves of the 3D neighbourhood, shape (26, 3), columns (dx, dy, dz).
+MOVES = _moves()
+#: Length of each move in cells: 1, sqrt(2) or sqrt(3).
+MOVE_CELLS = np.sqrt((MOVES**2).sum(axis=1)).astype(np.float64)
+
+
+def block_bit(dx: int, dy: int, dz: int) -> int:
+    """Bit of voxel ``(dx, dy, dz)`` (each in -1..1) in a 27-bit 3x3x3 block mask."""
+    return 1 << ((dx + 1) + 3 * (dy + 1) + 9 * (dz + 1))
+
+
+def _required_masks() -> np.ndarray:
+    """For each move, the block bits that must be free (no corner cutting).
+
+    A move spanning ``k`` axes crosses the axis-aligned box of ``2**k`` voxels
+    between source and target; every voxel of that box other than the source must
+    be free. This is the rule under which the MovingAI voxel benchmarks state their
+    optimal lengths (and the 2D octile rule when ``nz == 1``).
+    """
+    masks = np.zeros(len(MOVES), dtype=np.int64)
+    for m, (dx, dy, dz) in enumerate(MOVES):
+        bits = 0
+        for ex in {0, dx}:
+            for ey in {0, dy}:
+                for ez in {0, dz}:
+                    if (ex, ey, ez) != (0, 0, 0):
+                        bits |= block_bit(ex, ey, ez)
+        masks[m] = bits
+    return masks
+
+
+#: Required-free block bits per move, aligned with :data:`MOVES`.
+MOVE_REQUIRED = _required_masks()
+
+
+@dataclass(frozen=True)
+class PaddedGrid:
+    """Flat arrays a kernel needs, with a one-voxel blocked border.
+
+    Attributes
+    ----------
+    occ : ndarray of uint8, shape (pz * py * px,)
+        Occupancy with border value :data:`NO_FLY`.
+    px, py, pz : int
+        Padded extents (``nx + 2`` and so on).
+    offsets : ndarray of int64, shape (26,)
+        Flat index offset of each move in :data:`MOVES`.
+    block_offsets : ndarray of int64, shape (27,)
+        Flat offset of block bit ``b`` (see :func:`block_bit`), to build a mask.
+    offsets_u, block_offsets_u : ndarray of uint64
+        The same offsets in two's complement, for kernels that index with
+        unsigned integers (no wraparound branch per read).
+    """
+
+    occ: np.ndarray
+    px: int
+    py: int
+    pz: int
+    offsets: np.ndarray
+    block_offsets: np.ndarray
+
+    @property
+    def offsets_u(self) -> np.ndarray:
+        return self.offsets.view(np.uint64)
+
+    @property
+    def block_offsets_u(self) -> np.ndarray:
+        return self.block_offsets.view(np.uint64)
+
+    def index(self, v) -> int:
+        """Padded flat index of unpadded voxel ``v = (x, y, z)``."""
+        x, y, z = (int(c) for c in v)
+        return (x + 1) + self.px * ((y + 1) + self.py * (z + 1))
+
+    def unravel(self, idx: np.ndarray) -> np.ndarray:
+        """Unpadded ``(n, 3)`` voxel coordinates of padded flat indices."""
+        idx = np.asarray(idx, dtype=np.int64)
+        x = idx % self.px
+        r = idx // self.px
+        y = r % self.py
+        z = r // self.py
+        return np.stack([x - 1, y - 1, z - 1], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class VoxelGrid:
+    """A 3D occupancy grid of cubic cells.
+
+    Parameters
+    ----------
+    occ : ndarray of uint8, shape (nz, ny, nx)
+        0 free, 1 building, 2 no-fly / outside the altitude band.
+    cell_m : float
+        Cell edge in metres (the paper uses 5 m).
+    origin_m : tuple of float
+        World coordinates of the lower corner of voxel (0, 0, 0).
+    """
+
+    occ: np.ndarray
+    cell_m: float = 5.0
+    origin_m: tuple = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        occ = np.asarray(self.occ)
+        if occ.ndim != 3:
+            raise ValueError(f"occ must have 3 dimensions (nz, ny, nx); got shape {occ.shape}")
+        if min(occ.shape) < 1:
+            raise ValueError(f"occ must be non-empty in every dimension; got shape {occ.shape}")
+        if not (np.isfinite(self.cell_m) and self.cell_m > 0):
+            raise ValueError(f"cell_m must be a positive number of metres; got {self.cell_m!r}")
+        occ = np.ascontiguousarray(occ, dtype=np.uint8)
+        if occ.size and occ.max() > NO_FLY:
+            raise ValueError(f"occ values must be 0 (free), 1 (building) or 2 (no-fly); got {int(occ.max())}")
+        object.__setattr__(self, "occ", occ)
+        object.__setattr__(self, "origin_m", tuple(float(c) for c in self.origin_m))
+
+    # -- shape ---------------------------------------------------------------
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """``(nz, ny, nx)``."""
+        return self.occ.shape
+
+    @property
+    def nx(self) -> int:
+        return self.occ.shape[2]
+
+    @property
+    def ny(self) -> int:
+        return self.occ.shape[1]
+
+    @property
+    def nz(self) -> int:
+        return self.occ.shape[0]
+
+    def in_bounds(self, v) -> bool:
+        """Whether voxel ``v = (x, y, z)`` lies inside the grid."""
+        x, y, z = v
+        return 0 <= x < self.nx and 0 <= y < self.ny and 0 <= z < self.nz
+
+    def is_free(self, v) -> bool:
+        """Whether voxel ``v`` lies inside the grid and is free."""
+        return self.in_bounds(v) and self.occ[v[2], v[1], v[0]] == FREE
+
+    def flat_index(self, v) -> int:
+        """Unpadded flat index ``x + nx * (y + ny * z)``."""
+        x, y, z = v
+        return int(x) + self.nx * (int(y) + self.ny * int(z))
+
+    # -- world <-> voxel -------------------------------------------------------
+    def voxel_to_world(self, v) -> np.ndarray:
+        """World coordinates (metres) of voxel centres; ``v`` is (3,) or (n, 3)."""
+        v = np.asarray(v, dtype=np.float64)
+        return np.asarray(self.origin_m) + (v + 0.5) * self.cell_m
+
+    def world_to_voxel(self, p) -> np.ndarray:
+        """Voxel containing world point(s) ``p`` (metres); (3,) or (n, 3), int64."""
+        p = np.asarray(p, dtype=np.float64)
+        return np.floor((p - np.asarray(self.origin_m)) / self.cell_m).astype(np.int64)
+
+    # -- kernel view -------------------------------------------------------------
+    @cached_property
+    def padded(self) -> PaddedGrid:
+        """The kernel view (built once per grid; the grid is treated as immutable)."""
+        nz, ny, nx = self.shape
+        pz, py, px = nz + 2, ny + 2, nx + 2
+        occ = np.full((pz, py, px), NO_FLY, dtype=np.uint8)
+        occ[1:-1, 1:-1, 1:-1] = self.occ
+        offsets = MOVES[:, 0] + px * (MOVES[:, 1] + py * MOVES[:, 2])
+        block = np.zeros(27, dtype=np.int64)
+        for dz in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                for dx in (-1, 0, 1):
+                    b = (dx + 1) + 3 * (dy + 1) + 9 * (dz + 1)
+                    block[b] = dx + px * (dy + py * dz)
+        return PaddedGrid(occ.reshape(-1), px, py, pz, offsets.astype(np.int64), block)
+
+    def __getstate__(self):
+        # the padded view is derived; do not ship it to worker processes
+        state = dict(self.__dict__)
+        state.pop("padded", None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
+
+def move_allowed(occ: np.ndarray, v, d) -> bool:
+    """Whether the unit move ``d`` from voxel ``v`` is legal (plain Python).
+
+    Legal means the target is inside the grid and every voxel of the box spanned
+    by the move, other than ``v`` itself, is free (no corner cutting).
+    """
+    nz, ny, nx = occ.shape
+    x, y, z = (int(c) for c in v)
+    dx, dy, dz = (int(c) for c in d)
+    if max(abs(dx), abs(dy), abs(dz)) != 1:
+        return False
+    for ex in {0, dx}:
+        for ey in {0, dy}:
+            for ez in {0, dz}:
+                if (ex, ey, ez) == (0, 0, 0):
+                    continue
+                cx, cy, cz = x + ex, y + ey, z + ez
+                if not (0 <= cx < nx and 0 <= cy < ny and 0 <= cz < nz):
+                    return False
+                if occ[cz, cy, cx] != FREE:
+                    return False
+    return True

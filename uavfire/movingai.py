@@ -1,0 +1,98 @@
+"""Run exact A* on a MovingAI benchmark and compare with its optimal lengths.
+
+Usage::
+
+    python -m uavfire.movingai MAP SCEN [--every K] [--limit N] [--out FILE]
+
+Runs scenarios 0, K, 2K, ... (at most N), optionally writes one row per scenario
+(``scenario, computed, optimal, expansions, time_us``) to FILE (``.parquet`` or
+``.csv``), and prints as its last line::
+
+    matched=M total=N mean_us=X expansions_per_s=Y
+
+Exits 1 if any computed length differs from the optimal one by more than 1e-3,
+2 on bad input (nothing is written then).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from uavfire.io.movingai import MapFormatError, read_benchmark
+
+TOLERANCE = 1e-3
+
+
+def run(map_path, scen_path, every: int = 1, limit: int | None = None):
+    """Solve the selected scenarios; returns a pandas DataFrame of rows."""
+    import pandas as pd
+
+    from uavfire.planners.astar import AStar
+
+    grid, scen = read_benchmark(map_path, scen_path)
+    chosen = scen[::every]
+    if limit is not None:
+        chosen = chosen[:limit]
+    planner = AStar()
+    planner.search(grid, chosen[0].start, chosen[0].start) if chosen else None  # compile outside the timing
+    rows = []
+    for s in chosen:
+        t0 = time.perf_counter()
+        code, exp, cost, _path = planner.search(grid, s.start, s.goal)
+        dt = time.perf_counter() - t0
+        rows.append((s.index, float(cost) * grid.cell_m, s.optimal, int(exp), dt * 1e6))
+    return pd.DataFrame(rows, columns=["scenario", "computed", "optimal", "expansions", "time_us"])
+
+
+def write_table(df, out: Path) -> None:
+    """Write by extension to a temporary name, then rename (no partial file)."""
+    tmp = out.with_name(f".{out.name}.tmp")
+    if out.suffix == ".parquet":
+        df.to_parquet(tmp, index=False)
+    else:
+        df.to_csv(tmp, index=False)
+    tmp.replace(out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m uavfire.movingai", description=__doc__.split("\n")[0])
+    ap.add_argument("map", help="a .map (2D octile) or .3dmap (3D voxel) file")
+    ap.add_argument("scen", help="its .scen or .3dscen file")
+    ap.add_argument("--every", type=int, default=1, help="run every K-th scenario (default 1)")
+    ap.add_argument("--limit", type=int, default=None, help="run at most N scenarios")
+    ap.add_argument("--out", type=Path, default=None, help="write rows to FILE (.parquet or .csv)")
+    a = ap.parse_args(argv)
+    if a.every < 1:
+        ap.error(f"--every must be >= 1; got {a.every}")
+    if a.limit is not None and a.limit < 1:
+        ap.error(f"--limit must be >= 1; got {a.limit}")
+    if a.out is not None:
+        if a.out.suffix not in (".parquet", ".csv"):
+            ap.error(f"--out {a.out}: unknown extension {a.out.suffix!r}; allowed .parquet or .csv")
+        if not a.out.parent.is_dir():
+            ap.error(f"--out {a.out}: directory {a.out.parent} does not exist")
+    try:
+        df = run(a.map, a.scen, a.every, a.limit)
+    except MapFormatError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if a.out is not None:
+        write_table(df, a.out)
+    err = np.abs(df["computed"] - df["optimal"])
+    bad = df[~(err <= TOLERANCE)]
+    for _, r in bad.head(20).iterrows():
+        print(f"mismatch: scenario {int(r.scenario)} computed={r.computed:.6f} optimal={r.optimal:.6f}")
+    total_s = df["time_us"].sum() / 1e6
+    eps = df["expansions"].sum() / total_s if total_s > 0 else 0.0
+    mean_us = df["time_us"].mean() if len(df) else 0.0
+    print(f"matched={len(df) - len(bad)} total={len(df)} mean_us={mean_us:.1f} expansions_per_s={eps:.0f}")
+    return 1 if len(bad) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

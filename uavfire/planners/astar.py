@@ -1,0 +1,295 @@
+"""Exact A* over the 26-connected voxel grid: the reference for optimality.
+
+The kernel :func:`_astar_kernel` sees only flat arrays and scalars (a padded
+occupancy with a blocked border, move offsets, step lengths and the required-free
+block mask of each move). :class:`AStar` validates the problem, keeps search
+buffers alive across queries on the same grid (generation stamps, so a query
+never clears O(grid) memory), calls the kernel and wraps the path.
+
+Cost is path length (eq. 6) and the heuristic is the 3D octile distance, which is
+consistent for 26-connected moves of length 1, sqrt 2, sqrt 3: every closed node
+is final and lazy deletion in the heap is enough.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavfire._numba import njit
+from uavfire.config import check
+from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, SQRT3, VoxelGrid
+from uavfire.problem import PlanResult, Problem, Status, finish_path
+
+# kernel status codes
+_OK, _UNREACHABLE, _BUDGET = 0, 1, 2
+_DX, _DY, _DZ = (np.ascontiguousarray(MOVES[:, k]) for k in range(3))
+
+
+@njit
+def octile_cells(ax, ay, az):
+    """3D octile distance in cells between voxels ``|dx|, |dy|, |dz|`` apart."""
+    if ax < ay:
+        ax, ay = ay, ax
+    if ay < az:
+        ay, az = az, ay
+    if ax < ay:
+        ax, ay = ay, ax
+    # ax >= ay >= az: az sqrt3-steps, (ay-az) sqrt2-steps, (ax-ay) axis steps
+    return ax + (SQRT2 - 1.0) * ay + (SQRT3 - SQRT2) * az
+
+
+@njit
+def _astar_kernel(occ, px, py, offsets, dxs, dys, dzs, step, req, block_off, s, t, max_exp, g, pmove, state, gen):
+    """Exact A* from padded index ``s`` to ``t``.
+
+    Parameters
+    ----------
+    occ : uint8[:]
+        Padded occupancy (nonzero = blocked; the border is blocked).
+    px, py : int
+        Padded x and y extents.
+    offsets : uint64[26]
+        Flat offset of each move (negative offsets in two's complement).
+    dxs, dys, dzs : int64[26]
+        Components of each move.
+    step : float64[26]
+        Move lengths in cells.
+    req : int64[26]
+        Bits of the 3x3x3 block that must be free for each move.
+    block_off : uint64[27]
+        Flat offset of each block bit (two's complement).
+    s, t : int
+        Start and goal padded indices.
+    max_exp : int
+        Expansion budget.
+    g : float64[:], pmove : uint8[:], state : uint32[:]
+        Per-voxel buffers; ``state == 2 gen`` marks open, ``2 gen + 1`` closed,
+        anything else unseen. ``pmove`` holds the move that reached the voxel.
+    gen : int
+        This query's generation.
+
+    Returns
+    -------
+    status, expansions, cost_cells
+    """
+    # Unsigned indices: numba then emits no negative-index wraparound branch on
+    # every array read. Offsets are passed as uint64 (two's complement), so
+    # ``u + off`` wraps to the right neighbour.
+    seen = np.uint32(2 * gen)
+    closed = np.uint32(2 * gen + 1)
+    pxu = np.uint64(px)
+    pyu = np.uint64(py)
+    s = np.uint64(s)
+    t = np.uint64(t)
+    tx = np.int64(t % pxu)
+    r = t // pxu
+    ty = np.int64(r % pyu)
+    tz = np.int64(r // pyu)
+
+    cap = 4096
+    hn = np.empty(cap, np.uint64)
+    hf = np.empty(cap, np.float64)
+    hg = np.empty(cap, np.float64)
+
+    sx = np.int64(s % pxu)
+    r = s // pxu
+    g[s] = 0.0
+    state[s] = seen
+    pmove[s] = 255
+    hn[0] = s
+    hf[0] = octile_cells(abs(sx - tx), abs(np.int64(r % pyu) - ty), abs(np.int64(r // pyu) - tz))
+    hg[0] = 0.0
+    size = 1
+    expansions = 0
+
+    while size > 0:
+        # pop the minimum (f, then larger g first: ties go deep, fewer expansions)
+        u = hn[0]
+        gu = hg[0]
+        size -= 1
+        if size > 0:
+            ln = hn[size]
+            lf = hf[size]
+            lg = hg[size]
+            i = 0
+            while True:
+                c = 2 * i + 1
+                if c >= size:
+                    break
+                if c + 1 < size and (hf[c + 1] < hf[c] or (hf[c + 1] == hf[c] and hg[c + 1] > hg[c])):
+                    c += 1
+                if hf[c] < lf or (hf[c] == lf and hg[c] > lg):
+                    hn[i] = hn[c]
+                    hf[i] = hf[c]
+                    hg[i] = hg[c]
+                    i = c
+                else:
+                    break
+            hn[i] = ln
+            hf[i] = lf
+            hg[i] = lg
+        if state[u] == closed:
+            continue
+        state[u] = closed
+        expansions += 1
+        if u == t:
+            return _OK, expansions, gu
+        if expansions >= max_exp:
+            return _BUDGET, expansions, np.inf
+
+        blocked = 0
+        for b in range(27):
+            if occ[u + block_off[b]] != 0:
+                blocked |= 1 << b
+        ux = np.int64(u % pxu)
+        r = u // pxu
+        uy = np.int64(r % pyu)
+        uz = np.int64(r // pyu)
+        for m in range(26):
+            if blocked & req[m]:
+                continue
+            v = u + offsets[m]
+            sv = state[v]
+            if sv == closed:
+                continue
+            ng = gu + step[m]
+            if sv == seen and ng >= g[v]:
+                continue
+            g[v] = ng
+            pmove[v] = m
+            state[v] = seen
+            nf = ng + octile_cells(abs(ux + dxs[m] - tx), abs(uy + dys[m] - ty), abs(uz + dzs[m] - tz))
+            # push, growing the heap by doubling (rare; amortised O(1))
+            if size == cap:
+                cap *= 2
+                n2 = np.empty(cap, np.uint64)
+                f2 = np.empty(cap, np.float64)
+                g2 = np.empty(cap, np.float64)
+                n2[:size] = hn[:size]
+                f2[:size] = hf[:size]
+                g2[:size] = hg[:size]
+                hn, hf, hg = n2, f2, g2
+            i = size
+            size += 1
+            while i > 0:
+                p = (i - 1) >> 1
+                if nf < hf[p] or (nf == hf[p] and ng > hg[p]):
+                    hn[i] = hn[p]
+                    hf[i] = hf[p]
+                    hg[i] = hg[p]
+                    i = p
+                else:
+                    break
+            hn[i] = v
+            hf[i] = nf
+            hg[i] = ng
+    return _UNREACHABLE, expansions, np.inf
+
+
+@njit
+def _trace_back(t, pmove, offsets):
+    """Padded indices from start to ``t`` by following the stored moves."""
+    n = 1
+    v = t
+    while pmove[v] != 255:
+        v -= offsets[pmove[v]]
+        n += 1
+    out = np.empty(n, np.int64)
+    v = t
+    for k in range(n - 1, -1, -1):
+        out[k] = v
+        if k:
+            v -= offsets[pmove[v]]
+    return out
+
+
+class SearchBuffers:
+    """Per-voxel search buffers for one grid, reused across queries.
+
+    A query bumps the generation instead of clearing: O(1) set-up per query.
+    """
+
+    def __init__(self, grid: VoxelGrid):
+        self.grid = grid
+        n = grid.padded.occ.size
+        self.g = np.empty(n, np.float64)
+        self.pmove = np.empty(n, np.uint8)
+        self.state = np.zeros(n, np.uint32)
+        self.gen = 0
+
+    def next_gen(self) -> int:
+        self.gen += 1
+        if 2 * self.gen + 1 >= 2**32:  # stamps would wrap: start over
+            self.state[:] = 0
+            self.gen = 1
+        return self.gen
+
+
+@dataclass
+class AStarConfig:
+    """``conf/planner/astar.yaml``."""
+
+    name: str = "astar"
+    #: expansion budget; exhausting it ends the query with status ``timeout``
+    max_expansions: int = 200_000_000
+
+    def __post_init__(self):
+        check(self.max_expansions >= 1, "planner.max_expansions", self.max_expansions, "must be >= 1")
+
+
+class AStar:
+    """Exact A* planner (minimum path length, eq. 6).
+
+    Parameters
+    ----------
+    max_expansions : int
+        Expansion budget; a query that exhausts it ends with status ``timeout``.
+    """
+
+    name = "astar"
+
+    def __init__(self, max_expansions: int = 200_000_000):
+        AStarConfig(max_expansions=int(max_expansions))  # range check
+        self.max_expansions = int(max_expansions)
+        self._buf: SearchBuffers | None = None
+
+    @classmethod
+    def from_config(cls, cfg: AStarConfig) -> "AStar":
+        return cls(max_expansions=cfg.max_expansions)
+
+    def buffers(self, grid: VoxelGrid) -> SearchBuffers:
+        if self._buf is None or self._buf.grid is not grid:
+            self._buf = SearchBuffers(grid)
+        return self._buf
+
+    def search(self, grid: VoxelGrid, start, goal):
+        """Run the kernel; returns ``(status_code, expansions, cost_cells, padded_path)``."""
+        pg = grid.padded
+        buf = self.buffers(grid)
+        gen = buf.next_gen()
+        code, exp, cost = _astar_kernel(
+            pg.occ, pg.px, pg.py, pg.offsets_u, _DX, _DY, _DZ,
+            MOVE_CELLS, MOVE_REQUIRED, pg.block_offsets_u, pg.index(start), pg.index(goal),
+            self.max_expansions, buf.g, buf.pmove, buf.state, gen,
+        )
+        path = _trace_back(pg.index(goal), buf.pmove, pg.offsets) if code == _OK else None
+        return code, exp, cost, path
+
+    def plan(self, problem: Problem) -> PlanResult:
+        t0 = time.perf_counter()
+        err = problem.input_error()
+        if err:
+            return PlanResult(Status.INVALID_INPUT, message=err)
+        code, exp, _cost, ppath = self.search(problem.grid, problem.start, problem.goal)
+        runtime = time.perf_counter() - t0
+        if code == _UNREACHABLE:
+            return PlanResult(Status.UNREACHABLE, iterations=exp, converge_iter=exp, runtime_s=runtime,
+                              message=f"goal {problem.goal} is not reachable from {problem.start}")
+        if code == _BUDGET:
+            return PlanResult(Status.TIMEOUT, iterations=exp, converge_iter=exp, runtime_s=runtime,
+                              message=f"expansion budget {self.max_expansions} exhausted")
+        path = problem.grid.padded.unravel(ppath)
+        return finish_path(problem, path, iterations=exp, converge_iter=exp, runtime_s=runtime)

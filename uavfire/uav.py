@@ -1,0 +1,73 @@
+"""The UAV specification and per-segment flight time (eq. 8-9).
+
+Defaults are the DJI Matrice 300 RTK of the paper's section 5.2.2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class UAVSpec:
+    """Performance limits of one UAV.
+
+    Parameters
+    ----------
+    cruise_mps, ascent_mps, descent_mps : float
+        Speeds on level, climbing and descending segments (eq. 9).
+    max_pitch_deg, max_yaw_deg : float
+        Limits of eq. 13 and eq. 14. The paper gives 30 deg pitch and no yaw
+        limit; the yaw default (90 deg per waypoint) is ours (docs/model.md).
+    range_m, endurance_s : float
+        15 km and 55 min for the M300 RTK.
+    size_m : tuple of float
+        Length, width, height in metres.
+    """
+
+    name: str = "m300"
+    cruise_mps: float = 23.0
+    ascent_mps: float = 6.0
+    descent_mps: float = 5.0
+    max_pitch_deg: float = 30.0
+    max_yaw_deg: float = 90.0
+    range_m: float = 15_000.0
+    endurance_s: float = 55.0 * 60.0
+    size_m: tuple = (0.81, 0.67, 0.43)
+
+    def __post_init__(self):
+        for key in ("cruise_mps", "ascent_mps", "descent_mps", "range_m", "endurance_s"):
+            value = getattr(self, key)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"uav.{key} must be a positive number; got {value!r}")
+        for key in ("max_pitch_deg", "max_yaw_deg"):
+            value = getattr(self, key)
+            if not (np.isfinite(value) and 0 < value <= 180):
+                raise ValueError(f"uav.{key} must be in (0, 180] degrees; got {value!r}")
+
+    def segment_speeds_mps(self, dz: np.ndarray) -> np.ndarray:
+        """Speed of each segment from its height change (eq. 9).
+
+        Notes
+        -----
+        Eq. 9 as printed assigns the descent symbol to ``z_i > z_{i-1}``; its text
+        names the speeds the other way round. We use the ascent speed when z
+        increases, the descent speed when it decreases, cruise when level
+        (DESIGN.md "UAV").
+        """
+        dz = np.asarray(dz, dtype=np.float64)
+        return np.where(dz > 0, self.ascent_mps, np.where(dz < 0, self.descent_mps, self.cruise_mps))
+
+    def segment_times_s(self, points_m: np.ndarray) -> np.ndarray:
+        """Time of each segment of a polyline of world points, shape (n-1,) (eq. 8)."""
+        p = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
+        d = np.diff(p, axis=0)
+        lengths = np.sqrt((d**2).sum(axis=1))
+        return lengths / self.segment_speeds_mps(d[:, 2])
+
+    def waypoint_times_s(self, points_m: np.ndarray, t0_s: float = 0.0) -> np.ndarray:
+        """Arrival time at each waypoint of a polyline, starting at ``t0_s``."""
+        seg = self.segment_times_s(points_m)
+        return t0_s + np.concatenate([[0.0], np.cumsum(seg)])
