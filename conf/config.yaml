@@ -6,6 +6,7 @@ defaults:
   - planner: astar
   - uav: m300
   - fire: default
+  - override hydra/job_logging: stdout
   - _self_
 
 seed: 0
@@ -15,3 +16,16 @@ out: results
 map: null
 scen: null
 missions: 20
+
+# A single run writes nothing but its results: no Hydra output directory, logs to
+# stdout (so bad input leaves no files behind). A multirun keeps Hydra's per-job
+# config snapshots inside the results directory.
+hydra:
+  output_subdir: null
+  run:
+    dir: .
+  sweep:
+    dir: ${out}/_hydra/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

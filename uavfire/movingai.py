@@ -39,7 +39,8 @@ def run(map_path, scen_path, every: int = 1, limit: int | None = None):
     if limit is not None:
         chosen = chosen[:limit]
     planner = AStar()
-    planner.search(grid, chosen[0].start, chosen[0].start) if chosen else None  # compile outside the timing
+    if chosen:  # compile and touch the buffers outside the timing
+        planner.search(grid, chosen[0].start, chosen[0].goal)
     rows = []
     for s in chosen:
         t0 = time.perf_counter()

@@ -25,6 +25,8 @@ class Status(str, enum.Enum):
     TIMEOUT = "timeout"
     INVALID_INPUT = "invalid_input"
     INFEASIBLE = "infeasible"
+    #: the planner raised; the message holds the exception (a bug, recorded, not a crash)
+    ERROR = "error"
 
     def __str__(self) -> str:  # rows store the plain value
         return self.value

@@ -41,8 +41,48 @@ def octile_cells(ax, ay, az):
     return ax + (SQRT2 - 1.0) * ay + (SQRT3 - SQRT2) * az
 
 
+# Move tables as globals: numba freezes them into the kernel as constants.
+_REQ = MOVE_REQUIRED.copy()
+_STEP = MOVE_CELLS.copy()
+
+
 @njit
-def _astar_kernel(occ, px, py, offsets, dxs, dys, dzs, step, req, block_off, s, t, max_exp, g, pmove, state, gen):
+def _try_move(m, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size):
+    """Relax move ``m`` from ``u``; push its target if it improved. Returns the heap size.
+
+    The caller guarantees room for one more heap entry.
+    """
+    if blocked & _REQ[m]:
+        return size
+    v = u + offsets[m]
+    sv = state[v]
+    if sv == closed:
+        return size
+    ng = gu + _STEP[m]
+    if sv == seen and ng >= g[v]:
+        return size
+    g[v] = ng
+    pmove[v] = m
+    state[v] = seen
+    nf = ng + octile_cells(abs(ux + _DX[m] - tx), abs(uy + _DY[m] - ty), abs(uz + _DZ[m] - tz))
+    i = size
+    while i > 0:
+        p = (i - 1) >> 1
+        if nf < hf[p] or (nf == hf[p] and ng > hg[p]):
+            hn[i] = hn[p]
+            hf[i] = hf[p]
+            hg[i] = hg[p]
+            i = p
+        else:
+            break
+    hn[i] = v
+    hf[i] = nf
+    hg[i] = ng
+    return size + 1
+
+
+@njit
+def _astar_kernel(occ, px, py, offsets, block_off, s, t, max_exp, g, pmove, state, gen):
     """Exact A* from padded index ``s`` to ``t``.
 
     Parameters
@@ -52,13 +92,9 @@ def _astar_kernel(occ, px, py, offsets, dxs, dys, dzs, step, req, block_off, s, 
     px, py : int
         Padded x and y extents.
     offsets : uint64[26]
-        Flat offset of each move (negative offsets in two's complement).
-    dxs, dys, dzs : int64[26]
-        Components of each move.
-    step : float64[26]
-        Move lengths in cells.
-    req : int64[26]
-        Bits of the 3x3x3 block that must be free for each move.
+        Flat offset of each move of :data:`~uavfire.grid.MOVES` (negative
+        offsets in two's complement). Step lengths and required-free block bits
+        come from the move tables, frozen into the kernel.
     block_off : uint64[27]
         Flat offset of each block bit (two's complement).
     s, t : int
@@ -148,44 +184,45 @@ def _astar_kernel(occ, px, py, offsets, dxs, dys, dzs, step, req, block_off, s, 
         r = u // pxu
         uy = np.int64(r % pyu)
         uz = np.int64(r // pyu)
-        for m in range(26):
-            if blocked & req[m]:
-                continue
-            v = u + offsets[m]
-            sv = state[v]
-            if sv == closed:
-                continue
-            ng = gu + step[m]
-            if sv == seen and ng >= g[v]:
-                continue
-            g[v] = ng
-            pmove[v] = m
-            state[v] = seen
-            nf = ng + octile_cells(abs(ux + dxs[m] - tx), abs(uy + dys[m] - ty), abs(uz + dzs[m] - tz))
-            # push, growing the heap by doubling (rare; amortised O(1))
-            if size == cap:
-                cap *= 2
-                n2 = np.empty(cap, np.uint64)
-                f2 = np.empty(cap, np.float64)
-                g2 = np.empty(cap, np.float64)
-                n2[:size] = hn[:size]
-                f2[:size] = hf[:size]
-                g2[:size] = hg[:size]
-                hn, hf, hg = n2, f2, g2
-            i = size
-            size += 1
-            while i > 0:
-                p = (i - 1) >> 1
-                if nf < hf[p] or (nf == hf[p] and ng > hg[p]):
-                    hn[i] = hn[p]
-                    hf[i] = hf[p]
-                    hg[i] = hg[p]
-                    i = p
-                else:
-                    break
-            hn[i] = v
-            hf[i] = nf
-            hg[i] = ng
+        # Make room for this expansion's pushes once, so a push never allocates.
+        if size + 26 > cap:
+            cap *= 2
+            n2 = np.empty(cap, np.uint64)
+            f2 = np.empty(cap, np.float64)
+            g2 = np.empty(cap, np.float64)
+            n2[:size] = hn[:size]
+            f2[:size] = hf[:size]
+            g2[:size] = hg[:size]
+            hn, hf, hg = n2, f2, g2
+        # The 26 moves as straight-line code: with a literal move number each
+        # call folds its offsets, mask and step length to constants, which
+        # measured about 2x faster than a loop over the move tables.
+        size = _try_move(0, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(1, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(2, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(3, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(4, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(5, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(6, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(7, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(8, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(9, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(10, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(11, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(12, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(13, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(14, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(15, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(16, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(17, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(18, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(19, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(20, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(21, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(22, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(23, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(24, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
+        size = _try_move(25, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hf, hg, size)
     return _UNREACHABLE, expansions, np.inf
 
 
@@ -271,8 +308,7 @@ class AStar:
         buf = self.buffers(grid)
         gen = buf.next_gen()
         code, exp, cost = _astar_kernel(
-            pg.occ, pg.px, pg.py, pg.offsets_u, _DX, _DY, _DZ,
-            MOVE_CELLS, MOVE_REQUIRED, pg.block_offsets_u, pg.index(start), pg.index(goal),
+            pg.occ, pg.px, pg.py, pg.offsets_u, pg.block_offsets_u, pg.index(start), pg.index(goal),
             self.max_expansions, buf.g, buf.pmove, buf.state, gen,
         )
         path = _trace_back(pg.index(goal), buf.pmove, pg.offsets) if code == _OK else None

@@ -1,0 +1,46 @@
+# uavfire: the front door. `make help` lists the targets.
+# Every target installs what it needs on first use (a .venv in the checkout).
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed-stamp
+OUT    ?= results
+# Sweep size of the built-in default (`make sweep`); the paper's setup is 20.
+REPS   ?= 2
+
+# numba's on-disk cache stays inside the checkout (git-ignored)
+export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
+
+.DEFAULT_GOAL := help
+.PHONY: help install test sweep bench report movingai clean
+
+help: ## list the targets
+	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-9s %s\n", $$1, $$2}'
+
+install: $(STAMP) ## create .venv and install uavfire (editable) with its test extras
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+test: install ## run the test suite
+	$(PY) -m pytest -q
+
+sweep: install ## the main job: a multirun over cities x planners x seeds into $(OUT)/
+	$(PY) -m uavfire.bench --multirun city=small,dual,large planner=astar reps=$(REPS) out=$(OUT)
+
+bench: install ## speed benchmarks (pytest-benchmark), compile time reported apart
+	$(PY) -m pytest benchmarks --benchmark-only --benchmark-columns=min,median,mean,rounds -q
+
+movingai: install ## exact A* on every shipped MovingAI scenario
+	$(PY) -m uavfire.movingai ../shared/data/movingai/arena.map ../shared/data/movingai/arena.map.scen
+	$(PY) -m uavfire.movingai ../shared/data/movingai/Simple.3dmap ../shared/data/movingai/Simple.3dmap.3dscen
+
+report: install ## tables and figures from $(OUT)/
+	$(PY) -m uavfire.report $(OUT)
+
+clean: ## remove caches (keeps .venv and results/)
+	rm -rf .numba_cache .pytest_cache .benchmarks .hypothesis
+	find . -name __pycache__ -not -path './.venv/*' -prune -exec rm -rf {} +

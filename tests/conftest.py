@@ -1,0 +1,19 @@
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+# tests import their references (tests/reference.py) as top-level modules
+sys.path.insert(0, str(Path(__file__).parent))
+
+#: ../shared beside the checkout (CI lays a copy there); UAVFIRE_SHARED overrides.
+SHARED = Path(os.environ.get("UAVFIRE_SHARED", Path(__file__).resolve().parents[2] / "shared"))
+MOVINGAI = SHARED / "data" / "movingai"
+
+
+@pytest.fixture(scope="session")
+def movingai_dir() -> Path:
+    if not (MOVINGAI / "Simple.3dmap").is_file():
+        pytest.fail(f"MovingAI benchmark files not found in {MOVINGAI}; set UAVFIRE_SHARED")
+    return MOVINGAI

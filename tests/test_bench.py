@@ -1,0 +1,73 @@
+"""The Hydra entry point end to end (map mode), config checks and resumability."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+from omegaconf import OmegaConf
+
+from uavfire.config import ConfigError, compose, resolve
+from uavfire.results import ResultStore
+
+
+def bench(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "uavfire.bench", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def files(path):
+    return sorted(p for p in path.rglob("*") if p.is_file()) if path.exists() else []
+
+
+def test_map_experiment_writes_rows_and_resumes(tmp_path, movingai_dir):
+    out = tmp_path / "res"
+    args = [f"map={movingai_dir / 'Simple.3dmap'}", f"out={out}", "reps=2", "missions=15"]
+    p = bench(*args, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert "2 run(s) written" in p.stdout
+    store = ResultStore(out)
+    m = store.load("missions")
+    assert len(m) == 30 and set(m["seed"]) == {0, 1}
+    assert (m["status"] == "ok").all() and set(m["city"]) == {"map-Simple"} and set(m["planner"]) == {"astar"}
+    # exact A* reproduces the scenario file's optimal lengths
+    assert (abs(m["length_m"] - m["optimal_m"]) <= 1e-3).all()
+    legs, traj = store.load("legs"), store.load("trajectories")
+    assert len(legs) == 30 and traj.groupby(["seed", "fire_id"]).ngroups == 30
+    before = files(out)
+    p = bench(*args[:-2], "reps=3", "missions=15", cwd=tmp_path)  # seeds 0, 1 present: only seed 2 runs
+    assert p.returncode == 0 and "1 run(s) written, 2 already present" in p.stdout
+    assert set(before) < set(files(out))
+    assert len(store.load("missions")) == 45
+
+
+@pytest.mark.parametrize(
+    "override, needle",
+    [("reps=0", "reps=0 is not allowed"), ("days=-1", "days=-1.0 is not allowed"),
+     ("planner=nope", "Could not find 'planner/nope'"), ("seed=abc", "Value 'abc'"),
+     ("foo=1", "Key 'foo' not in 'Config'"), ("map=/nonexistent.3dmap", "is not a file"),
+     ("uav.cruise_mps=0", "uav.cruise_mps=0.0 is not allowed"),
+     ("planner.max_expansions=0", "planner.max_expansions=0 is not allowed")],
+)
+def test_bad_input_exits_nonzero_and_writes_nothing(tmp_path, override, needle):
+    out = tmp_path / "res"
+    p = bench(override, f"out={out}", cwd=tmp_path)
+    assert p.returncode != 0
+    assert needle in p.stderr + p.stdout
+    assert files(tmp_path) == []
+
+
+def test_out_that_is_a_file_is_refused(tmp_path, movingai_dir):
+    f = tmp_path / "res"
+    f.write_text("not a directory")
+    p = bench(f"map={movingai_dir / 'arena.map'}", f"out={f}", cwd=tmp_path)
+    assert p.returncode == 2 and "is a file" in p.stderr
+
+
+def test_compose_and_resolve_in_process():
+    cfg = compose(["planner=astar", "seed=3", "reps=2"])
+    c = resolve(cfg)
+    assert c.seed == 3 and c.planner.name == "astar" and c.uav.cruise_mps == 23.0
+    with pytest.raises(ConfigError, match="reps=0"):
+        resolve(compose(["reps=0"]))
+    assert OmegaConf.select(cfg, "uav.ascent_mps") == 6.0
