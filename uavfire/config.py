@@ -69,6 +69,8 @@ class Config:
     planner: Any = MISSING
     uav: UAVConfig = field(default_factory=UAVConfig)
     fire: Any = MISSING
+    #: the fleet and its deconfliction (``conf/fleet/``), once that group exists
+    fleet: Any = None
     #: first Monte Carlo repetition; a run covers seeds ``seed .. seed + reps - 1``
     seed: int = 0
     reps: int = 20
@@ -110,6 +112,13 @@ def _group_schemas() -> dict[str, dict]:
     else:
         groups["city"] = {"city_schema": CityConfig}
         groups["fire"] = {"fire_schema": FireConfig}
+    # --- fleet schema (owned by uavfire.fleet) ------------------------------------
+    try:
+        from uavfire.fleet.config import FleetConfig
+    except ImportError:  # pragma: no cover - before the fleet module exists
+        pass
+    else:
+        groups["fleet"] = {"fleet_schema": FleetConfig}
     return groups
 
 

@@ -187,6 +187,9 @@ def run_experiment(cfg: Config, config: dict, store: ResultStore, progress=None)
         sc = map_scenario(cfg, seed) if cfg.map else city_scenario(cfg, seed)
         if sc.buildings is not None:
             store.write_city(sc.label, seed, sc.city_id, sc.buildings, sconf)
+        if sc.missions:  # compile / load kernels and fault in buffers outside the timed missions
+            m = sc.missions[0]
+            plan_safely(planner, Problem(sc.grid, m.start, m.goal, uav, t0_s=m.time_s))
         missions, legs, traj = mission_rows(sc, planner, uav, seed, run_id)
         store.write_run(run_id, sconf, sc.label, planner.name,
                         {"missions": missions, "legs": legs, "trajectories": traj})

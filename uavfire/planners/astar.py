@@ -252,9 +252,11 @@ class SearchBuffers:
     def __init__(self, grid: VoxelGrid):
         self.grid = grid
         n = grid.padded.occ.size
-        self.g = np.empty(n, np.float64)
-        self.pmove = np.empty(n, np.uint8)
-        self.state = np.zeros(n, np.uint32)
+        # filled, not just allocated: every page is faulted in here, so that a
+        # query's runtime never pays for first-touch page faults
+        self.g = np.full(n, np.inf)
+        self.pmove = np.full(n, 255, np.uint8)
+        self.state = np.full(n, 0, np.uint32)
         self.gen = 0
 
     def next_gen(self) -> int:

@@ -1,0 +1,122 @@
+"""Figures of the report, drawn only from the results store (matplotlib, Agg)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; never open a window
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+
+PLANNER_ORDER = ("astar", "improved_astar", "rrt_star", "apf", "sipp")
+CITY_ORDER = ("small", "dual", "large")
+
+
+def ordered(values, order) -> list:
+    vals = list(dict.fromkeys(values))
+    return [v for v in order if v in vals] + sorted(v for v in vals if v not in order)
+
+
+def save(fig, path: Path) -> Path:
+    """Write to a temporary name, then rename (no half-written picture)."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        fig.savefig(tmp, format=path.suffix.lstrip("."), dpi=120, bbox_inches="tight")
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def fig4_fires(fires: pd.DataFrame, path: Path) -> Path:
+    """Fig. 4: fires per repetition of each city type (mean, with min-max)."""
+    cities = ordered(fires.index, CITY_ORDER)
+    f = fires.loc[cities]
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    err = np.vstack([f["mean"] - f["min"], f["max"] - f["mean"]])
+    ax.bar(cities, f["mean"], yerr=err, capsize=4, color="tab:orange")
+    ax.set_ylabel("fires per 7-day repetition")
+    ax.set_title("Fig. 4: fires studied (mean, min-max over repetitions)")
+    return save(fig, path)
+
+
+def fig5_convergence(m: pd.DataFrame, path: Path) -> Path:
+    """Fig. 5: iterations to converge (expansions for A* variants) per planner and city."""
+    ok = m[m["status"] == "ok"]
+    cities = ordered(ok["city"], CITY_ORDER)
+    planners = ordered(ok["planner"], PLANNER_ORDER)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    width = 0.8 / max(len(planners), 1)
+    for k, p in enumerate(planners):
+        vals = [ok[(ok.city == c) & (ok.planner == p)]["converge_iter"].mean() for c in cities]
+        ax.bar(np.arange(len(cities)) + k * width, vals, width, label=p)
+    ax.set_xticks(np.arange(len(cities)) + width * (len(planners) - 1) / 2, cities)
+    ax.set_yscale("log")
+    ax.set_ylabel("mean iterations to converge")
+    ax.set_title("Fig. 5: iterations to converge")
+    ax.legend(fontsize=8)
+    return save(fig, path)
+
+
+def fig6_boxplots(rep: pd.DataFrame, path: Path) -> Path:
+    """Fig. 6: box plots of the total cost over repetitions, one panel per city."""
+    cities = ordered(rep["city"], CITY_ORDER)
+    fig, axes = plt.subplots(1, len(cities), figsize=(4 * len(cities), 3.8), squeeze=False)
+    for ax, c in zip(axes[0], cities):
+        sub = rep[rep.city == c]
+        planners = ordered(sub["planner"], PLANNER_ORDER)
+        data = [sub[sub.planner == p]["total_cost"].dropna().to_numpy() for p in planners]
+        ax.boxplot(data, tick_labels=planners)
+        ax.set_title(c)
+        ax.tick_params(axis="x", rotation=30)
+    axes[0][0].set_ylabel("normalised total cost per repetition")
+    fig.suptitle("Fig. 6: total cost over repetitions")
+    return save(fig, path)
+
+
+def city_paths(buildings: pd.DataFrame, traj: pd.DataFrame, title: str, path_top: Path, path_3d: Path):
+    """A city with its UAV paths: top view (footprints by height) and a 3D view."""
+    b = buildings
+    fig, ax = plt.subplots(figsize=(7, 7))
+    rects = [Rectangle((x - w / 2, y - d / 2), w, d) for x, y, w, d in zip(b.x_m, b.y_m, b.width_m, b.depth_m)]
+    pc = PatchCollection(rects, cmap="viridis", linewidth=0)
+    pc.set_array(b.height_m.to_numpy())
+    ax.add_collection(pc)
+    fig.colorbar(pc, ax=ax, shrink=0.7, label="building height (m)")
+    for (_fire, _uav), t in traj.groupby(["fire_id", "uav"]):
+        ax.plot(t.x_m, t.y_m, color="tab:red", linewidth=0.9)
+    if len(traj):
+        start = traj.sort_values("t_s").iloc[0]
+        ax.plot(start.x_m, start.y_m, marker="^", color="black", markersize=9, label="base")
+        ax.legend(loc="upper right")
+    ax.set_xlim(b.x_m.min() - 200, b.x_m.max() + 200)
+    ax.set_ylim(b.y_m.min() - 200, b.y_m.max() + 200)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m, east)")
+    ax.set_ylabel("y (m, north)")
+    ax.set_title(f"{title}: top view")
+    save(fig, path_top)
+
+    fig = plt.figure(figsize=(8, 6))
+    ax = fig.add_subplot(projection="3d")
+    # the tallest buildings carry the picture; thousands of bars would hide the paths
+    tall = b.nlargest(min(len(b), 600), "height_m")
+    colors = plt.cm.viridis(tall.height_m / max(tall.height_m.max(), 1.0))
+    ax.bar3d(tall.x_m - tall.width_m / 2, tall.y_m - tall.depth_m / 2, 0, tall.width_m, tall.depth_m,
+             tall.height_m, color=colors, alpha=0.35, shade=True)
+    for (_fire, _uav), t in traj.groupby(["fire_id", "uav"]):
+        ax.plot(t.x_m, t.y_m, t.z_m, color="tab:red", linewidth=1.0)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.set_title(f"{title}: 3D view ({len(tall)} tallest buildings)")
+    save(fig, path_3d)
+    return path_top, path_3d
