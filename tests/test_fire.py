@@ -1,0 +1,226 @@
+"""Fire model: f_h (eq. 5), P_base (eq. 4), suitability, the Poisson event stream, bad input."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from uavfire.city import build_city
+from uavfire.config import ConfigError, compose, resolve
+from uavfire.fire import EVENT_COLUMNS, FireConfig, f_h, ignition_weights, risk_map, sample_fires, standoff_cells
+from uavfire.grid import BUILDING
+from uavfire.metrics import clearance_m
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return resolve(compose(["city=small"]))
+
+
+@pytest.fixture(scope="module")
+def city(cfg):
+    return build_city(cfg.city, 0)
+
+
+@pytest.fixture(scope="module")
+def fires(city, cfg):
+    return sample_fires(city, cfg.fire, 0, 7.0)
+
+
+# -- eq. 5 ---------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "z, expect",
+    [
+        (100.0, 1.0),
+        (80.0, math.exp(-400.0 / 200.0)),
+        (110.0, math.exp(-100.0 / 200.0)),
+        (79.0, 1.0 / (1.0 + 0.2 * 64.0**2)),
+        (15.0, 1.0),
+        (12.5, 1.0 / (1.0 + 0.2 * 2.5**2)),
+        (0.0, 1.0 / 46.0),
+    ],
+)
+def test_f_h_is_eq5(z, expect):
+    assert f_h(z) == pytest.approx(expect, rel=1e-12)
+
+
+def test_f_h_vectorised_and_discontinuous_at_80():
+    z = np.array([12.5, 17.5, 82.5, 97.5])
+    assert np.allclose(f_h(z), [1 / (1 + 0.2 * 2.5**2), 1 / (1 + 0.2 * 2.5**2), math.exp(-17.5**2 / 200), math.exp(-2.5**2 / 200)])
+    assert f_h(80.0) > 100 * f_h(79.999)
+
+
+# -- eq. 4 ---------------------------------------------------------------------------------------
+
+
+def test_p_base_normalised_and_fields_in_range(city, cfg):
+    r = risk_map(city, cfg.fire)
+    c = city.cfg.cell_m
+    assert r.p_base.shape == city.top_z.shape
+    assert r.p_base.sum() * c * c == pytest.approx(1.0, rel=1e-9)
+    assert r.B.min() >= 0 and r.B.max() <= 1 and r.N.max() == pytest.approx(1.0)
+    # eq. 4 by hand at one cell
+    raw = cfg.fire.alpha * r.B + cfg.fire.beta * r.N
+    assert r.p_base[100, 200] == pytest.approx(raw[100, 200] / (raw.sum() * c * c))
+    # B is the built fraction of ground: high in the commercial core, zero in open country
+    assert r.B[0, 0] == 0.0 and r.B[city.top_z.shape[0] // 2, city.top_z.shape[1] // 2] > 0.1
+
+
+def test_alpha_beta_weights(city, cfg):
+    only_b = risk_map(city, dataclasses.replace(cfg.fire, alpha=1.0, beta=0.0))
+    only_n = risk_map(city, dataclasses.replace(cfg.fire, alpha=0.0, beta=1.0))
+    c2 = city.cfg.cell_m**2
+    assert np.allclose(only_b.p_base, only_b.B / (only_b.B.sum() * c2))
+    assert np.allclose(only_n.p_base, only_n.N / (only_n.N.sum() * c2))
+
+
+def test_suitable_buildings_rule(city, cfg):
+    r = risk_map(city, cfg.fire)
+    b = city.buildings
+    comm = b["type"].to_numpy() == "commercial"
+    h = b["height_m"].to_numpy()
+    assert np.array_equal(r.suitable[comm], h[comm] > 80.0)
+    assert np.array_equal(r.suitable[~comm], r.b_at[~comm] >= cfg.fire.dense_min_b)
+    assert r.suitable[comm].any() and r.suitable[~comm].any() and not r.suitable.all()
+
+
+def test_ignition_weights_are_eq3(city, cfg):
+    r = risk_map(city, cfg.fire)
+    bidx, levels, W = ignition_weights(city, r)
+    i = int(np.argmax(W.sum(axis=1)))
+    z_m = (levels + 0.5) * city.cfg.cell_m
+    top = city.footprints["iz1"][bidx[i]]
+    expect = np.where(levels < top, r.mass[bidx[i]] * f_h(z_m), 0.0)
+    assert np.allclose(W[i], expect)
+    assert levels[0] == city.band_z[0] and levels[-1] == city.band_z[1]
+
+
+# -- events --------------------------------------------------------------------------------------
+
+
+def test_event_table_schema(fires):
+    assert list(fires.columns) == EVENT_COLUMNS
+    assert len(fires) > 0
+    assert (np.diff(fires["time_s"]) >= 0).all()
+    assert fires["time_s"].min() >= 0 and fires["time_s"].max() <= 7 * 86400
+    assert np.array_equal(fires["fire_id"], np.arange(len(fires)))
+
+
+def test_fires_only_on_suitable_buildings(city, cfg):
+    ev = sample_fires(city, cfg.fire, 0, 60.0)  # more events, same rules
+    r = risk_map(city, cfg.fire)
+    row = pd.Index(city.buildings["id"]).get_indexer(ev["building_id"])
+    assert (row >= 0).all() and r.suitable[row].all()
+    # the fire voxel is a voxel of that building
+    fp = city.footprints
+    fx, fy, fz = ev["fire_x"].to_numpy(), ev["fire_y"].to_numpy(), ev["fire_z"].to_numpy()
+    assert ((fp["ix0"][row] <= fx) & (fx < fp["ix1"][row]) & (fp["iy0"][row] <= fy) & (fy < fp["iy1"][row])).all()
+    assert (fz < fp["iz1"][row]).all()
+    assert (city.grid.occ[fz, fy, fx] == BUILDING).all()
+    # commercial fires cluster around 100 m (eq. 5), residential ones low; eq. 5 also
+    # gives a commercial tower's lowest floors (f_h peaks at 15 m) a minority share
+    t = city.buildings["type"].to_numpy()[row]
+    z_m = (fz + 0.5) * city.cfg.cell_m
+    assert (z_m[t == "commercial"] >= 80).mean() > 0.7
+    assert (np.abs(z_m[(t == "commercial") & (z_m >= 80)] - 100) <= 30).all()
+    assert (z_m[t != "commercial"] < 30).mean() > 0.9
+
+
+def test_goals_free_in_band_at_standoff(city, cfg):
+    ev = sample_fires(city, cfg.fire, 1, 60.0)
+    z_lo, z_hi = city.band_z
+    g = ev[["goal_x", "goal_y", "goal_z"]].to_numpy()
+    f = ev[["fire_x", "fire_y", "fire_z"]].to_numpy()
+    assert ((g[:, 2] >= z_lo) & (g[:, 2] <= z_hi)).all()
+    assert (g[:, 2] == f[:, 2]).all()  # at the fire's height
+    for v in g:
+        assert city.grid.is_free(tuple(v))
+    d_min = cfg.fire.standoff_m
+    m = standoff_cells(d_min, city.cfg.cell_m)
+    pts = city.grid.voxel_to_world(g)
+    for p in pts:
+        assert clearance_m(city.grid, p, 3 * d_min) >= d_min
+    # straight out from the facade: one axis differs, by m + 1 cells
+    diff = np.abs(g[:, :2] - f[:, :2])
+    assert ((diff.max(axis=1) == m + 1) & (diff.min(axis=1) == 0)).all()
+
+
+def test_event_counts_follow_poisson_rate(city, cfg):
+    rate = cfg.fire.rate_for("small")
+    days = 500.0
+    ev = sample_fires(city, cfg.fire, 2, days)
+    lam = rate * days
+    assert abs(len(ev) - lam) < 4 * math.sqrt(lam)
+    # homogeneous process: times uniform over the period, exponential gaps
+    t = ev["time_s"].to_numpy()
+    assert stats.kstest(t, stats.uniform(0, days * 86400).cdf).pvalue > 1e-3
+    # counts of many 7-day periods: mean and variance both ~ 7 * rate (Poisson dispersion)
+    weeks = np.bincount((t // (7 * 86400)).astype(int), minlength=int(days // 7))[: int(days // 7)]
+    assert abs(weeks.mean() - 7 * rate) < 4 * math.sqrt(7 * rate / len(weeks))
+    assert 0.6 < weeks.var(ddof=1) / weeks.mean() < 1.6
+
+
+def test_rate_per_city_type(city, cfg):
+    hi = dataclasses.replace(cfg.fire, rate_per_day={"small": 40.0})
+    assert abs(len(sample_fires(city, hi, 0, 7.0)) - 280) < 4 * math.sqrt(280)
+    other = dataclasses.replace(cfg.fire, rate_per_day={"dual": 1.0}, default_rate_per_day=20.0)
+    assert other.rate_for("small") == 20.0
+
+
+def test_fire_stream_deterministic_and_separate_from_city(city, cfg, fires):
+    again = sample_fires(city, cfg.fire, 0, 7.0)
+    pd.testing.assert_frame_equal(again, fires)
+    assert not sample_fires(city, cfg.fire, 1, 7.0).equals(fires)
+    # changing fire settings and sampling fires never changes the city
+    before = city.buildings.copy()
+    sample_fires(city, dataclasses.replace(cfg.fire, alpha=3.0), 0, 7.0)
+    rebuilt = build_city(cfg.city, 0)
+    pd.testing.assert_frame_equal(rebuilt.buildings, before)
+    assert np.array_equal(rebuilt.grid.occ, city.grid.occ)
+    # the same counts and times whatever alpha is (the Poisson draws come first)
+    other = sample_fires(city, dataclasses.replace(cfg.fire, alpha=3.0), 0, 7.0)
+    assert np.array_equal(other["time_s"], fires["time_s"])
+
+
+# -- bad input -----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "overrides, key, value",
+    [
+        (["fire.alpha=0", "fire.beta=0"], "fire.alpha/beta", "(0.0, 0.0)"),
+        (["fire.alpha=-1"], "fire.alpha", "-1"),
+        (["fire.rate_per_day.small=0"], "fire.rate_per_day.small", "0"),
+        (["fire.rate_per_day.large=-2"], "fire.rate_per_day.large", "-2"),
+        (["fire.default_rate_per_day=0"], "fire.default_rate_per_day", "0"),
+        (["fire.standoff_m=0"], "fire.standoff_m", "0"),
+        (["fire.dense_min_b=1.5"], "fire.dense_min_b", "1.5"),
+    ],
+)
+def test_bad_fire_config_names_key(overrides, key, value):
+    with pytest.raises(ConfigError) as exc:
+        resolve(compose(["city=small", *overrides]))
+    assert key in str(exc.value) and value in str(exc.value)
+
+
+def test_bad_days_and_no_suitable_buildings(city, cfg):
+    with pytest.raises(ValueError, match="days=0"):
+        sample_fires(city, cfg.fire, 0, 0)
+    with pytest.raises(ValueError, match="days=-1"):
+        sample_fires(city, cfg.fire, 0, -1.0)
+    none = dataclasses.replace(cfg.fire, commercial_min_height_m=1e4, dense_min_b=1.0)
+    with pytest.raises(ValueError, match="no rescue-suitable"):
+        sample_fires(city, none, 0, 7.0)
+
+
+def test_fire_config_direct():
+    with pytest.raises(ConfigError, match="alpha = beta = 0"):
+        FireConfig(alpha=0.0, beta=0.0)
+    assert FireConfig().rate_for("large") == 6.0

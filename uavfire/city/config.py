@@ -1,0 +1,258 @@
+"""``conf/city/*.yaml``: the city presets (paper section 2.3, DESIGN.md "City model").
+
+:class:`CityConfig` is registered in Hydra's ConfigStore as ``city/city_schema``
+by :mod:`uavfire.config`. Every range check runs in ``__post_init__`` (that is,
+when :func:`uavfire.config.resolve` builds the object, or when a test builds it
+directly), so a bad preset fails before any city is generated or any file is
+written, with a message naming the key and the value.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Dict, List, Optional
+
+from uavfire.config import check
+
+#: Building types of the buildings table (its ``type`` column).
+BUILDING_TYPES = ("commercial", "highrise_residential", "single_storey", "villa")
+#: The residential types of Table 1.
+RESIDENTIAL_TYPES = BUILDING_TYPES[1:]
+#: A cluster's support: lots farther than this many radii from its centre are never drawn.
+SUPPORT_RADII = 3.0
+
+
+@dataclass
+class ResidentialType:
+    """One row of the paper's Table 1 (eq. 2 parameters).
+
+    ``lam_m`` and ``k`` are drawn per cluster uniformly in ``lam_m +- lam_pm_m``
+    and ``k +- k_pm``.
+    """
+
+    lam_m: float = 50.0
+    lam_pm_m: float = 5.0
+    k: float = 2.3
+    k_pm: float = 0.2
+    h_min_m: float = 30.0
+
+
+def _table1() -> dict:
+    return {
+        "highrise_residential": ResidentialType(50.0, 5.0, 2.3, 0.2, 30.0),
+        "single_storey": ResidentialType(25.0, 3.0, 1.7, 0.2, 10.0),
+        "villa": ResidentialType(10.0, 2.0, 3.2, 0.3, 8.0),
+    }
+
+
+@dataclass
+class ClusterConfig:
+    """One building cluster: a centre, a falloff radius and a number of lots.
+
+    Lots are drawn without replacement with weight ``exp(-r^2 / (2 radius_m^2))``
+    among the lots within :data:`SUPPORT_RADII` radii of the centre.
+    """
+
+    #: building type of the cluster: commercial or a Table 1 residential type
+    type: str = "commercial"
+    x_m: float = 0.0
+    y_m: float = 0.0
+    #: standard deviation of the Gaussian density falloff, metres
+    radius_m: float = 300.0
+    #: number of lots the cluster builds on (a house lot holds 2 x 2 houses)
+    lots: int = 100
+
+
+@dataclass
+class NoFlyBox:
+    """An axis-aligned no-fly box in world metres (voxels whose centre lies inside are 2)."""
+
+    x0_m: float = 0.0
+    x1_m: float = 0.0
+    y0_m: float = 0.0
+    y1_m: float = 0.0
+    z0_m: float = 0.0
+    z1_m: float = 0.0
+
+
+@dataclass
+class CityConfig:
+    """A city preset. Defaults are those of the ``small`` preset; see docs/model.md."""
+
+    #: city type; with the seed it determines every random draw of the scenario
+    name: str = "small"
+    #: extent of the city along x (east), y (north) and z (up), metres
+    width_m: float = 2400.0
+    depth_m: float = 2400.0
+    height_m: float = 250.0
+    #: voxel edge (the paper uses 5 m)
+    cell_m: float = 5.0
+    #: block lattice: square blocks of block_m separated by streets of street_m
+    block_m: float = 100.0
+    street_m: float = 20.0
+    #: lot edge; a block holds (block_m / lot_m)^2 lots
+    lot_m: float = 50.0
+    #: commercial heights: lognormal(mu, sigma) truncated to (0, h_max_m) (eq. 1, corrected)
+    commercial_mu: float = 4.5
+    commercial_sigma: float = 0.6
+    h_max_m: float = 200.0
+    #: Table 1 per residential type
+    residential: Dict[str, ResidentialType] = field(default_factory=_table1)
+    #: altitude band of eq. 11 (H_min, H_max), metres above ground
+    band_min_m: float = 10.0
+    band_max_m: float = 240.0
+    clusters: List[ClusterConfig] = field(default_factory=list)
+    no_fly: List[NoFlyBox] = field(default_factory=list)
+    #: requested take-off point [x, y]; null = the city centre. The base is the
+    #: building-free, no-fly-free ground column nearest to it.
+    base_xy_m: Optional[List[float]] = None
+
+    def __post_init__(self):
+        # plain dicts are accepted when the config is built in Python
+        self.clusters = [c if isinstance(c, ClusterConfig) else ClusterConfig(**c) for c in self.clusters]
+        self.no_fly = [b if isinstance(b, NoFlyBox) else NoFlyBox(**b) for b in self.no_fly]
+        self.residential = {
+            k: (v if isinstance(v, ResidentialType) else ResidentialType(**v)) for k, v in dict(self.residential).items()
+        }
+        self.validate()
+
+    # -- checks ------------------------------------------------------------------
+    def validate(self) -> None:
+        """Every range check; raises :class:`uavfire.config.ConfigError` naming the key."""
+        for key in ("width_m", "depth_m", "height_m", "cell_m", "block_m", "lot_m", "h_max_m"):
+            v = getattr(self, key)
+            check(math.isfinite(v) and v > 0, f"city.{key}", v, "must be a positive number of metres")
+        check(math.isfinite(self.street_m) and self.street_m >= 0, "city.street_m", self.street_m, "must be >= 0")
+        check(self.commercial_sigma > 0, "city.commercial_sigma", self.commercial_sigma, "must be > 0")
+        check(math.isfinite(self.commercial_mu), "city.commercial_mu", self.commercial_mu, "must be finite")
+        ratio = self.block_m / self.lot_m
+        check(
+            abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1,
+            "city.lot_m",
+            self.lot_m,
+            f"must divide block_m={self.block_m} into a whole number (>= 1) of lots",
+        )
+        need = self.block_m + 2 * self.street_m
+        check(
+            self.width_m >= need and self.depth_m >= need,
+            "city.width_m" if self.width_m < need else "city.depth_m",
+            self.width_m if self.width_m < need else self.depth_m,
+            f"must hold at least one block between two streets (block_m + 2 street_m = {need} m)",
+        )
+        check(
+            self.cell_m <= min(self.lot_m / 4, self.height_m),
+            "city.cell_m",
+            self.cell_m,
+            f"must be at most lot_m / 4 = {self.lot_m / 4} m so that a house fits in voxels",
+        )
+        for t in RESIDENTIAL_TYPES:
+            check(t in self.residential, "city.residential", sorted(self.residential), f"must define {t}")
+        for t, r in self.residential.items():
+            key = f"city.residential.{t}"
+            check(t in RESIDENTIAL_TYPES, key, t, f"allowed types: {', '.join(RESIDENTIAL_TYPES)}")
+            check(r.lam_m - r.lam_pm_m > 0, f"{key}.lam_m", r.lam_m, f"lam_m - lam_pm_m must be > 0 (lam_pm_m={r.lam_pm_m})")
+            check(r.k - r.k_pm > 0, f"{key}.k", r.k, f"k - k_pm must be > 0 (k_pm={r.k_pm})")
+            check(r.lam_pm_m >= 0 and r.k_pm >= 0, f"{key}.lam_pm_m", r.lam_pm_m, "the +- ranges must be >= 0")
+            check(r.h_min_m >= 0, f"{key}.h_min_m", r.h_min_m, "must be >= 0")
+            check(
+                self.h_max_m > r.h_min_m,
+                "city.h_max_m",
+                self.h_max_m,
+                f"must exceed every residential h_min_m ({t}: h_min_m={r.h_min_m})",
+            )
+        check(
+            self.h_max_m <= self.height_m,
+            "city.h_max_m",
+            self.h_max_m,
+            f"must be <= height_m={self.height_m} (the buildings must fit in the grid)",
+        )
+        check(0 <= self.band_min_m, "city.band_min_m", self.band_min_m, "must be >= 0")
+        check(
+            self.band_min_m < self.band_max_m <= self.height_m,
+            "city.band_max_m",
+            self.band_max_m,
+            f"must satisfy band_min_m={self.band_min_m} < band_max_m <= height_m={self.height_m}",
+        )
+        z_lo, z_hi = self.band_voxels()
+        check(z_lo <= z_hi, "city.band_max_m", self.band_max_m, "the band must contain at least one voxel centre")
+        check(len(self.clusters) >= 1, "city.clusters", self.clusters, "must list at least one cluster")
+        lots = self.lot_centres_count()
+        for i, c in enumerate(self.clusters):
+            key = f"city.clusters[{i}]"
+            check(c.type in BUILDING_TYPES, f"{key}.type", c.type, f"allowed: {', '.join(BUILDING_TYPES)}")
+            check(
+                0 <= c.x_m <= self.width_m and 0 <= c.y_m <= self.depth_m,
+                f"{key}.x_m/y_m",
+                (c.x_m, c.y_m),
+                f"the centre must lie inside the city (0..{self.width_m}, 0..{self.depth_m})",
+            )
+            check(math.isfinite(c.radius_m) and c.radius_m > 0, f"{key}.radius_m", c.radius_m, "must be > 0")
+            check(c.lots >= 1, f"{key}.lots", c.lots, "must be >= 1")
+            avail = lots[i]
+            check(
+                c.lots <= avail,
+                f"{key}.lots",
+                c.lots,
+                f"the buildings cannot fit: only {avail} lots of {self.lot_m} m lie within "
+                f"{SUPPORT_RADII:g} * radius_m of the centre inside the city area",
+            )
+        for i, b in enumerate(self.no_fly):
+            key = f"city.no_fly[{i}]"
+            for a, hi in (("x", self.width_m), ("y", self.depth_m), ("z", self.height_m)):
+                lo_v, hi_v = getattr(b, f"{a}0_m"), getattr(b, f"{a}1_m")
+                check(lo_v < hi_v, f"{key}.{a}1_m", hi_v, f"must exceed {a}0_m={lo_v}")
+                check(
+                    0 <= lo_v and hi_v <= hi,
+                    f"{key}.{a}0_m/{a}1_m",
+                    (lo_v, hi_v),
+                    f"the box lies (partly) outside the city: allowed 0..{hi}",
+                )
+        if self.base_xy_m is not None:
+            check(len(self.base_xy_m) == 2, "city.base_xy_m", self.base_xy_m, "must be [x_m, y_m] or null")
+            bx, by = self.base_xy_m
+            check(
+                0 <= bx <= self.width_m and 0 <= by <= self.depth_m,
+                "city.base_xy_m",
+                list(self.base_xy_m),
+                "must lie inside the city area",
+            )
+
+    # -- derived geometry ----------------------------------------------------------
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """Grid shape ``(nz, ny, nx)``: the city extent rounded up to whole cells."""
+        c = self.cell_m
+        return (
+            int(math.ceil(self.height_m / c - 1e-9)),
+            int(math.ceil(self.depth_m / c - 1e-9)),
+            int(math.ceil(self.width_m / c - 1e-9)),
+        )
+
+    def band_voxels(self) -> tuple[int, int]:
+        """Inclusive z range ``(z_lo, z_hi)`` of voxels whose centre lies in the band (eq. 11)."""
+        c = self.cell_m
+        nz = int(math.ceil(self.height_m / c - 1e-9))
+        z_lo = max(0, int(math.ceil(self.band_min_m / c - 0.5 - 1e-9)))
+        z_hi = min(nz - 1, int(math.floor(self.band_max_m / c - 0.5 + 1e-9)))
+        return z_lo, z_hi
+
+    def lattice(self):
+        """Lot centres of the block lattice, ``(x_m, y_m)`` arrays (see :mod:`uavfire.city.layout`)."""
+        from uavfire.city.layout import lot_centres
+
+        return lot_centres(self)
+
+    def lot_centres_count(self) -> list[int]:
+        """Per cluster, the number of lots within its support (the most it can build on)."""
+        import numpy as np
+
+        x, y = self.lattice()
+        out = []
+        for c in self.clusters:
+            r2 = (x - c.x_m) ** 2 + (y - c.y_m) ** 2
+            out.append(int(np.count_nonzero(r2 <= (SUPPORT_RADII * c.radius_m) ** 2)))
+        return out
+
+    def to_dict(self) -> dict:
+        return asdict(self)

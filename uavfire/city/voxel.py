@@ -1,0 +1,187 @@
+"""Voxelisation of a buildings table into the planning grid, and the take-off base.
+
+Rules (docs/model.md "City model"):
+
+- A voxel is a building voxel (1) when its cube intersects a building's box
+  (conservative: a UAV at a free voxel centre is never inside a building).
+- Free voxels whose centre lies below ``H_min`` or above ``H_max`` (eq. 11), or
+  inside a no-fly box, are 2. Building voxels stay 1 wherever they are, so the
+  clearance check (eq. 12) sees every building.
+- The base is the building-free, no-fly-free ground column nearest to the
+  requested take-off point. Its column below the band (the take-off shaft) is
+  left free, so a flight climbs vertically from the base voxel ``(bx, by, 0)``
+  into the band and returns the same way. Nothing else below the band is free.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from uavfire._numba import njit
+from uavfire.city.config import CityConfig
+from uavfire.city.table import TableError, validate_buildings
+from uavfire.grid import BUILDING, FREE, NO_FLY, VoxelGrid
+
+_EPS = 1e-9
+
+
+@njit
+def _paint_tops(top, nx, ix0, ix1, iy0, iy1, iz1):
+    """Per ground cell, the number of building voxels in its column (max over buildings)."""
+    for b in range(ix0.shape[0]):
+        h = iz1[b]
+        for y in range(iy0[b], iy1[b]):
+            row = y * nx
+            for x in range(ix0[b], ix1[b]):
+                if top[row + x] < h:
+                    top[row + x] = h
+
+
+@njit
+def _fill_occupancy(occ, top, nxy, nz, z_lo, z_hi, band):
+    """Occupancy from the column tops: 1 below the top, else 2 outside the band, else 0.
+
+    One contiguous pass over the grid (z outer), so the cost is that of writing it.
+    """
+    for z in range(nz):
+        out = band and (z < z_lo or z > z_hi)
+        empty = NO_FLY if out else FREE
+        base = z * nxy
+        for i in range(nxy):
+            occ[base + i] = BUILDING if z < top[i] else empty
+
+
+def footprint_voxels(buildings: pd.DataFrame, cfg: CityConfig) -> dict:
+    """Voxel ranges of each building: ``ix0, ix1, iy0, iy1`` (half-open) and ``iz1``.
+
+    Raises
+    ------
+    TableError
+        When a building reaches outside the city area or above the grid top.
+    """
+    c = cfg.cell_m
+    x = buildings["x_m"].to_numpy(np.float64)
+    y = buildings["y_m"].to_numpy(np.float64)
+    hw = 0.5 * buildings["width_m"].to_numpy(np.float64)
+    hd = 0.5 * buildings["depth_m"].to_numpy(np.float64)
+    h = buildings["height_m"].to_numpy(np.float64)
+    ids = buildings["id"].to_numpy()
+    for name, bad, what in (
+        ("x_m", (x - hw < -_EPS) | (x + hw > cfg.width_m + _EPS), f"footprint outside 0..width_m={cfg.width_m}"),
+        ("y_m", (y - hd < -_EPS) | (y + hd > cfg.depth_m + _EPS), f"footprint outside 0..depth_m={cfg.depth_m}"),
+        ("height_m", h > cfg.height_m + _EPS, f"taller than the grid top height_m={cfg.height_m}"),
+    ):
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise TableError(f"buildings table: column {name!r} value {buildings[name].iloc[i]!r} (id={ids[i]!r}): {what}")
+    nz, ny, nx = cfg.shape
+    # conservative rounding with a tolerance, so an edge exactly on a cell face
+    # does not spill into the next cell through floating-point noise
+    return {
+        "ix0": np.clip(np.floor((x - hw) / c + _EPS), 0, nx).astype(np.int64),
+        "ix1": np.clip(np.ceil((x + hw) / c - _EPS), 0, nx).astype(np.int64),
+        "iy0": np.clip(np.floor((y - hd) / c + _EPS), 0, ny).astype(np.int64),
+        "iy1": np.clip(np.ceil((y + hd) / c - _EPS), 0, ny).astype(np.int64),
+        "iz1": np.clip(np.ceil(h / c - _EPS), 1, nz).astype(np.int64),
+    }
+
+
+def column_tops(buildings: pd.DataFrame, cfg: CityConfig, fp: dict | None = None) -> np.ndarray:
+    """Building voxels per ground column, shape (ny, nx), int64 (0 = open ground)."""
+    fp = footprint_voxels(buildings, cfg) if fp is None else fp
+    _, ny, nx = cfg.shape
+    top = np.zeros(ny * nx, dtype=np.int64)
+    _paint_tops(top, nx, fp["ix0"], fp["ix1"], fp["iy0"], fp["iy1"], fp["iz1"])
+    return top.reshape(ny, nx)
+
+
+def _no_fly_slices(cfg: CityConfig):
+    """Voxel index slices ``(z, y, x)`` of the voxels whose centre lies in each no-fly box."""
+    c = cfg.cell_m
+    nz, ny, nx = cfg.shape
+
+    def rng(lo, hi, n):
+        # centres (i + 0.5) c in [lo, hi]
+        i0 = max(0, int(math.ceil(lo / c - 0.5 - _EPS)))
+        i1 = min(n, int(math.floor(hi / c - 0.5 + _EPS)) + 1)
+        return slice(i0, max(i0, i1))
+
+    return [(rng(b.z0_m, b.z1_m, nz), rng(b.y0_m, b.y1_m, ny), rng(b.x0_m, b.x1_m, nx)) for b in cfg.no_fly]
+
+
+def locate_base(top: np.ndarray, cfg: CityConfig) -> tuple[int, int, int]:
+    """The base voxel ``(x, y, 0)``: the open ground column nearest the requested point.
+
+    A column qualifies when it holds no building and no no-fly voxel from the
+    ground up to the band's lowest layer, so the take-off shaft is clear. Ties go
+    to the lowest flat index, so the choice depends only on the grid.
+    """
+    z_lo, _ = cfg.band_voxels()
+    ok = top == 0
+    for sz, sy, sx in _no_fly_slices(cfg):
+        if sz.start <= z_lo and sz.stop > 0:
+            ok[sy, sx] = False
+    if not ok.any():
+        raise ValueError("city: no open ground column for the base (every column holds a building or a no-fly box)")
+    bx_m, by_m = cfg.base_xy_m if cfg.base_xy_m is not None else (0.5 * cfg.width_m, 0.5 * cfg.depth_m)
+    ny, nx = top.shape
+    cx = (np.arange(nx) + 0.5) * cfg.cell_m - bx_m
+    cy = (np.arange(ny) + 0.5) * cfg.cell_m - by_m
+    d2 = cy[:, None] ** 2 + cx[None, :] ** 2
+    d2[~ok] = np.inf
+    i = int(np.argmin(d2))
+    return (i % nx, i // nx, 0)
+
+
+def voxelise_full(buildings: pd.DataFrame, cfg: CityConfig, band: bool = True, validate: bool = True):
+    """Voxelise and locate the base; returns ``(grid, base_voxel, top, footprints)``.
+
+    See :func:`voxelise` for the rules.
+    """
+    if validate:
+        buildings = validate_buildings(buildings)
+    fp = footprint_voxels(buildings, cfg)
+    top = column_tops(buildings, cfg, fp)
+    base = locate_base(top, cfg)
+    nz, ny, nx = cfg.shape
+    z_lo, z_hi = cfg.band_voxels()
+    occ = np.empty(nz * ny * nx, dtype=np.uint8)
+    _fill_occupancy(occ, top.reshape(-1), nx * ny, nz, z_lo, z_hi, bool(band))
+    occ = occ.reshape(nz, ny, nx)
+    for s in _no_fly_slices(cfg):
+        sub = occ[s]
+        sub[sub == FREE] = NO_FLY
+    if band:
+        bx, by, _ = base
+        occ[:z_lo, by, bx] = FREE  # the take-off shaft (open ground, no no-fly: see locate_base)
+    return VoxelGrid(occ, cfg.cell_m, (0.0, 0.0, 0.0)), base, top, fp
+
+
+def voxelise(buildings: pd.DataFrame, cfg: CityConfig, band: bool = True) -> VoxelGrid:
+    """Voxelise a buildings table at ``cfg.cell_m`` into the planning grid.
+
+    Parameters
+    ----------
+    buildings : DataFrame
+        A buildings table (:mod:`uavfire.city.table`); validated first.
+    cfg : CityConfig
+        Extent, cell size, altitude band, no-fly boxes and requested base point.
+    band : bool
+        If True (the planning grid), free voxels outside the altitude band are 2
+        except the take-off shaft above the base. If False, only buildings (1) and
+        no-fly boxes (2) are marked: the obstacle grid, e.g. for pictures or for
+        an approach that leaves the band.
+
+    Returns
+    -------
+    VoxelGrid
+        Origin at the city's south-west ground corner.
+
+    Notes
+    -----
+    Eq. 11 (altitude band) and the no-fly zones of section 2.2 are marked 2.
+    """
+    return voxelise_full(buildings, cfg, band=band)[0]

@@ -1,0 +1,156 @@
+"""Urban fire risk (paper section 3.1): B, N, P_base (eq. 4), f_h (eq. 5), P_ign (eq. 3).
+
+All fields live on the city's ground cells (``ny x nx`` at ``cell_m``):
+
+- ``B(x, y)``: building density, the built fraction of ground in a square window
+  of half-width ``density_radius_m`` (the voxelised footprints, so it agrees with
+  the grid);
+- ``N(x, y)``: population density, a sum of the clusters' Gaussian kernels
+  weighted by ``population_weight[type]`` and normalised to a maximum of 1;
+- ``P_base = (alpha B + beta N) / integral(alpha B + beta N)`` (eq. 4), a
+  density per square metre that integrates to 1 over the city;
+- ``P_ign(x, y, z) = P_base(x, y) f_h(z)`` (eq. 3) on rescue-suitable buildings.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from uavfire.fire.config import FireConfig
+
+
+def f_h(z_m) -> np.ndarray:
+    """Height adjustment of eq. 5.
+
+    ``exp(-(z - 100)^2 / 200)`` for ``z >= 80`` m and ``1 / (1 + 0.2 (z - 15)^2)``
+    for ``z < 80`` m. The printed third case ("1; others") is reached by no real
+    ``z``; it is kept for non-finite input.
+
+    Notes
+    -----
+    Eq. 5, evaluated at voxel-centre heights in metres.
+    """
+    z = np.asarray(z_m, dtype=np.float64)
+    hi = np.exp(-((z - 100.0) ** 2) / 200.0)
+    lo = 1.0 / (1.0 + 0.2 * (z - 15.0) ** 2)
+    return np.where(z >= 80.0, hi, np.where(z < 80.0, lo, 1.0))
+
+
+@dataclass(frozen=True)
+class RiskMap:
+    """The fire risk fields of a city.
+
+    Attributes
+    ----------
+    B, N : ndarray of float64, shape (ny, nx)
+        Building and population density, each in [0, 1].
+    p_base : ndarray of float64, shape (ny, nx)
+        Eq. 4, per square metre (sums to 1 / cell_area over the cells).
+    suitable : ndarray of bool, (n_buildings,)
+        Rescue-suitable buildings (commercial above the height threshold, or
+        residential where B >= ``dense_min_b``).
+    mass : ndarray of float64, (n_buildings,)
+        Integral of P_base over each building's footprint cells.
+    b_at : ndarray of float64, (n_buildings,)
+        B at each building's centre cell.
+    cell_m : float
+    """
+
+    B: np.ndarray
+    N: np.ndarray
+    p_base: np.ndarray
+    suitable: np.ndarray
+    mass: np.ndarray
+    b_at: np.ndarray
+    cell_m: float
+
+
+def building_density(top_z: np.ndarray, cell_m: float, radius_m: float) -> np.ndarray:
+    """B(x, y): built fraction of the ground within a square window (eq. 4's B).
+
+    Outside the city counts as unbuilt, so B falls off at the edge as it would
+    over open land.
+    """
+    size = 2 * max(1, int(round(radius_m / cell_m))) + 1
+    b = ndimage.uniform_filter((top_z > 0).astype(np.float64), size=size, mode="constant", cval=0.0)
+    return np.clip(b, 0.0, 1.0, out=b)  # the running sum leaves +-1e-16 noise
+
+
+def population_density(clusters, weights: dict, shape, cell_m: float) -> np.ndarray:
+    """N(x, y): cluster kernels weighted by type, normalised to a maximum of 1 (eq. 4's N).
+
+    Each Gaussian kernel is separable, so a cluster costs one outer product.
+    """
+    ny, nx = shape
+    xc = (np.arange(nx) + 0.5) * cell_m
+    yc = (np.arange(ny) + 0.5) * cell_m
+    n = np.zeros(shape)
+    for row in clusters.itertuples(index=False):
+        w = float(weights.get(row.type, 0.0))
+        if w <= 0:
+            continue
+        s2 = 2.0 * row.radius_m**2
+        n += w * np.outer(np.exp(-((yc - row.y_m) ** 2) / s2), np.exp(-((xc - row.x_m) ** 2) / s2))
+    peak = n.max() if n.size else 0.0
+    return n / peak if peak > 0 else n
+
+
+def _box_sums(field: np.ndarray, fp: dict) -> np.ndarray:
+    """Sum of ``field`` over each footprint box, by a summed-area table."""
+    s = np.zeros((field.shape[0] + 1, field.shape[1] + 1))
+    s[1:, 1:] = field.cumsum(axis=0).cumsum(axis=1)
+    y0, y1, x0, x1 = fp["iy0"], fp["iy1"], fp["ix0"], fp["ix1"]
+    return s[y1, x1] - s[y0, x1] - s[y1, x0] + s[y0, x0]
+
+
+def risk_map(city, cfg: FireConfig) -> RiskMap:
+    """B, N, P_base (eq. 4) and the rescue-suitable buildings of ``city``.
+
+    Notes
+    -----
+    Eq. 4: ``P_base = (alpha B + beta N) / integral_Omega (alpha B + beta N)``,
+    the integral taken as a sum over the ground cells times the cell area.
+    """
+    c = float(city.cfg.cell_m)
+    B = building_density(city.top_z, c, cfg.density_radius_m)
+    N = population_density(city.clusters, dict(cfg.population_weight), city.top_z.shape, c)
+    raw = cfg.alpha * B + cfg.beta * N
+    total = raw.sum() * c * c
+    if not total > 0:
+        raise ValueError(
+            f"fire: alpha*B + beta*N is zero everywhere (alpha={cfg.alpha}, beta={cfg.beta}); "
+            "eq. 4 cannot be normalised"
+        )
+    p_base = raw / total
+    fp = city.footprints
+    mass = _box_sums(p_base, fp) * c * c
+    b = city.buildings
+    cx = np.clip((b["x_m"].to_numpy() / c).astype(np.int64), 0, B.shape[1] - 1)
+    cy = np.clip((b["y_m"].to_numpy() / c).astype(np.int64), 0, B.shape[0] - 1)
+    b_at = B[cy, cx]
+    types = b["type"].to_numpy()
+    comm = (types == "commercial") & (b["height_m"].to_numpy() > cfg.commercial_min_height_m)
+    dense = (types != "commercial") & (b_at >= cfg.dense_min_b)
+    return RiskMap(B=B, N=N, p_base=p_base, suitable=comm | dense, mass=mass, b_at=b_at, cell_m=c)
+
+
+def ignition_weights(city, risk: RiskMap):
+    """P_ign over (suitable building, band level) pairs (eq. 3), unnormalised.
+
+    Returns ``(bidx, levels, W)``: building row indices, the band's z voxel
+    indices and ``W[i, j] = mass[bidx[i]] * f_h(z_j)``, zero where level ``j`` is
+    above the building's top voxel. A fire is a building voxel inside the band,
+    so the UAV's goal beside it is inside the band too.
+    """
+    z_lo, z_hi = city.band_z
+    levels = np.arange(z_lo, z_hi + 1)
+    z_m = city.grid.origin_m[2] + (levels + 0.5) * city.cfg.cell_m
+    bidx = np.flatnonzero(risk.suitable)
+    iz1 = city.footprints["iz1"][bidx]
+    inside = levels[None, :] < iz1[:, None]
+    W = np.where(inside, risk.mass[bidx, None] * f_h(z_m)[None, :], 0.0)
+    return bidx, levels, W
+
