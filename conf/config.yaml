@@ -6,8 +6,10 @@ defaults:
   - planner: astar
   - uav: m300
   - fire: default
-  - override hydra/job_logging: stdout
   - _self_
+  # named, versioned sweeps: experiment=paper | weights | smoke (conf/experiment/)
+  - experiment: null
+  - override hydra/job_logging: stdout
 
 seed: 0
 reps: 20
@@ -17,9 +19,9 @@ map: null
 scen: null
 missions: 20
 
-# A single run writes nothing but its results: no Hydra output directory, logs to
-# stdout (so bad input leaves no files behind). A multirun keeps Hydra's per-job
-# config snapshots inside the results directory.
+# A run writes nothing but its results: no Hydra output directory, logs to stdout
+# (so bad input leaves no files behind). A multirun's sweep directory, inside the
+# results directory, holds only the records of failed jobs (_failures/).
 hydra:
   output_subdir: null
   run:
@@ -29,3 +31,6 @@ hydra:
     subdir: ${hydra.job.num}
   job:
     chdir: false
+  callbacks:
+    sweep_report:
+      _target_: uavfire.bench.SweepReport

@@ -25,6 +25,7 @@ overlapping missions. A mission is one UAV's flight, and its row says so
 from __future__ import annotations
 
 import dataclasses
+import sys
 import time
 import traceback
 from dataclasses import dataclass
@@ -32,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from tqdm import tqdm
 
 from uavfire.config import Config, ConfigError, check
 from uavfire.problem import PlanResult, Problem, Status
@@ -107,7 +109,9 @@ def plan_safely(planner, problem: Problem) -> PlanResult:
 def mission_rows(sc: Scenario, planner, uav, seed: int, run_id: str):
     """Plan every mission of a scenario; returns the three run tables (without partitions)."""
     missions, legs, traj = [], [], []
-    for m in sc.missions:
+    bar = tqdm(sc.missions, desc=f"{sc.label} seed {seed} {planner.name}", unit="fire", leave=False,
+               disable=not sys.stderr.isatty())  # a bar in a terminal, quiet in logs and CI
+    for m in bar:
         r = plan_safely(planner, Problem(sc.grid, m.start, m.goal, uav, t0_s=m.time_s))
         base = {"run_id": run_id, "seed": seed, "fire_id": m.fire_id}
         missions.append({

@@ -1,0 +1,11 @@
+# @package _global_
+# A quick end-to-end sweep (under 2 minutes on 2 cores); the tests use it.
+#   python -m uavfire.bench --multirun experiment=smoke
+days: 1.0
+reps: 1
+hydra:
+  sweeper:
+    params:
+      city: small
+      planner: astar
+      seed: 0,1
