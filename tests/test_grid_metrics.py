@@ -132,3 +132,31 @@ def test_path_validator_flags_corner_cuts_and_occupied_voxels():
     kinds = [(v.kind, v.index) for v in metrics.path_violations(g, [(0, 0, 0), (1, 0, 0)])]
     assert kinds == [("occupied", 1), ("move", 0)]
     assert [v.kind for v in metrics.path_violations(g, [(0, 0, 0), (0, 0, 0)])] == ["move"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31), st.sampled_from([0.0, 2.0, 5.0, 7.5, 10.0, 12.0]))
+def test_inflate_matches_brute_force_clearance(seed, clearance_m):
+    from reference import inflate_reference
+    from uavfire.grid import inflate
+
+    rng = np.random.default_rng(seed)
+    occ = (rng.random((4, 6, 7)) < 0.08).astype(np.uint8)
+    occ[rng.random(occ.shape) < 0.05] = 2
+    got = inflate(VoxelGrid(occ, cell_m=5.0), clearance_m).occ
+    assert (got == inflate_reference(occ, 5.0, clearance_m)).all()
+    # and every free voxel left satisfies eq. 12 by the validator's own measure
+    g = VoxelGrid(got, cell_m=5.0)
+    free = np.argwhere(got == 0)[:, ::-1]
+    assert not metrics.clearance_violations(g, g.voxel_to_world(free), clearance_m)
+
+
+def test_inflate_keeps_listed_voxels_and_rejects_bad_radius():
+    from uavfire.grid import inflate
+
+    occ = np.zeros((3, 3, 3), np.uint8)
+    occ[0, 1, 1] = 1
+    g = inflate(VoxelGrid(occ, cell_m=5.0), 5.0, keep=[(1, 1, 1)])
+    assert g.occ[1, 1, 1] == 0 and g.occ[1, 1, 0] == 2 and g.occ[0, 1, 1] == 1
+    with pytest.raises(ValueError, match="clearance_m"):
+        inflate(VoxelGrid(occ, cell_m=5.0), -1.0)

@@ -19,6 +19,8 @@ from functools import cached_property
 
 import numpy as np
 
+from uavfire._numba import njit
+
 FREE = 0
 BUILDING = 1
 NO_FLY = 2
@@ -243,3 +245,60 @@ def move_allowed(occ: np.ndarray, v, d) -> bool:
                 if occ[cz, cy, cx] != FREE:
                     return False
     return True
+
+
+def clearance_offsets(radius_m: float, cell_m: float) -> np.ndarray:
+    """Voxel offsets ``(dx, dy, dz)`` whose box is nearer than ``radius_m`` to a voxel centre.
+
+    The distance from the centre of voxel ``v`` to the box of voxel ``v + d`` is
+    ``cell_m * sqrt(sum(max(|d_i| - 0.5, 0)^2))``.
+    """
+    r = int(np.ceil(radius_m / cell_m + 0.5))
+    d = np.stack(np.meshgrid(*(np.arange(-r, r + 1),) * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+    gap = np.maximum(np.abs(d) - 0.5, 0.0) * cell_m
+    near = np.sqrt((gap**2).sum(axis=1)) < radius_m - 1e-9
+    return np.ascontiguousarray(d[near], dtype=np.int64)
+
+
+@njit
+def _inflate_kernel(occ, nx, ny, nz, buildings, offs):
+    """Mark free voxels near any building voxel as NO_FLY (in place)."""
+    for k in range(buildings.shape[0]):
+        i = buildings[k]
+        x = i % nx
+        r = i // nx
+        y = r % ny
+        z = r // ny
+        for j in range(offs.shape[0]):
+            cx = x + offs[j, 0]
+            cy = y + offs[j, 1]
+            cz = z + offs[j, 2]
+            if 0 <= cx < nx and 0 <= cy < ny and 0 <= cz < nz:
+                t = cx + nx * (cy + ny * cz)
+                if occ[t] == 0:
+                    occ[t] = 2
+
+
+def inflate(grid: VoxelGrid, clearance_m: float, keep=()) -> VoxelGrid:
+    """A copy of ``grid`` in which every free voxel closer than ``clearance_m`` to a building is 2.
+
+    Planning on the inflated grid makes every waypoint of a grid path satisfy the
+    obstacle clearance of eq. 12 by construction. Building voxels stay 1, so
+    validators still see the buildings. ``keep`` lists voxels left as they were
+    (the take-off shaft: a vertical climb from the pad, see docs/model.md).
+
+    Notes
+    -----
+    eq. 12, with D_min = ``clearance_m``.
+    """
+    if not (np.isfinite(clearance_m) and clearance_m >= 0):
+        raise ValueError(f"clearance_m must be >= 0 metres; got {clearance_m!r}")
+    occ = grid.occ.copy()
+    if clearance_m > 0:
+        flat = occ.reshape(-1)
+        offs = clearance_offsets(clearance_m, grid.cell_m)
+        _inflate_kernel(flat, grid.nx, grid.ny, grid.nz, np.flatnonzero(flat == BUILDING), offs)
+        for v in keep:
+            x, y, z = (int(c) for c in v)
+            occ[z, y, x] = grid.occ[z, y, x]
+    return VoxelGrid(occ, grid.cell_m, grid.origin_m)
