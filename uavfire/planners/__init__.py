@@ -6,10 +6,13 @@ its config schema (registered in Hydra's ConfigStore by :mod:`uavfire.config`).
 
 from __future__ import annotations
 
+from uavfire.planners.apf import APF, APFConfig
 from uavfire.planners.astar import AStar, AStarConfig
+from uavfire.planners.improved_astar import ImprovedAStar, ImprovedAStarConfig
+from uavfire.planners.rrt_star import RRTStar, RRTStarConfig
 
-PLANNERS = {"astar": AStar}
-PLANNER_CONFIGS = {"astar": AStarConfig}
+PLANNERS = {"astar": AStar, "improved_astar": ImprovedAStar, "rrt_star": RRTStar, "apf": APF}
+PLANNER_CONFIGS = {"astar": AStarConfig, "improved_astar": ImprovedAStarConfig, "rrt_star": RRTStarConfig, "apf": APFConfig}
 
 
 def make_planner(cfg):

@@ -1,0 +1,251 @@
+"""Slow, obvious reference implementations for the planner kernels.
+
+Nothing here imports a kernel or ``uavfire.planners``: these are independent
+re-statements of the rules (docs/planners.md) in plain Python, used as oracles on
+small grids.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+
+import numpy as np
+
+MOVES = [m for m in itertools.product((-1, 0, 1), repeat=3) if m != (0, 0, 0)]
+
+
+def legal(occ, v, m) -> bool:
+    """No-corner-cutting rule: every voxel of the box spanned by the move is free."""
+    nz, ny, nx = occ.shape
+    for ex in {0, m[0]}:
+        for ey in {0, m[1]}:
+            for ez in {0, m[2]}:
+                if (ex, ey, ez) == (0, 0, 0):
+                    continue
+                x, y, z = v[0] + ex, v[1] + ey, v[2] + ez
+                if not (0 <= x < nx and 0 <= y < ny and 0 <= z < nz) or occ[z, y, x] != 0:
+                    return False
+    return True
+
+
+def move_time_s(m, cell_m, cruise, ascent, descent) -> float:
+    """Eq. 8-9: length over the speed chosen by the sign of dz."""
+    length = cell_m * math.sqrt(m[0] ** 2 + m[1] ** 2 + m[2] ** 2)
+    v = ascent if m[2] > 0 else descent if m[2] < 0 else cruise
+    return length / v
+
+
+def weights_at(v, start, goal, a0, b0, a1, b1, linear):
+    """Eq. 16 schedule: weights interpolated by straight-line progress of voxel ``v``."""
+    if not linear:
+        return a0, b0
+    d0 = math.dist(start, goal)
+    p = 1.0 if d0 == 0 else min(1.0, max(0.0, 1.0 - math.dist(v, goal) / d0))
+    return a0 + (a1 - a0) * p, b0 + (b1 - b0) * p
+
+
+def edge_cost(u, m, start, goal, cell_m, speeds, a0, b0, a1, b1, linear):
+    a, b = weights_at(u, start, goal, a0, b0, a1, b1, linear)
+    length = cell_m * math.sqrt(m[0] ** 2 + m[1] ** 2 + m[2] ** 2)
+    return a * length + b * move_time_s(m, cell_m, *speeds)
+
+
+def dijkstra_ref(occ, start, goal, cell_m=1.0, speeds=(23.0, 6.0, 5.0), a0=1.0, b0=0.0, a1=None, b1=None,
+                 linear=False):
+    """Optimal eq. 16 cost (``g`` only, no heuristic) by heapq Dijkstra; inf if unreachable."""
+    a1 = a0 if a1 is None else a1
+    b1 = b0 if b1 is None else b1
+    start, goal = tuple(start), tuple(goal)
+    dist = {start: 0.0}
+    heap = [(0.0, start)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if d > dist.get(u, math.inf):
+            continue
+        if u == goal:
+            return d
+        for m in MOVES:
+            if not legal(occ, u, m):
+                continue
+            v = (u[0] + m[0], u[1] + m[1], u[2] + m[2])
+            nd = d + edge_cost(u, m, start, goal, cell_m, speeds, a0, b0, a1, b1, linear)
+            if nd < dist.get(v, math.inf):
+                dist[v] = nd
+                heapq.heappush(heap, (nd, v))
+    return math.inf
+
+
+def _octile(a):
+    a = sorted((abs(c) for c in a), reverse=True) + [0, 0]
+    return a[0] + (math.sqrt(2) - 1) * a[1] + (math.sqrt(3) - math.sqrt(2)) * a[2]
+
+
+def heuristic_ref(v, goal, cell_m, speeds, a_h, b_h):
+    """``a_h C1n + b_h C2n``: octile length, and vertical-at-climb-speed + horizontal octile at cruise."""
+    cruise, ascent, descent = speeds
+    d = [goal[k] - v[k] for k in range(3)]
+    h = a_h * cell_m * _octile(d)
+    if b_h > 0:
+        if max(ascent, descent) <= (math.sqrt(2) - 1) * cruise:
+            vz = ascent if d[2] > 0 else descent
+            h += b_h * cell_m * (abs(d[2]) / vz + _octile([d[0], d[1], 0]) / cruise)
+        else:
+            h += b_h * cell_m * _octile(d) / max(speeds)
+    return h
+
+
+def reduced_moves(v, goal, cone_deg):
+    """Moves kept by the reduced neighbourhood: altitude hold / toward goal z, heading cone."""
+    hx, hy, hz = (goal[k] - v[k] for k in range(3))
+    hn = math.hypot(hx, hy)
+    cos_cone = math.cos(math.radians(cone_deg))
+    out = []
+    for m in MOVES:
+        if m[2] != 0 and (hz == 0 or (m[2] > 0) != (hz > 0)):
+            continue
+        if (m[0] or m[1]) and hn > 0:
+            if m[0] * hx + m[1] * hy < cos_cone * math.hypot(m[0], m[1]) * hn - 1e-9:
+                continue
+        out.append(m)
+    return out
+
+
+def open_space(occ, v) -> bool:
+    """Whether the whole 3x3x3 block around ``v`` is inside the grid and free."""
+    nz, ny, nx = occ.shape
+    for d in itertools.product((-1, 0, 1), repeat=3):
+        x, y, z = v[0] + d[0], v[1] + d[1], v[2] + d[2]
+        if not (0 <= x < nx and 0 <= y < ny and 0 <= z < nz) or occ[z, y, x] != 0:
+            return False
+    return True
+
+
+def improved_astar_ref(occ, start, goal, cell_m=1.0, speeds=(23.0, 6.0, 5.0), a0=1.0, b0=0.0, a1=None, b1=None,
+                       linear=False, h_weight=1.0, reduced=False, cone_deg=135.0, penalty_cells=0.0):
+    """The improved A* evaluation (eq. 16) with heapq; returns ``(cost, path)`` or ``(inf, None)``.
+
+    Same rules as the kernel: no reopening of closed voxels, the reduced
+    neighbourhood in open space with the rest deferred at key ``f + penalty`` (``f``
+    for a dead end), full neighbourhood next to obstacles.
+    """
+    a1 = a0 if a1 is None else a1
+    b1 = b0 if b1 is None else b1
+    start, goal = tuple(start), tuple(goal)
+    a_h = min(a0, a1) if linear else a0
+    b_h = min(b0, b1) if linear else b0
+    penalty = penalty_cells * h_weight * cell_m * (a_h + b_h / speeds[0])
+    g = {start: 0.0}
+    parent = {start: None}
+    closed = {}  # voxel -> "half" | "full"
+    tie = itertools.count()
+    h0 = h_weight * heuristic_ref(start, goal, cell_m, speeds, a_h, b_h)
+    heap = [(h0, 0.0, next(tie), start, False)]
+    while heap:
+        f, _ng, _, u, rest = heapq.heappop(heap)
+        if rest:
+            if closed.get(u) != "half":
+                continue
+            closed[u] = "full"
+        else:
+            if u in closed:
+                continue
+            if u == goal:
+                path = []
+                while u is not None:
+                    path.append(u)
+                    u = parent[u]
+                return g[goal], path[::-1]
+        moves_legal = [m for m in MOVES if legal(occ, u, m)]
+        kept = reduced_moves(u, goal, cone_deg) if reduced and open_space(occ, u) else MOVES
+        if rest:
+            todo = [m for m in moves_legal if m not in kept]
+        else:
+            todo = [m for m in moves_legal if m in kept]
+            left = [m for m in moves_legal if m not in kept]
+            closed[u] = "half" if left else "full"
+        pushed = 0
+        for m in todo:
+            v = (u[0] + m[0], u[1] + m[1], u[2] + m[2])
+            if v in closed:
+                continue
+            ng = g[u] + edge_cost(u, m, start, goal, cell_m, speeds, a0, b0, a1, b1, linear)
+            if ng >= g.get(v, math.inf):
+                continue
+            g[v] = ng
+            parent[v] = u
+            nf = ng + h_weight * heuristic_ref(v, goal, cell_m, speeds, a_h, b_h)
+            heapq.heappush(heap, (nf, -ng, next(tie), v, False))
+            pushed += 1
+        if not rest and closed[u] == "half":
+            heapq.heappush(heap, (f + (penalty if pushed else 0.0), -g[u], next(tie), u, True))
+    return math.inf, None
+
+
+def segment_blocked_ref(occ, p0, p1, eps=1e-9) -> bool:
+    """Whether segment ``p0 -> p1`` (cell units) touches the closed box of a blocked voxel.
+
+    Voxels outside the grid count as blocked. Slab test against every blocked box.
+    """
+    nz, ny, nx = occ.shape
+    p0 = np.asarray(p0, float)
+    p1 = np.asarray(p1, float)
+    lo = np.floor(np.minimum(p0, p1)).astype(int) - 1
+    hi = np.floor(np.maximum(p0, p1)).astype(int) + 1
+    d = p1 - p0
+    for x in range(lo[0], hi[0] + 1):
+        for y in range(lo[1], hi[1] + 1):
+            for z in range(lo[2], hi[2] + 1):
+                inside = 0 <= x < nx and 0 <= y < ny and 0 <= z < nz
+                if inside and occ[z, y, x] == 0:
+                    continue
+                t0, t1 = 0.0, 1.0
+                hit = True
+                for k, c in enumerate((x, y, z)):
+                    if d[k] == 0:
+                        if not (c - eps <= p0[k] <= c + 1 + eps):
+                            hit = False
+                            break
+                        continue
+                    ta = (c - p0[k]) / d[k]
+                    tb = (c + 1 - p0[k]) / d[k]
+                    ta, tb = min(ta, tb), max(ta, tb)
+                    t0, t1 = max(t0, ta), min(t1, tb)
+                if hit and t0 <= t1 + eps:
+                    return True
+    return False
+
+
+def distance_field_ref(occ) -> np.ndarray:
+    """Brute-force distance (cells) from each voxel centre to the nearest blocked voxel centre,
+    counting the one-voxel ring outside the grid as blocked; shape of ``occ``."""
+    nz, ny, nx = occ.shape
+    blocked = [(x, y, z) for z in range(-1, nz + 1) for y in range(-1, ny + 1) for x in range(-1, nx + 1)
+               if not (0 <= x < nx and 0 <= y < ny and 0 <= z < nz) or occ[z, y, x] != 0]
+    b = np.array(blocked, float)
+    out = np.zeros(occ.shape)
+    for z in range(nz):
+        for y in range(ny):
+            for x in range(nx):
+                if occ[z, y, x] == 0:
+                    out[z, y, x] = np.sqrt(((b - (x, y, z)) ** 2).sum(axis=1)).min()
+    return out
+
+
+def random_city(seed, nx=14, ny=14, nz=6, boxes=8, max_side=5) -> np.ndarray:
+    """A small city-like occupancy: random box buildings standing on the ground."""
+    rng = np.random.default_rng(seed)
+    occ = np.zeros((nz, ny, nx), np.uint8)
+    for _ in range(boxes):
+        x, y = rng.integers(0, nx - 1), rng.integers(0, ny - 1)
+        w, d = rng.integers(1, max_side + 1, 2)
+        h = rng.integers(1, nz + 1)
+        occ[:h, y:y + d, x:x + w] = 1
+    return occ
+
+
+def random_free_voxel(occ, rng):
+    z, y, x = np.nonzero(occ == 0)
+    k = rng.integers(len(x))
+    return (int(x[k]), int(y[k]), int(z[k]))

@@ -1,0 +1,130 @@
+"""APF: goal on a free grid, failure (not a hang) in a U-shaped trap, the basin-filling
+escape, the distance field against brute force, validators and config errors."""
+
+import time
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from omegaconf import OmegaConf
+
+from naive_planners import distance_field_ref, random_city, random_free_voxel
+from uavfire.config import CONF_DIR, ConfigError
+from uavfire.grid import VoxelGrid
+from uavfire.metrics import path_violations
+from uavfire.planners import make_planner
+from uavfire.planners.apf import APF, APFConfig, distance_field_cells
+from uavfire.planners.astar import AStar
+from uavfire.problem import Problem, Status
+
+
+def u_trap(depth=20):
+    """A cup open away from the goal: the start sits at its bottom, the goal behind it."""
+    occ = np.zeros((1, depth + 20, depth + 20), np.uint8)
+    lo, hi = 10, 10 + depth
+    occ[0, lo:hi, hi] = 1  # bottom of the cup, facing the goal
+    occ[0, lo, 10:hi + 1] = 1
+    occ[0, hi - 1, 10:hi + 1] = 1
+    grid = VoxelGrid(occ, cell_m=5.0)
+    mid = (lo + hi) // 2
+    return grid, (hi - 2, mid, 0), (hi + 8, mid, 0)
+
+
+def test_reaches_goal_on_obstacle_free_grid():
+    grid = VoxelGrid(np.zeros((8, 25, 25), np.uint8), cell_m=5.0)
+    p = Problem(grid, (1, 2, 1), (23, 20, 6))
+    r = APF().plan(p)
+    assert r.ok and not path_violations(grid, r.path)
+    assert tuple(r.path[0]) == p.start and tuple(r.path[-1]) == p.goal
+    assert r.length_m == pytest.approx(AStar().plan(p).length_m, rel=0.05)
+    assert r.iterations == len(r.trace) and r.converge_iter <= r.iterations
+    assert "0 local-minimum escapes" in r.message
+
+
+@pytest.mark.parametrize("kw, why", [(dict(max_iterations=300), "iteration budget"),
+                                     (dict(max_escapes=10), "escape budget"),
+                                     (dict(time_budget_s=1e-9), "time budget")])
+def test_u_trap_is_reported_as_failure_not_a_loop(kw, why):
+    grid, s, g = u_trap()
+    assert AStar().plan(Problem(grid, s, g)).ok  # reachable: APF's failure is its own
+    planner = APF(**kw)
+    planner.chunk = 128  # so the clock is read during the walk
+    t0 = time.perf_counter()
+    r = planner.plan(Problem(grid, s, g))
+    assert time.perf_counter() - t0 < 5.0
+    assert r.status is Status.TIMEOUT and why in r.message
+    assert r.iterations <= 300 or why != "iteration budget"
+    assert len(r.path) == 0
+
+
+def test_basin_filling_escapes_the_trap_given_budget():
+    grid, s, g = u_trap(depth=10)
+    r = APF().plan(Problem(grid, s, g))
+    assert r.ok and not path_violations(grid, r.path)
+    assert tuple(r.path[-1]) == g
+    assert "0 local-minimum escapes" not in r.message
+    assert len({tuple(v) for v in r.path}) == len(r.path)  # loops were cut
+
+
+def test_sealed_goal_is_unreachable_at_once():
+    occ = np.zeros((5, 9, 9), np.uint8)
+    occ[1:4, 3:6, 3:6] = 1
+    occ[2, 4, 4] = 0  # a free voxel sealed inside a block
+    r = APF().plan(Problem(VoxelGrid(occ), (0, 0, 0), (4, 4, 2)))
+    assert r.status is Status.UNREACHABLE and r.iterations == 0
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000))
+def test_distance_field_matches_brute_force(seed):
+    occ = random_city(seed, nx=7, ny=6, nz=4, boxes=3, max_side=3)
+    grid = VoxelGrid(occ)
+    pg = grid.padded
+    f = distance_field_cells(grid).reshape(pg.pz, pg.py, pg.px)[1:-1, 1:-1, 1:-1]
+    ref = distance_field_ref(occ)
+    free = occ == 0
+    assert np.allclose(f[free], ref[free])
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10_000))
+def test_paths_on_random_cities_pass_validators(seed):
+    occ = random_city(seed, nx=16, ny=16, nz=6, boxes=10)
+    rng = np.random.default_rng(seed)
+    grid = VoxelGrid(occ, cell_m=5.0)
+    p = Problem(grid, random_free_voxel(occ, rng), random_free_voxel(occ, rng))
+    r = APF(max_iterations=20_000).plan(p)
+    ref = AStar().plan(p)
+    if not ref.ok:
+        assert r.status is Status.UNREACHABLE
+    elif r.ok:
+        assert not path_violations(grid, r.path)
+        assert tuple(r.path[0]) == p.start and tuple(r.path[-1]) == p.goal
+        assert r.length_m >= ref.length_m - 1e-9
+    else:
+        assert r.status is Status.TIMEOUT
+
+
+@pytest.mark.parametrize(
+    "kw, key",
+    [
+        (dict(time_budget_s=0.0), "planner.time_budget_s"),
+        (dict(time_budget_s=float("nan")), "planner.time_budget_s"),
+        (dict(max_iterations=0), "planner.max_iterations"),
+        (dict(max_escapes=-1), "planner.max_escapes"),
+        (dict(attract_gain=-1.0), "planner.attract_gain"),
+        (dict(repulse_gain=float("nan")), "planner.repulse_gain"),
+        (dict(influence_m=0.0), "planner.influence_m"),
+    ],
+)
+def test_bad_config_names_key_and_value(kw, key):
+    with pytest.raises(ConfigError) as e:
+        APFConfig(**kw)
+    assert str(e.value).startswith(f"{key}={kw[key.split('.')[1]]!r}")
+
+
+def test_yaml_builds_the_planner():
+    y = OmegaConf.load(CONF_DIR / "planner" / "apf.yaml")
+    assert list(y.pop("defaults")) == ["apf_schema"]
+    assert isinstance(make_planner(OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(APFConfig), y))), APF)

@@ -1,0 +1,173 @@
+"""RRT*: segment checks against the closed-box reference, spatial-hash nearest queries,
+anytime trace, voxel delivery, determinism, budgets and config errors."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from omegaconf import OmegaConf
+
+from naive_planners import random_city, random_free_voxel, segment_blocked_ref
+from uavfire.config import CONF_DIR, ConfigError
+from uavfire.grid import VoxelGrid
+from uavfire.metrics import path_violations
+from uavfire.planners import make_planner
+from uavfire.planners.astar import AStar
+from uavfire.planners.rrt_star import (
+    RRTStar, RRTStarConfig, _nearest, _segment_free, converge_iteration, kf_gamma,
+)
+from uavfire.problem import Problem, Status
+
+NOCHAIN = np.empty(0, np.int64)
+
+
+def seg_free(grid, p0, p1):
+    pg = grid.padded
+    return _segment_free(pg.occ, pg.px, pg.py, *map(float, p0), *map(float, p1), NOCHAIN)
+
+
+def test_segment_through_an_edge_between_blocked_voxels_is_blocked():
+    occ = np.zeros((1, 2, 2), np.uint8)
+    occ[0, 0, 1] = 1  # voxel (1, 0): the diagonal (0,0) -> (1,1) cuts its corner
+    grid = VoxelGrid(occ)
+    assert not seg_free(grid, (0.5, 0.5, 0.5), (1.5, 1.5, 0.5))
+    assert seg_free(grid, (0.5, 0.5, 0.5), (0.5, 1.5, 0.5))
+    occ3 = np.zeros((2, 2, 2), np.uint8)
+    occ3[1, 0, 1] = 1  # touches the 3-axis diagonal only at its centre corner
+    assert not seg_free(VoxelGrid(occ3), (0.5, 0.5, 0.5), (1.5, 1.5, 1.5))
+    assert seg_free(VoxelGrid(np.zeros((2, 2, 2), np.uint8)), (0.5, 0.5, 0.5), (1.5, 1.5, 1.5))
+
+
+def test_segment_along_a_face_of_a_blocked_voxel_is_blocked():
+    occ = np.zeros((1, 3, 3), np.uint8)
+    occ[0, 0, 1] = 1
+    grid = VoxelGrid(occ)
+    assert not seg_free(grid, (0.5, 1.0, 0.5), (2.5, 1.0, 0.5))  # grazes y = 1, the block's face
+    assert seg_free(grid, (0.5, 1.25, 0.5), (2.5, 1.25, 0.5))
+
+
+lattice = st.integers(0, 24).map(lambda k: k / 4.0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 1000), lattice, lattice, lattice, lattice, lattice, lattice)
+def test_segment_check_matches_closed_box_reference(seed, x0, y0, z0, x1, y1, z1):
+    occ = (np.random.default_rng(seed).random((5, 6, 6)) < 0.15).astype(np.uint8)
+    grid = VoxelGrid(occ)
+    p0 = (x0, y0, min(z0, 5.0))
+    p1 = (x1, y1, min(z1, 5.0))
+    assert seg_free(grid, p0, p1) == (not segment_blocked_ref(occ, p0, p1))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 60), st.floats(0.6, 9.0))
+def test_spatial_hash_nearest_matches_brute_force(seed, n, bs):
+    rng = np.random.default_rng(seed)
+    dims = np.array([23.0, 17.0, 9.0])
+    pos = rng.random((n, 3)) * dims
+    nb = [max(1, math.ceil(d / bs)) for d in dims]
+    bhead = np.full(nb[0] * nb[1] * nb[2], -1, np.int64)
+    bnext = np.full(n, -1, np.int64)
+    for k in range(n):
+        b = [min(int(pos[k, a] / bs), nb[a] - 1) for a in range(3)]
+        i = b[0] + nb[0] * (b[1] + nb[1] * b[2])
+        bnext[k] = bhead[i]
+        bhead[i] = k
+    for q in rng.random((10, 3)) * dims:
+        j, d = _nearest(pos, bhead, bnext, nb[0], nb[1], nb[2], bs, q[0], q[1], q[2])
+        dd = np.sqrt(((pos - q) ** 2).sum(axis=1))
+        assert d == pytest.approx(dd.min(), abs=1e-12)
+
+
+def test_best_cost_never_increases_and_approaches_astar_on_open_grid():
+    grid = VoxelGrid(np.zeros((8, 24, 24), np.uint8), cell_m=5.0)
+    p = Problem(grid, (1, 1, 1), (22, 19, 6))
+    r = RRTStar(max_iterations=6000, time_budget_s=60.0).plan(p)
+    ref = AStar().plan(p)
+    assert r.ok and r.iterations == 6000 and len(r.trace) == 6000
+    finite = r.trace[np.isfinite(r.trace)]
+    assert len(finite) > 0 and np.all(np.diff(finite) <= 0)
+    straight = 5.0 * math.dist(np.add(p.start, 0.5), np.add(p.goal, 0.5))
+    assert straight - 1e-9 <= r.trace[-1] <= 1.01 * ref.length_m
+    assert not path_violations(grid, r.path)
+    assert tuple(r.path[0]) == p.start and tuple(r.path[-1]) == p.goal
+    assert r.length_m <= 1.10 * ref.length_m
+    assert r.converge_iter == converge_iteration(r.trace) <= r.iterations
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10_000))
+def test_paths_on_random_cities_are_valid_and_deterministic(seed):
+    occ = random_city(seed, nx=16, ny=16, nz=6, boxes=10)
+    rng = np.random.default_rng(seed)
+    grid = VoxelGrid(occ, cell_m=5.0)
+    p = Problem(grid, random_free_voxel(occ, rng), random_free_voxel(occ, rng))
+    planner = RRTStar(max_iterations=1500, step_cells=3.0, time_budget_s=60.0)
+    r = planner.plan(p)
+    ref = AStar().plan(p)
+    if not ref.ok:
+        assert r.status is Status.UNREACHABLE
+        return
+    assert r.status in (Status.OK, Status.TIMEOUT)
+    if r.ok:
+        assert not path_violations(grid, r.path)
+        assert tuple(r.path[0]) == p.start and tuple(r.path[-1]) == p.goal
+        finite = r.trace[np.isfinite(r.trace)]
+        assert np.all(np.diff(finite) <= 0)
+        again = planner.plan(p)
+        assert np.array_equal(again.path, r.path) and np.array_equal(again.trace, r.trace)
+
+
+def test_budgets_end_the_search():
+    occ = np.zeros((3, 30, 30), np.uint8)
+    occ[:, 10:20, 14] = 1
+    grid = VoxelGrid(occ, cell_m=5.0)
+    p = Problem(grid, (2, 15, 1), (27, 15, 1))
+    r = RRTStar(max_iterations=1, time_budget_s=10.0).plan(p)
+    assert r.status is Status.TIMEOUT and r.iterations == 1 and "iteration budget" in r.message
+    r = RRTStar(max_iterations=10**6, time_budget_s=1e-6).plan(p)
+    assert r.iterations == RRTStar.chunk and r.iterations < 10**6  # one chunk, then the clock stops it
+
+
+def test_unreachable_and_bad_problem():
+    occ = np.zeros((3, 5, 5), np.uint8)
+    occ[:, :, 2] = 1
+    grid = VoxelGrid(occ)
+    assert RRTStar().plan(Problem(grid, (0, 0, 0), (4, 4, 2))).status is Status.UNREACHABLE
+    assert RRTStar().plan(Problem(grid, (2, 0, 0), (4, 4, 2))).status is Status.INVALID_INPUT
+
+
+def test_converge_iteration_and_gamma():
+    assert converge_iteration(np.array([np.inf, 10.0, 5.0, 5.004, 5.0])) == 2
+    assert converge_iteration(np.array([np.inf, np.inf])) == 2
+    assert converge_iteration(np.array([3.0, 3.0])) == 0
+    # gamma* = 2 (4/3)^(1/3) (mu / (4 pi / 3))^(1/3); for mu = 4 pi / 3 it is 2 (4/3)^(1/3)
+    assert kf_gamma(4.0 / 3.0 * math.pi, 1.0) == pytest.approx(2.0 * (4.0 / 3.0) ** (1.0 / 3.0))
+
+
+@pytest.mark.parametrize(
+    "kw, key",
+    [
+        (dict(time_budget_s=0.0), "planner.time_budget_s"),
+        (dict(time_budget_s=-1.0), "planner.time_budget_s"),
+        (dict(time_budget_s=float("nan")), "planner.time_budget_s"),
+        (dict(max_iterations=0), "planner.max_iterations"),
+        (dict(goal_bias=1.0), "planner.goal_bias"),
+        (dict(step_cells=0.0), "planner.step_cells"),
+        (dict(gamma_factor=float("nan")), "planner.gamma_factor"),
+        (dict(seed=-3), "planner.seed"),
+    ],
+)
+def test_bad_config_names_key_and_value(kw, key):
+    with pytest.raises(ConfigError) as e:
+        RRTStarConfig(**kw)
+    assert str(e.value).startswith(f"{key}={kw[key.split('.')[1]]!r}")
+
+
+def test_yaml_builds_the_planner():
+    y = OmegaConf.load(CONF_DIR / "planner" / "rrt_star.yaml")
+    assert list(y.pop("defaults")) == ["rrt_star_schema"]
+    assert isinstance(make_planner(OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(RRTStarConfig), y))),
+                      RRTStar)

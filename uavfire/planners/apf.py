@@ -1,0 +1,314 @@
+"""Artificial potential field (APF) on the voxel grid, with a basin-filling escape.
+
+The potential of voxel ``v`` (metres of attraction) is
+
+    U(v) = k_att d(v, goal) + 0.5 k_rep (1 / rho(v) - 1 / rho0)^2  [rho(v) < rho0]  + W(v),
+
+with ``d`` the straight-line distance to the goal (m), ``rho`` the distance from the
+voxel centre to the nearest blocked voxel centre (m; scipy's exact Euclidean
+distance transform of the padded grid, so the grid's faces repel too) and ``W`` the
+learned raise of the escape (below). A step moves to the legal 26-neighbour (no
+corner cutting) with the lowest ``U``: a steepest-descent step of the discrete field.
+
+Local minimum: when no neighbour is lower than the current voxel, the current voxel
+is raised to ``min U(neighbour) + delta`` (``delta = raise_cells`` cells of attraction)
+and the walk moves to that lowest neighbour. Raised voxels act as virtual obstacles
+and fill the basin until the walk spills out of it (the learning rule of LRTA*,
+which reaches the goal in a finite connected grid). An oscillation is a move into a
+voxel visited before; both counts are reported. The walk ends at the goal, or when
+the iteration, escape or time budget is exhausted (status ``timeout``); a goal in
+another face-connected component is ``unreachable`` before any step. The delivered
+path is the walk with its loops cut out.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavfire._numba import njit
+from uavfire.config import check
+from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, VoxelGrid
+from uavfire.planners.rrt_star import connected, converge_iteration
+from uavfire.problem import PlanResult, Problem, Status, finish_path
+
+_GOAL, _RUNNING, _ESCAPES = 0, 1, 2
+
+_FIELDS: "weakref.WeakKeyDictionary[VoxelGrid, np.ndarray]" = weakref.WeakKeyDictionary()
+
+
+def distance_field_cells(grid: VoxelGrid) -> np.ndarray:
+    """Flat padded float32 array: distance (cells) from each voxel centre to the nearest blocked one.
+
+    Built once per grid with :func:`scipy.ndimage.distance_transform_edt` on the padded
+    occupancy (its border is blocked) and cached; blocked voxels hold 0.
+    """
+    f = _FIELDS.get(grid)
+    if f is None:
+        from scipy import ndimage
+
+        pg = grid.padded
+        # float32: distances are at most a few thousand cells, and 4 bytes per voxel
+        # matter on a 100-million-voxel city
+        f = ndimage.distance_transform_edt(pg.occ.reshape(pg.pz, pg.py, pg.px) == 0,
+                                           return_distances=True).astype(np.float32).reshape(-1)
+        _FIELDS[grid] = f
+    return f
+
+
+@njit
+def _potential(v, px, py, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, dist, learned, stamp, gen):
+    """``U(v)`` (see the module docstring)."""
+    pxy = px * py
+    ex = np.float64(v % px) - gx
+    ey = np.float64((v // px) % py) - gy
+    ez = np.float64(v // pxy) - gz
+    u = k_att * cell_m * math.sqrt(ex * ex + ey * ey + ez * ez)
+    rho = np.float64(dist[v]) * cell_m
+    if rho < rho0_m:
+        q = 1.0 / rho - 1.0 / rho0_m
+        u += 0.5 * k_rep * q * q
+    if stamp[v] == gen:  # visited in this query: its learned raise is valid
+        u += learned[v]
+    return u
+
+
+@njit
+def _apf_chunk(occ, px, py, offsets, req, block_off, t, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, raise_u,
+               dist, learned, stamp, gen, walk, trace, meta, walk_m, step_m, it_end, max_escapes):
+    """Walk until the goal, iteration ``it_end`` or ``max_escapes`` local minima.
+
+    ``meta = [iteration, walk_len, escapes, oscillations]``; ``walk`` holds padded
+    indices, ``walk_m[0]`` the walked length (m). ``trace[it]`` is the walked length
+    plus the straight-line distance left (m) after iteration ``it``.
+
+    Returns
+    -------
+    int
+        0 goal reached, 1 iteration limit of this chunk, 2 escape budget exhausted.
+    """
+    it = meta[0]
+    n = meta[1]
+    esc = meta[2]
+    osc = meta[3]
+    u = np.uint64(walk[n - 1])
+    tu = np.uint64(t)
+    while it < it_end:
+        if u == tu:
+            break
+        blocked = 0
+        for b in range(27):
+            if occ[u + block_off[b]] != 0:
+                blocked |= 1 << b
+        best = -1
+        bu = np.inf
+        for m in range(26):
+            if blocked & req[m]:
+                continue
+            pu = _potential(np.int64(u + offsets[m]), px, py, gx, gy, gz, cell_m, k_att, k_rep, rho0_m,
+                            dist, learned, stamp, gen)
+            if pu < bu:
+                bu = pu
+                best = m
+        if best < 0:  # boxed in: no legal move at all
+            meta[0] = it
+            meta[2] = max_escapes + 1
+            return _ESCAPES
+        here = _potential(np.int64(u), px, py, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, dist, learned, stamp, gen)
+        if bu >= here:
+            # local minimum (or plateau): raise this voxel above its lowest neighbour
+            esc += 1
+            if esc > max_escapes:
+                meta[0] = it
+                meta[1] = n
+                meta[2] = esc
+                meta[3] = osc
+                return _ESCAPES
+            learned[u] += bu + raise_u - here  # u is visited, so its entry is live
+        u = u + offsets[best]
+        if stamp[u] == gen:
+            osc += 1
+        else:
+            stamp[u] = gen
+            learned[u] = 0.0
+        walk[n] = np.int64(u)
+        n += 1
+        walk_m[0] += step_m[best]
+        ex = np.float64(u % np.uint64(px)) - gx
+        ey = np.float64((u // np.uint64(px)) % np.uint64(py)) - gy
+        ez = np.float64(u // np.uint64(px * py)) - gz
+        trace[it] = walk_m[0] + cell_m * math.sqrt(ex * ex + ey * ey + ez * ez)
+        it += 1
+    meta[0] = it
+    meta[1] = n
+    meta[2] = esc
+    meta[3] = osc
+    return _GOAL if u == tu else _RUNNING
+
+
+@njit
+def _cut_loops(walk):
+    """The walk with every loop removed (a voxel's first visit is kept, later ones cut back)."""
+    first = dict()
+    out = np.empty(walk.shape[0], np.int64)
+    n = 0
+    for i in range(walk.shape[0]):
+        v = walk[i]
+        if v in first:
+            k = first[v]
+            for j in range(k + 1, n):
+                del first[out[j]]
+            n = k + 1
+        else:
+            first[v] = n
+            out[n] = v
+            n += 1
+    return out[:n]
+
+
+class APFBuffers:
+    """Per-voxel buffers for one grid, reused across queries (8 bytes per voxel).
+
+    ``stamp[v] == gen`` marks ``v`` visited in this query; ``learned[v]`` (its raise,
+    float32) is valid only then and is zeroed on the first visit.
+    """
+
+    def __init__(self, grid: VoxelGrid):
+        self.grid = grid
+        n = grid.padded.occ.size
+        self.learned = np.empty(n, np.float32)
+        self.stamp = np.zeros(n, np.uint32)
+        self.gen = 0
+
+    def next_gen(self) -> int:
+        self.gen += 1
+        if self.gen >= 2**32 - 1:
+            self.stamp[:] = 0
+            self.gen = 1
+        return self.gen
+
+
+@dataclass
+class APFConfig:
+    """``conf/planner/apf.yaml`` (see ``docs/planners.md``)."""
+
+    name: str = "apf"
+    #: attraction gain k_att (potential per metre of distance to the goal)
+    attract_gain: float = 1.0
+    #: repulsion gain k_rep (potential x m^2)
+    repulse_gain: float = 500.0
+    #: repulsion influence distance rho0 (m)
+    influence_m: float = 10.0
+    #: raise of a local minimum above its lowest neighbour, in cells of attraction
+    raise_cells: float = 1.0
+    #: iteration (step) budget
+    max_iterations: int = 1_000_000
+    #: local-minimum escape budget
+    max_escapes: int = 200_000
+    #: wall-clock budget in seconds, checked between kernel chunks
+    time_budget_s: float = 2.0
+
+    def __post_init__(self):
+        for key in ("attract_gain", "influence_m", "raise_cells", "time_budget_s"):
+            v = getattr(self, key)
+            check(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, f"planner.{key}", v,
+                  "must be a finite number > 0")
+        check(isinstance(self.repulse_gain, (int, float)) and math.isfinite(self.repulse_gain)
+              and self.repulse_gain >= 0, "planner.repulse_gain", self.repulse_gain, "must be a finite number >= 0")
+        check(isinstance(self.max_iterations, int) and self.max_iterations >= 1, "planner.max_iterations",
+              self.max_iterations, "must be an integer >= 1")
+        check(isinstance(self.max_escapes, int) and self.max_escapes >= 0, "planner.max_escapes",
+              self.max_escapes, "must be an integer >= 0")
+
+
+class APF:
+    """APF planner: steepest descent on ``U`` with basin filling (see the module docstring).
+
+    Parameters
+    ----------
+    cfg : APFConfig, optional
+        Gains, escape and budgets; keyword arguments build one.
+    """
+
+    name = "apf"
+    #: steps per kernel call between wall-clock checks
+    chunk = 65536
+
+    def __init__(self, cfg: APFConfig | None = None, **kw):
+        if cfg is not None and kw:
+            raise TypeError("pass either a config or keyword arguments, not both")
+        self.cfg = cfg if cfg is not None else APFConfig(**kw)
+        self._buf: APFBuffers | None = None
+
+    @classmethod
+    def from_config(cls, cfg: APFConfig) -> "APF":
+        return cls(cfg)
+
+    def buffers(self, grid: VoxelGrid) -> APFBuffers:
+        if self._buf is None or self._buf.grid is not grid:
+            self._buf = APFBuffers(grid)
+        return self._buf
+
+    def prepare(self, grid: VoxelGrid) -> None:
+        """Build the per-grid caches (distance field, components, buffers) outside any timing."""
+        distance_field_cells(grid)
+        connected(grid, (0, 0, 0), (0, 0, 0))
+        self.buffers(grid)
+
+    def plan(self, problem: Problem) -> PlanResult:
+        c = self.cfg
+        t0 = time.perf_counter()
+        err = problem.input_error()
+        if err:
+            return PlanResult(Status.INVALID_INPUT, message=err)
+        grid = problem.grid
+        if not connected(grid, problem.start, problem.goal):
+            return PlanResult(Status.UNREACHABLE, runtime_s=time.perf_counter() - t0,
+                              message=f"goal {problem.goal} is not face-connected to start {problem.start}")
+        pg = grid.padded
+        dist = distance_field_cells(grid)
+        buf = self.buffers(grid)
+        gen = buf.next_gen()
+        s = pg.index(problem.start)
+        t = pg.index(problem.goal)
+        gx, gy, gz = (float(v + 1) for v in problem.goal)  # padded coordinates
+        walk = np.empty(c.max_iterations + 1, np.int64)
+        walk[0] = s
+        buf.stamp[s] = gen
+        buf.learned[s] = 0.0
+        trace = np.empty(c.max_iterations)
+        meta = np.array([0, 1, 0, 0], np.int64)
+        walk_m = np.zeros(1)
+        step_m = MOVE_CELLS * grid.cell_m
+        code = _RUNNING
+        timed_out = False
+        while code == _RUNNING and meta[0] < c.max_iterations:
+            end = min(int(meta[0]) + self.chunk, c.max_iterations)
+            code = _apf_chunk(pg.occ, pg.px, pg.py, pg.offsets_u, MOVE_REQUIRED, pg.block_offsets_u, t, gx, gy, gz,
+                              float(grid.cell_m), float(c.attract_gain), float(c.repulse_gain), float(c.influence_m),
+                              float(c.raise_cells * c.attract_gain * grid.cell_m), dist, buf.learned, buf.stamp,
+                              gen, walk, trace, meta, walk_m, step_m, end, c.max_escapes)
+            if code == _RUNNING and time.perf_counter() - t0 >= c.time_budget_s:
+                timed_out = True
+                break
+        it, n, esc, osc = (int(v) for v in meta)
+        trace = trace[:it].copy()
+        detail = f"{it} steps, {esc} local-minimum escapes, {osc} oscillations (revisits)"
+        if code != _GOAL:
+            if timed_out:
+                why = f"time budget {c.time_budget_s} s"
+            elif code == _ESCAPES:
+                why = f"escape budget {c.max_escapes}"
+            else:
+                why = f"iteration budget {c.max_iterations}"
+            return PlanResult(Status.TIMEOUT, iterations=it, converge_iter=converge_iteration(trace), trace=trace,
+                              runtime_s=time.perf_counter() - t0,
+                              message=f"goal not reached within the {why} (APF is incomplete); {detail}")
+        path = pg.unravel(_cut_loops(walk[:n]))
+        runtime = time.perf_counter() - t0
+        return finish_path(problem, path, iterations=it, converge_iter=converge_iteration(trace), trace=trace,
+                           runtime_s=runtime, message=detail)

@@ -1,0 +1,506 @@
+"""Improved A* (eq. 16): weighted distance + time cost, scheduled weights, reduced neighbourhood.
+
+The evaluation of a voxel ``v`` is eq. 16,
+
+    f(v) = a [C1m(v) + w C1n(v)] + b [C2m(v) + w C2n(v)],
+
+with ``C1m`` the path length flown so far (metres), ``C2m`` its flight time (seconds,
+eq. 8-9 speeds), ``C1n`` and ``C2n`` lower bounds of the remaining length and time,
+and ``w >= 1`` the heuristic weight (``w = 1`` keeps the search optimal for its cost).
+The kernel :func:`_improved_kernel` keeps one accumulated cost per voxel,
+``g = sum over steps of a(p) len_m + b(p) time_s``, where ``p`` is the flight progress
+of the step's source voxel; with a constant schedule ``g = a C1m + b C2m`` exactly.
+
+Reduced neighbourhood (``neighbourhood: reduced``): a voxel in open space (its 3x3x3
+block free) is first expanded with the moves that head toward the goal and hold (or
+approach) the goal's altitude; the remaining legal moves are deferred, not dropped.
+A voxel next to an obstacle is expanded with all 26 moves at once. The voxel goes back into the open
+list with key ``f + restore_penalty`` (``f`` when the reduced moves produced no
+successor) and, when popped again, is expanded with the rest of its 26
+neighbourhood. Every reached voxel is therefore eventually fully expanded, and the
+search finds a path whenever exact A* does. ``docs/planners.md`` states the rules.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavfire._numba import njit
+from uavfire.config import check
+from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, SQRT3, VoxelGrid
+from uavfire.planners.astar import _trace_back
+from uavfire.problem import PlanResult, Problem, Status, finish_path
+
+_OK, _UNREACHABLE, _BUDGET = 0, 1, 2
+_DX, _DY, _DZ = (np.ascontiguousarray(MOVES[:, k]) for k in range(3))
+#: heap entries with this bit set are deferred (rest-of-neighbourhood) expansions
+_DEFER = np.uint64(1) << np.uint64(63)
+_ALL_MOVES = (1 << 26) - 1
+
+SCHEDULES = ("constant", "linear")
+NEIGHBOURHOODS = ("reduced", "full")
+
+
+@njit
+def _octile2(ax, ay):
+    """2D octile distance in cells."""
+    if ax < ay:
+        ax, ay = ay, ax
+    return ax + (SQRT2 - 1.0) * ay
+
+
+@njit
+def _octile3(ax, ay, az):
+    """3D octile distance in cells (sorted so that ax >= ay >= az)."""
+    if ax < ay:
+        ax, ay = ay, ax
+    if ay < az:
+        ay, az = az, ay
+    if ax < ay:
+        ax, ay = ay, ax
+    return ax + (SQRT2 - 1.0) * ay + (SQRT3 - SQRT2) * az
+
+
+@njit
+def _heuristic(ddx, ddy, ddz, cell_m, v_cruise, v_asc, v_desc, split_time, a_h, b_h):
+    """``a_h C1n + b_h C2n`` from a voxel ``(ddx, ddy, ddz)`` cells short of the goal.
+
+    ``C1n`` is the 3D octile length (metres). ``C2n`` is, with ``split_time``, the
+    exact obstacle-free minimum time: |dz| vertical cells at the climb or descent
+    speed plus the horizontal octile length at cruise speed, which is the cheapest
+    way to fly when both vertical speeds are at most (sqrt 2 - 1) x cruise (the
+    wrapper checks this); otherwise the octile length at the fastest speed. Both are
+    distances in a relaxed graph, hence consistent.
+    """
+    ax = abs(ddx)
+    ay = abs(ddy)
+    az = abs(ddz)
+    h = 0.0
+    if a_h > 0.0:
+        h += a_h * cell_m * _octile3(ax, ay, az)
+    if b_h > 0.0:
+        if split_time:
+            vz = v_asc if ddz > 0 else v_desc
+            h += b_h * cell_m * (az / vz + _octile2(ax, ay) / v_cruise)
+        else:
+            h += b_h * cell_m * _octile3(ax, ay, az) / max(v_cruise, max(v_asc, v_desc))
+    return h
+
+
+@njit
+def _reduced_mask(hx, hy, hz, dxs, dys, dzs, cos_cone):
+    """Bit mask of the moves kept by the reduced neighbourhood.
+
+    A move is kept when (i) its vertical part is zero or has the sign of the goal's
+    height difference ``hz`` (no vertical move when the goal is at this altitude:
+    altitude hold), and (ii) its horizontal part is zero, the goal is straight above
+    or below, or the angle between the horizontal part and the horizontal heading
+    to the goal is at most the cone half-angle.
+    """
+    hn = math.sqrt(hx * hx + hy * hy)
+    mask = 0
+    for m in range(26):
+        dz = dzs[m]
+        if dz != 0 and (hz == 0 or (dz > 0) != (hz > 0)):
+            continue
+        dx = dxs[m]
+        dy = dys[m]
+        if (dx != 0 or dy != 0) and hn > 0.0:
+            mn = math.sqrt(dx * dx + dy * dy)
+            if dx * hx + dy * hy < cos_cone * mn * hn - 1e-9:
+                continue
+        mask |= 1 << m
+    return mask
+
+
+@njit
+def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, max_exp, g, pmove, state, gen,
+                     len_m, time_s, cell_m, v_cruise, v_asc, v_desc, split_time,
+                     a0, b0, a1, b1, linear, d0_cells, h_weight, reduced, cos_cone, penalty):
+    """Improved A* (eq. 16) from padded index ``s`` to ``t``.
+
+    Parameters
+    ----------
+    occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, max_exp
+        As for :func:`uavfire.planners.astar._astar_kernel`.
+    g : float64[:], pmove : uint8[:], state : uint32[:]
+        Per-voxel buffers. ``state`` is ``4 gen`` open, ``4 gen + 1`` expanded with
+        the reduced moves only (the rest deferred), ``4 gen + 2`` fully expanded.
+    gen : int
+        This query's generation.
+    len_m, time_s : float64[26]
+        Length (metres) and flight time (seconds, eq. 9 speed) of each move, in the
+        cost unit of the call (the wrapper passes both divided by ``cell_m``).
+    cell_m, v_cruise, v_asc, v_desc : float
+        Cell edge in that unit (the wrapper passes 1) and the UAV's level, climb and
+        descent speeds (m/s).
+    split_time : bool
+        Time heuristic mode (see :func:`_heuristic`).
+    a0, b0, a1, b1 : float
+        Weights at flight progress 0 and 1; ``linear`` interpolates between them.
+    d0_cells : float
+        Straight-line start-goal distance (cells); progress ``p = 1 - d(v, goal) / d0``.
+    h_weight : float
+        Heuristic weight ``w >= 1``.
+    reduced : bool
+        Use the reduced neighbourhood with deferred full expansion.
+    cos_cone : float
+        Cosine of the heading cone half-angle.
+    penalty : float
+        Key increment (cost units) of a deferred expansion.
+
+    Returns
+    -------
+    status, expansions, deferred_expansions, cost
+
+    Notes
+    -----
+    eq. 16. Closed voxels are never reopened, so with ``h_weight > 1`` or the
+    reduced neighbourhood the cost is an upper bound, not the optimum.
+    """
+    open_s = np.uint32(4 * gen)
+    half = np.uint32(4 * gen + 1)
+    full = np.uint32(4 * gen + 2)
+    pxu = np.uint64(px)
+    pyu = np.uint64(py)
+    s = np.uint64(s)
+    t = np.uint64(t)
+    tx = np.int64(t % pxu)
+    r = t // pxu
+    ty = np.int64(r % pyu)
+    tz = np.int64(r // pyu)
+    # admissible weights for the heuristic: the smallest each weight gets
+    a_h = min(a0, a1) if linear else a0
+    b_h = min(b0, b1) if linear else b0
+    hw_a = h_weight * a_h
+    hw_b = h_weight * b_h
+
+    cap = 4096
+    hn = np.empty(cap, np.uint64)
+    hf = np.empty(cap, np.float64)
+    hg = np.empty(cap, np.float64)
+
+    sx = np.int64(s % pxu)
+    r = s // pxu
+    g[s] = 0.0
+    state[s] = open_s
+    pmove[s] = 255
+    hn[0] = s
+    hf[0] = _heuristic(tx - sx, ty - np.int64(r % pyu), tz - np.int64(r // pyu),
+                       cell_m, v_cruise, v_asc, v_desc, split_time, hw_a, hw_b)
+    hg[0] = 0.0
+    size = 1
+    expansions = 0
+    deferred = 0
+
+    while size > 0:
+        entry = hn[0]
+        fu = hf[0]
+        gu = hg[0]
+        size -= 1
+        if size > 0:
+            ln = hn[size]
+            lf = hf[size]
+            lg = hg[size]
+            i = 0
+            while True:
+                c = 2 * i + 1
+                if c >= size:
+                    break
+                if c + 1 < size and (hf[c + 1] < hf[c] or (hf[c + 1] == hf[c] and hg[c + 1] > hg[c])):
+                    c += 1
+                if hf[c] < lf or (hf[c] == lf and hg[c] > lg):
+                    hn[i] = hn[c]
+                    hf[i] = hf[c]
+                    hg[i] = hg[c]
+                    i = c
+                else:
+                    break
+            hn[i] = ln
+            hf[i] = lf
+            hg[i] = lg
+
+        is_rest = (entry & _DEFER) != 0
+        u = entry & ~_DEFER
+        su = state[u]
+        if is_rest:
+            if su != half:
+                continue
+            state[u] = full
+            gu = g[u]
+            deferred += 1
+        else:
+            if su == half or su == full:
+                continue
+            if u == t:
+                return _OK, expansions + 1, deferred, gu
+        expansions += 1
+        if expansions >= max_exp:
+            return _BUDGET, expansions, deferred, np.inf
+
+        blocked = 0
+        for b in range(27):
+            if occ[u + block_off[b]] != 0:
+                blocked |= 1 << b
+        legal = 0
+        for m in range(26):
+            if not (blocked & req[m]):
+                legal |= 1 << m
+        ux = np.int64(u % pxu)
+        r = u // pxu
+        uy = np.int64(r % pyu)
+        uz = np.int64(r // pyu)
+        if reduced and blocked == 0:
+            kept = _reduced_mask(tx - ux, ty - uy, tz - uz, dxs, dys, dzs, cos_cone)
+        else:
+            kept = _ALL_MOVES
+        if is_rest:
+            moves = legal & ~kept
+        else:
+            moves = legal & kept
+            rest = legal & ~kept
+            if rest == 0:
+                state[u] = full
+            else:
+                state[u] = half
+
+        # weights in force on the steps out of u (eq. 16 schedule)
+        if linear:
+            ex = tx - ux
+            ey = ty - uy
+            ez = tz - uz
+            p = 1.0 - math.sqrt(ex * ex + ey * ey + ez * ez) / d0_cells if d0_cells > 0.0 else 1.0
+            p = min(1.0, max(0.0, p))
+            au = a0 + (a1 - a0) * p
+            bu = b0 + (b1 - b0) * p
+        else:
+            au = a0
+            bu = b0
+
+        pushed = 0
+        for m in range(26):
+            if not (moves >> m) & 1:
+                continue
+            v = u + offsets[m]
+            sv = state[v]
+            if sv == half or sv == full:
+                continue
+            ng = gu + au * len_m[m] + bu * time_s[m]
+            if sv == open_s and ng >= g[v]:
+                continue
+            g[v] = ng
+            pmove[v] = m
+            state[v] = open_s
+            nf = ng + _heuristic(tx - ux - dxs[m], ty - uy - dys[m], tz - uz - dzs[m],
+                                 cell_m, v_cruise, v_asc, v_desc, split_time, hw_a, hw_b)
+            pushed += 1
+            if size == cap:
+                cap *= 2
+                n2 = np.empty(cap, np.uint64)
+                f2 = np.empty(cap, np.float64)
+                g2 = np.empty(cap, np.float64)
+                n2[:size] = hn[:size]
+                f2[:size] = hf[:size]
+                g2[:size] = hg[:size]
+                hn, hf, hg = n2, f2, g2
+            i = size
+            size += 1
+            while i > 0:
+                q = (i - 1) >> 1
+                if nf < hf[q] or (nf == hf[q] and ng > hg[q]):
+                    hn[i] = hn[q]
+                    hf[i] = hf[q]
+                    hg[i] = hg[q]
+                    i = q
+                else:
+                    break
+            hn[i] = v
+            hf[i] = nf
+            hg[i] = ng
+
+        if not is_rest and state[u] == half:
+            # defer the rest of the neighbourhood; a dead end restores it at once
+            nf = fu + penalty if pushed > 0 else fu
+            ne = u | _DEFER
+            if size == cap:
+                cap *= 2
+                n2 = np.empty(cap, np.uint64)
+                f2 = np.empty(cap, np.float64)
+                g2 = np.empty(cap, np.float64)
+                n2[:size] = hn[:size]
+                f2[:size] = hf[:size]
+                g2[:size] = hg[:size]
+                hn, hf, hg = n2, f2, g2
+            i = size
+            size += 1
+            while i > 0:
+                q = (i - 1) >> 1
+                if nf < hf[q] or (nf == hf[q] and gu > hg[q]):
+                    hn[i] = hn[q]
+                    hf[i] = hf[q]
+                    hg[i] = hg[q]
+                    i = q
+                else:
+                    break
+            hn[i] = ne
+            hf[i] = nf
+            hg[i] = gu
+    return _UNREACHABLE, expansions, deferred, np.inf
+
+
+class ImprovedBuffers:
+    """Per-voxel buffers for one grid (three states per generation, see the kernel)."""
+
+    def __init__(self, grid: VoxelGrid):
+        self.grid = grid
+        n = grid.padded.occ.size
+        self.g = np.empty(n, np.float64)
+        self.pmove = np.empty(n, np.uint8)
+        self.state = np.zeros(n, np.uint32)
+        self.gen = 0
+
+    def next_gen(self) -> int:
+        self.gen += 1
+        if 4 * self.gen + 3 >= 2**32:  # stamps would wrap: start over
+            self.state[:] = 0
+            self.gen = 1
+        return self.gen
+
+
+def _finite_nonneg(v) -> bool:
+    return isinstance(v, (int, float)) and math.isfinite(v) and v >= 0
+
+
+@dataclass
+class ImprovedAStarConfig:
+    """``conf/planner/improved_astar.yaml`` (eq. 16; see ``docs/planners.md``)."""
+
+    name: str = "improved_astar"
+    #: distance weight a (per metre) at the start of the flight
+    a: float = 1.0
+    #: time weight b (per second) at the start of the flight
+    b: float = 0.0
+    #: ``constant`` (a, b throughout) or ``linear`` (a -> a_end, b -> b_end with progress)
+    schedule: str = "constant"
+    #: distance weight at the goal (``linear`` schedule only)
+    a_end: float = 1.0
+    #: time weight at the goal (``linear`` schedule only)
+    b_end: float = 0.0
+    #: ``reduced`` (heading + altitude hold, rest deferred) or ``full`` (all 26 moves)
+    neighbourhood: str = "reduced"
+    #: half-angle of the horizontal heading cone of the reduced neighbourhood, degrees
+    cone_deg: float = 135.0
+    #: heuristic weight w >= 1 on C1n and C2n (1 keeps the search optimal)
+    heuristic_weight: float = 1.5
+    #: key increment of a deferred expansion, in level cells of cost at the heuristic weights
+    restore_penalty_cells: float = 50.0
+    #: expansion budget; exhausting it ends the query with status ``timeout``
+    max_expansions: int = 200_000_000
+
+    def __post_init__(self):
+        for key in ("a", "b", "a_end", "b_end"):
+            v = getattr(self, key)
+            check(_finite_nonneg(v), f"planner.{key}", v, "must be a finite number >= 0")
+        check(self.a > 0 or self.b > 0, "planner.a", self.a, f"a and b must not both be 0 (b={self.b!r})")
+        check(self.schedule in SCHEDULES, "planner.schedule", self.schedule, f"allowed: {', '.join(SCHEDULES)}")
+        if self.schedule == "linear":
+            check(self.a_end > 0 or self.b_end > 0, "planner.a_end", self.a_end,
+                  f"a_end and b_end must not both be 0 (b_end={self.b_end!r})")
+        check(self.neighbourhood in NEIGHBOURHOODS, "planner.neighbourhood", self.neighbourhood,
+              f"allowed: {', '.join(NEIGHBOURHOODS)}")
+        check(isinstance(self.cone_deg, (int, float)) and 45.0 <= self.cone_deg <= 180.0,
+              "planner.cone_deg", self.cone_deg, "must be in [45, 180] degrees")
+        check(isinstance(self.heuristic_weight, (int, float)) and math.isfinite(self.heuristic_weight)
+              and self.heuristic_weight >= 1.0, "planner.heuristic_weight", self.heuristic_weight,
+              "must be a finite number >= 1")
+        check(_finite_nonneg(self.restore_penalty_cells), "planner.restore_penalty_cells",
+              self.restore_penalty_cells, "must be a finite number >= 0")
+        check(self.max_expansions >= 1, "planner.max_expansions", self.max_expansions, "must be >= 1")
+
+
+class ImprovedAStar:
+    """Improved A* planner (eq. 16).
+
+    Parameters
+    ----------
+    cfg : ImprovedAStarConfig, optional
+        Weights, schedule, neighbourhood and budget; keyword arguments build one.
+
+    Notes
+    -----
+    eq. 16 with eq. 6 (length) and eq. 8-9 (time). ``Problem.weights`` is not
+    read: the weights are the planner's config (``planner.a``, ``planner.b``).
+    """
+
+    name = "improved_astar"
+
+    def __init__(self, cfg: ImprovedAStarConfig | None = None, **kw):
+        if cfg is not None and kw:
+            raise TypeError("pass either a config or keyword arguments, not both")
+        self.cfg = cfg if cfg is not None else ImprovedAStarConfig(**kw)
+        self._buf: ImprovedBuffers | None = None
+
+    @classmethod
+    def from_config(cls, cfg: ImprovedAStarConfig) -> "ImprovedAStar":
+        return cls(cfg)
+
+    def buffers(self, grid: VoxelGrid) -> ImprovedBuffers:
+        if self._buf is None or self._buf.grid is not grid:
+            self._buf = ImprovedBuffers(grid)
+        return self._buf
+
+    def search(self, problem: Problem):
+        """Run the kernel; returns ``(code, expansions, deferred, cost, padded_path)``.
+
+        ``cost`` is the eq. 16 cost ``sum a(p) len_m + b(p) time_s`` of the path found.
+        """
+        c = self.cfg
+        grid = problem.grid
+        uav = problem.uav
+        pg = grid.padded
+        buf = self.buffers(grid)
+        gen = buf.next_gen()
+        # The kernel works in cost per cell edge (metres / cell_m, seconds / cell_m): with
+        # a = 1, b = 0 its arithmetic is exact A*'s to the bit, so f ties stay ties and
+        # the tie-break (deeper first) is not scrambled by rounding of cell_m multiples.
+        len_u = MOVE_CELLS.copy()
+        time_u = MOVE_CELLS / uav.segment_speeds_mps(MOVES[:, 2].astype(np.float64))
+        split_time = max(uav.ascent_mps, uav.descent_mps) <= (SQRT2 - 1.0) * uav.cruise_mps
+        linear = c.schedule == "linear"
+        a1, b1 = (c.a_end, c.b_end) if linear else (c.a, c.b)
+        d0 = float(np.linalg.norm(np.subtract(problem.goal, problem.start)))
+        a_h = min(c.a, a1)
+        b_h = min(c.b, b1)
+        # one level cell of cost at the heuristic weights
+        penalty = c.restore_penalty_cells * c.heuristic_weight * (a_h + b_h / uav.cruise_mps)
+        code, exp, deferred, cost = _improved_kernel(
+            pg.occ, pg.px, pg.py, pg.offsets_u, _DX, _DY, _DZ, MOVE_REQUIRED, pg.block_offsets_u,
+            pg.index(problem.start), pg.index(problem.goal), c.max_expansions, buf.g, buf.pmove, buf.state, gen,
+            len_u, time_u, 1.0, float(uav.cruise_mps), float(uav.ascent_mps), float(uav.descent_mps),
+            bool(split_time), float(c.a), float(c.b), float(a1), float(b1), linear, d0,
+            float(c.heuristic_weight), c.neighbourhood == "reduced", math.cos(math.radians(c.cone_deg)), float(penalty),
+        )
+        path = _trace_back(pg.index(problem.goal), buf.pmove, pg.offsets) if code == _OK else None
+        return code, exp, deferred, cost * grid.cell_m, path
+
+    def plan(self, problem: Problem) -> PlanResult:
+        t0 = time.perf_counter()
+        err = problem.input_error()
+        if err:
+            return PlanResult(Status.INVALID_INPUT, message=err)
+        code, exp, deferred, cost, ppath = self.search(problem)
+        runtime = time.perf_counter() - t0
+        detail = f"{exp} expansions ({deferred} deferred full-neighbourhood restores)"
+        if code == _UNREACHABLE:
+            return PlanResult(Status.UNREACHABLE, iterations=exp, converge_iter=exp, runtime_s=runtime,
+                              message=f"goal {problem.goal} is not reachable from {problem.start}; {detail}")
+        if code == _BUDGET:
+            return PlanResult(Status.TIMEOUT, iterations=exp, converge_iter=exp, runtime_s=runtime,
+                              message=f"expansion budget {self.cfg.max_expansions} exhausted; {detail}")
+        path = problem.grid.padded.unravel(ppath)
+        return finish_path(problem, path, iterations=exp, converge_iter=exp, runtime_s=runtime,
+                           message=f"eq. 16 cost {cost:.6g}; {detail}")

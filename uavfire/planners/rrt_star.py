@@ -1,0 +1,639 @@
+"""RRT* in continuous coordinates inside the voxel grid, with an anytime cost trace.
+
+Positions are in cell units: voxel ``(i, j, k)`` is the box ``[i, i+1) x [j, j+1) x
+[k, k+1)``, so a voxel's centre is ``(i + 0.5, j + 0.5, k + 0.5)``. The tree lives in
+flat arrays; nearest and near-neighbour queries go through a uniform bucket grid
+(spatial hash) with bucket edge = the steering step (coarser on huge grids, at most ~32k
+buckets), so a near query reads at most 8 buckets and a nearest query reads rings of buckets until no closer node can exist.
+
+A segment is collision-free when no blocked voxel's closed box touches it
+(:func:`_traverse`, a 3D DDA that also checks every voxel around an edge or corner
+it crosses exactly, and both sides of a face plane it runs along): no corner cutting.
+The delivered voxel path is the DDA's voxel chain along the final polyline, with
+axis staircases merged into legal diagonal moves; every step is a legal 26-move.
+
+The rewiring radius is Karaman & Frazzoli's (2011) ``r(n) = min(gamma (ln n / n)^(1/3), eta)``
+with ``gamma = gamma_factor * 2 (1 + 1/3)^(1/3) (mu_free / zeta_3)^(1/3)``. The cost is
+path length (eq. 6). Budgets: ``max_iterations`` and ``time_budget_s``; the kernel
+runs in chunks so the wall-clock budget is checked between chunks.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavfire._numba import njit
+from uavfire.config import check
+from uavfire.grid import MOVE_REQUIRED, VoxelGrid
+from uavfire.problem import PlanResult, Problem, Status, finish_path
+
+_EPS = 1e-9
+_NOCHAIN = np.empty(0, np.int64)
+_BIG = 1e300
+
+
+# -- shared helpers (also used by apf) --------------------------------------------
+
+_COMPONENTS: "weakref.WeakKeyDictionary[VoxelGrid, np.ndarray]" = weakref.WeakKeyDictionary()
+
+
+def free_components(grid: VoxelGrid) -> np.ndarray:
+    """Labels of the face-connected components of free voxels, cached per grid.
+
+    Under the no-corner-cutting rule a diagonal move needs its whole box free, so
+    two voxels are joined by legal 26-moves exactly when they are face-connected:
+    different labels prove a goal unreachable for every planner.
+    """
+    lab = _COMPONENTS.get(grid)
+    if lab is None:
+        from scipy import ndimage
+
+        lab, _ = ndimage.label(grid.occ == 0)
+        _COMPONENTS[grid] = lab
+    return lab
+
+
+def connected(grid: VoxelGrid, a, b) -> bool:
+    """Whether free voxels ``a`` and ``b`` are joined by legal moves."""
+    lab = free_components(grid)
+    return lab[a[2], a[1], a[0]] == lab[b[2], b[1], b[0]]
+
+
+def converge_iteration(trace: np.ndarray, rel: float = 1e-3) -> int:
+    """First iteration after which the trace stays within ``rel`` of its final value.
+
+    Returns ``len(trace)`` when the final value is not finite (no solution).
+    """
+    trace = np.asarray(trace, dtype=np.float64)
+    if trace.size == 0 or not np.isfinite(trace[-1]):
+        return int(trace.size)
+    final = trace[-1]
+    off = ~(np.abs(trace - final) <= rel * abs(final))
+    idx = np.nonzero(off)[0]
+    return int(idx[-1] + 1) if idx.size else 0
+
+
+# -- kernels -------------------------------------------------------------------------
+
+
+@njit
+def _rand(rng):
+    """splitmix64 step on ``rng[0]``; a float in [0, 1)."""
+    rng[0] += np.uint64(0x9E3779B97F4A7C15)
+    z = rng[0]
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return np.float64(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit
+def _axis_init(p, d):
+    """DDA set-up along one axis: ``(lo, hi, step, t_max, t_delta)``.
+
+    A static axis (``d == 0``) on a face plane touches the voxels on both sides
+    (``lo < hi``). A moving axis starting on a face plane gets a crossing at t = 0,
+    so the voxels on both sides are checked.
+    """
+    f = math.floor(p)
+    fi = np.int64(f)
+    if d == 0.0:
+        if p - f < _EPS:
+            return fi - 1, fi, 0, _BIG, _BIG
+        if f + 1.0 - p < _EPS:
+            return fi, fi + 1, 0, _BIG, _BIG
+        return fi, fi, 0, _BIG, _BIG
+    td = 1.0 / abs(d)
+    if d > 0.0:
+        if p - f < _EPS:
+            return fi - 1, fi - 1, 1, 0.0, td
+        if f + 1.0 - p < _EPS:
+            return fi, fi, 1, 0.0, td
+        return fi, fi, 1, (f + 1.0 - p) / d, td
+    if p - f < _EPS:
+        return fi, fi, -1, 0.0, td
+    if f + 1.0 - p < _EPS:
+        return fi + 1, fi + 1, -1, 0.0, td
+    return fi, fi, -1, (p - f) / (-d), td
+
+
+@njit
+def _box_free(occ, px, py, x0, x1, y0, y1, z0, z1):
+    """Whether every voxel of the inclusive (unpadded) index box is free."""
+    for z in range(z0, z1 + 1):
+        for y in range(y0, y1 + 1):
+            base = px * ((y + 1) + py * (z + 1))
+            for x in range(x0, x1 + 1):
+                if occ[base + x + 1] != 0:
+                    return False
+    return True
+
+
+@njit
+def _traverse(occ, px, py, x0, y0, z0, x1, y1, z1, chain, n):
+    """Check segment ``p0 -> p1`` (cell units) and optionally record its voxels.
+
+    Parameters
+    ----------
+    occ : uint8[:]
+        Padded occupancy (the border is blocked, so a segment touching the grid's
+        outer faces is blocked).
+    px, py : int
+        Padded extents.
+    x0, y0, z0, x1, y1, z1 : float
+        End points in cell units, inside ``[0, n]`` on every axis.
+    chain : int64[:]
+        Output buffer of padded voxel indices (size 0: do not record).
+    n : int
+        Entries already in ``chain``.
+
+    Returns
+    -------
+    free : bool
+        No blocked voxel's closed box touches the segment.
+    n : int
+        Entries in ``chain`` after recording (consecutive voxels are 26-neighbours
+        whose move is legal: crossings of an edge or corner check the whole box).
+    """
+    record = chain.shape[0] > 0
+    xl, xh, sx, tx, dx = _axis_init(x0, x1 - x0)
+    yl, yh, sy, ty, dy = _axis_init(y0, y1 - y0)
+    zl, zh, sz, tz, dz = _axis_init(z0, z1 - z0)
+    if not _box_free(occ, px, py, xl, xh, yl, yh, zl, zh):
+        return False, n
+    if record:
+        chain[n] = (xl + 1) + px * ((yl + 1) + py * (zl + 1))
+        n += 1
+    while True:
+        tmin = min(tx, min(ty, tz))
+        if tmin > 1.0 + _EPS:
+            return True, n
+        bx0, bx1, by0, by1, bz0, bz1 = xl, xh, yl, yh, zl, zh
+        lim = tmin + _EPS
+        if tx <= lim:
+            bx0 = min(xl, xl + sx)
+            bx1 = max(xl, xl + sx)
+            xl += sx
+            xh += sx
+            tx += dx
+        if ty <= lim:
+            by0 = min(yl, yl + sy)
+            by1 = max(yl, yl + sy)
+            yl += sy
+            yh += sy
+            ty += dy
+        if tz <= lim:
+            bz0 = min(zl, zl + sz)
+            bz1 = max(zl, zl + sz)
+            zl += sz
+            zh += sz
+            tz += dz
+        if not _box_free(occ, px, py, bx0, bx1, by0, by1, bz0, bz1):
+            return False, n
+        if record:
+            chain[n] = (xl + 1) + px * ((yl + 1) + py * (zl + 1))
+            n += 1
+
+
+@njit
+def _segment_free(occ, px, py, x0, y0, z0, x1, y1, z1, nochain):
+    """Whether segment ``p0 -> p1`` (cell units) touches no blocked voxel.
+
+    ``nochain`` is an empty int64 array (passed in so that no call allocates).
+    """
+    return _traverse(occ, px, py, x0, y0, z0, x1, y1, z1, nochain, 0)[0]
+
+
+@njit
+def _nearest(pos, bhead, bnext, nbx, nby, nbz, bs, qx, qy, qz):
+    """Nearest tree node to ``q`` by rings of buckets around q's bucket."""
+    cx = min(max(np.int64(qx / bs), 0), nbx - 1)
+    cy = min(max(np.int64(qy / bs), 0), nby - 1)
+    cz = min(max(np.int64(qz / bs), 0), nbz - 1)
+    best = -1
+    bd2 = _BIG
+    kmax = max(nbx, max(nby, nbz))
+    for k in range(kmax + 1):
+        for bz in range(max(cz - k, 0), min(cz + k, nbz - 1) + 1):
+            for by in range(max(cy - k, 0), min(cy + k, nby - 1) + 1):
+                on_face = abs(bz - cz) == k or abs(by - cy) == k
+                bx = max(cx - k, 0)
+                bxe = min(cx + k, nbx - 1)
+                while bx <= bxe:
+                    j = bhead[bx + nbx * (by + nby * bz)]
+                    while j >= 0:
+                        ex = pos[j, 0] - qx
+                        ey = pos[j, 1] - qy
+                        ez = pos[j, 2] - qz
+                        d2 = ex * ex + ey * ey + ez * ez
+                        if d2 < bd2:
+                            bd2 = d2
+                            best = j
+                        j = bnext[j]
+                    # interior of the ring was read at smaller k: only its surface
+                    if on_face or bx == cx + k or k == 0:
+                        bx += 1
+                    else:
+                        bx = cx + k if cx + k <= bxe else bxe + 1
+        # a node in ring k + 1 is farther than k bucket edges from q
+        if best >= 0 and bd2 <= (k * bs) * (k * bs):
+            break
+    return best, math.sqrt(bd2)
+
+
+@njit
+def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
+               pos, parent, cost, child, sib_next, sib_prev, dgoal, bhead, bnext, nbx, nby, nbz, bs,
+               meta, best_cost, trace, it0, it1, near_idx, near_d, near_ok, stack, nochain):
+    """Run RRT* iterations ``it0 .. it1 - 1`` on the tree held in the arrays.
+
+    ``bs >= eta`` is the bucket edge (cells), so a near query (radius <= eta) reads at
+    most 2 buckets per axis.
+
+    ``meta = [n_nodes, best_node]``; ``best_cost[0]`` is the best start-goal cost
+    (cells; inf before a solution) and ``trace[it]`` its value after iteration ``it``.
+    """
+    n_nodes = meta[0]
+    best_node = meta[1]
+    best = best_cost[0]
+    for it in range(it0, it1):
+        if _rand(rng) < goal_bias:
+            qx, qy, qz = gx, gy, gz
+        else:
+            qx = _rand(rng) * nx
+            qy = _rand(rng) * ny
+            qz = _rand(rng) * nz
+        ni, nd = _nearest(pos, bhead, bnext, nbx, nby, nbz, bs, qx, qy, qz)
+        if nd < 1e-9:
+            trace[it] = best
+            continue
+        sc = min(1.0, eta / nd)
+        x = pos[ni, 0] + (qx - pos[ni, 0]) * sc
+        y = pos[ni, 1] + (qy - pos[ni, 1]) * sc
+        z = pos[ni, 2] + (qz - pos[ni, 2]) * sc
+        if not _segment_free(occ, px, py, pos[ni, 0], pos[ni, 1], pos[ni, 2], x, y, z, nochain):
+            trace[it] = best
+            continue
+        # near set within the Karaman-Frazzoli radius (<= eta = bucket edge: <= 8 buckets)
+        nn = n_nodes + 1
+        r = min(gamma * (math.log(nn) / nn) ** (1.0 / 3.0), eta)
+        r2 = r * r
+        cnt = 0
+        for bz in range(max(np.int64((z - r) / bs), 0), min(np.int64((z + r) / bs), nbz - 1) + 1):
+            for by in range(max(np.int64((y - r) / bs), 0), min(np.int64((y + r) / bs), nby - 1) + 1):
+                for bx in range(max(np.int64((x - r) / bs), 0), min(np.int64((x + r) / bs), nbx - 1) + 1):
+                    j = bhead[bx + nbx * (by + nby * bz)]
+                    while j >= 0:
+                        ex = pos[j, 0] - x
+                        ey = pos[j, 1] - y
+                        ez = pos[j, 2] - z
+                        d2 = ex * ex + ey * ey + ez * ez
+                        if d2 <= r2 and j != ni:
+                            near_idx[cnt] = j
+                            near_d[cnt] = math.sqrt(d2)
+                            near_ok[cnt] = 0
+                            cnt += 1
+                        j = bnext[j]
+        # choose the parent: cheapest collision-free near node (segments checked lazily)
+        par = ni
+        cmin = cost[ni] + nd * sc
+        for q in range(cnt):
+            j = near_idx[q]
+            c = cost[j] + near_d[q]
+            if c < cmin - 1e-12:
+                free = _segment_free(occ, px, py, pos[j, 0], pos[j, 1], pos[j, 2], x, y, z, nochain)
+                near_ok[q] = 1 if free else 2
+                if free:
+                    cmin = c
+                    par = j
+        k = n_nodes
+        n_nodes += 1
+        pos[k, 0] = x
+        pos[k, 1] = y
+        pos[k, 2] = z
+        parent[k] = par
+        cost[k] = cmin
+        child[k] = -1
+        sib_prev[k] = -1
+        sib_next[k] = child[par]
+        if child[par] >= 0:
+            sib_prev[child[par]] = k
+        child[par] = k
+        dgoal[k] = _BIG
+        b = min(np.int64(x / bs), nbx - 1) + nbx * (min(np.int64(y / bs), nby - 1) + nby * min(np.int64(z / bs), nbz - 1))
+        bnext[k] = bhead[b]
+        bhead[b] = k
+        # goal link
+        ex = gx - x
+        ey = gy - y
+        ez = gz - z
+        dg = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if dg <= eta and _segment_free(occ, px, py, x, y, z, gx, gy, gz, nochain):
+            dgoal[k] = dg
+            if cmin + dg < best:
+                best = cmin + dg
+                best_node = k
+        # rewire the near nodes through k
+        for q in range(cnt):
+            j = near_idx[q]
+            if j == par:
+                continue
+            c = cmin + near_d[q]
+            if c >= cost[j] - 1e-12:
+                continue
+            if near_ok[q] == 0:
+                near_ok[q] = 1 if _segment_free(occ, px, py, x, y, z, pos[j, 0], pos[j, 1], pos[j, 2], nochain) else 2
+            if near_ok[q] != 1:
+                continue
+            # unlink j from its old parent, link under k
+            op = parent[j]
+            if sib_prev[j] >= 0:
+                sib_next[sib_prev[j]] = sib_next[j]
+            else:
+                child[op] = sib_next[j]
+            if sib_next[j] >= 0:
+                sib_prev[sib_next[j]] = sib_prev[j]
+            parent[j] = k
+            sib_prev[j] = -1
+            sib_next[j] = child[k]
+            if child[k] >= 0:
+                sib_prev[child[k]] = j
+            child[k] = j
+            cost[j] = c
+            # propagate the saving down j's subtree (costs recomputed, not shifted)
+            top = 0
+            stack[top] = j
+            top += 1
+            while top > 0:
+                top -= 1
+                u = stack[top]
+                if dgoal[u] < _BIG and cost[u] + dgoal[u] < best:
+                    best = cost[u] + dgoal[u]
+                    best_node = u
+                w = child[u]
+                while w >= 0:
+                    ex = pos[w, 0] - pos[u, 0]
+                    ey = pos[w, 1] - pos[u, 1]
+                    ez = pos[w, 2] - pos[u, 2]
+                    cost[w] = cost[u] + math.sqrt(ex * ex + ey * ey + ez * ez)
+                    stack[top] = w
+                    top += 1
+                    w = sib_next[w]
+        trace[it] = best
+    meta[0] = n_nodes
+    meta[1] = best_node
+    best_cost[0] = best
+    return n_nodes
+
+
+@njit
+def _polyline_voxels(occ, px, py, pts, req, block_off):
+    """Voxel chain (padded indices) of a polyline, staircases merged into diagonals.
+
+    Returns the chain and a flag per step: 1 when the step is a legal unit move.
+    """
+    cap = 8
+    for i in range(pts.shape[0] - 1):
+        cap += np.int64(abs(pts[i + 1, 0] - pts[i, 0]) + abs(pts[i + 1, 1] - pts[i, 1])
+                        + abs(pts[i + 1, 2] - pts[i, 2])) + 16
+    raw = np.empty(cap, np.int64)
+    n = 0
+    for i in range(pts.shape[0] - 1):
+        m0 = n
+        _, n = _traverse(occ, px, py, pts[i, 0], pts[i, 1], pts[i, 2], pts[i + 1, 0], pts[i + 1, 1], pts[i + 1, 2], raw, n)
+        if m0 > 0 and raw[m0] == raw[m0 - 1]:  # the join voxel is shared
+            raw[m0:n - 1] = raw[m0 + 1:n]
+            n -= 1
+    # greedy merge: from voxel i jump to the farthest of i+1..i+3 one legal move away
+    out = np.empty(n, np.int64)
+    ok = np.empty(n, np.uint8)
+    m = 0
+    i = 0
+    out[0] = raw[0]
+    while i < n - 1:
+        u = raw[i]
+        ux = u % px
+        uy = (u // px) % py
+        uz = u // (px * py)
+        blocked = 0
+        for b in range(27):
+            if occ[u + block_off[b]] != 0:
+                blocked |= 1 << b
+        nxt = i + 1
+        good = 0
+        for j in range(min(i + 3, n - 1), i, -1):
+            v = raw[j]
+            ddx = v % px - ux
+            ddy = (v // px) % py - uy
+            ddz = v // (px * py) - uz
+            if abs(ddx) > 1 or abs(ddy) > 1 or abs(ddz) > 1 or (ddx == 0 and ddy == 0 and ddz == 0):
+                continue
+            bits = 0
+            for ex in range(min(0, ddx), max(0, ddx) + 1):
+                for ey in range(min(0, ddy), max(0, ddy) + 1):
+                    for ez in range(min(0, ddz), max(0, ddz) + 1):
+                        if ex != 0 or ey != 0 or ez != 0:
+                            bits |= 1 << ((ex + 1) + 3 * (ey + 1) + 9 * (ez + 1))
+            if blocked & bits:
+                continue
+            nxt = j
+            good = 1
+            break
+        ok[m] = good
+        m += 1
+        out[m] = raw[nxt]
+        i = nxt
+    return out[:m + 1], ok[:m]
+
+
+# -- planner ----------------------------------------------------------------------
+
+
+@dataclass
+class RRTStarConfig:
+    """``conf/planner/rrt_star.yaml`` (see ``docs/planners.md``)."""
+
+    name: str = "rrt_star"
+    #: iteration budget (samples drawn)
+    max_iterations: int = 20_000
+    #: wall-clock budget in seconds, checked between kernel chunks
+    time_budget_s: float = 2.0
+    #: steering step eta in cells (also the spatial-hash bucket edge and the radius cap)
+    step_cells: float = 6.0
+    #: probability of sampling the goal
+    goal_bias: float = 0.05
+    #: gamma as a multiple of Karaman & Frazzoli's lower bound gamma* (> 1 for their guarantee)
+    gamma_factor: float = 1.1
+    #: RNG seed, mixed with the start and goal voxels (deterministic per problem)
+    seed: int = 0
+
+    def __post_init__(self):
+        check(isinstance(self.max_iterations, int) and self.max_iterations >= 1, "planner.max_iterations",
+              self.max_iterations, "must be an integer >= 1")
+        check(isinstance(self.time_budget_s, (int, float)) and math.isfinite(self.time_budget_s)
+              and self.time_budget_s > 0, "planner.time_budget_s", self.time_budget_s, "must be a finite number > 0")
+        check(isinstance(self.step_cells, (int, float)) and math.isfinite(self.step_cells) and self.step_cells >= 0.5,
+              "planner.step_cells", self.step_cells, "must be a finite number >= 0.5")
+        check(isinstance(self.goal_bias, (int, float)) and 0.0 <= self.goal_bias < 1.0, "planner.goal_bias",
+              self.goal_bias, "must be in [0, 1)")
+        check(isinstance(self.gamma_factor, (int, float)) and math.isfinite(self.gamma_factor)
+              and self.gamma_factor > 0, "planner.gamma_factor", self.gamma_factor, "must be a finite number > 0")
+        check(isinstance(self.seed, int) and self.seed >= 0, "planner.seed", self.seed, "must be an integer >= 0")
+
+
+def kf_gamma(free_cells: float, gamma_factor: float, dim: int = 3) -> float:
+    """Karaman & Frazzoli's rewiring constant ``gamma_factor * gamma*`` (cell units).
+
+    ``gamma* = 2 (1 + 1/d)^(1/d) (mu(X_free) / zeta_d)^(1/d)``, ``zeta_3 = 4 pi / 3``.
+    """
+    zeta = 4.0 / 3.0 * math.pi
+    return gamma_factor * 2.0 * (1.0 + 1.0 / dim) ** (1.0 / dim) * (free_cells / zeta) ** (1.0 / dim)
+
+
+def problem_seed(seed: int, start, goal) -> int:
+    """A 64-bit RNG state from the config seed and the problem's start and goal."""
+    h = (int(seed) * 0x9E3779B97F4A7C15) & 0xFFFFFFFFFFFFFFFF
+    for c in (*start, *goal):
+        h = ((h ^ (int(c) + 0x7F4A7C15)) * 0xBF58476D1CE4E5B9) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+class RRTStar:
+    """RRT* planner (continuous, anytime; cost = path length, eq. 6).
+
+    Parameters
+    ----------
+    cfg : RRTStarConfig, optional
+        Budgets, step, goal bias, gamma factor and seed; keyword arguments build one.
+    """
+
+    name = "rrt_star"
+    #: iterations per kernel call between wall-clock checks
+    chunk = 2048
+    #: bucket-count target of the spatial hash on large grids
+    max_buckets = 32768
+
+    def __init__(self, cfg: RRTStarConfig | None = None, **kw):
+        if cfg is not None and kw:
+            raise TypeError("pass either a config or keyword arguments, not both")
+        self.cfg = cfg if cfg is not None else RRTStarConfig(**kw)
+
+    @classmethod
+    def from_config(cls, cfg: RRTStarConfig) -> "RRTStar":
+        return cls(cfg)
+
+    def grow(self, problem: Problem, t_start: float | None = None):
+        """Grow the tree; returns ``(iterations, trace_cells, node_path_cells or None, timed_out)``."""
+        c = self.cfg
+        t_start = time.perf_counter() if t_start is None else t_start
+        grid = problem.grid
+        pg = grid.padded
+        nz, ny, nx = grid.shape
+        eta = float(c.step_cells)
+        free = float(np.count_nonzero(grid.occ == 0))
+        gamma = kf_gamma(free, c.gamma_factor)
+        cap = c.max_iterations + 1
+        pos = np.empty((cap, 3), np.float64)
+        parent = np.empty(cap, np.int64)
+        cost = np.empty(cap, np.float64)
+        child = np.empty(cap, np.int64)
+        sib_next = np.empty(cap, np.int64)
+        sib_prev = np.empty(cap, np.int64)
+        dgoal = np.empty(cap, np.float64)
+        bnext = np.empty(cap, np.int64)
+        # bucket edge: eta, but coarse enough that a grid has at most ~32k buckets, so a
+        # nearest query on a huge grid does not scan millions of empty buckets
+        bs = max(eta, (nx * ny * nz / self.max_buckets) ** (1.0 / 3.0))
+        nbx, nby, nbz = (max(1, math.ceil(n / bs)) for n in (nx, ny, nz))
+        bhead = np.full(nbx * nby * nbz, -1, np.int64)
+        near_idx = np.empty(cap, np.int64)
+        near_d = np.empty(cap, np.float64)
+        near_ok = np.empty(cap, np.uint8)
+        stack = np.empty(cap, np.int64)
+        trace = np.full(c.max_iterations, np.inf)
+        s = np.asarray(problem.start, np.float64) + 0.5
+        gpt = np.asarray(problem.goal, np.float64) + 0.5
+        pos[0] = s
+        parent[0] = -1
+        cost[0] = 0.0
+        child[0] = sib_next[0] = sib_prev[0] = -1
+        dgoal[0] = np.inf
+        bnext[0] = -1
+        bhead[min(int(s[0] / bs), nbx - 1) + nbx * (min(int(s[1] / bs), nby - 1) + nby * min(int(s[2] / bs), nbz - 1))] = 0
+        meta = np.array([1, -1], np.int64)
+        best = np.array([np.inf])
+        if problem.start == problem.goal:
+            meta[1] = 0
+            dgoal[0] = best[0] = 0.0
+        rng = np.array([problem_seed(c.seed, problem.start, problem.goal)], np.uint64)
+        it = 0
+        timed_out = False
+        while it < c.max_iterations:
+            end = min(it + self.chunk, c.max_iterations)
+            _rrt_chunk(pg.occ, pg.px, pg.py, nx, ny, nz, gpt[0], gpt[1], gpt[2], eta, gamma, float(c.goal_bias), rng,
+                       pos, parent, cost, child, sib_next, sib_prev, dgoal, bhead, bnext, nbx, nby, nbz, bs,
+                       meta, best, trace, it, end, near_idx, near_d, near_ok, stack, _NOCHAIN)
+            it = end
+            if it < c.max_iterations and time.perf_counter() - t_start >= c.time_budget_s:
+                timed_out = True
+                break
+        trace = trace[:it]
+        if meta[1] < 0:
+            return it, trace, None, timed_out
+        nodes = []
+        k = int(meta[1])
+        while k >= 0:
+            nodes.append(pos[k].copy())
+            k = int(parent[k])
+        nodes.reverse()
+        if problem.start != problem.goal:
+            nodes.append(gpt)
+        return it, trace, np.array(nodes), timed_out
+
+    def voxel_path(self, grid: VoxelGrid, pts_cells: np.ndarray) -> np.ndarray:
+        """Legal 26-move voxel path (unpadded, (n, 3)) along a collision-free polyline."""
+        pg = grid.padded
+        chain, ok = _polyline_voxels(pg.occ, pg.px, pg.py, np.ascontiguousarray(pts_cells), MOVE_REQUIRED,
+                                     pg.block_offsets_u)
+        vox = pg.unravel(chain)
+        if ok.all():
+            return vox
+        # a join between segments that is not one legal move (an end point exactly on
+        # a face): repair it with exact A* between the two voxels
+        from uavfire.planners.astar import AStar
+
+        astar = AStar()
+        out = [vox[0]]
+        for i in range(len(ok)):
+            if ok[i]:
+                out.append(vox[i + 1])
+                continue
+            _code, _e, _c, pp = astar.search(grid, tuple(vox[i]), tuple(vox[i + 1]))
+            out.extend(pg.unravel(pp)[1:])
+        return np.array(out, np.int64)
+
+    def plan(self, problem: Problem) -> PlanResult:
+        t0 = time.perf_counter()
+        err = problem.input_error()
+        if err:
+            return PlanResult(Status.INVALID_INPUT, message=err)
+        if not connected(problem.grid, problem.start, problem.goal):
+            return PlanResult(Status.UNREACHABLE, runtime_s=time.perf_counter() - t0,
+                              message=f"goal {problem.goal} is not face-connected to start {problem.start}")
+        it, trace, pts, timed_out = self.grow(problem, t0)
+        cell = problem.grid.cell_m
+        trace_m = trace * cell
+        if pts is None:
+            why = f"time budget {self.cfg.time_budget_s} s" if timed_out else f"iteration budget {self.cfg.max_iterations}"
+            return PlanResult(Status.TIMEOUT, iterations=it, converge_iter=it, trace=trace_m,
+                              runtime_s=time.perf_counter() - t0, message=f"no path to the goal within the {why}")
+        path = self.voxel_path(problem.grid, pts)
+        runtime = time.perf_counter() - t0
+        return finish_path(problem, path, iterations=it, converge_iter=converge_iteration(trace_m), trace=trace_m,
+                           runtime_s=runtime,
+                           message=f"continuous length {trace_m[-1] if it else 0.0:.6g} m over {len(pts) - 1} segments")
