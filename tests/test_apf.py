@@ -14,7 +14,7 @@ from uavfire.config import CONF_DIR, ConfigError
 from uavfire.grid import VoxelGrid
 from uavfire.metrics import path_violations
 from uavfire.planners import make_planner
-from uavfire.planners.apf import APF, APFConfig, distance_field_cells
+from uavfire.planners.apf import APF, APFConfig, distance_field_cells, truncated_distance_cells
 from uavfire.planners.astar import AStar
 from uavfire.problem import Problem, Status
 
@@ -81,10 +81,15 @@ def test_distance_field_matches_brute_force(seed):
     occ = random_city(seed, nx=7, ny=6, nz=4, boxes=3, max_side=3)
     grid = VoxelGrid(occ)
     pg = grid.padded
-    f = distance_field_cells(grid).reshape(pg.pz, pg.py, pg.px)[1:-1, 1:-1, 1:-1]
     ref = distance_field_ref(occ)
     free = occ == 0
-    assert np.allclose(f[free], ref[free])
+    for reach in (1, 2, 3, 8):
+        f = truncated_distance_cells(grid, reach).reshape(pg.pz, pg.py, pg.px)[1:-1, 1:-1, 1:-1]
+        # exact below reach + 1, capped there (beyond the repulsion's influence): a blocked
+        # voxel outside the scanned box is at least reach + 1 cells away
+        want = np.minimum(ref, reach + 1)
+        assert np.allclose(f[free], want[free])
+    assert (distance_field_cells(grid) == -1).all()  # the planner's cache starts empty
 
 
 @settings(max_examples=25, deadline=None)

@@ -5,8 +5,9 @@ The potential of voxel ``v`` (metres of attraction) is
     U(v) = k_att d(v, goal) + 0.5 k_rep (1 / rho(v) - 1 / rho0)^2  [rho(v) < rho0]  + W(v),
 
 with ``d`` the straight-line distance to the goal (m), ``rho`` the distance from the
-voxel centre to the nearest blocked voxel centre (m; scipy's exact Euclidean
-distance transform of the padded grid, so the grid's faces repel too) and ``W`` the
+voxel centre to the nearest blocked voxel centre (m; exact up to ``rho0``, computed
+lazily per visited voxel and cached per grid, the grid's faces counting as blocked
+so they repel too) and ``W`` the
 learned raise of the escape (below). A step moves to the legal 26-neighbour (no
 corner cutting) with the lowest ``U``: a steepest-descent step of the discrete field.
 
@@ -42,33 +43,77 @@ _FIELDS: "weakref.WeakKeyDictionary[VoxelGrid, np.ndarray]" = weakref.WeakKeyDic
 
 
 def distance_field_cells(grid: VoxelGrid) -> np.ndarray:
-    """Flat padded float32 array: distance (cells) from each voxel centre to the nearest blocked one.
+    """Flat padded float32 cache of the truncated obstacle distance (cells), filled lazily.
 
-    Built once per grid with :func:`scipy.ndimage.distance_transform_edt` on the padded
-    occupancy (its border is blocked) and cached; blocked voxels hold 0.
+    Entries start at -1 (unknown); the kernel fills an entry the first time the
+    walk evaluates that voxel (:func:`_rho_cells`), and the cache stays valid for
+    every later query on the same grid. A full Euclidean distance transform of a
+    100-million-voxel city took 30 s; a walk evaluates a few thousand voxels.
     """
     f = _FIELDS.get(grid)
     if f is None:
-        from scipy import ndimage
-
-        pg = grid.padded
-        # float32: distances are at most a few thousand cells, and 4 bytes per voxel
-        # matter on a 100-million-voxel city
-        f = ndimage.distance_transform_edt(pg.occ.reshape(pg.pz, pg.py, pg.px) == 0,
-                                           return_distances=True).astype(np.float32).reshape(-1)
+        f = np.full(grid.padded.occ.size, -1.0, dtype=np.float32)
         _FIELDS[grid] = f
     return f
 
 
 @njit
-def _potential(v, px, py, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, dist, learned, stamp, gen):
+def _rho_cells(v, occ, px, py, pz, reach, dist):
+    """Distance (cells) from voxel ``v``'s centre to the nearest blocked voxel centre, capped.
+
+    Returns ``min(true distance, reach + 1)``: a blocked centre outside the
+    ``(2 reach + 1)^3`` box around ``v`` is at least ``reach + 1`` cells away, and
+    ``reach + 1`` cells is beyond the repulsion's influence. Outside the padded array counts as blocked, as its
+    border does. Cached in ``dist``.
+    """
+    d = dist[v]
+    if d >= 0.0:
+        return d
+    x = v % px
+    y = (v // px) % py
+    z = v // (px * py)
+    best2 = (reach + 1) * (reach + 1)
+    for dz in range(-reach, reach + 1):
+        for dy in range(-reach, reach + 1):
+            for dx in range(-reach, reach + 1):
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 >= best2:
+                    continue
+                cx = x + dx
+                cy = y + dy
+                cz = z + dz
+                if cx < 0 or cy < 0 or cz < 0 or cx >= px or cy >= py or cz >= pz:
+                    best2 = r2
+                elif occ[cx + px * (cy + py * cz)] != 0:
+                    best2 = r2
+    d = np.float32(math.sqrt(best2))
+    dist[v] = d
+    return d
+
+
+@njit
+def _fill_field(occ, px, py, pz, reach, dist):
+    for v in range(occ.shape[0]):
+        _rho_cells(v, occ, px, py, pz, reach, dist)
+
+
+def truncated_distance_cells(grid: VoxelGrid, reach: int) -> np.ndarray:
+    """The whole truncated distance field (padded, flat) at once: for tests and pictures."""
+    pg = grid.padded
+    dist = np.full(pg.occ.size, -1.0, dtype=np.float32)
+    _fill_field(pg.occ, pg.px, pg.py, pg.pz, int(reach), dist)
+    return dist
+
+
+@njit
+def _potential(v, occ, px, py, pz, reach, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, dist, learned, stamp, gen):
     """``U(v)`` (see the module docstring)."""
     pxy = px * py
     ex = np.float64(v % px) - gx
     ey = np.float64((v // px) % py) - gy
     ez = np.float64(v // pxy) - gz
     u = k_att * cell_m * math.sqrt(ex * ex + ey * ey + ez * ez)
-    rho = np.float64(dist[v]) * cell_m
+    rho = np.float64(_rho_cells(v, occ, px, py, pz, reach, dist)) * cell_m
     if rho < rho0_m:
         q = 1.0 / rho - 1.0 / rho0_m
         u += 0.5 * k_rep * q * q
@@ -78,7 +123,7 @@ def _potential(v, px, py, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, dist, learne
 
 
 @njit
-def _apf_chunk(occ, px, py, offsets, req, block_off, t, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, raise_u,
+def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, t, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, raise_u,
                dist, learned, stamp, gen, walk, trace, meta, walk_m, step_m, it_end, max_escapes):
     """Walk until the goal, iteration ``it_end`` or ``max_escapes`` local minima.
 
@@ -109,7 +154,7 @@ def _apf_chunk(occ, px, py, offsets, req, block_off, t, gx, gy, gz, cell_m, k_at
         for m in range(26):
             if blocked & req[m]:
                 continue
-            pu = _potential(np.int64(u + offsets[m]), px, py, gx, gy, gz, cell_m, k_att, k_rep, rho0_m,
+            pu = _potential(np.int64(u + offsets[m]), occ, px, py, pz, reach, gx, gy, gz, cell_m, k_att, k_rep, rho0_m,
                             dist, learned, stamp, gen)
             if pu < bu:
                 bu = pu
@@ -118,7 +163,8 @@ def _apf_chunk(occ, px, py, offsets, req, block_off, t, gx, gy, gz, cell_m, k_at
             meta[0] = it
             meta[2] = max_escapes + 1
             return _ESCAPES
-        here = _potential(np.int64(u), px, py, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, dist, learned, stamp, gen)
+        here = _potential(np.int64(u), occ, px, py, pz, reach, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, dist, learned,
+                          stamp, gen)
         if bu >= here:
             # local minimum (or plateau): raise this voxel above its lowest neighbour
             esc += 1
@@ -254,7 +300,7 @@ class APF:
         return self._buf
 
     def prepare(self, grid: VoxelGrid) -> None:
-        """Build the per-grid caches (distance field, components, buffers) outside any timing."""
+        """Build the per-grid caches (distance cache, components, buffers) outside any timing."""
         distance_field_cells(grid)
         connected(grid, (0, 0, 0), (0, 0, 0))
         self.buffers(grid)
@@ -271,6 +317,7 @@ class APF:
                               message=f"goal {problem.goal} is not face-connected to start {problem.start}")
         pg = grid.padded
         dist = distance_field_cells(grid)
+        reach = int(math.ceil(c.influence_m / grid.cell_m))  # cells the repulsion can see
         buf = self.buffers(grid)
         gen = buf.next_gen()
         s = pg.index(problem.start)
@@ -288,7 +335,7 @@ class APF:
         timed_out = False
         while code == _RUNNING and meta[0] < c.max_iterations:
             end = min(int(meta[0]) + self.chunk, c.max_iterations)
-            code = _apf_chunk(pg.occ, pg.px, pg.py, pg.offsets_u, MOVE_REQUIRED, pg.block_offsets_u, t, gx, gy, gz,
+            code = _apf_chunk(pg.occ, pg.px, pg.py, pg.pz, reach, pg.offsets_u, MOVE_REQUIRED, pg.block_offsets_u, t, gx, gy, gz,
                               float(grid.cell_m), float(c.attract_gain), float(c.repulse_gain), float(c.influence_m),
                               float(c.raise_cells * c.attract_gain * grid.cell_m), dist, buf.learned, buf.stamp,
                               gen, walk, trace, meta, walk_m, step_m, end, c.max_escapes)
