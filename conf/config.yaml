@@ -6,6 +6,7 @@ defaults:
   - planner: astar
   - uav: m300
   - fire: default
+  - fleet: default
   - _self_
   # named, versioned sweeps: experiment=paper | weights | smoke (conf/experiment/)
   - experiment: null

@@ -1,0 +1,88 @@
+"""Slow, obvious references for the fleet kernels (never import uavfire.fleet kernels).
+
+- :class:`NaiveReservations`: a plain list of ``(voxel, lo, hi, owner)``; a flight
+  reserves every voxel of the grid whose centre is within the radius of a segment.
+- :func:`naive_first_conflict`: loops over segments and the whole list.
+- :func:`naive_min_separation`: brute-force continuous-time pairwise distance.
+"""
+
+from __future__ import annotations
+
+import math
+
+
+def _point_segment_distance(c, a, b):
+    ab = [b[i] - a[i] for i in range(3)]
+    ll = sum(x * x for x in ab)
+    s = 0.0
+    if ll > 0:
+        s = sum((c[i] - a[i]) * ab[i] for i in range(3)) / ll
+        s = min(1.0, max(0.0, s))
+    return math.dist(c, [a[i] + s * ab[i] for i in range(3)])
+
+
+class NaiveReservations:
+    def __init__(self, shape_zyx, cell_m, radius_m, origin_m=(0.0, 0.0, 0.0)):
+        self.nz, self.ny, self.nx = shape_zyx
+        self.cell = cell_m
+        self.radius = radius_m
+        self.origin = origin_m
+        self.items = []  # (voxel (x, y, z), lo, hi, owner)
+
+    def centre(self, v):
+        return [self.origin[i] + (v[i] + 0.5) * self.cell for i in range(3)]
+
+    def insert(self, points, times, owner, hold_end=math.inf):
+        segs = [(points[k], points[k + 1], times[k], times[k + 1]) for k in range(len(points) - 1)]
+        if hold_end > times[-1]:
+            segs.append((points[-1], points[-1], times[-1], hold_end))
+        for a, b, ta, tb in segs:
+            for z in range(self.nz):
+                for y in range(self.ny):
+                    for x in range(self.nx):
+                        if _point_segment_distance(self.centre((x, y, z)), a, b) <= self.radius:
+                            self.items.append(((x, y, z), ta, tb, owner))
+
+    def reserved(self, v, ta, tb, ignore):
+        """Whether voxel ``v`` holds an interval of another owner overlapping (ta, tb)."""
+        return any(w == v and lo < tb and ta < hi and owner not in ignore for (w, lo, hi, owner) in self.items)
+
+
+def naive_first_conflict(res: NaiveReservations, voxels, times, ignore=()):
+    """First segment index whose end voxels are reserved during it, or -1."""
+    for k in range(len(voxels) - 1):
+        if res.reserved(tuple(voxels[k]), times[k], times[k + 1], ignore) or \
+                res.reserved(tuple(voxels[k + 1]), times[k], times[k + 1], ignore):
+            return k
+    return -1
+
+
+def _pos(traj, t):
+    ts, ps = traj
+    if t <= ts[0]:
+        return list(ps[0])
+    if t >= ts[-1]:
+        return list(ps[-1])
+    for k in range(len(ts) - 1):
+        if ts[k] <= t <= ts[k + 1]:
+            f = 0.0 if ts[k + 1] == ts[k] else (t - ts[k]) / (ts[k + 1] - ts[k])
+            return [ps[k][i] + f * (ps[k + 1][i] - ps[k][i]) for i in range(3)]
+    return list(ps[-1])
+
+
+def naive_min_separation(trajs, dt=0.01):
+    """Smallest distance between any two airborne UAVs, sampled every ``dt`` seconds.
+
+    A UAV is airborne from its first time on and holds its last point afterwards.
+    """
+    t0 = min(t[0] for t, _ in trajs)
+    t1 = max(t[-1] for t, _ in trajs)
+    best = math.inf
+    n = int(math.ceil((t1 - t0) / dt)) + 1
+    for i in range(n + 1):
+        t = min(t0 + i * dt, t1)
+        live = [k for k, (ts, _) in enumerate(trajs) if t >= ts[0]]
+        for a in range(len(live)):
+            for b in range(a + 1, len(live)):
+                best = min(best, math.dist(_pos(trajs[live[a]], t), _pos(trajs[live[b]], t)))
+    return best

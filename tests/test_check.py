@@ -1,0 +1,132 @@
+"""The independent checker: vs a brute-force reference, and the ``python -m uavfire.check`` CLI."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from naive_fleet import naive_min_separation
+from uavfire.check import main
+from uavfire.fleet import FleetConfig, check_separation, plan_fleet
+from uavfire.grid import VoxelGrid
+from uavfire.planners.astar import AStar
+from uavfire.results import ResultStore
+from uavfire.uav import UAVSpec
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_check_separation_matches_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    trajs = []
+    for _ in range(3):
+        n = rng.integers(2, 6)
+        t = np.cumsum(rng.uniform(0.3, 2.0, n)) + rng.uniform(0, 2)
+        p = rng.uniform(0, 30, (n, 3))
+        trajs.append((t, p))
+    best = naive_min_separation(trajs, dt=0.002)
+    for d_min in (best - 0.5, best + 0.5):
+        if d_min <= 0:
+            continue
+        viol = check_separation(trajs, d_min)
+        assert bool(viol) == (best < d_min)
+        if viol:
+            # exact closest approach: never above the sampled one, and close to it
+            got = min(v.value_m for v in viol)
+            assert best - 0.3 <= got <= best + 1e-9
+
+
+def test_a_head_on_pass_is_caught_even_between_samples():
+    # two UAVs swap places through one point at 23 m/s; the crossing is at t = 1.0521...
+    t = np.array([0.0, 2.0 + 1 / 19])
+    a = (t, np.array([[0.0, 0, 10], [48.4, 0, 10]]))
+    b = (t, np.array([[48.4, 0, 10], [0.0, 0, 10]]))
+    viol = check_separation([a, b], 5.0)
+    assert len(viol) == 1 and viol[0].kind == "separation" and viol[0].value_m < 2.5
+
+
+def test_obstacle_contact_is_caught():
+    occ = np.zeros((3, 5, 5), np.uint8)
+    occ[:, 2, 2] = 1
+    grid = VoxelGrid(occ, 5.0)
+    through = (np.array([0.0, 1.0]), np.array([[2.5, 12.5, 7.5], [22.5, 12.5, 7.5]]))
+    around = (np.array([0.0, 1.0]), np.array([[2.5, 2.5, 7.5], [22.5, 2.5, 7.5]]))
+    viol = check_separation([through], 5.0, grid)
+    assert [v.kind for v in viol] == ["obstacle"] and viol[0].value_m == 1
+    assert check_separation([around], 5.0, grid) == []
+
+
+def _store(tmp_path, trajectories: pd.DataFrame, d_min=5.0):
+    store = ResultStore(tmp_path)
+    config = {"seed": 0, "fleet": {"d_min_m": d_min}}
+    store.write_run("abc", config, "small", "astar", {
+        "missions": pd.DataFrame({"fire_id": [0]}),
+        "legs": pd.DataFrame({"fire_id": [0]}),
+        "trajectories": trajectories,
+    })
+    return tmp_path
+
+
+def _frame(trajs, smoothed=False):
+    rows = []
+    for u, (t, p) in enumerate(trajs):
+        rows.append(pd.DataFrame({"run_id": "abc", "seed": 0, "fire_id": 0, "uav": u, "smoothed": smoothed,
+                                  "t_s": t, "x_m": p[:, 0], "y_m": p[:, 1], "z_m": p[:, 2]}))
+    return pd.concat(rows, ignore_index=True)
+
+
+def test_cli_exit_codes(tmp_path, capsys):
+    t = np.array([0.0, 2.0])
+    close = [(t, np.array([[0.0, 0, 10], [40, 0, 10]])), (t, np.array([[0.0, 3, 10], [40, 3, 10]]))]
+    far = [(t, np.array([[0.0, 0, 10], [40, 0, 10]])), (t, np.array([[0.0, 30, 10], [40, 30, 10]]))]
+    bad = _store(tmp_path / "bad", _frame(close))
+    assert main([str(bad), "--no-obstacles"]) == 1
+    out = capsys.readouterr().out
+    assert "separation" in out and "1 violation" in out
+    good = _store(tmp_path / "good", _frame(far))
+    assert main([str(good), "--no-obstacles"]) == 0
+    assert main([str(good), "--no-obstacles", "--d-min-m", "40"]) == 1  # override wins
+    (tmp_path / "empty").mkdir()
+    assert main([str(tmp_path / "empty")]) == 2
+    assert main([str(tmp_path / "missing")]) == 2
+    assert main([str(good), "--dt-s", "0.5"]) == 2
+    assert "no complete runs" in capsys.readouterr().err
+
+
+def test_cli_on_a_planned_fleet(tmp_path):
+    """Fleet trajectories (grid and smoothed) as the experiment loop would save them pass the CLI."""
+    grid = VoxelGrid(np.zeros((8, 30, 30), np.uint8), 5.0)
+    uav = UAVSpec()
+    r = plan_fleet(grid, (2, 2, 0), (25, 25, 4), uav, FleetConfig(size=4, launch_interval_s=0.0), AStar())
+    assert r.ok, r.message
+    df = r.trajectories_frame(grid, uav).assign(run_id="abc", seed=0, fire_id=0)
+    assert df["smoothed"].any() and (~df["smoothed"]).any()
+    root = _store(tmp_path, df)
+    proc = subprocess.run([sys.executable, "-m", "uavfire.check", str(root), "--no-obstacles"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "checked 2 trajectory sets: 0 violation(s)" in proc.stdout
+
+
+def test_cli_rebuilds_the_grid_for_obstacle_contact(tmp_path, movingai_dir):
+    from uavfire.io.movingai import read_map
+
+    path = movingai_dir / "arena.map"
+    grid = read_map(path)
+    occ = grid.occ[0]
+    y, x = np.argwhere(occ != 0)[0]
+    fy, fx = np.argwhere(occ == 0)[0]
+    wall = grid.voxel_to_world(np.array([[x, y, 0]]))[0]
+    free = grid.voxel_to_world(np.array([[fx, fy, 0]]))[0]
+    t = np.array([0.0, 1.0])
+    for pts, expect in ((np.stack([free, free]), 0), (np.stack([free, wall]), 1)):
+        root = tmp_path / f"run{expect}"
+        store = ResultStore(root)
+        store.write_run("abc", {"seed": 0, "map": str(path)}, "map-arena", "astar", {
+            "missions": pd.DataFrame({"fire_id": [0]}), "legs": pd.DataFrame({"fire_id": [0]}),
+            "trajectories": _frame([(t, pts)]),
+        })
+        assert main([str(root)]) == expect

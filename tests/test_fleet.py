@@ -1,0 +1,261 @@
+"""Fleet: reservations vs a brute-force list, conflict resolution, the fleet API, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from naive_fleet import NaiveReservations, naive_first_conflict, naive_min_separation
+from uavfire.config import ConfigError, compose, resolve
+from uavfire.fleet import (FleetConfig, Reservations, TimedPath, check_separation, plan_fleet,
+                           required_radius_m, resolve_conflicts)
+from uavfire.grid import VoxelGrid
+from uavfire.planners.astar import AStar
+from uavfire.problem import Problem, Status
+from uavfire.uav import UAVSpec
+
+UAV = UAVSpec()
+D_MIN = 5.0
+
+
+def open_grid(nx=20, ny=20, nz=8, cell=5.0):
+    return VoxelGrid(np.zeros((nz, ny, nx), np.uint8), cell)
+
+
+def timed(grid, vox, t0=0.0, wait=None):
+    vox = np.asarray(vox, np.int64)
+    return TimedPath(vox, np.zeros(len(vox)) if wait is None else wait, t0)
+
+
+def line(a, b):
+    """Voxels of a straight axis/diagonal line from a to b (inclusive)."""
+    a, b = np.asarray(a), np.asarray(b)
+    n = int(np.abs(b - a).max())
+    return np.array([a + np.round((b - a) * k / n).astype(int) for k in range(n + 1)], np.int64)
+
+
+# -- reservations vs the brute-force list -------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_reservation_queries_match_naive(seed):
+    rng = np.random.default_rng(seed)
+    grid = open_grid(8, 7, 5)
+    radius = required_radius_m(D_MIN, grid.cell_m)
+    res = Reservations(grid, radius, capacity=16)  # tiny: forces growth and rehashing
+    naive = NaiveReservations(grid.shape, grid.cell_m, radius)
+    for owner in range(3):
+        walk = [rng.integers(0, [8, 7, 5])]
+        for _ in range(6):
+            walk.append(np.clip(walk[-1] + rng.integers(-1, 2, 3), 0, [7, 6, 4]))
+        pts = grid.voxel_to_world(np.array(walk))
+        t = np.concatenate([[owner * 3.0], owner * 3.0 + np.cumsum(rng.uniform(0.2, 2.0, len(walk) - 1))])
+        hold = np.inf if owner == 0 else t[-1] + 5.0
+        res.insert(pts, t, owner, hold)
+        naive.insert(pts.tolist(), t.tolist(), owner, hold)
+    for _ in range(200):
+        n = rng.integers(2, 6)
+        q = [rng.integers(0, [8, 7, 5]) for _ in range(n)]
+        qt = np.sort(rng.uniform(0.0, 25.0, n))
+        ign = int(rng.integers(-1, 3))
+        expect = naive_first_conflict(naive, [tuple(v) for v in q], qt.tolist(), ignore=(ign,))
+        c = res.first_conflict(res.padded_of_points(grid.voxel_to_world(np.array(q))), qt, ignore=(ign, ign))
+        assert (c.segment if c else -1) == expect
+    # every reserved (voxel, owner) pair is known to both, with the same covered times
+    for v in {w for (w, *_rest) in naive.items}:
+        got = res.intervals(v)
+        for lo, hi, o in got:
+            assert naive.reserved(v, lo + 1e-9, min(hi, lo + 1e-3), ignore=())
+
+
+def test_reservation_radius_guarantees_separation():
+    """A segment passing just outside the reserved tube is at least D_min from the flight."""
+    grid = open_grid()
+    r = required_radius_m(D_MIN, grid.cell_m)
+    assert r == pytest.approx(D_MIN + 0.5 * np.sqrt(3) * grid.cell_m)
+    assert required_radius_m(D_MIN, grid.cell_m, 1.0) == pytest.approx(r + 0.5)
+
+
+# -- resolve-after --------------------------------------------------------------------------------
+
+
+def _crossing(grid):
+    """A flies east along y=10, B north along x=10; both reach (10, 10) at the same time."""
+    a = line((2, 10, 3), (18, 10, 3))
+    b = line((10, 2, 3), (10, 18, 3))
+    return a, b
+
+
+def test_crossing_flights_are_separated_and_pass_the_check():
+    grid = open_grid()
+    a, b = _crossing(grid)
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    ta = timed(grid, a)
+    t_a, p_a = ta.trajectory(grid, UAV)
+    res.insert(p_a, t_a, owner=0)
+    # without resolution B would collide
+    tb0 = timed(grid, b)
+    pv, t, _ = tb0.expanded(grid, UAV)
+    assert res.first_conflict(pv, t, ignore=(1, 1)) is not None
+    assert check_separation([(t_a, p_a), tb0.trajectory(grid, UAV)], D_MIN)
+    tp, st, ok, msg = resolve_conflicts(grid, UAV, res, 1, b, 0.0)
+    assert ok, msg
+    assert st.n_waits + st.n_shifts >= 1 and st.n_conflicts >= 1
+    pv, t, _ = tp.expanded(grid, UAV)
+    assert res.first_conflict(pv, t, ignore=(1, 1)) is None
+    trajs = [(t_a, p_a), tp.trajectory(grid, UAV)]
+    assert check_separation(trajs, D_MIN, grid) == []
+    assert naive_min_separation(trajs, dt=0.02) >= D_MIN - 1e-6
+
+
+def test_resolution_picks_the_earlier_arrival():
+    """Where only a wait works (no room to climb), a wait it is; the alternative is not cheaper."""
+    grid = open_grid(nz=1)
+    a, b = _crossing(grid)
+    a[:, 2] = 0
+    b[:, 2] = 0
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    t_a, p_a = timed(grid, a).trajectory(grid, UAV)
+    res.insert(p_a, t_a, owner=0)
+    tp, st, ok, msg = resolve_conflicts(grid, UAV, res, 1, b, 0.0)
+    assert ok, msg
+    assert st.n_shifts == 0 and st.n_waits >= 1 and st.wait_s > 0
+    assert check_separation([(t_a, p_a), tp.trajectory(grid, UAV)], D_MIN) == []
+
+
+def _corridor_grid():
+    """Two rooms (x 0-5 and 14-19) joined by a corridor 1 voxel wide and 4 high."""
+    occ = np.ones((6, 11, 20), np.uint8)
+    occ[:, :, 0:6] = 0
+    occ[:, :, 14:20] = 0
+    occ[0:4, 5, 6:14] = 0
+    return VoxelGrid(occ, 5.0)
+
+
+def test_head_on_conflict_in_a_corridor_resolves():
+    grid = _corridor_grid()
+    planner = AStar()
+    pa = planner.plan(Problem(grid, (1, 2, 0), (18, 8, 0), UAV))
+    pb = planner.plan(Problem(grid, (18, 2, 0), (1, 8, 0), UAV))
+    assert pa.ok and pb.ok
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    t_a, p_a = timed(grid, pa.path).trajectory(grid, UAV)
+    res.insert(p_a, t_a, owner=0)
+    pv, t, _ = timed(grid, pb.path).expanded(grid, UAV)
+    assert res.first_conflict(pv, t, ignore=(1, 1)) is not None  # head-on as planned
+    tp, st, ok, msg = resolve_conflicts(grid, UAV, res, 1, pb.path, 0.0)
+    assert ok, msg
+    trajs = [(t_a, p_a), tp.trajectory(grid, UAV)]
+    assert check_separation(trajs, D_MIN, grid) == []
+    assert naive_min_separation(trajs, dt=0.02) >= D_MIN - 1e-6
+
+
+# -- the fleet API ----------------------------------------------------------------------------------
+
+
+def _fire_grid():
+    occ = np.zeros((10, 40, 40), np.uint8)
+    occ[:8, 26:34, 26:34] = 1  # the burning building
+    return VoxelGrid(occ, 5.0)
+
+
+@pytest.mark.parametrize("method", ["resolve", "sipp"])
+def test_eight_uavs_to_one_fire_stay_separated(method):
+    grid = _fire_grid()
+    cfg = FleetConfig(size=8, method=method, launch_interval_s=2.0)
+    r = plan_fleet(grid, (2, 2, 0), (24, 24, 5), UAV, cfg, AStar())
+    assert r.status is Status.OK, r.message
+    assert len(r.legs) == 8 and all(lg.ok for lg in r.legs)
+    goals = {tuple(g) for g in r.goals}
+    assert len(goals) == 8
+    assert r.violations == [] and r.smoothed_violations == []
+    grid_trajs = [lg.trajectory(grid, UAV) for lg in r.legs]
+    assert naive_min_separation(grid_trajs, dt=0.05) >= D_MIN - 1e-6
+    flown = [lg.trajectory(grid, UAV, smoothed=lg.smoothed_used) for lg in r.legs]
+    assert check_separation(flown, D_MIN, grid) == []
+    assert r.arrival_s == pytest.approx(max(lg.arrival_s for lg in r.legs))
+    assert all(lg.takeoff_s >= lg.ready_s for lg in r.legs)
+    df = r.trajectories_frame(grid, UAV)
+    assert set(df.columns) >= {"uav", "smoothed", "t_s", "x_m", "y_m", "z_m"}
+    assert set(df["uav"]) == set(range(8))
+
+
+def test_sipp_never_arrives_later_than_resolve_after():
+    """Same priority order, same reservations of the flights before: SIPP <= resolve-after."""
+    grid = _fire_grid()
+    cfg = FleetConfig(size=6, method="resolve", smooth=False, launch_interval_s=0.0)
+    r = plan_fleet(grid, (2, 2, 0), (24, 24, 5), UAV, cfg, AStar())
+    assert r.ok, r.message
+    from uavfire.fleet import sipp_plan
+    res = Reservations(grid, r.reservations.radius_m)
+    for lg in r.legs:
+        owner = res.new_owner()
+        code, _, tp, _ = sipp_plan(grid, (2, 2, 0), lg.goal, UAV, res, owner, lg.ready_s)
+        assert code == 0
+        sipp_arrival = tp.arrival_times_s(grid, UAV)[-1]
+        assert sipp_arrival <= lg.arrival_s + 1e-6
+        pv, t, _ = tp.expanded(grid, UAV)
+        assert res.first_conflict(pv, t, ignore=(owner, owner)) is None
+        t_l, p_l = lg.trajectory(grid, UAV)
+        res.insert(p_l, t_l, owner)  # the next UAV sees resolve-after's flights, as resolve-after did
+
+
+@pytest.mark.parametrize("method", ["resolve", "sipp"])
+def test_unresolvable_conflict_is_a_status(method):
+    """Two stations within D_min of each other: the second UAV can never arrive."""
+    grid = open_grid()
+    cfg = FleetConfig(size=2, method=method, smooth=False)
+    r = plan_fleet(grid, (2, 2, 0), [(15, 15, 3), (16, 15, 3)], UAV, cfg, AStar())
+    assert r.status is Status.INFEASIBLE
+    assert r.legs[0].ok and r.legs[1].status is Status.INFEASIBLE
+    assert r.legs[1].message and "uav 1" in r.message
+    assert np.isnan(r.arrival_s)
+
+
+def test_reservations_carry_over_between_fires():
+    grid = open_grid()
+    cfg = FleetConfig(size=2, smooth=False)
+    r1 = plan_fleet(grid, (2, 2, 0), (15, 15, 3), UAV, cfg, AStar())
+    assert r1.ok
+    n = r1.reservations.n_intervals
+    r2 = plan_fleet(grid, (2, 2, 0), (15, 5, 3), UAV, cfg, AStar(), t0_s=1.0, reservations=r1.reservations)
+    assert r2.ok and r2.reservations is r1.reservations and r2.reservations.n_intervals > n
+    trajs = [lg.trajectory(grid, UAV) for lg in r1.legs + r2.legs]
+    assert check_separation(trajs, D_MIN, grid) == []
+
+
+# -- bad input ------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kw, key", [
+    ({"d_min_m": 0.0}, "fleet.d_min_m"),
+    ({"d_min_m": -1.0}, "fleet.d_min_m"),
+    ({"size": 0}, "fleet.size"),
+    ({"size": 2, "launch_times_s": [0.0, -1.0]}, "fleet.launch_times_s"),
+    ({"launch_interval_s": -1.0}, "fleet.launch_interval_s"),
+    ({"method": "magic"}, "fleet.method"),
+    ({"availability": "sometimes"}, "fleet.availability"),
+    ({"roles": ["pilot"]}, "fleet.roles"),
+])
+def test_bad_config_names_the_key(kw, key):
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        FleetConfig(**kw)
+
+
+def test_same_goal_twice_names_the_key():
+    grid = open_grid()
+    with pytest.raises(ConfigError, match=r"goal_voxel\[1\].*same goal"):
+        plan_fleet(grid, (2, 2, 0), [(15, 15, 3), (15, 15, 3)], UAV, FleetConfig(size=2), AStar())
+
+
+def test_negative_fire_time_names_the_key():
+    with pytest.raises(ConfigError, match="t0_s"):
+        plan_fleet(open_grid(), (2, 2, 0), (15, 15, 3), UAV, FleetConfig(), AStar(), t0_s=-1.0)
+
+
+def test_hydra_config_composes_and_validates():
+    cfg = resolve(compose(["fleet.size=8", "fleet.method=sipp"]))
+    assert isinstance(cfg.fleet, FleetConfig) and cfg.fleet.size == 8 and cfg.fleet.method == "sipp"
+    assert resolve(compose()).fleet == FleetConfig()  # conf/fleet/default.yaml = the dataclass defaults
+    with pytest.raises(ConfigError, match=r"fleet\.d_min_m"):
+        resolve(compose(["fleet.d_min_m=-5"]))

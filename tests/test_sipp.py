@@ -1,0 +1,101 @@
+"""SIPP: optimal without reservations (vs a heapq Dijkstra over eq. 9 move times), waits
+when a window is reserved, conflict-free, statuses."""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+
+import numpy as np
+import pytest
+
+from naive_fleet import naive_min_separation
+from uavfire.fleet import Reservations, TimedPath, check_separation, required_radius_m, sipp_plan
+from uavfire.grid import VoxelGrid, move_allowed
+from uavfire.uav import UAVSpec
+
+UAV = UAVSpec()
+D_MIN = 5.0
+
+
+def _dijkstra_time_s(grid, start, goal, uav):
+    """Minimum flight time over legal 26-moves with eq. 9 speeds (plain heapq)."""
+    moves = [d for d in itertools.product((-1, 0, 1), repeat=3) if d != (0, 0, 0)]
+    dist = {start: 0.0}
+    pq = [(0.0, start)]
+    while pq:
+        d, v = heapq.heappop(pq)
+        if v == goal:
+            return d
+        if d > dist[v]:
+            continue
+        for m in moves:
+            if not move_allowed(grid.occ, v, m):
+                continue
+            w = (v[0] + m[0], v[1] + m[1], v[2] + m[2])
+            length = grid.cell_m * np.sqrt(sum(c * c for c in m))
+            speed = uav.ascent_mps if m[2] > 0 else uav.descent_mps if m[2] < 0 else uav.cruise_mps
+            nd = d + length / speed
+            if nd < dist.get(w, np.inf):
+                dist[w] = nd
+                heapq.heappush(pq, (nd, w))
+    return np.inf
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_sipp_without_reservations_is_time_optimal(seed):
+    rng = np.random.default_rng(seed)
+    occ = (rng.random((5, 12, 12)) < 0.25).astype(np.uint8)
+    start, goal = (0, 0, 0), (11, 11, 4)
+    occ[start[2], start[1], start[0]] = 0
+    occ[goal[2], goal[1], goal[0]] = 0
+    grid = VoxelGrid(occ, 5.0)
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    code, _, tp, _ = sipp_plan(grid, start, goal, UAV, res, 0, 3.0)
+    best = _dijkstra_time_s(grid, start, goal, UAV)
+    if not np.isfinite(best):
+        assert code == 1 and tp is None
+        return
+    assert code == 0
+    arr = tp.arrival_times_s(grid, UAV)
+    assert arr[-1] - 3.0 == pytest.approx(best, abs=1e-6)
+    assert tp.total_wait_s == 0.0
+    for a, b in zip(tp.vox[:-1], tp.vox[1:]):
+        assert move_allowed(grid.occ, a, b - a)
+
+
+def test_sipp_waits_for_a_reserved_window_and_stays_separated():
+    """The only corridor is crossed by an earlier flight: SIPP waits (or holds) instead of colliding."""
+    occ = np.ones((1, 11, 21), np.uint8)
+    occ[0, 5, :] = 0          # east-west corridor
+    occ[0, :, 10] = 0         # north-south corridor crossing it
+    grid = VoxelGrid(occ, 5.0)
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    a = TimedPath(np.array([(10, y, 0) for y in range(0, 11)]), np.zeros(11), 1.0)
+    t_a, p_a = a.trajectory(grid, UAV)
+    res.insert(p_a, t_a, 0, hold_end_s=t_a[-1] + 1.0)  # leaves the grid after a second on station
+    straight = TimedPath(np.array([(x, 5, 0) for x in range(21)]), np.zeros(21), 0.0)
+    pv, t, _ = straight.expanded(grid, UAV)
+    assert res.first_conflict(pv, t, ignore=(1, 1)) is not None  # flying straight on would collide
+    code, _, tp, _ = sipp_plan(grid, (0, 5, 0), (20, 5, 0), UAV, res, 1, 0.0)
+    assert code == 0
+    assert tp.total_wait_s > 0
+    pv, t, _ = tp.expanded(grid, UAV)
+    assert res.first_conflict(pv, t, ignore=(1, 1)) is None
+    trajs = [(t_a, p_a), tp.trajectory(grid, UAV)]
+    # A vanishes after its hold: check only while both fly
+    assert check_separation(trajs, D_MIN, grid, end_s=t_a[-1] + 1.0) == []
+    assert naive_min_separation(trajs, dt=0.02) >= D_MIN - 1e-6
+
+
+def test_sipp_statuses():
+    grid = VoxelGrid(np.zeros((3, 10, 10), np.uint8), 5.0)
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    code, exp, tp, _ = sipp_plan(grid, (0, 0, 0), (9, 9, 2), UAV, res, 0, 0.0, max_expansions=3)
+    assert code == 2 and tp is None and exp == 3
+    occ = np.zeros((3, 10, 10), np.uint8)
+    occ[:, :, 5] = 1
+    walled = VoxelGrid(occ, 5.0)
+    res = Reservations(walled, required_radius_m(D_MIN, walled.cell_m))
+    code, _, tp, _ = sipp_plan(walled, (0, 0, 0), (9, 9, 2), UAV, res, 0, 0.0)
+    assert code == 1 and tp is None

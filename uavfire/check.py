@@ -1,0 +1,123 @@
+"""``python -m uavfire.check RESULTS_DIR``: independent separation check of saved trajectories.
+
+Reads the ``trajectories`` table of every complete run (docs/results.md), groups
+it by mission (``run_id, seed, fire_id``) and by ``smoothed``, and runs
+:func:`uavfire.fleet.check_separation` on each group: pairwise distance >= D_min
+at time steps <= 0.1 s, and -- when the run's grid can be rebuilt from its
+manifest config (a city preset and seed, or a MovingAI map) -- no contact with a
+non-free voxel. D_min is the run's ``fleet.d_min_m`` (5 m when absent) unless
+``--d-min-m`` overrides it.
+
+Prints one line per violation and a summary. Exit status: 0 no violation, 1 at
+least one, 2 bad input (not a directory, no complete runs, missing columns).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+COLUMNS = ("run_id", "seed", "fire_id", "uav", "smoothed", "t_s", "x_m", "y_m", "z_m")
+DEFAULT_D_MIN_M = 5.0
+
+
+def _grid_for(config: dict, seed: int):
+    """The run's grid, rebuilt from its config; (grid, None) or (None, reason)."""
+    try:
+        if config.get("map"):
+            from uavfire.io.movingai import read_3dmap, read_map
+
+            path = Path(config["map"])
+            return (read_3dmap(path) if path.suffix == ".3dmap" else read_map(path)), None
+        if config.get("city"):
+            from omegaconf import OmegaConf
+
+            from uavfire.city import build_city
+            from uavfire.city.config import CityConfig
+
+            city_cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(CityConfig), config["city"]))
+            return build_city(city_cfg, int(seed)).grid, None
+    except Exception as exc:  # the grid is a bonus; separation is checked regardless
+        return None, f"{type(exc).__name__}: {exc}"
+    return None, "no city or map in the run's config"
+
+
+def check_results(root, d_min_m: float | None = None, dt_s: float = 0.1, obstacles: bool = True, out=None):
+    """Check every mission of a results directory; returns the number of violations.
+
+    Raises
+    ------
+    ValueError
+        Bad input (the CLI exits with status 2).
+    """
+    from uavfire.fleet import check_separation
+    from uavfire.results import ResultStore, ResultsError
+
+    out = sys.stdout if out is None else out
+    root = Path(root)
+    if not root.is_dir():
+        raise ValueError(f"RESULTS_DIR={str(root)!r} is not a directory")
+    store = ResultStore(root)
+    try:
+        df = store.load("trajectories")
+    except ResultsError as exc:
+        raise ValueError(str(exc)) from None
+    missing = [c for c in COLUMNS if c not in df.columns]
+    if missing:
+        raise ValueError(f"{root}: the trajectories table lacks columns {missing} (docs/results.md)")
+    manifests = {m["run_id"]: m for m in store.runs()}
+    grids: dict = {}
+    n_viol = 0
+    n_groups = 0
+    for (run_id, seed, fire_id, smoothed), g in df.groupby(["run_id", "seed", "fire_id", "smoothed"], sort=True):
+        config = manifests.get(run_id, {}).get("config", {}) or {}
+        d_min = d_min_m if d_min_m is not None else float((config.get("fleet") or {}).get("d_min_m", DEFAULT_D_MIN_M))
+        grid = None
+        if obstacles:
+            key = (run_id, int(seed))
+            if key not in grids:
+                grids[key] = _grid_for(config, int(seed))
+                if grids[key][0] is None:
+                    print(f"note: run {run_id} seed {seed}: obstacle contact not checked ({grids[key][1]})", file=out)
+            grid = grids[key][0]
+        uavs = sorted(g["uav"].unique())
+        trajs = []
+        for u in uavs:
+            tu = g[g["uav"] == u].sort_values("t_s", kind="stable")
+            trajs.append((tu["t_s"].to_numpy(), tu[["x_m", "y_m", "z_m"]].to_numpy()))
+        n_groups += 1
+        for v in check_separation(trajs, d_min, grid, dt_s):
+            n_viol += 1
+            other = f" uav {uavs[v.uav_b]}" if v.uav_b >= 0 else ""
+            what = f"distance {v.value_m:.3f} m < {v.limit_m:.3f} m" if v.kind == "separation" else \
+                f"inside a voxel of occupancy {int(v.value_m)}"
+            print(f"run {run_id} seed {seed} fire {fire_id} smoothed={bool(smoothed)}: {v.kind}: uav {uavs[v.uav_a]}"
+                  f"{other} at t={v.t_s:.2f} s ({v.x_m:.1f}, {v.y_m:.1f}, {v.z_m:.1f}) m: {what}"
+                  f" [{v.n_samples} samples]", file=out)
+    print(f"checked {n_groups} trajectory sets: {n_viol} violation(s)", file=out)
+    return n_viol
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m uavfire.check", description=__doc__.splitlines()[0])
+    ap.add_argument("results_dir", help="a results directory (out= of uavfire.bench)")
+    ap.add_argument("--d-min-m", type=float, default=None, help="UAV-UAV separation (default: the run's fleet.d_min_m)")
+    ap.add_argument("--dt-s", type=float, default=0.1, help="time step, <= 0.1 s")
+    ap.add_argument("--no-obstacles", action="store_true", help="skip the obstacle-contact check")
+    args = ap.parse_args(argv)
+    try:
+        if args.d_min_m is not None and not args.d_min_m > 0:
+            raise ValueError(f"--d-min-m={args.d_min_m} is not allowed; must be > 0")
+        if not 0 < args.dt_s <= 0.1:
+            raise ValueError(f"--dt-s={args.dt_s} is not allowed; must be in (0, 0.1]")
+        n = check_results(args.results_dir, args.d_min_m, args.dt_s, not args.no_obstacles)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 1 if n else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,388 @@
+"""Plan, deconflict and smooth the fleet of one fire: :func:`plan_fleet`."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from uavfire.config import ConfigError
+from uavfire.grid import VoxelGrid
+from uavfire.metrics import path_length_m
+from uavfire.problem import Problem, Status
+from uavfire.smoothing import SmoothResult, smooth_path
+from uavfire.uav import UAVSpec
+from uavfire.fleet.check import SeparationViolation, check_separation
+from uavfire.fleet.config import FleetConfig
+from uavfire.fleet.deconflict import ResolveStats, TimedPath, resolve_conflicts
+from uavfire.fleet.goals import assign_goals, check_goals
+from uavfire.fleet.reservations import Reservations, required_radius_m
+from uavfire.fleet.sipp import _BUDGET, _OK, sipp_plan
+
+
+@dataclass
+class LegResult:
+    """One UAV's flight to the fire.
+
+    Attributes
+    ----------
+    uav : int
+        Number within the fleet (0 planned first: priority order).
+    role : str
+    owner : int
+        Its owner id in the reservations.
+    status : Status
+    message : str
+    goal : tuple of int
+    path : ndarray of int64 (n, 3)
+        Final voxel waypoints (after altitude shifts); empty unless ok.
+    wait_s : ndarray (n,)
+        Wait before leaving each waypoint; ``[0]`` is the ground hold.
+    times_s : ndarray (n,)
+        Arrival time at each waypoint (``[0]`` = take-off).
+    ready_s, takeoff_s, arrival_s : float
+        Launch time, actual take-off (after any ground hold), arrival at the goal.
+    length_m, duration_s : float
+        Eq. 6 length and eq. 8 flight time *without* delays of the final grid path.
+    delay_s : float
+        Total waits (ground hold + hover): eq. 8's ``t``.
+    n_waits, n_shifts, shift_layers, n_conflicts, rounds : int
+        Resolve-after bookkeeping (zero for SIPP except ``n_waits``: its hover
+        waypoints).
+    initial_length_m, initial_arrival_s : float
+        The planner's path before deconfliction (its conflict-free arrival).
+    plan_runtime_s, deconflict_runtime_s : float
+        Initial planner / resolution (or SIPP search) wall time.
+    iterations : int
+        Planner expansions (or SIPP expansions).
+    smoothed : SmoothResult or None
+    smoothed_used : bool
+        Whether the smoothed curve is the flown trajectory (False when it broke
+        separation and the grid path was kept).
+    timed : TimedPath or None
+        The final grid flight (waypoints + waits), unless the leg failed.
+    """
+
+    uav: int
+    role: str
+    owner: int
+    status: Status
+    message: str = ""
+    goal: tuple = ()
+    path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.int64))
+    wait_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    times_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    ready_s: float = float("nan")
+    takeoff_s: float = float("nan")
+    arrival_s: float = float("nan")
+    length_m: float = float("nan")
+    duration_s: float = float("nan")
+    delay_s: float = 0.0
+    n_waits: int = 0
+    n_shifts: int = 0
+    shift_layers: int = 0
+    n_conflicts: int = 0
+    rounds: int = 0
+    initial_length_m: float = float("nan")
+    initial_arrival_s: float = float("nan")
+    plan_runtime_s: float = 0.0
+    deconflict_runtime_s: float = 0.0
+    iterations: int = 0
+    smoothed: SmoothResult | None = None
+    smoothed_used: bool = False
+    timed: TimedPath | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.status is Status.OK
+
+    def trajectory(self, grid: VoxelGrid, uav: UAVSpec, smoothed: bool = False):
+        """``(t_s, points_m)`` of the grid path (hover waits as repeated points) or
+        of the smoothed curve; None unless ok (or when no smoothed curve exists)."""
+        if not self.ok:
+            return None
+        if smoothed:
+            return None if self.smoothed is None else (self.smoothed.times_s, self.smoothed.points_m)
+        return self.timed.trajectory(grid, uav)
+
+
+@dataclass
+class FleetResult:
+    """The fleet of one fire.
+
+    Attributes
+    ----------
+    status : Status
+        ``ok`` when every leg is ok, else the first failing leg's status.
+    message : str
+    method : str
+        ``resolve`` or ``sipp``.
+    legs : list of LegResult
+    goals : ndarray (N, 3)
+    reservations : Reservations
+        The input table (or a new one) with every ok leg's tube added.
+    violations : list of SeparationViolation
+        Independent check of the grid trajectories (empty unless there is a bug).
+    smoothed_violations : list of SeparationViolation
+        The same check on the flown trajectories (smoothed where used).
+    length_m : float
+        C1 (eq. 7) over ok legs, grid paths.
+    arrival_s : float
+        C2 (eq. 10): the last arrival (NaN unless ok).
+    runtime_s : float
+        Wall time of the whole call.
+    """
+
+    status: Status
+    message: str
+    method: str
+    legs: list
+    goals: np.ndarray
+    reservations: Reservations
+    violations: list = field(default_factory=list)
+    smoothed_violations: list = field(default_factory=list)
+    length_m: float = float("nan")
+    arrival_s: float = float("nan")
+    runtime_s: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.status is Status.OK
+
+    def trajectories_frame(self, grid: VoxelGrid, uav: UAVSpec) -> pd.DataFrame:
+        """Rows ``uav, smoothed, t_s, x_m, y_m, z_m`` (docs/results.md "trajectories").
+
+        ``smoothed=True`` rows are the *flown* trajectory after smoothing (the grid
+        path where smoothing was rejected), so checking them checks what flies.
+        """
+        rows = []
+        for leg in self.legs:
+            if not leg.ok:
+                continue
+            flown = [(False, leg.trajectory(grid, uav))]
+            if leg.smoothed is not None:
+                flown.append((True, leg.trajectory(grid, uav, smoothed=leg.smoothed_used)))
+            for sm, (t, p) in flown:
+                rows.append(pd.DataFrame({"uav": leg.uav, "smoothed": sm, "t_s": t, "x_m": p[:, 0],
+                                          "y_m": p[:, 1], "z_m": p[:, 2]}))
+        if not rows:
+            return pd.DataFrame({"uav": pd.Series([], dtype="int64"), "smoothed": pd.Series([], dtype=bool),
+                                 **{c: pd.Series([], dtype="float64") for c in ("t_s", "x_m", "y_m", "z_m")}})
+        return pd.concat(rows, ignore_index=True)
+
+
+def _validate(grid, base, uav, cfg, t0_s, reservations, radius_m):
+    if not isinstance(cfg, FleetConfig):
+        raise ConfigError(f"fleet_cfg={cfg!r} is not allowed; must be a uavfire.fleet.FleetConfig")
+    if not (np.isfinite(t0_s) and t0_s >= 0):
+        raise ConfigError(f"t0_s={t0_s!r} is not allowed; the fire's launch time must be >= 0")
+    base = tuple(int(c) for c in base)
+    if not grid.is_free(base):
+        raise ConfigError(f"base_voxel={base} is not allowed; must be a free voxel inside the grid")
+    if reservations is not None:
+        if reservations.grid is not grid and reservations.grid.shape != grid.shape:
+            raise ConfigError("reservations is not allowed; it belongs to a grid of another shape")
+        if reservations.radius_m < radius_m - 1e-9:
+            raise ConfigError(
+                f"reservations.radius_m={reservations.radius_m} is not allowed; fleet.d_min_m={cfg.d_min_m} "
+                f"needs >= {radius_m:.3f} (uavfire.fleet.required_radius_m)"
+            )
+    return base
+
+
+def fleet_radius_m(grid: VoxelGrid, cfg: FleetConfig) -> float:
+    """Reservation radius a fleet with this config needs (smoothed curves included)."""
+    return required_radius_m(cfg.d_min_m, grid.cell_m, cfg.smooth_spacing_m if cfg.smooth else None)
+
+
+def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg: FleetConfig, planner,
+               t0_s: float = 0.0, reservations: Reservations | None = None, label: str = "") -> FleetResult:
+    """Plan the fleet of one fire: goals, prioritised deconfliction, smoothing, checks.
+
+    Parameters
+    ----------
+    grid : VoxelGrid
+    base_voxel : tuple of int
+        Take-off voxel shared by every UAV (launches are staggered:
+        ``fleet_cfg.launch_interval_s`` or ``launch_times_s``).
+    goal_voxel : tuple of int, or array (N, 3)
+        The fire's stand-off voxel (UAV 0's goal; the others get distinct
+        stand-off voxels around it, :func:`~uavfire.fleet.goals.assign_goals`), or one
+        explicit goal per UAV (distinct, else :class:`~uavfire.config.ConfigError`).
+    uav : UAVSpec
+        Speeds (eq. 9) and pitch / yaw limits, shared by the fleet.
+    fleet_cfg : FleetConfig
+    planner : object with ``plan(Problem) -> PlanResult``
+        Gives each UAV's initial grid path (``method=resolve``); it receives the
+        reservations in ``Problem.reservations`` and may ignore them. Not called
+        with ``method=sipp``, which searches space-time itself.
+    t0_s : float
+        When the fire is reported; UAV ``k`` is ready at ``t0_s + offset_k``.
+    reservations : Reservations, optional
+        Flights planned earlier (other fires); updated in place and returned. Its
+        radius must be at least :func:`fleet_radius_m`. None: a fresh table.
+    label : str
+        Prefix of the owner labels (e.g. ``"fire 3"``).
+
+    Returns
+    -------
+    FleetResult
+        Never raises for a planning failure: an unresolvable conflict is a leg
+        with status ``infeasible`` and a message; a failed initial plan keeps the
+        planner's status. UAVs are planned in index order (priority); a failed
+        leg reserves nothing and the others are still planned.
+
+    Raises
+    ------
+    ConfigError
+        Bad input, naming the key: ``t0_s < 0``, a blocked base, explicit goals
+        that repeat, ``reservations`` of too small a radius.
+
+    Notes
+    -----
+    Sections 2.2, 4.2, 4.3 and eq. 6-14; docs/fleet.md has every rule and limit.
+    """
+    t_start = time.perf_counter()
+    radius = fleet_radius_m(grid, fleet_cfg)
+    base = _validate(grid, base_voxel, uav, fleet_cfg, float(t0_s), reservations, radius)
+    res = reservations if reservations is not None else Reservations(grid, radius)
+    n = fleet_cfg.size
+    gv = np.asarray(goal_voxel, dtype=np.int64)
+    msg = ""
+    if gv.ndim == 2:
+        if len(gv) != n:
+            raise ConfigError(f"goal_voxel has {len(gv)} goals, which is not allowed; fleet.size={n} needs one per UAV")
+        goals = check_goals(grid, gv, base)
+    else:
+        try:
+            goals = assign_goals(grid, gv, n, min_sep_m=2 * res.radius_m + grid.cell_m, d_min_m=fleet_cfg.d_min_m,
+                                 base=base)
+        except ConfigError as exc:
+            if not grid.is_free(tuple(int(c) for c in gv.reshape(-1)[:3])):
+                raise
+            return FleetResult(Status.INFEASIBLE, str(exc), fleet_cfg.method, [], np.zeros((0, 3), np.int64), res,
+                               runtime_s=time.perf_counter() - t_start)
+    offsets = fleet_cfg.launch_offsets_s()
+    legs: list[LegResult] = []
+    for k in range(n):
+        owner = res.new_owner(f"{label} uav {k}".strip())
+        leg = LegResult(uav=k, role=fleet_cfg.role(k), owner=owner, status=Status.OK,
+                        goal=tuple(int(c) for c in goals[k]), ready_s=float(t0_s) + offsets[k])
+        if fleet_cfg.method == "sipp":
+            code, exp, tp, rt = sipp_plan(grid, base, leg.goal, uav, res, owner, leg.ready_s,
+                                          fleet_cfg.sipp_max_expansions)
+            leg.iterations = exp
+            leg.deconflict_runtime_s = rt
+            if code != _OK:
+                leg.status = Status.TIMEOUT if code == _BUDGET else Status.INFEASIBLE
+                leg.message = (f"SIPP expansion budget fleet.sipp_max_expansions={fleet_cfg.sipp_max_expansions} "
+                               "exhausted") if code == _BUDGET else \
+                    f"no conflict-free flight from {base} to {leg.goal} exists against the reservations"
+                legs.append(leg)
+                continue
+            st = ResolveStats(n_waits=int((tp.wait_s[1:-1] > 0).sum()), wait_s=tp.total_wait_s)
+        else:
+            pr = planner.plan(Problem(grid, base, leg.goal, uav, reservations=res, t0_s=leg.ready_s))
+            leg.plan_runtime_s = pr.runtime_s
+            leg.iterations = pr.iterations
+            if not pr.ok:
+                leg.status = pr.status
+                leg.message = pr.message
+                legs.append(leg)
+                continue
+            leg.initial_length_m = pr.length_m
+            leg.initial_arrival_s = float(pr.times_s[-1])
+            t1 = time.perf_counter()
+            tp, st, ok, why = resolve_conflicts(grid, uav, res, owner, pr.path, leg.ready_s, fleet_cfg.max_rounds,
+                                                fleet_cfg.max_shift_layers, fleet_cfg.max_wait_s)
+            leg.deconflict_runtime_s = time.perf_counter() - t1
+            if not ok:
+                leg.status = Status.INFEASIBLE
+                leg.message = why
+                leg.n_conflicts, leg.rounds = st.n_conflicts, st.rounds
+                legs.append(leg)
+                continue
+        _fill_leg(leg, tp, st, grid, uav)
+        t_res = time.perf_counter()
+        t_traj, p_traj = tp.trajectory(grid, uav)
+        res.insert(p_traj, t_traj, owner)
+        leg.deconflict_runtime_s += time.perf_counter() - t_res
+        legs.append(leg)
+
+    ok_legs = [lg for lg in legs if lg.ok]
+    grid_trajs = [lg.trajectory(grid, uav) for lg in ok_legs]
+    violations = _renumber(check_separation(grid_trajs, fleet_cfg.d_min_m, grid), ok_legs)
+    smoothed_violations = list(violations)
+    if fleet_cfg.smooth and ok_legs:
+        smoothed_violations = _smooth_fleet(ok_legs, grid, uav, fleet_cfg, res)
+    bad = [lg for lg in legs if not lg.ok]
+    status = Status.OK if not bad else bad[0].status
+    if bad:
+        msg = f"uav {bad[0].uav}: {bad[0].message}"
+    return FleetResult(
+        status=status, message=msg, method=fleet_cfg.method, legs=legs, goals=goals, reservations=res,
+        violations=violations, smoothed_violations=smoothed_violations,
+        length_m=float(sum(lg.length_m for lg in ok_legs)) if ok_legs else float("nan"),
+        arrival_s=float(max(lg.arrival_s for lg in legs)) if not bad else float("nan"),
+        runtime_s=time.perf_counter() - t_start,
+    )
+
+
+def _fill_leg(leg: LegResult, tp: TimedPath, st: ResolveStats, grid, uav) -> None:
+    pts = tp.points_m(grid)
+    leg.timed = tp
+    leg.path = tp.vox
+    leg.wait_s = tp.wait_s
+    leg.times_s = tp.arrival_times_s(grid, uav)
+    leg.takeoff_s = tp.takeoff_s()
+    leg.arrival_s = float(leg.times_s[-1])
+    leg.length_m = path_length_m(pts)
+    leg.duration_s = float(uav.segment_times_s(pts).sum())
+    leg.delay_s = tp.total_wait_s
+    leg.n_waits, leg.n_shifts, leg.shift_layers = st.n_waits, st.n_shifts, st.shift_layers
+    leg.n_conflicts, leg.rounds = st.n_conflicts, st.rounds
+
+
+def _renumber(viol: list, legs: list) -> list:
+    """Map checker indices (position among ok legs) back to UAV numbers."""
+    out = []
+    for v in viol:
+        a = legs[v.uav_a].uav
+        b = legs[v.uav_b].uav if v.uav_b >= 0 else -1
+        out.append(SeparationViolation(v.kind, a, b, v.t_s, v.value_m, v.limit_m, v.x_m, v.y_m, v.z_m, v.n_samples))
+    return out
+
+
+def _smooth_fleet(legs: list, grid, uav, cfg: FleetConfig, res: Reservations) -> list:
+    """Smooth every ok leg; keep a curve only if it stays separated (docs/fleet.md).
+
+    A curve is retimed, so it may reach a place earlier or later than its grid
+    path did. It is kept only if (a) it is conflict-free against flights *outside*
+    this fleet (the reservations' rule, sound for curves thanks to the radius
+    slack of :func:`fleet_radius_m`) and (b) the fleet's flown trajectories pass
+    the independent check; otherwise the lowest-priority offender flies its grid
+    path, until the check passes (all-grid always does). Kept curves are then
+    reserved too. Returns the final check of the flown trajectories.
+    """
+    owners = [lg.owner for lg in legs]
+    lo, hi = min(owners), max(owners)
+    for lg in legs:
+        lg.smoothed = smooth_path(grid, lg.path, uav, lg.wait_s, lg.ready_s, cfg.smooth_spacing_m)
+        t, p = lg.smoothed.times_s, lg.smoothed.points_m
+        pv = res.padded_of_points(p)
+        tt = np.append(t, np.inf)
+        pv = np.append(pv, pv[-1])
+        lg.smoothed_used = res.first_conflict(pv, tt, ignore=(lo, hi)) is None
+    while True:
+        trajs = [lg.trajectory(grid, uav, smoothed=lg.smoothed_used) for lg in legs]
+        viol = check_separation(trajs, cfg.d_min_m, grid)
+        offenders = sorted({i for v in viol for i in (v.uav_a, v.uav_b) if i >= 0 and legs[i].smoothed_used})
+        if not viol or not offenders:
+            break
+        legs[offenders[-1]].smoothed_used = False
+    for lg in legs:
+        if lg.smoothed_used:
+            res.insert(lg.smoothed.points_m, lg.smoothed.times_s, lg.owner)
+    return _renumber(viol, legs)

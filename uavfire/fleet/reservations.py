@@ -1,0 +1,373 @@
+"""Space-time reservations of planned flights (section 2.2, 4.3; docs/fleet.md).
+
+Layout (all flat arrays, so kernels can read them):
+
+- an open-addressing hash from the *padded* flat voxel index (the index of
+  :attr:`uavfire.grid.VoxelGrid.padded`) to the head of that voxel's list of
+  reserved time intervals: ``keys`` (int64, ``-1`` = empty slot) and ``heads``;
+- a node pool of intervals: ``lo_s``, ``hi_s`` (closed interval, seconds),
+  ``owner`` (int64, one id per flight) and ``nxt`` (next node or ``-1``).
+
+A flight reserves every voxel whose *centre* lies within ``radius_m`` of one of
+its segments, for the whole time it flies that segment; after its last waypoint
+it hovers there until the end of the mission (``hi_s = inf``). Consecutive
+intervals of one owner on one voxel are merged on insertion, so a tube costs one
+node per voxel in the common case.
+
+Conflict rule: a timed segment ``(v_a, t_a) -> (v_b, t_b)`` of a new flight
+conflicts when ``v_a`` or ``v_b`` holds an interval ``[lo, hi]`` of another owner
+with ``lo < t_b`` and ``t_a < hi`` (touching ends do not conflict).
+
+Why this is sound: let the new UAV be at ``q`` on its segment at time ``t`` and
+an earlier one at ``p`` with ``|p - q| < D_min``. The nearer segment end lies
+within ``l / 2`` of ``q`` (``l`` the segment length) and inside a voxel whose
+centre ``c`` is at most ``sqrt(3)/2`` cells from that end; so
+``|p - c| < D_min + l/2 + sqrt(3)/2 * cell`` (for grid segments, whose ends *are*
+centres: ``D_min + sqrt(3)/2 * cell``). A radius at least that large reserves
+``c`` at time ``t``, and the conflict is seen. :func:`required_radius_m` gives it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavfire._numba import njit
+from uavfire.grid import VoxelGrid
+
+#: hash multiplier (Fibonacci hashing: 2**64 / golden ratio)
+_HASH_MUL = np.uint64(11400714819323198485)
+
+
+def required_radius_m(d_min_m: float, cell_m: float, max_segment_m: float | None = None) -> float:
+    """Reservation radius that makes the conflict rule sound (module docstring).
+
+    Parameters
+    ----------
+    d_min_m : float
+        UAV-UAV separation (eq. 12).
+    cell_m : float
+        Voxel edge.
+    max_segment_m : float, optional
+        Longest segment of a *non-grid* trajectory that will be checked against
+        the table (e.g. the smoothing sample spacing); None for grid paths only.
+    """
+    r = d_min_m + 0.5 * math.sqrt(3.0) * cell_m
+    if max_segment_m is not None:
+        r += 0.5 * float(max_segment_m)
+    return r
+
+
+@njit
+def _hash_slot(keys, key, shift):
+    """Slot holding ``key`` or the empty slot where it would go (linear probing)."""
+    mask = keys.size - 1
+    h = np.int64((np.uint64(key) * _HASH_MUL) >> np.uint64(shift))
+    while True:
+        k = keys[h]
+        if k == key or k == -1:
+            return h
+        h = (h + 1) & mask
+
+
+@njit
+def _rehash_kernel(old_keys, old_heads, keys, heads, shift):
+    """Move every used slot of the old table into the (empty) new one."""
+    for i in range(old_keys.size):
+        k = old_keys[i]
+        if k != -1:
+            h = _hash_slot(keys, k, shift)
+            keys[h] = k
+            heads[h] = old_heads[i]
+
+
+@njit
+def _insert_kernel(keys, heads, nxt, lo_s, hi_s, own, meta, shift, pts, t_s, hold_end_s, owner,
+                   radius, cell, ox, oy, oz, nx, ny, nz):
+    """Reserve the tube of one timed polyline.
+
+    ``pts`` (n, 3) world metres with times ``t_s`` (n,); the last point is held
+    until ``hold_end_s``. Voxels whose centre lies within ``radius`` of a
+    segment get that segment's time span. ``meta = [n_keys, n_nodes]`` is
+    updated in place; the caller guarantees capacity (see
+    :meth:`Reservations.insert`).
+    """
+    n = pts.shape[0]
+    px = nx + 2
+    py = ny + 2
+    r2 = radius * radius
+    nkeys = meta[0]
+    nnodes = meta[1]
+    for k in range(n):
+        if k < n - 1:
+            ax, ay, az = pts[k, 0], pts[k, 1], pts[k, 2]
+            bx, by, bz = pts[k + 1, 0], pts[k + 1, 1], pts[k + 1, 2]
+            ta = t_s[k]
+            tb = t_s[k + 1]
+        else:
+            ax, ay, az = pts[k, 0], pts[k, 1], pts[k, 2]
+            bx, by, bz = ax, ay, az
+            ta = t_s[k]
+            tb = hold_end_s
+            if not tb > ta:
+                continue
+        dx, dy, dz = bx - ax, by - ay, bz - az
+        ll = dx * dx + dy * dy + dz * dz
+        # voxel index range whose centres (o + (i + 0.5) cell) can be within radius
+        i0 = max(0, int(math.ceil((min(ax, bx) - radius - ox) / cell - 0.5)))
+        i1 = min(nx - 1, int(math.floor((max(ax, bx) + radius - ox) / cell - 0.5)))
+        j0 = max(0, int(math.ceil((min(ay, by) - radius - oy) / cell - 0.5)))
+        j1 = min(ny - 1, int(math.floor((max(ay, by) + radius - oy) / cell - 0.5)))
+        l0 = max(0, int(math.ceil((min(az, bz) - radius - oz) / cell - 0.5)))
+        l1 = min(nz - 1, int(math.floor((max(az, bz) + radius - oz) / cell - 0.5)))
+        for z in range(l0, l1 + 1):
+            cz = oz + (z + 0.5) * cell
+            for y in range(j0, j1 + 1):
+                cy = oy + (y + 0.5) * cell
+                for x in range(i0, i1 + 1):
+                    cx = ox + (x + 0.5) * cell
+                    # distance from the centre to the segment
+                    s = 0.0
+                    if ll > 0.0:
+                        s = ((cx - ax) * dx + (cy - ay) * dy + (cz - az) * dz) / ll
+                        s = min(1.0, max(0.0, s))
+                    ex = ax + s * dx - cx
+                    ey = ay + s * dy - cy
+                    ez = az + s * dz - cz
+                    if ex * ex + ey * ey + ez * ez > r2:
+                        continue
+                    key = (x + 1) + px * ((y + 1) + py * (z + 1))
+                    h = _hash_slot(keys, key, shift)
+                    if keys[h] == -1:
+                        keys[h] = key
+                        heads[h] = -1
+                        nkeys += 1
+                    node = heads[h]
+                    # a tube is inserted in time order: its previous interval on
+                    # this voxel is the list head, so merging needs no search
+                    if node >= 0 and own[node] == owner and ta <= hi_s[node] and tb >= lo_s[node]:
+                        lo_s[node] = min(lo_s[node], ta)
+                        hi_s[node] = max(hi_s[node], tb)
+                    else:
+                        lo_s[nnodes] = ta
+                        hi_s[nnodes] = tb
+                        own[nnodes] = owner
+                        nxt[nnodes] = node
+                        heads[h] = nnodes
+                        nnodes += 1
+    meta[0] = nkeys
+    meta[1] = nnodes
+
+
+@njit
+def _first_conflict_kernel(keys, heads, nxt, lo_s, hi_s, own, shift, vox, t_s, k0, k1, ign_lo, ign_hi):
+    """First segment ``k`` in ``[k0, k1)`` of a timed voxel sequence that conflicts.
+
+    Segment ``k`` joins ``(vox[k], t_s[k])`` and ``(vox[k + 1], t_s[k + 1])`` (padded
+    indices; equal voxels = hovering). Owners in ``[ign_lo, ign_hi]`` are ignored.
+
+    Returns
+    -------
+    k, owner, lo, hi
+        ``k = -1`` when there is no conflict; otherwise the owner of the first
+        overlapping interval found and the earliest ``lo`` / latest ``hi`` over
+        all intervals that overlap the segment on either voxel.
+    """
+    for k in range(k0, k1):
+        ta = t_s[k]
+        tb = t_s[k + 1]
+        found = False
+        first_owner = -1
+        lo_min = np.inf
+        hi_max = -np.inf
+        for e in range(2):
+            v = vox[k + e]
+            if e == 1 and v == vox[k]:
+                break
+            h = _hash_slot(keys, v, shift)
+            if keys[h] == -1:
+                continue
+            node = heads[h]
+            while node >= 0:
+                o = own[node]
+                if (o < ign_lo or o > ign_hi) and lo_s[node] < tb and ta < hi_s[node]:
+                    if not found:
+                        first_owner = o
+                    found = True
+                    lo_min = min(lo_min, lo_s[node])
+                    hi_max = max(hi_max, hi_s[node])
+                node = nxt[node]
+        if found:
+            return k, first_owner, lo_min, hi_max
+    return -1, -1, 0.0, 0.0
+
+
+@dataclass(frozen=True)
+class Conflict:
+    """The first conflicting segment of a timed path.
+
+    ``segment`` indexes the timed sequence passed to
+    :meth:`Reservations.first_conflict`; ``lo_s`` / ``hi_s`` span every reserved
+    interval that overlaps it.
+    """
+
+    segment: int
+    owner: int
+    lo_s: float
+    hi_s: float
+
+
+class Reservations:
+    """Space-time reservation table of one grid (see the module docstring).
+
+    Parameters
+    ----------
+    grid : VoxelGrid
+    radius_m : float
+        Reservation radius around each flight; at least
+        :func:`required_radius_m` for the conflict rule to guarantee D_min.
+    capacity : int
+        Initial number of hash slots and nodes (both grow on demand).
+    """
+
+    def __init__(self, grid: VoxelGrid, radius_m: float, capacity: int = 1 << 12):
+        if not (math.isfinite(radius_m) and radius_m > 0):
+            raise ValueError(f"reservations.radius_m must be > 0; got {radius_m!r}")
+        self.grid = grid
+        self.radius_m = float(radius_m)
+        cap = 1 << max(4, int(capacity - 1).bit_length())
+        self.keys = np.full(cap, -1, np.int64)
+        self.heads = np.full(cap, -1, np.int64)
+        self.nxt = np.empty(cap, np.int64)
+        self.lo_s = np.empty(cap, np.float64)
+        self.hi_s = np.empty(cap, np.float64)
+        self.owner = np.empty(cap, np.int64)
+        self.meta = np.zeros(2, np.int64)
+        self._next_owner = 0
+        #: label of each owner id (e.g. ``"fire 3 uav 1"``)
+        self.labels: dict[int, str] = {}
+
+    # -- bookkeeping -------------------------------------------------------------
+    @property
+    def shift(self) -> int:
+        return 64 - (self.keys.size.bit_length() - 1)
+
+    @property
+    def n_voxels(self) -> int:
+        """Voxels holding at least one interval."""
+        return int(self.meta[0])
+
+    @property
+    def n_intervals(self) -> int:
+        return int(self.meta[1])
+
+    def new_owner(self, label: str = "") -> int:
+        """A fresh owner id for one flight."""
+        o = self._next_owner
+        self._next_owner += 1
+        self.labels[o] = label
+        return o
+
+    def copy(self) -> "Reservations":
+        other = Reservations.__new__(Reservations)
+        other.__dict__.update({k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()})
+        other.labels = dict(self.labels)
+        return other
+
+    def _reserve(self, extra_keys: int, extra_nodes: int) -> None:
+        need_nodes = int(self.meta[1]) + extra_nodes
+        if need_nodes > self.lo_s.size:
+            cap = 1 << int(need_nodes * 2 - 1).bit_length()
+            for name in ("nxt", "lo_s", "hi_s", "owner"):
+                old = getattr(self, name)
+                new = np.empty(cap, old.dtype)
+                new[: old.size] = old
+                setattr(self, name, new)
+        # keep the hash at most half full so probes stay short
+        need_keys = 2 * (int(self.meta[0]) + extra_keys)
+        if need_keys > self.keys.size:
+            cap = 1 << int(need_keys - 1).bit_length()
+            keys = np.full(cap, -1, np.int64)
+            heads = np.full(cap, -1, np.int64)
+            _rehash_kernel(self.keys, self.heads, keys, heads, 64 - (cap.bit_length() - 1))
+            self.keys, self.heads = keys, heads
+
+    # -- insert / query ------------------------------------------------------------
+    def insert(self, points_m, times_s, owner: int, hold_end_s: float = np.inf) -> None:
+        """Reserve the tube of a timed polyline (world metres, seconds).
+
+        The last point is held until ``hold_end_s`` (default: for ever, the UAV
+        stays on station at the fire).
+        """
+        pts = np.ascontiguousarray(points_m, dtype=np.float64).reshape(-1, 3)
+        t = np.ascontiguousarray(times_s, dtype=np.float64).reshape(-1)
+        if len(pts) != len(t) or len(pts) == 0:
+            raise ValueError(f"points_m ({len(pts)}) and times_s ({len(t)}) must be non-empty and of equal length")
+        if np.any(np.diff(t) < 0):
+            raise ValueError("times_s must be non-decreasing")
+        g = self.grid
+        # capacity bound: every voxel of every segment's bounding box
+        ext = np.abs(np.diff(pts, axis=0)) if len(pts) > 1 else np.zeros((0, 3))
+        ext = np.vstack([ext, np.zeros((1, 3))])
+        box = np.prod(np.floor((ext + 2 * self.radius_m) / g.cell_m) + 2, axis=1)
+        bound = int(box.sum())
+        self._reserve(bound, bound)
+        ox, oy, oz = g.origin_m
+        _insert_kernel(self.keys, self.heads, self.nxt, self.lo_s, self.hi_s, self.owner, self.meta, self.shift,
+                       pts, t, float(hold_end_s), int(owner), self.radius_m, float(g.cell_m), ox, oy, oz,
+                       g.nx, g.ny, g.nz)
+
+    def first_conflict(self, vox_padded, times_s, k0: int = 0, k1: int | None = None,
+                       ignore: tuple = (-1, -1)) -> Conflict | None:
+        """First conflicting segment of a timed sequence of padded voxel indices.
+
+        Parameters
+        ----------
+        vox_padded : array of int64, shape (m,)
+        times_s : array of float64, shape (m,)
+            Time at each entry; the sequence may end with ``inf`` (hold).
+        k0, k1 : int
+            Segments ``k0 <= k < k1`` are checked (default: all ``m - 1``).
+        ignore : (int, int)
+            Inclusive range of owner ids to ignore (the flight's own, or a fleet's).
+        """
+        v = np.ascontiguousarray(vox_padded, dtype=np.int64)
+        t = np.ascontiguousarray(times_s, dtype=np.float64)
+        if k1 is None:
+            k1 = len(v) - 1
+        k, o, lo, hi = _first_conflict_kernel(self.keys, self.heads, self.nxt, self.lo_s, self.hi_s, self.owner,
+                                              self.shift, v, t, int(k0), int(k1), int(ignore[0]), int(ignore[1]))
+        if k < 0:
+            return None
+        return Conflict(int(k), int(o), float(lo), float(hi))
+
+    def intervals(self, voxel) -> list[tuple[float, float, int]]:
+        """``(lo_s, hi_s, owner)`` reserved at an (unpadded) voxel, oldest first (plain Python)."""
+        key = _padded_index(self.grid, np.asarray(voxel, dtype=np.int64).reshape(1, 3))[0]
+        mask = self.keys.size - 1
+        h = ((int(key) * int(_HASH_MUL)) & 0xFFFFFFFFFFFFFFFF) >> self.shift
+        while self.keys[h] != -1 and self.keys[h] != key:
+            h = (h + 1) & mask
+        out = []
+        if self.keys[h] == key:
+            node = int(self.heads[h])
+            while node >= 0:
+                out.append((float(self.lo_s[node]), float(self.hi_s[node]), int(self.owner[node])))
+                node = int(self.nxt[node])
+        return out[::-1]
+
+    def padded_of_points(self, points_m) -> np.ndarray:
+        """Padded flat index of the voxel containing each world point (for :meth:`first_conflict`)."""
+        g = self.grid
+        v = g.world_to_voxel(np.asarray(points_m, dtype=np.float64).reshape(-1, 3))
+        v = np.clip(v, -1, np.array([g.nx, g.ny, g.nz]))
+        return _padded_index(g, v)
+
+
+def _padded_index(grid: VoxelGrid, vox: np.ndarray) -> np.ndarray:
+    """Padded flat indices of ``(n, 3)`` voxels (as :meth:`PaddedGrid.index`, without building it)."""
+    v = np.asarray(vox, dtype=np.int64).reshape(-1, 3)
+    px, py = grid.nx + 2, grid.ny + 2
+    return (v[:, 0] + 1) + px * ((v[:, 1] + 1) + py * (v[:, 2] + 1))

@@ -1,0 +1,408 @@
+"""Path smoothing with a uniform cubic B-spline (section 4.2, eq. 17; docs/fleet.md "Smoothing").
+
+Pipeline for one timed grid path:
+
+1. **Split** at anchors: the ends, every hover-wait waypoint, and both ends of
+   every vertical segment. Vertical segments (take-off climbs, final descents,
+   altitude-shift connectors) stay as they are: rotorcraft climb vertically, eq.
+   13 is undefined there (zero horizontal run) and exempt, and rounding the
+   corner between a vertical climb and level flight would create exactly the
+   steep-but-not-vertical segments eq. 13 forbids.
+2. **Key points** of each remaining run by line-of-sight pruning: from a key
+   point, the next is the farthest waypoint whose chord is clear and no steeper
+   than allowed.
+3. **Spline**: the key points are the control points of a uniform cubic
+   B-spline (eq. 17), each end tripled so the curve starts and ends on the
+   anchors; sampled densely, then resampled at a fixed arc-length spacing.
+4. **Checks** on the sampled polyline: clearance (every point at least half a
+   cell from any non-free voxel box -- the clearance every legal grid path has,
+   so the curve is never less safe than the grid path and never enters an
+   occupied voxel), pitch (eq. 13, non-vertical segments) and yaw (eq. 14)
+   no worse than ``max(limit, the grid path's own value on that run)``.
+5. **Refine** where a check fails: the grid waypoints around the failure become
+   control points too (the curve hugs the polyline); after ``max_refine``
+   attempts the failing key interval keeps the polyline and the two sides are
+   smoothed on their own.
+6. **Retime**: horizontal speed <= cruise, vertical <= ascent / descent per
+   sample segment (equal to eq. 9 on level and vertical segments; see
+   :func:`_seg_times_s`), waits kept at their anchors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavfire._numba import njit
+from uavfire.grid import VoxelGrid
+from uavfire.metrics import path_length_m, pitch_deg, yaw_deg
+from uavfire.uav import UAVSpec
+
+#: uniform cubic B-spline basis matrix of eq. 17 (rows: powers 1, x, x^2, x^3)
+BSPLINE_M = np.array([[1.0, 4.0, 1.0, 0.0], [-3.0, 0.0, 3.0, 0.0], [3.0, -6.0, 3.0, 0.0], [-1.0, 3.0, -3.0, 1.0]]) / 6.0
+#: a sample segment whose height changes by less than this is level (eq. 9)
+LEVEL_TOL_M = 1e-6
+#: a segment whose horizontal run is below this is vertical (eq. 13 exempt)
+VERTICAL_TOL_M = 1e-6
+
+
+@njit
+def _clear_kernel(occ, px, py, pz, pts, step, r):
+    """Index of the first polyline segment with a point closer than ``r`` to a
+    non-free voxel box, or -1.
+
+    ``pts`` are in cell units relative to the grid origin; each segment is
+    checked at sub-steps of at most ``step`` cells. ``occ`` is the padded
+    occupancy (border blocked).
+    """
+    n = pts.shape[0]
+    r2 = r * r
+    for k in range(max(n - 1, 1)):
+        if n == 1:
+            ax, ay, az = pts[0, 0], pts[0, 1], pts[0, 2]
+            bx, by, bz = ax, ay, az
+        else:
+            ax, ay, az = pts[k, 0], pts[k, 1], pts[k, 2]
+            bx, by, bz = pts[k + 1, 0], pts[k + 1, 1], pts[k + 1, 2]
+        ll = np.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
+        m = max(1, int(np.ceil(ll / step)))
+        for s in range(m + 1):
+            f = s / m
+            qx = ax + f * (bx - ax)
+            qy = ay + f * (by - ay)
+            qz = az + f * (bz - az)
+            x0 = int(np.floor(qx - r))
+            x1 = int(np.floor(qx + r))
+            y0 = int(np.floor(qy - r))
+            y1 = int(np.floor(qy + r))
+            z0 = int(np.floor(qz - r))
+            z1 = int(np.floor(qz + r))
+            for z in range(z0, z1 + 1):
+                zc = min(max(z + 1, 0), pz - 1)
+                gz = max(z - qz, qz - (z + 1), 0.0)
+                for y in range(y0, y1 + 1):
+                    yc = min(max(y + 1, 0), py - 1)
+                    gy = max(y - qy, qy - (y + 1), 0.0)
+                    for x in range(x0, x1 + 1):
+                        xc = min(max(x + 1, 0), px - 1)
+                        if occ[xc + px * (yc + py * zc)] == 0:
+                            continue
+                        gx = max(x - qx, qx - (x + 1), 0.0)
+                        if gx * gx + gy * gy + gz * gz < r2:
+                            return k
+    return -1
+
+
+@dataclass
+class PathStats:
+    """Length (eq. 6), time (eq. 8), max pitch (eq. 13) and yaw (eq. 14) of a trajectory."""
+
+    length_m: float
+    duration_s: float
+    arrival_s: float
+    max_pitch_deg: float
+    max_yaw_deg: float
+
+
+@dataclass
+class SmoothResult:
+    """A smoothed trajectory and what smoothing did.
+
+    Attributes
+    ----------
+    points_m : ndarray (m, 3)
+        World points; a hover wait is a repeated point.
+    times_s : ndarray (m,)
+        Time at each point (continuous eq. 9, :func:`_seg_times_s`, plus waits).
+    before, after : PathStats
+        The grid path and the smoothed curve.
+    n_key_points : int
+        Control points used (before end tripling).
+    n_refined : int
+        Refinements (control points added around a failed check).
+    n_polyline : int
+        Key intervals that kept the grid polyline.
+    """
+
+    points_m: np.ndarray
+    times_s: np.ndarray
+    before: PathStats
+    after: PathStats
+    n_key_points: int = 0
+    n_refined: int = 0
+    n_polyline: int = 0
+
+
+def _seg_times_s(pts: np.ndarray, uav: UAVSpec) -> np.ndarray:
+    """Time of each sample segment of a smoothed curve (the continuous form of eq. 9).
+
+    Eq. 9 picks one speed per grid move from the sign of its height change. On a
+    curve that rule would fly every gently climbing sample at the ascent speed
+    (6 m/s instead of 23), so a curve is flown with the horizontal speed at most
+    ``cruise_mps`` and the vertical speed at most ``ascent_mps`` / ``descent_mps``:
+    ``t = max(horizontal / v_cruise, climb / v_ascent, drop / v_descent)``. On
+    level and vertical segments this *is* eq. 9.
+    """
+    d = np.diff(pts, axis=0)
+    horiz = np.hypot(d[:, 0], d[:, 1])
+    dz = np.where(np.abs(d[:, 2]) < LEVEL_TOL_M, 0.0, d[:, 2])
+    vert = np.where(dz > 0, dz / uav.ascent_mps, -dz / uav.descent_mps)
+    return np.maximum(horiz / uav.cruise_mps, vert)
+
+
+def _max_pitch(pts: np.ndarray) -> float:
+    """Largest |pitch| over non-vertical segments (eq. 13; vertical ones are exempt)."""
+    if len(pts) < 2:
+        return 0.0
+    d = np.diff(pts, axis=0)
+    horiz = np.hypot(d[:, 0], d[:, 1])
+    keep = (horiz > VERTICAL_TOL_M) & (np.abs(d).sum(axis=1) > 0)
+    if not keep.any():
+        return 0.0
+    return float(np.abs(pitch_deg(pts)[keep]).max())
+
+
+def _max_yaw(pts: np.ndarray) -> float:
+    y = yaw_deg(pts)
+    return float(y.max()) if y.size else 0.0
+
+
+def trajectory_stats(t_s: np.ndarray, pts: np.ndarray) -> PathStats:
+    return PathStats(path_length_m(pts), float(t_s[-1] - t_s[0]), float(t_s[-1]), _max_pitch(pts), _max_yaw(pts))
+
+
+def bspline_curve(ctrl: np.ndarray, per_piece: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """Points of the uniform cubic B-spline with control points ``ctrl`` (eq. 17).
+
+    Piece ``i`` is ``C(x) = [1 x x^2 x^3] M [P_i .. P_{i+3}]`` for ``x`` in [0, 1].
+    Returns the points and, for each, the index of its piece.
+    """
+    ctrl = np.asarray(ctrl, dtype=np.float64)
+    n_piece = len(ctrl) - 3
+    x = np.linspace(0.0, 1.0, per_piece + 1)
+    basis = np.stack([np.ones_like(x), x, x**2, x**3], axis=1) @ BSPLINE_M  # (k, 4)
+    pts = []
+    piece = []
+    for i in range(n_piece):
+        seg = basis @ ctrl[i : i + 4]
+        if i > 0:
+            seg = seg[1:]  # shared with the previous piece's end
+        pts.append(seg)
+        piece.append(np.full(len(seg), i))
+    return np.vstack(pts), np.concatenate(piece)
+
+
+def _resample(dense: np.ndarray, spacing_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points at a fixed arc-length spacing along a dense polyline (ends kept).
+
+    Returns the points and, for each, the index of the dense point before it.
+    """
+    d = np.sqrt((np.diff(dense, axis=0) ** 2).sum(axis=1))
+    keep = np.concatenate([[True], d > 1e-12])
+    dense = dense[keep]
+    idx_map = np.nonzero(keep)[0]
+    arc = np.concatenate([[0.0], np.cumsum(np.sqrt((np.diff(dense, axis=0) ** 2).sum(axis=1)))])
+    total = arc[-1]
+    if total <= 0:
+        return dense[:1].copy(), idx_map[:1]
+    m = max(1, int(np.ceil(total / spacing_m - 1e-9)))
+    s = np.linspace(0.0, total, m + 1)
+    out = np.stack([np.interp(s, arc, dense[:, k]) for k in range(3)], axis=1)
+    out[0] = dense[0]
+    out[-1] = dense[-1]
+    j = np.clip(np.searchsorted(arc, s, side="right") - 1, 0, len(dense) - 1)
+    return out, idx_map[j]
+
+
+class _Smoother:
+    """State shared by the run-level steps of :func:`smooth_path`."""
+
+    def __init__(self, grid: VoxelGrid, uav: UAVSpec, spacing_m: float, max_refine: int):
+        self.grid = grid
+        self.uav = uav
+        self.spacing_m = spacing_m
+        self.max_refine = max_refine
+        pg = grid.padded
+        self.occ, self.px, self.py, self.pz = pg.occ, pg.px, pg.py, pg.pz
+        self.origin = np.asarray(grid.origin_m)
+        self.n_refined = 0
+        self.n_polyline = 0
+        self.n_keys = 0
+
+    def first_unclear(self, pts_m: np.ndarray) -> int:
+        """First segment of a world polyline closer than half a cell to a non-free voxel, or -1."""
+        q = np.ascontiguousarray((pts_m - self.origin) / self.grid.cell_m)
+        return int(_clear_kernel(self.occ, self.px, self.py, self.pz, q, 0.1, 0.5 - 1e-9))
+
+    def chord_ok(self, a: np.ndarray, b: np.ndarray, pitch_lim: float) -> bool:
+        seg = np.stack([a, b])
+        if _max_pitch(seg) > pitch_lim + 1e-9:
+            return False
+        return self.first_unclear(seg) < 0
+
+    def keys(self, pts: np.ndarray, pitch_lim: float) -> list[int]:
+        """Line-of-sight pruning: indices of key points of a run (ends included)."""
+        out = [0]
+        i = 0
+        n = len(pts)
+        while i < n - 1:
+            j = i + 1
+            while j + 1 < n and self.chord_ok(pts[i], pts[j + 1], pitch_lim):
+                j += 1
+            out.append(j)
+            i = j
+        return out
+
+    def run(self, pts: np.ndarray, depth: int = 0) -> np.ndarray:
+        """Smoothed samples of one run of grid points (no vertical segment inside)."""
+        if len(pts) <= 2:
+            return pts.copy()
+        pitch_lim = max(self.uav.max_pitch_deg, _max_pitch(pts))
+        yaw_lim = max(self.uav.max_yaw_deg, _max_yaw(pts))
+        keys = self.keys(pts, pitch_lim)
+        if len(keys) == 2:  # straight: the chord is the path
+            self.n_keys += 2
+            return _resample(pts[[0, -1]], self.spacing_m)[0]
+        fail_q = None
+        for attempt in range(self.max_refine + 1):
+            ctrl = np.vstack([pts[keys[0]], pts[keys[0]], pts[keys], pts[keys[-1]], pts[keys[-1]]])
+            dense, piece = bspline_curve(ctrl)
+            samples, di = _resample(dense, self.spacing_m)
+            samples[0], samples[-1] = pts[0], pts[-1]  # the anchors exactly, not 1 ulp off
+            bad = self.first_unclear(samples)
+            if bad < 0:
+                p = _max_pitch(samples)
+                y = _max_yaw(samples)
+                if p <= pitch_lim + 1e-6 and y <= yaw_lim + 1e-6:
+                    self.n_keys += len(keys)
+                    return samples
+                bad = self._first_angle_failure(samples, pitch_lim, yaw_lim)
+            # piece i is shaped by control points i .. i+3, i.e. keys i-2 .. i+1
+            i = int(piece[di[min(bad, len(di) - 1)]])
+            q = min(max(i - 1, 0), len(keys) - 2)  # key interval nearest the failure
+            fail_q = q
+            lo_k = keys[max(q - 1, 0)]
+            hi_k = keys[min(q + 2, len(keys) - 1)]
+            dense_keys = sorted(set(keys) | set(range(lo_k, hi_k + 1)))
+            if dense_keys == keys:
+                break
+            keys = dense_keys
+            self.n_refined += 1
+        # keep the polyline on the failing key interval; smooth both sides on their own
+        a, b = keys[fail_q], keys[fail_q + 1]
+        self.n_polyline += 1
+        if depth > 8:
+            return pts.copy()
+        left = self.run(pts[: a + 1], depth + 1) if a > 0 else pts[:1]
+        mid = pts[a : b + 1]
+        right = self.run(pts[b:], depth + 1) if b < len(pts) - 1 else pts[-1:]
+        return np.vstack([left, mid[1:], right[1:]])
+
+    @staticmethod
+    def _first_angle_failure(samples: np.ndarray, pitch_lim: float, yaw_lim: float) -> int:
+        d = np.diff(samples, axis=0)
+        horiz = np.hypot(d[:, 0], d[:, 1])
+        pitch = np.abs(np.degrees(np.arctan2(d[:, 2], horiz)))
+        badp = np.nonzero((horiz > VERTICAL_TOL_M) & (pitch > pitch_lim + 1e-6))[0]
+        h = d[:, :2] / np.maximum(horiz, 1e-12)[:, None]
+        moving = np.nonzero(horiz > 1e-9)[0]
+        cand = [int(badp[0])] if badp.size else []
+        if len(moving) > 1:
+            cos = np.clip((h[moving[1:]] * h[moving[:-1]]).sum(axis=1), -1, 1)
+            bady = np.nonzero(np.degrees(np.arccos(cos)) > yaw_lim + 1e-6)[0]
+            if bady.size:
+                cand.append(int(moving[bady[0] + 1]))
+        return min(cand) if cand else 0
+
+
+def smooth_path(grid: VoxelGrid, path_vox, uav: UAVSpec, wait_s=None, t0_s: float = 0.0, spacing_m: float = 1.0,
+                max_refine: int = 3) -> SmoothResult:
+    """Smooth a timed grid path (module docstring; Notes: eq. 17, eq. 13, eq. 14, eq. 8-9).
+
+    Parameters
+    ----------
+    grid : VoxelGrid
+    path_vox : array (n, 3)
+        Voxel waypoints (a legal grid path).
+    uav : UAVSpec
+        Speeds (eq. 9) and the pitch / yaw limits.
+    wait_s : array (n,), optional
+        Wait before leaving each waypoint; ``wait_s[0]`` is a ground hold (it
+        delays take-off), the others are hover waits (the curve passes through
+        those waypoints and stops there).
+    t0_s : float
+        Ready time; take-off is at ``t0_s + wait_s[0]``.
+    spacing_m : float
+        Sample spacing of the curve.
+    max_refine : int
+        Refinements per failing spot before the polyline is kept there.
+
+    Returns
+    -------
+    SmoothResult
+
+    Notes
+    -----
+    The smoothed curve keeps at least half a cell of clearance from every
+    non-free voxel at every checked point (sub-steps of 0.1 cell), as every legal
+    grid path does; it therefore never enters an occupied voxel. Pitch and yaw
+    are never worse than the grid path's on the same run, and within the UAV's
+    limits wherever the grid path was.
+    """
+    if not spacing_m > 0:
+        raise ValueError(f"spacing_m must be > 0; got {spacing_m!r}")
+    vox = np.asarray(path_vox, dtype=np.int64).reshape(-1, 3)
+    n = len(vox)
+    wait = np.zeros(n) if wait_s is None else np.asarray(wait_s, dtype=np.float64).reshape(-1)
+    if len(wait) != n:
+        raise ValueError(f"wait_s has {len(wait)} entries for {n} waypoints")
+    pts = grid.voxel_to_world(vox).reshape(-1, 3)
+    sm = _Smoother(grid, uav, spacing_m, max_refine)
+    takeoff = float(t0_s + wait[0])
+    # grid trajectory (before)
+    seg_grid = uav.segment_times_s(pts)
+    t_grid = takeoff + np.concatenate([[0.0], np.cumsum(seg_grid + np.concatenate([[0.0], wait[1:-1]])
+                                                        if n > 1 else np.zeros(0))])
+    before = PathStats(path_length_m(pts), float(t_grid[-1] - takeoff), float(t_grid[-1]), _max_pitch(pts),
+                       _max_yaw(pts))
+    if n < 2:
+        return SmoothResult(pts.copy(), t_grid, before, before)
+    d = np.diff(pts, axis=0)
+    vertical = np.hypot(d[:, 0], d[:, 1]) < VERTICAL_TOL_M
+    anchor = np.zeros(n, bool)
+    anchor[[0, -1]] = True
+    anchor[1:-1] |= wait[1:-1] > 0
+    anchor[:-1] |= vertical
+    anchor[1:] |= vertical
+    idx = np.nonzero(anchor)[0]
+    pieces = [pts[:1]]
+    stops = []  # (index into the output, wait) of hover waits
+    out_len = 1
+    for a, b in zip(idx[:-1], idx[1:]):
+        if b == a + 1 and vertical[a]:
+            run = pts[a : b + 1]
+        else:
+            run = sm.run(pts[a : b + 1])
+        pieces.append(run[1:])
+        out_len += len(run) - 1
+        if b < n - 1 and wait[b] > 0:
+            stops.append((out_len - 1, wait[b]))
+    curve = np.vstack(pieces)
+    seg = _seg_times_s(curve, uav)
+    extra = np.zeros(len(curve))
+    for k, w in stops:
+        extra[k] = w
+    # hover waits: a repeated point, the second one after the wait
+    times = [takeoff]
+    out = [curve[0]]
+    for k in range(1, len(curve)):
+        times.append(times[-1] + seg[k - 1])
+        out.append(curve[k])
+        if extra[k] > 0:
+            times.append(times[-1] + extra[k])
+            out.append(curve[k])
+    out = np.asarray(out)
+    times = np.asarray(times)
+    after = PathStats(path_length_m(out), float(times[-1] - takeoff), float(times[-1]), _max_pitch(out), _max_yaw(out))
+    return SmoothResult(out, times, before, after, sm.n_keys, sm.n_refined, sm.n_polyline)
