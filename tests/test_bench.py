@@ -22,7 +22,8 @@ def files(path):
 
 def test_map_experiment_writes_rows_and_resumes(tmp_path, movingai_dir):
     out = tmp_path / "res"
-    args = [f"map={movingai_dir / 'Simple.3dmap'}", f"out={out}", "reps=2", "missions=15"]
+    # one UAV per scenario: the MovingAI optimal lengths are for single queries
+    args = [f"map={movingai_dir / 'Simple.3dmap'}", "fleet.size=1", f"out={out}", "reps=2", "missions=15"]
     p = bench(*args, cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert "2 run(s) written" in p.stdout
@@ -34,6 +35,7 @@ def test_map_experiment_writes_rows_and_resumes(tmp_path, movingai_dir):
     assert (abs(m["length_m"] - m["optimal_m"]) <= 1e-3).all()
     legs, traj = store.load("legs"), store.load("trajectories")
     assert len(legs) == 30 and traj.groupby(["seed", "fire_id"]).ngroups == 30
+    assert set(traj["smoothed"]) == {False, True}
     before = files(out)
     p = bench(*args[:-2], "reps=3", "missions=15", cwd=tmp_path)  # seeds 0, 1 present: only seed 2 runs
     assert p.returncode == 0 and "1 run(s) written, 2 already present" in p.stdout

@@ -202,14 +202,34 @@ def test_sipp_never_arrives_later_than_resolve_after():
 
 @pytest.mark.parametrize("method", ["resolve", "sipp"])
 def test_unresolvable_conflict_is_a_status(method):
-    """Two stations within D_min of each other: the second UAV can never arrive."""
+    """Two stations within D_min of each other, the first held for good: the second can never arrive."""
     grid = open_grid()
-    cfg = FleetConfig(size=2, method=method, smooth=False)
+    cfg = FleetConfig(size=2, method=method, smooth=False, on_station_s=float("inf"))
     r = plan_fleet(grid, (2, 2, 0), [(15, 15, 3), (16, 15, 3)], UAV, cfg, AStar())
     assert r.status is Status.INFEASIBLE
     assert r.legs[0].ok and r.legs[1].status is Status.INFEASIBLE
     assert r.legs[1].message and "uav 1" in r.message
     assert np.isnan(r.arrival_s)
+
+
+@pytest.mark.parametrize("method", ["resolve", "sipp"])
+def test_a_station_is_free_again_after_its_time_on_station(method):
+    """The same two stations with 60 s on station: the second UAV waits for the first to leave."""
+    grid = open_grid()
+    cfg = FleetConfig(size=2, method=method, smooth=False, on_station_s=60.0)
+    r = plan_fleet(grid, (2, 2, 0), [(15, 15, 3), (16, 15, 3)], UAV, cfg, AStar())
+    assert r.ok, r.message
+    first, second = r.legs
+    assert second.arrival_s >= first.arrival_s + 60.0 - 1e-6
+    assert second.delay_s > 0
+
+
+def test_sipp_keeps_the_wait_budget():
+    """A station held for a long but finite time: SIPP could wait it out, but not within max_wait_s."""
+    grid = open_grid()
+    cfg = FleetConfig(size=2, method="sipp", smooth=False, on_station_s=5000.0, max_wait_s=600.0)
+    r = plan_fleet(grid, (2, 2, 0), [(15, 15, 3), (16, 15, 3)], UAV, cfg, AStar())
+    assert r.legs[1].status is Status.INFEASIBLE and "fleet.max_wait_s=600.0" in r.legs[1].message
 
 
 def test_reservations_carry_over_between_fires():

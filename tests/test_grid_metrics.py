@@ -160,3 +160,16 @@ def test_inflate_keeps_listed_voxels_and_rejects_bad_radius():
     assert g.occ[1, 1, 1] == 0 and g.occ[1, 1, 0] == 2 and g.occ[0, 1, 1] == 1
     with pytest.raises(ValueError, match="clearance_m"):
         inflate(VoxelGrid(occ, cell_m=5.0), -1.0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31))
+def test_clearance_kernel_matches_the_per_point_box_scan(seed):
+    rng = np.random.default_rng(seed)
+    occ = (rng.random((5, 6, 7)) < 0.1).astype(np.uint8)
+    g = VoxelGrid(occ, cell_m=5.0, origin_m=(10.0, -20.0, 0.0))
+    pts = rng.uniform([5.0, -25.0, -5.0], [50.0, 15.0, 30.0], size=(40, 3))  # some outside the grid
+    got = metrics.clearances_m(g, pts, 7.0)
+    want = np.array([metrics.clearance_m(g, p, 7.0) for p in pts])
+    want[want > 7.0] = np.inf
+    assert np.allclose(got, want)

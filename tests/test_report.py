@@ -75,7 +75,7 @@ def test_report_cli_on_a_real_run(tmp_path, movingai_dir):
     from uavfire.results import ResultStore
     from omegaconf import OmegaConf
 
-    cfg = compose([f"map={movingai_dir / 'arena.map'}", "reps=2", "missions=10", f"out={tmp_path}"])
+    cfg = compose([f"map={movingai_dir / 'arena.map'}", "fleet.size=1", "reps=2", "missions=10", f"out={tmp_path}"])
     run_experiment(resolve(cfg), OmegaConf.to_container(cfg, resolve=True), ResultStore(tmp_path))
     assert main([str(tmp_path)]) == 0
     rep = tmp_path / "report"

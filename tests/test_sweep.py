@@ -12,7 +12,9 @@ import pandas as pd
 
 from uavfire.results import ResultStore
 
-TIMING = ["runtime_s"]
+def untimed(df):
+    """Drop the wall-time columns (the only ones allowed to differ between identical runs)."""
+    return df.drop(columns=[c for c in df.columns if c.endswith("runtime_s")])
 
 
 def bench(*args, cwd, **kw):
@@ -74,8 +76,8 @@ def test_killed_sweep_resumes_without_duplicates(tmp_path):
     # and the resumed rows equal an uninterrupted run's
     ref = tmp_path / "ref"
     assert bench(*args[:-1], f"out={ref}", cwd=tmp_path).returncode == 0
-    a = m.drop(columns=TIMING).sort_values(["seed", "fire_id"]).reset_index(drop=True)
-    b = ResultStore(ref).load("missions").drop(columns=TIMING).sort_values(["seed", "fire_id"]).reset_index(drop=True)
+    a = untimed(m).sort_values(["seed", "fire_id"]).reset_index(drop=True)
+    b = untimed(ResultStore(ref).load("missions")).sort_values(["seed", "fire_id"]).reset_index(drop=True)
     pd.testing.assert_frame_equal(a, b)
 
 
@@ -86,9 +88,7 @@ def test_same_config_same_rows_across_processes(tmp_path):
         p = bench("city=dual", "planner=astar", "seed=4", "reps=1", "days=2", f"out={out}", cwd=tmp_path, env=env)
         assert p.returncode == 0, p.stderr
     for table in ("missions", "legs", "trajectories"):
-        a, b = (ResultStore(o).load(table) for o in outs)
-        a = a.drop(columns=[c for c in TIMING if c in a])
-        b = b.drop(columns=[c for c in TIMING if c in b])
+        a, b = (untimed(ResultStore(o).load(table)) for o in outs)
         assert len(a) > 0
         pd.testing.assert_frame_equal(a, b)
     ca = pd.read_parquet(next((outs[0] / "cities").rglob("*.parquet")))

@@ -16,18 +16,16 @@ Scenario sources:
 The scenario stream depends only on (source, seed), never on the planner (common
 random numbers): every planner sees the same missions.
 
-Not yet here (issues 5 and 6): fleets of several UAVs, time-window
-deconfliction, smoothing, range/endurance feasibility and shared airspace between
-overlapping missions. A mission is one UAV's flight, and its row says so
-(``n_uav = 1``).
+Each fire is one mission (:mod:`uavfire.mission`): the fleet is dispatched from the
+base, planned, deconflicted, smoothed and validated. The missions of a run share
+one :class:`~uavfire.mission.Airspace` (reservations and, for ``shared``
+availability, the fleet pool), in time order.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import sys
-import time
-import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,7 +34,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from uavfire.config import Config, ConfigError, check
-from uavfire.problem import PlanResult, Problem, Status
+from uavfire.mission import Airspace, frame, leg_template, mission_template, run_mission
 from uavfire.results import ResultStore, config_hash
 
 
@@ -60,6 +58,13 @@ class Scenario:
     missions: list
     buildings: pd.DataFrame | None = None
     city_id: str = ""
+    #: take-off voxel of a city (MovingAI missions carry their own starts)
+    base: tuple = (0, 0, 0)
+    #: (H_min, H_max) and its voxel layers (eq. 11); None on a MovingAI map
+    band_m: tuple | None = None
+    band_z: tuple | None = None
+    #: missions fly in one airspace (fires of a city) or each alone (benchmark queries)
+    shared_airspace: bool = True
 
 
 def map_label(path) -> str:
@@ -78,7 +83,8 @@ def map_scenario(cfg: Config, seed: int) -> Scenario:
     picks = np.sort(rng.choice(len(scenarios), size=k, replace=False))
     missions = [Mission(int(i), 0.0, scenarios[i].start, scenarios[i].goal, scenarios[i].optimal * grid.cell_m)
                 for i in picks]
-    return Scenario(map_label(map_path), grid, missions)
+    return Scenario(map_label(map_path), grid, missions, base=missions[0].start if missions else (0, 0, 0),
+                    shared_airspace=False)
 
 
 def city_scenario(cfg: Config, seed: int) -> Scenario:
@@ -93,74 +99,57 @@ def city_scenario(cfg: Config, seed: int) -> Scenario:
         for f in fires.itertuples()
     ]
     city_id = config_hash({"city": dataclasses.asdict(cfg.city)})
-    return Scenario(city.city_type, city.grid, missions, city.buildings, city_id)
+    return Scenario(city.city_type, city.grid, missions, city.buildings, city_id, tuple(city.base_voxel),
+                    tuple(city.band_m), tuple(city.band_z))
 
 
-def plan_safely(planner, problem: Problem) -> PlanResult:
-    """A planner's result, or an ``error`` result if it raised: a failure is a row, never a crash."""
-    t0 = time.perf_counter()
-    try:
-        return planner.plan(problem)
-    except Exception as exc:  # noqa: BLE001 - recorded in the row, with its traceback
-        msg = f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=3)}"
-        return PlanResult(Status.ERROR, message=msg, runtime_s=time.perf_counter() - t0)
+def airspace(cfg: Config, sc: Scenario) -> Airspace:
+    """The shared airspace of one run: the planning grid (inflated by D_min unless
+    ``fleet.inflate`` is off; the take-off shaft kept) and fresh reservations."""
+    from uavfire.grid import inflate
+
+    plan_grid = sc.grid
+    if cfg.fleet.inflate and sc.band_m is not None:
+        bx, by, _ = sc.base
+        shaft = [(bx, by, z) for z in range(sc.grid.nz) if sc.grid.occ[z, by, bx] == 0 and z <= sc.band_z[0]]
+        plan_grid = inflate(sc.grid, cfg.fleet.d_min_m, keep=shaft)
+    return Airspace(sc.grid, plan_grid, sc.base, cfg.fleet, cfg.uav.spec(), sc.band_m)
 
 
-def mission_rows(sc: Scenario, planner, uav, seed: int, run_id: str):
-    """Plan every mission of a scenario; returns the three run tables (without partitions)."""
-    missions, legs, traj = [], [], []
-    bar = tqdm(sc.missions, desc=f"{sc.label} seed {seed} {planner.name}", unit="fire", leave=False,
-               disable=not sys.stderr.isatty())  # a bar in a terminal, quiet in logs and CI
+def planner_info(cfg: Config) -> dict:
+    """Columns that name the planner's weights and the deconfliction method in every row."""
+    p = cfg.planner
+    return {"a": float(getattr(p, "a", float("nan"))), "b": float(getattr(p, "b", float("nan"))),
+            "fleet_method": str(cfg.fleet.method)}
+
+
+def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str):
+    """Every mission of a scenario, in time order; returns the three run tables (without partitions)."""
+    air = airspace(cfg, sc)
+    info = planner_info(cfg)
+    if sc.missions:  # compile / load kernels and fault in buffers outside the timed missions
+        m = sc.missions[0]
+        warm = Airspace(air.grid, air.plan_grid, air.base, cfg.fleet, air.uav, air.band_m)  # its own reservations
+        run_mission(warm, planner, m.fire_id, m.time_s, m.goal, info, start=m.start)
+    missions, legs, trajs = [], [], []
+    bar = tqdm(sorted(sc.missions, key=lambda m: (m.time_s, m.fire_id)), desc=f"{sc.label} seed {seed} {planner.name}",
+               unit="fire", leave=False, disable=not sys.stderr.isatty())  # a bar in a terminal, quiet in logs and CI
     for m in bar:
-        r = plan_safely(planner, Problem(sc.grid, m.start, m.goal, uav, t0_s=m.time_s))
-        base = {"run_id": run_id, "seed": seed, "fire_id": m.fire_id}
-        missions.append({
-            **base, "time_s": m.time_s, "status": str(r.status), "message": r.message,
-            "start_x": m.start[0], "start_y": m.start[1], "start_z": m.start[2],
-            "goal_x": m.goal[0], "goal_y": m.goal[1], "goal_z": m.goal[2],
-            "n_uav": 1, "length_m": r.length_m, "duration_s": r.duration_s,
-            "arrival_s": float(r.times_s[-1]) if r.ok else float("nan"),
-            "iterations": int(r.iterations), "converge_iter": int(r.converge_iter),
-            "runtime_s": r.runtime_s, "optimal_m": m.optimal_m,
-        })
-        legs.append({
-            **base, "uav": 0, "role": "suppression", "status": str(r.status), "launch_s": m.time_s,
-            "arrival_s": float(r.times_s[-1]) if r.ok else float("nan"), "length_m": r.length_m,
-            "duration_s": r.duration_s, "n_waypoints": int(len(r.path)),
-        })
-        if r.ok:
-            pts = sc.grid.voxel_to_world(r.path)
-            traj.append(pd.DataFrame({
-                "run_id": run_id, "seed": seed, "fire_id": m.fire_id, "uav": 0, "smoothed": False,
-                "t_s": r.times_s, "x_m": pts[:, 0], "y_m": pts[:, 1], "z_m": pts[:, 2],
-            }))
-    traj_df = pd.concat(traj, ignore_index=True) if traj else pd.DataFrame(
-        {c: pd.Series(dtype=t) for c, t in TRAJECTORY_DTYPES.items()})
-    return (pd.DataFrame(missions).astype(MISSION_DTYPES, errors="ignore") if missions else empty(MISSION_DTYPES),
-            pd.DataFrame(legs).astype(LEG_DTYPES) if legs else empty(LEG_DTYPES),
-            traj_df.astype(TRAJECTORY_DTYPES))
-
-
-MISSION_DTYPES = {
-    "run_id": "string", "seed": "int64", "fire_id": "int64", "time_s": "float64", "status": "string",
-    "message": "string", "start_x": "int64", "start_y": "int64", "start_z": "int64", "goal_x": "int64",
-    "goal_y": "int64", "goal_z": "int64", "n_uav": "int64", "length_m": "float64", "duration_s": "float64",
-    "arrival_s": "float64", "iterations": "int64", "converge_iter": "int64", "runtime_s": "float64",
-    "optimal_m": "float64",
-}
-LEG_DTYPES = {
-    "run_id": "string", "seed": "int64", "fire_id": "int64", "uav": "int64", "role": "string",
-    "status": "string", "launch_s": "float64", "arrival_s": "float64", "length_m": "float64",
-    "duration_s": "float64", "n_waypoints": "int64",
-}
-TRAJECTORY_DTYPES = {
-    "run_id": "string", "seed": "int64", "fire_id": "int64", "uav": "int64", "smoothed": "bool",
-    "t_s": "float64", "x_m": "float64", "y_m": "float64", "z_m": "float64",
-}
-
-
-def empty(dtypes: dict) -> pd.DataFrame:
-    return pd.DataFrame({c: pd.Series(dtype=t) for c, t in dtypes.items()})
+        if not sc.shared_airspace:  # independent queries: each flies alone
+            air = Airspace(air.grid, air.plan_grid, air.base, cfg.fleet, air.uav, air.band_m)
+        row, leg_rows, traj = run_mission(air, planner, m.fire_id, m.time_s, m.goal, info, m.optimal_m, m.start)
+        missions.append(row)
+        legs.extend(leg_rows)
+        trajs.append(traj)
+    ids = {"run_id": run_id, "seed": seed}
+    m_df = frame(missions, mission_template(info))
+    l_df = frame(legs, leg_template())
+    t_df = pd.concat([t for t in trajs if len(t)], ignore_index=True) if any(len(t) for t in trajs) else \
+        pd.DataFrame({"uav": [], "smoothed": [], "t_s": [], "x_m": [], "y_m": [], "z_m": [], "fire_id": []})
+    t_df = t_df.astype({"uav": "int64", "smoothed": "bool", "fire_id": "int64", "t_s": "float64", "x_m": "float64",
+                        "y_m": "float64", "z_m": "float64"})
+    t_df = t_df[["fire_id", "uav", "smoothed", "t_s", "x_m", "y_m", "z_m"]]
+    return tuple(df.assign(**ids)[["run_id", "seed", *df.columns]] for df in (m_df, l_df, t_df))
 
 
 def seed_config(config: dict, seed: int) -> dict:
@@ -179,8 +168,8 @@ def run_experiment(cfg: Config, config: dict, store: ResultStore, progress=None)
         check(cfg.city is not None, "city", cfg.city, "give a city preset (city=small|dual|large) or map=PATH")
     elif not Path(cfg.map).is_file():
         raise ConfigError(f"map={cfg.map!r} is not a file; give a MovingAI .map or .3dmap file")
+    check(cfg.fleet is not None, "fleet", cfg.fleet, "give a fleet config (fleet=default)")
     planner = make_planner(cfg.planner)
-    uav = cfg.uav.spec()
     out = []
     for seed in range(cfg.seed, cfg.seed + cfg.reps):
         sconf = seed_config(config, seed)
@@ -191,10 +180,7 @@ def run_experiment(cfg: Config, config: dict, store: ResultStore, progress=None)
         sc = map_scenario(cfg, seed) if cfg.map else city_scenario(cfg, seed)
         if sc.buildings is not None:
             store.write_city(sc.label, seed, sc.city_id, sc.buildings, sconf)
-        if sc.missions:  # compile / load kernels and fault in buffers outside the timed missions
-            m = sc.missions[0]
-            plan_safely(planner, Problem(sc.grid, m.start, m.goal, uav, t0_s=m.time_s))
-        missions, legs, traj = mission_rows(sc, planner, uav, seed, run_id)
+        missions, legs, traj = run_rows(cfg, sc, planner, seed, run_id)
         store.write_run(run_id, sconf, sc.label, planner.name,
                         {"missions": missions, "legs": legs, "trajectories": traj})
         ok = int((missions["status"] == "ok").sum())

@@ -6,10 +6,12 @@ than raising: a mission records them per row (DESIGN.md "UAV").
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from uavfire._numba import njit
 from uavfire.grid import BUILDING, FREE, VoxelGrid, move_allowed
 from uavfire.uav import UAVSpec
 
@@ -100,14 +102,46 @@ def clearance_m(grid: VoxelGrid, point_m, search_m: float) -> float:
     return float(np.sqrt((gap**2).sum(axis=1)).min())
 
 
+@njit
+def _clearance_kernel(occ, nx, ny, nz, cell, ox, oy, oz, pts, reach, out):
+    """Per point, the distance to the nearest building voxel box within ``reach`` cells (else inf)."""
+    for k in range(pts.shape[0]):
+        px = pts[k, 0]
+        py = pts[k, 1]
+        pz = pts[k, 2]
+        vx = int(math.floor((px - ox) / cell))
+        vy = int(math.floor((py - oy) / cell))
+        vz = int(math.floor((pz - oz) / cell))
+        best = np.inf
+        for z in range(max(vz - reach, 0), min(vz + reach + 1, nz)):
+            gz = max(oz + z * cell - pz, pz - (oz + (z + 1) * cell), 0.0)
+            for y in range(max(vy - reach, 0), min(vy + reach + 1, ny)):
+                gy = max(oy + y * cell - py, py - (oy + (y + 1) * cell), 0.0)
+                row = nx * (y + ny * z)
+                for x in range(max(vx - reach, 0), min(vx + reach + 1, nx)):
+                    if occ[x + row] == 1:
+                        gx = max(ox + x * cell - px, px - (ox + (x + 1) * cell), 0.0)
+                        d = math.sqrt(gx * gx + gy * gy + gz * gz)
+                        if d < best:
+                            best = d
+        out[k] = best
+
+
+def clearances_m(grid: VoxelGrid, points_m, search_m: float) -> np.ndarray:
+    """:func:`clearance_m` of many points at once (numba kernel); inf beyond ``search_m``."""
+    p = np.ascontiguousarray(_pts(points_m))
+    out = np.empty(len(p))
+    reach = int(math.ceil(search_m / grid.cell_m)) + 1
+    ox, oy, oz = grid.origin_m
+    _clearance_kernel(grid.occ.reshape(-1), grid.nx, grid.ny, grid.nz, float(grid.cell_m), ox, oy, oz, p, reach, out)
+    out[out > search_m] = np.inf
+    return out
+
+
 def clearance_violations(grid: VoxelGrid, points_m, d_min_m: float) -> list[Violation]:
     """Waypoints closer than ``D_min`` to a building (eq. 12)."""
-    out = []
-    for i, p in enumerate(_pts(points_m)):
-        c = clearance_m(grid, p, d_min_m)
-        if c < d_min_m - 1e-9:
-            out.append(Violation("clearance", i, c, float(d_min_m)))
-    return out
+    c = clearances_m(grid, points_m, d_min_m)
+    return [Violation("clearance", int(i), float(c[i]), float(d_min_m)) for i in np.flatnonzero(c < d_min_m - 1e-9)]
 
 
 def pitch_deg(points_m) -> np.ndarray:

@@ -26,3 +26,4 @@ clusters:
   - {type: highrise_residential, x_m: 500.0, y_m: 2300.0, radius_m: 250.0, lots: 70}
 no_fly: []
 base_xy_m: null
+base_clearance_m: 15.0   # the pad column keeps this far from every building (eq. 12 on take-off)

@@ -28,3 +28,4 @@ clusters:
   - {type: highrise_residential, x_m: 3000.0, y_m: 700.0, radius_m: 300.0, lots: 150}
 no_fly: []
 base_xy_m: null
+base_clearance_m: 15.0   # the pad column keeps this far from every building (eq. 12 on take-off)

@@ -18,3 +18,5 @@ smooth_spacing_m: 1.0         # sample spacing of smoothed curves
 availability: independent     # independent (fresh fleet per fire, the paper) | shared
 turnaround_s: 300.0           # shared: ground time between two missions of one UAV
 shared_fleet_size: null       # shared: UAVs at the base (null: size)
+on_station_s: 600.0           # time at the fire after arrival: station reserved, counts for endurance
+inflate: true                 # plan on the grid inflated by d_min_m (eq. 12 clearance by construction)

@@ -107,6 +107,9 @@ class CityConfig:
     #: requested take-off point [x, y]; null = the city centre. The base is the
     #: building-free, no-fly-free ground column nearest to it.
     base_xy_m: Optional[List[float]] = None
+    #: horizontal clearance of the base column from every building: a UAV climbing
+    #: from the pad keeps D_min (eq. 12) and can leave the shaft in any direction
+    base_clearance_m: float = 15.0
 
     def __post_init__(self):
         # plain dicts are accepted when the config is built in Python
@@ -208,6 +211,8 @@ class CityConfig:
                     (lo_v, hi_v),
                     f"the box lies (partly) outside the city: allowed 0..{hi}",
                 )
+        check(math.isfinite(self.base_clearance_m) and self.base_clearance_m >= 0, "city.base_clearance_m",
+              self.base_clearance_m, "must be >= 0 metres")
         if self.base_xy_m is not None:
             check(len(self.base_xy_m) == 2, "city.base_xy_m", self.base_xy_m, "must be [x_m, y_m] or null")
             bx, by = self.base_xy_m

@@ -116,16 +116,26 @@ def locate_base(top: np.ndarray, cfg: CityConfig) -> tuple[int, int, int]:
     """The base voxel ``(x, y, 0)``: the open ground column nearest the requested point.
 
     A column qualifies when it holds no building and no no-fly voxel from the
-    ground up to the band's lowest layer, so the take-off shaft is clear. Ties go
+    ground up to the band's lowest layer, so the take-off shaft is clear, and
+    lies at least ``base_clearance_m`` horizontally from every building. Ties go
     to the lowest flat index, so the choice depends only on the grid.
     """
+    from scipy import ndimage
+
     z_lo, _ = cfg.band_voxels()
     ok = top == 0
     for sz, sy, sx in _no_fly_slices(cfg):
         if sz.start <= z_lo and sz.stop > 0:
             ok[sy, sx] = False
+    if cfg.base_clearance_m > 0 and (top > 0).any():
+        # horizontal distance from a column centre to the nearest building column's
+        # footprint is at least the centre distance minus half a cell diagonal
+        centre_m = ndimage.distance_transform_edt(top == 0) * cfg.cell_m
+        ok &= centre_m - cfg.cell_m * math.sqrt(0.5) >= cfg.base_clearance_m
     if not ok.any():
-        raise ValueError("city: no open ground column for the base (every column holds a building or a no-fly box)")
+        raise ValueError(
+            f"city: no open ground column for the base with city.base_clearance_m={cfg.base_clearance_m} "
+            "(every column holds a building or a no-fly box, or is too near one)")
     bx_m, by_m = cfg.base_xy_m if cfg.base_xy_m is not None else (0.5 * cfg.width_m, 0.5 * cfg.depth_m)
     ny, nx = top.shape
     cx = (np.arange(nx) + 0.5) * cfg.cell_m - bx_m

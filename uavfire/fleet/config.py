@@ -62,6 +62,13 @@ class FleetConfig:
         fleet busy until back and turned around (used by the experiment loop).
     turnaround_s : float
         Time on the ground between two missions of one UAV (``shared`` only).
+    on_station_s : float
+        Time each UAV works at the fire after arriving (suppression, monitoring).
+        Its station stays reserved that long; it counts against endurance, and in
+        ``shared`` mode the UAV is busy until it is back and turned around.
+    inflate : bool
+        Plan on the grid inflated by ``d_min_m`` (:func:`uavfire.grid.inflate`), so
+        every grid waypoint keeps the obstacle clearance of eq. 12 by construction.
     """
 
     size: int = 2
@@ -80,6 +87,8 @@ class FleetConfig:
     turnaround_s: float = 300.0
     #: fleet size for ``availability=shared`` (None: ``size``)
     shared_fleet_size: Optional[int] = None
+    on_station_s: float = 600.0
+    inflate: bool = True
 
     def __post_init__(self):
         check(isinstance(self.size, int) and self.size >= 1, "fleet.size", self.size, "must be an integer >= 1")
@@ -105,6 +114,8 @@ class FleetConfig:
               f"allowed: {', '.join(AVAILABILITY)}")
         check(math.isfinite(self.turnaround_s) and self.turnaround_s >= 0, "fleet.turnaround_s",
               self.turnaround_s, "must be >= 0")
+        check(self.on_station_s >= 0, "fleet.on_station_s", self.on_station_s,
+              "must be >= 0 seconds (.inf: the station is held for good)")
         if self.shared_fleet_size is not None:
             check(self.shared_fleet_size >= self.size, "fleet.shared_fleet_size", self.shared_fleet_size,
                   f"must be >= fleet.size={self.size} (a fire needs a full fleet)")

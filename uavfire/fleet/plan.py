@@ -57,6 +57,8 @@ class LegResult:
         Initial planner / resolution (or SIPP search) wall time.
     iterations : int
         Planner expansions (or SIPP expansions).
+    converge_iter : int
+        The planner's iteration of convergence (``iterations`` for A* variants and SIPP).
     smoothed : SmoothResult or None
     smoothed_used : bool
         Whether the smoothed curve is the flown trajectory (False when it broke
@@ -90,6 +92,7 @@ class LegResult:
     plan_runtime_s: float = 0.0
     deconflict_runtime_s: float = 0.0
     iterations: int = 0
+    converge_iter: int = 0
     smoothed: SmoothResult | None = None
     smoothed_used: bool = False
     timed: TimedPath | None = None
@@ -273,7 +276,7 @@ def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg:
         if fleet_cfg.method == "sipp":
             code, exp, tp, rt = sipp_plan(grid, base, leg.goal, uav, res, owner, leg.ready_s,
                                           fleet_cfg.sipp_max_expansions)
-            leg.iterations = exp
+            leg.iterations = leg.converge_iter = exp
             leg.deconflict_runtime_s = rt
             if code != _OK:
                 leg.status = Status.TIMEOUT if code == _BUDGET else Status.INFEASIBLE
@@ -283,10 +286,17 @@ def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg:
                 legs.append(leg)
                 continue
             st = ResolveStats(n_waits=int((tp.wait_s[1:-1] > 0).sum()), wait_s=tp.total_wait_s)
+            if tp.total_wait_s > fleet_cfg.max_wait_s:  # the same wait budget as resolve-after
+                leg.status = Status.INFEASIBLE
+                leg.message = (f"SIPP's earliest conflict-free flight waits {tp.total_wait_s:.1f} s, more than "
+                               f"fleet.max_wait_s={fleet_cfg.max_wait_s}")
+                legs.append(leg)
+                continue
         else:
             pr = planner.plan(Problem(grid, base, leg.goal, uav, reservations=res, t0_s=leg.ready_s))
             leg.plan_runtime_s = pr.runtime_s
             leg.iterations = pr.iterations
+            leg.converge_iter = pr.converge_iter
             if not pr.ok:
                 leg.status = pr.status
                 leg.message = pr.message
@@ -307,7 +317,8 @@ def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg:
         _fill_leg(leg, tp, st, grid, uav)
         t_res = time.perf_counter()
         t_traj, p_traj = tp.trajectory(grid, uav)
-        res.insert(p_traj, t_traj, owner)
+        # the station stays reserved while the UAV works there (fleet.on_station_s)
+        res.insert(p_traj, t_traj, owner, hold_end_s=leg.arrival_s + fleet_cfg.on_station_s)
         leg.deconflict_runtime_s += time.perf_counter() - t_res
         legs.append(leg)
 
@@ -384,5 +395,6 @@ def _smooth_fleet(legs: list, grid, uav, cfg: FleetConfig, res: Reservations) ->
         legs[offenders[-1]].smoothed_used = False
     for lg in legs:
         if lg.smoothed_used:
-            res.insert(lg.smoothed.points_m, lg.smoothed.times_s, lg.owner)
+            res.insert(lg.smoothed.points_m, lg.smoothed.times_s, lg.owner,
+                       hold_end_s=float(lg.smoothed.times_s[-1]) + cfg.on_station_s)
     return _renumber(viol, legs)

@@ -1,0 +1,131 @@
+"""One fire end to end: feasibility, shared fleet availability, shared airspace, failures as rows."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from uavfire.fleet import FleetConfig, check_separation
+from uavfire.grid import VoxelGrid
+from uavfire.mission import Airspace, feasibility, frame, leg_template, mission_template, return_leg, run_mission
+from uavfire.planners.astar import AStar
+from uavfire.problem import Status
+from uavfire.uav import UAVSpec
+
+INFO = {"a": math.nan, "b": math.nan, "fleet_method": "resolve"}
+
+
+def open_air(uav=UAVSpec(), **fleet):
+    occ = np.zeros((8, 30, 30), np.uint8)
+    grid = VoxelGrid(occ, cell_m=5.0)
+    return Airspace(grid, grid, (2, 2, 0), FleetConfig(**{"smooth": False, **fleet}), uav, band_m=None)
+
+
+def test_a_mission_row_sums_its_legs():
+    air = open_air()
+    row, legs, traj = run_mission(air, AStar(), 0, 100.0, (25, 25, 4), INFO)
+    assert row["status"] == "ok" and row["n_uav"] == 2 == row["n_ok"] == len(legs)
+    assert row["length_m"] == pytest.approx(sum(lg["length_m"] for lg in legs))  # C1, eq. 7
+    assert row["arrival_s"] == pytest.approx(max(lg["arrival_s"] for lg in legs))  # C2, eq. 10
+    assert row["launch_s"] == 100.0 and row["dispatch_wait_s"] == 0.0
+    assert set(traj["uav"]) == {0, 1} and (traj["fire_id"] == 0).all()
+    for lg in legs:
+        assert lg["return_length_m"] == pytest.approx(lg["length_m"])
+        # climbs become descents on the way back: eq. 9 speeds swap
+        assert lg["back_s"] == pytest.approx(lg["arrival_s"] + air.fleet.on_station_s + lg["return_s"])
+
+
+def test_return_leg_swaps_climb_and_descent_speeds():
+    uav = UAVSpec()
+    out = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 30.0], [230.0, 0.0, 30.0]])
+    length, t = return_leg(out, uav)
+    assert length == pytest.approx(260.0)
+    assert t == pytest.approx(10.0 + 30.0 / 5.0)  # level 230 m at 23 m/s, then down 30 m at 5 m/s
+
+
+def test_range_and_endurance_make_a_leg_infeasible():
+    assert feasibility(7000, 300, 7000, 300, 600, UAVSpec()) == ""
+    assert "exceeds range uav.range_m=15000" in feasibility(8000, 300, 8000, 300, 600, UAVSpec())
+    assert "exceeds endurance" in feasibility(1000, 1500, 1000, 1500, 600, UAVSpec())
+    air = open_air(uav=UAVSpec(range_m=200.0))
+    row, legs, _ = run_mission(air, AStar(), 3, 0.0, (25, 25, 4), INFO)
+    assert row["status"] == "infeasible" and "uav 0: round trip" in row["message"]
+    assert all(lg["status"] == "infeasible" for lg in legs)
+    assert math.isnan(row["length_m"]) and math.isnan(row["arrival_s"])
+
+
+def test_shared_fleet_makes_a_later_fire_wait_for_free_uavs():
+    air = open_air(availability="shared", turnaround_s=120.0, on_station_s=60.0)
+    r1, legs1, _ = run_mission(air, AStar(), 0, 0.0, (25, 25, 4), INFO)
+    r2, _, _ = run_mission(air, AStar(), 1, 10.0, (25, 5, 4), INFO)
+    assert r1["status"] == r2["status"] == "ok"
+    ready = max(lg["back_s"] for lg in legs1) + 120.0
+    assert r2["launch_s"] == pytest.approx(ready)
+    assert r2["dispatch_wait_s"] == pytest.approx(ready - 10.0)
+    assert r2["arrival_s"] > ready  # the wait is part of the arrival time
+    # a bigger pool serves the second fire at once
+    air = open_air(availability="shared", shared_fleet_size=4)
+    run_mission(air, AStar(), 0, 0.0, (25, 25, 4), INFO)
+    r2, _, _ = run_mission(air, AStar(), 1, 10.0, (25, 5, 4), INFO)
+    assert r2["dispatch_wait_s"] == 0.0
+
+
+def test_overlapping_missions_share_the_airspace():
+    air = open_air(launch_interval_s=0.0)
+    _, _, t1 = run_mission(air, AStar(), 0, 0.0, (25, 25, 4), INFO)
+    r2, _, t2 = run_mission(air, AStar(), 1, 0.0, (24, 20, 4), INFO)  # same take-off, same time
+    assert r2["status"] == "ok"
+    assert r2["conflicts"] >= 1 and (r2["wait_s"] > 0 or r2["altitude_shifts"] > 0)
+    trajs = [(g.t_s.to_numpy(), g[["x_m", "y_m", "z_m"]].to_numpy())
+             for _, g in pd_concat(t1, t2).groupby(["fire_id", "uav"])]
+    assert check_separation(trajs, air.fleet.d_min_m, air.grid) == []
+
+
+def pd_concat(*frames):
+    import pandas as pd
+
+    return pd.concat(frames, ignore_index=True)
+
+
+def test_failures_are_rows():
+    air = open_air()
+    air.plan_grid.occ[:, 10, :] = 1  # a wall: the goal side is cut off
+    row, legs, traj = run_mission(air, AStar(), 7, 0.0, (25, 25, 4), INFO)
+    assert row["status"] == "unreachable" and "not reachable" in row["message"] and len(traj) == 0
+    assert [lg["status"] for lg in legs] == ["unreachable", "unreachable"]
+
+    class Broken:
+        name = "broken"
+
+        def plan(self, problem):
+            raise RuntimeError("kernel fell over")
+
+    row, legs, _ = run_mission(open_air(), Broken(), 8, 0.0, (25, 25, 4), INFO)
+    assert row["status"] == str(Status.ERROR) and "kernel fell over" in row["message"]
+
+
+def test_frames_keep_their_schema_when_empty():
+    m = frame([], mission_template(INFO))
+    assert len(m) == 0 and m.dtypes["length_m"] == "float64" and m.dtypes["status"] == "string"
+    assert frame([], leg_template()).dtypes["smoothed"] == "bool"
+
+
+def test_city_base_keeps_its_clearance_and_every_fire_gets_rows():
+    from uavfire.config import compose, resolve
+    from uavfire.experiment import city_scenario, run_rows
+
+    cfg = resolve(compose(["city=small", "days=2", "seed=1"]))
+    sc = city_scenario(cfg, 1)
+    b = sc.buildings
+    bx, by = (np.array(sc.base[:2]) + 0.5) * sc.grid.cell_m
+    gap_x = np.maximum(np.abs(b.x_m - bx) - b.width_m / 2, 0)
+    gap_y = np.maximum(np.abs(b.y_m - by) - b.depth_m / 2, 0)
+    assert np.hypot(gap_x, gap_y).min() >= cfg.city.base_clearance_m
+    from uavfire.planners import make_planner
+
+    m, legs, traj = run_rows(cfg, sc, make_planner(cfg.planner), 1, "r")
+    assert len(m) == len(sc.missions) > 0 and len(legs) == 2 * len(m)
+    assert (m["status"] == "ok").all(), m["message"].tolist()
+    assert (m["separation_violations"] == 0).all() and (m["clearance_violations"] == 0).all()

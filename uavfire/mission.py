@@ -1,0 +1,275 @@
+"""One fire: dispatch the fleet, plan, deconflict, smooth, validate, and turn it into rows.
+
+The experiment loop (:mod:`uavfire.experiment`) calls :func:`run_mission` for every
+fire in time order, with one :class:`Airspace` per run: reservations of earlier
+missions stay in force while their UAVs fly and work on station, so missions that
+overlap in time share the airspace. Every fire yields rows, also when planning
+fails (status and message); nothing is dropped.
+
+Model choices (docs/model.md "Mission"):
+
+- **Feasibility.** A leg must be flyable there and back within the UAV's range
+  and endurance (section 5.2.2): ``2 L <= range_m`` and ``T_out + on_station_s +
+  T_back <= endurance_s``, where the return flies the outbound path reversed
+  (eq. 8-9 with climbs and descents swapped) and ``T_out`` includes waits. A leg
+  that fails is ``infeasible`` with the reason. The return flight is not
+  reserved in the airspace (only the outbound flight and the station are).
+- **Fleet availability.** ``independent``: a fresh fleet for every fire (the
+  paper). ``shared``: ``shared_fleet_size`` UAVs at the base; a UAV is busy until
+  it is back and ``turnaround_s`` has passed; a fire waits for ``size`` free UAVs
+  and the wait (``dispatch_wait_s``) is part of its arrival time.
+- **Constraint checks** run on the flown trajectory (the smoothed curve where it
+  was kept, else the grid path): altitude band (eq. 11; the vertical take-off
+  climb from the pad is exempt), clearance from buildings (eq. 12, on the raw
+  grid), pitch (eq. 13; vertical segments exempt) and yaw (eq. 14), plus the
+  independent separation check. Violations are counted per mission, never hidden.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from uavfire import metrics
+from uavfire.fleet import FleetConfig, FleetResult, Reservations, fleet_radius_m, plan_fleet
+from uavfire.grid import VoxelGrid
+from uavfire.problem import Status
+from uavfire.uav import UAVSpec
+
+
+@dataclass
+class Airspace:
+    """What the missions of one run share: the planning grid, reservations and the fleet pool.
+
+    Parameters
+    ----------
+    grid : VoxelGrid
+        The raw grid (buildings 1, no-fly / out of band 2), for validation.
+    plan_grid : VoxelGrid
+        The grid planners see (inflated by D_min when ``fleet.inflate``).
+    base : tuple of int
+        The take-off voxel.
+    band_m : tuple of float or None
+        ``(H_min, H_max)`` of eq. 11, or None (MovingAI maps have no band).
+    """
+
+    grid: VoxelGrid
+    plan_grid: VoxelGrid
+    base: tuple
+    fleet: FleetConfig
+    uav: UAVSpec
+    band_m: tuple | None = None
+    reservations: Reservations | None = None
+    #: shared availability: when each UAV of the pool is free again (s)
+    free_at_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def __post_init__(self):
+        self.reservations = Reservations(self.plan_grid, fleet_radius_m(self.plan_grid, self.fleet))
+        if self.fleet.availability == "shared":
+            n = self.fleet.shared_fleet_size or self.fleet.size
+            self.free_at_s = np.zeros(n)
+
+    def dispatch(self, fire_s: float) -> tuple[float, np.ndarray]:
+        """Launch time for a fire reported at ``fire_s`` and the pool UAVs it takes."""
+        if self.fleet.availability != "shared":
+            return fire_s, np.zeros(0, np.int64)
+        pick = np.argsort(self.free_at_s, kind="stable")[: self.fleet.size]
+        return max(fire_s, float(self.free_at_s[pick].max())), pick
+
+    def release(self, pick: np.ndarray, back_s: np.ndarray) -> None:
+        """Pool UAVs ``pick`` are back at ``back_s`` and ready ``turnaround_s`` later."""
+        if len(pick):
+            self.free_at_s[pick] = back_s + self.fleet.turnaround_s
+
+
+def return_leg(points_m: np.ndarray, uav: UAVSpec) -> tuple[float, float]:
+    """Length and time of flying a path back to the base (the path reversed, eq. 8-9)."""
+    back = np.asarray(points_m)[::-1]
+    return metrics.path_length_m(back), float(uav.segment_times_s(back).sum())
+
+
+def feasibility(out_length_m: float, out_time_s: float, back_length_m: float, back_time_s: float,
+                on_station_s: float, uav: UAVSpec) -> str:
+    """Why a leg cannot be flown there and back ('' when it can)."""
+    length = out_length_m + back_length_m
+    if length > uav.range_m:
+        return f"round trip {length:.0f} m exceeds range uav.range_m={uav.range_m:.0f}"
+    t = out_time_s + on_station_s + back_time_s
+    if t > uav.endurance_s:
+        return (f"flight {out_time_s:.0f} s + on station {on_station_s:.0f} s + return {back_time_s:.0f} s "
+                f"exceeds endurance uav.endurance_s={uav.endurance_s:.0f}")
+    return ""
+
+
+def _takeoff_len(points_m: np.ndarray) -> int:
+    """Waypoints of the initial vertical climb above the pad (exempt from the band)."""
+    p = np.asarray(points_m)
+    same = np.all(np.abs(p[:, :2] - p[0, :2]) < 1e-6, axis=1)
+    return int(np.argmin(same)) if not same.all() else len(p)
+
+
+def leg_checks(air: Airspace, points_m: np.ndarray) -> dict:
+    """Constraint violations of one flown trajectory (eq. 11-14) and its worst angles."""
+    p = np.asarray(points_m, dtype=np.float64)
+    out = {"altitude": 0, "clearance": 0, "pitch": 0, "yaw": 0}
+    if air.band_m is not None:
+        k = _takeoff_len(p)
+        out["altitude"] = len(metrics.altitude_violations(p[k:], air.band_m[0], air.band_m[1]))
+    # the pad column and the hover at the station are allowed next to buildings only as
+    # far as the planner's grid allowed them; the raw-grid check reports what was flown
+    out["clearance"] = len(metrics.clearance_violations(air.grid, p[_takeoff_len(p):], air.fleet.d_min_m))
+    out["pitch"] = len(metrics.pitch_violations(p, air.uav.max_pitch_deg))
+    out["yaw"] = len(metrics.yaw_violations(p, air.uav.max_yaw_deg))
+    pitch = metrics.pitch_deg(p)
+    horiz = np.hypot(*np.diff(p, axis=0)[:, :2].T)
+    steep = np.abs(pitch[horiz > 1e-9])
+    out["max_pitch_deg"] = float(steep.max()) if steep.size else 0.0
+    yaw = metrics.yaw_deg(p)
+    out["max_yaw_deg"] = float(yaw.max()) if yaw.size else 0.0
+    return out
+
+
+NAN = float("nan")
+
+
+def mission_template(planner_info: dict) -> dict:
+    """A mission row with every column at its default (docs/results.md "missions")."""
+    return {
+        "fire_id": 0, "time_s": NAN, "launch_s": NAN, "dispatch_wait_s": NAN, "status": "", "message": "",
+        "start_x": 0, "start_y": 0, "start_z": 0, "goal_x": 0, "goal_y": 0, "goal_z": 0, "n_uav": 0, "n_ok": 0,
+        "length_m": NAN, "arrival_s": NAN, "smoothed_length_m": NAN, "smoothed_arrival_s": NAN,
+        "iterations": 0, "converge_iter": 0, "runtime_s": NAN, "plan_runtime_s": 0.0, "deconflict_runtime_s": 0.0,
+        "conflicts": 0, "waits": 0, "wait_s": 0.0, "altitude_shifts": 0, "max_pitch_deg": NAN, "max_yaw_deg": NAN,
+        "grid_max_pitch_deg": NAN, "grid_max_yaw_deg": NAN, "altitude_violations": 0, "clearance_violations": 0,
+        "pitch_violations": 0, "yaw_violations": 0, "separation_violations": 0, "optimal_m": NAN,
+        **planner_info,
+    }
+
+
+def leg_template() -> dict:
+    """A leg row with every column at its default (docs/results.md "legs")."""
+    return {
+        "fire_id": 0, "uav": 0, "role": "", "status": "", "message": "", "goal_x": 0, "goal_y": 0, "goal_z": 0,
+        "ready_s": NAN, "takeoff_s": NAN, "arrival_s": NAN, "length_m": NAN, "duration_s": NAN, "wait_s": 0.0,
+        "waits": 0, "altitude_shifts": 0, "shift_layers": 0, "conflicts": 0, "initial_length_m": NAN,
+        "initial_arrival_s": NAN, "iterations": 0, "converge_iter": 0, "plan_runtime_s": 0.0,
+        "deconflict_runtime_s": 0.0, "smoothed": False, "smoothed_length_m": NAN, "smoothed_arrival_s": NAN,
+        "return_length_m": NAN, "return_s": NAN, "back_s": NAN, "n_waypoints": 0, "max_pitch_deg": NAN,
+        "max_yaw_deg": NAN, "grid_max_pitch_deg": NAN, "grid_max_yaw_deg": NAN, "altitude_violations": 0,
+        "clearance_violations": 0, "pitch_violations": 0, "yaw_violations": 0,
+    }
+
+
+def frame(rows: list[dict], template: dict) -> pd.DataFrame:
+    """Rows as a DataFrame with the template's columns and dtypes (also when empty)."""
+    def dtype(v):
+        return "bool" if isinstance(v, bool) else "int64" if isinstance(v, int) else \
+            "float64" if isinstance(v, float) else "string"
+    df = pd.DataFrame(rows, columns=list(template)) if rows else pd.DataFrame(columns=list(template))
+    return df.astype({k: dtype(v) for k, v in template.items()})
+
+
+def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, planner_info: dict,
+                optimal_m: float = NAN, start=None) -> tuple[dict, list[dict], pd.DataFrame]:
+    """Plan one fire; returns its mission row, one row per UAV and its trajectories.
+
+    ``start`` overrides the airspace's base (MovingAI scenarios start anywhere).
+    Never raises for a planning failure or a planner bug: the row's ``status`` and
+    ``message`` say what happened.
+    """
+    t_start = time.perf_counter()
+    launch_s, pick = air.dispatch(fire_s)
+    goal = tuple(int(c) for c in goal)
+    start = air.base if start is None else tuple(int(c) for c in start)
+    row = {**mission_template(planner_info), "fire_id": fire_id, "time_s": fire_s, "launch_s": launch_s,
+           "dispatch_wait_s": launch_s - fire_s, "start_x": start[0], "start_y": start[1], "start_z": start[2],
+           "goal_x": goal[0], "goal_y": goal[1], "goal_z": goal[2], "n_uav": air.fleet.size, "optimal_m": optimal_m}
+    try:
+        fr = plan_fleet(air.plan_grid, start, goal, air.uav, air.fleet, planner, t0_s=launch_s,
+                        reservations=air.reservations, label=f"fire {fire_id}")
+    except Exception as exc:  # noqa: BLE001 - a failure is a row, never a crash of the run
+        row.update(status=str(Status.ERROR), runtime_s=time.perf_counter() - t_start,
+                   message=f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=3)}")
+        air.release(pick, np.full(len(pick), launch_s))
+        return row, [], _empty_traj()
+    legs, back_s = _leg_rows(air, fr)
+    air.release(pick, back_s if len(back_s) == len(pick) else np.full(len(pick), launch_s))
+    bad = [lg for lg in legs if lg["status"] != "ok"]
+    ok = [lg for lg in legs if lg["status"] == "ok"]
+    if not legs:  # the fleet could not even be given goals
+        row["status"], row["message"] = str(fr.status), fr.message
+    elif bad:
+        row["status"], row["message"] = bad[0]["status"], f"uav {bad[0]['uav']}: {bad[0]['message']}"
+    else:
+        row["status"] = "ok"
+    row["n_ok"] = len(ok)
+    for k in ("iterations", "converge_iter", "conflicts", "waits", "altitude_shifts", "altitude_violations",
+              "clearance_violations", "pitch_violations", "yaw_violations"):
+        row[k] = int(sum(lg[k] for lg in legs))
+    for k in ("plan_runtime_s", "deconflict_runtime_s", "wait_s"):
+        row[k] = float(sum(lg[k] for lg in legs))
+    row["separation_violations"] = len(fr.smoothed_violations if air.fleet.smooth else fr.violations)
+    if ok:
+        for k in ("max_pitch_deg", "max_yaw_deg", "grid_max_pitch_deg", "grid_max_yaw_deg"):
+            row[k] = float(max(lg[k] for lg in ok))
+    if row["status"] == "ok":
+        row["length_m"] = float(sum(lg["length_m"] for lg in ok))  # C1, eq. 7
+        row["arrival_s"] = float(max(lg["arrival_s"] for lg in ok))  # C2, eq. 10
+        row["smoothed_length_m"] = float(sum(lg["smoothed_length_m"] for lg in ok))
+        row["smoothed_arrival_s"] = float(max(lg["smoothed_arrival_s"] for lg in ok))
+    row["runtime_s"] = time.perf_counter() - t_start
+    traj = fr.trajectories_frame(air.plan_grid, air.uav)
+    traj = traj[traj["uav"].isin([lg["uav"] for lg in ok])]
+    return row, [{"fire_id": fire_id, **lg} for lg in legs], traj.assign(fire_id=fire_id)
+
+
+def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray]:
+    """Rows of the legs (with feasibility and checks) and when each UAV is back at the base."""
+    rows, back = [], []
+    for lg in fr.legs:
+        r = {
+            **leg_template(), "uav": lg.uav, "role": lg.role, "status": str(lg.status), "message": lg.message,
+            "goal_x": lg.goal[0], "goal_y": lg.goal[1], "goal_z": lg.goal[2], "ready_s": lg.ready_s,
+            "takeoff_s": lg.takeoff_s, "arrival_s": lg.arrival_s, "length_m": lg.length_m,
+            "duration_s": lg.duration_s, "wait_s": lg.delay_s, "waits": lg.n_waits, "altitude_shifts": lg.n_shifts,
+            "shift_layers": lg.shift_layers, "conflicts": lg.n_conflicts, "initial_length_m": lg.initial_length_m,
+            "initial_arrival_s": lg.initial_arrival_s, "iterations": lg.iterations, "converge_iter": lg.converge_iter,
+            "plan_runtime_s": lg.plan_runtime_s, "deconflict_runtime_s": lg.deconflict_runtime_s,
+            "n_waypoints": int(len(lg.path)),
+        }
+        if lg.ok:
+            t_grid, p_grid = lg.trajectory(air.plan_grid, air.uav)
+            t_fly, p_fly = t_grid, p_grid
+            if lg.smoothed is not None:
+                r["smoothed"] = bool(lg.smoothed_used)
+                r["grid_max_pitch_deg"] = lg.smoothed.before.max_pitch_deg
+                r["grid_max_yaw_deg"] = lg.smoothed.before.max_yaw_deg
+                if lg.smoothed_used:
+                    t_fly, p_fly = lg.smoothed.times_s, lg.smoothed.points_m
+            checks = leg_checks(air, p_fly)
+            if lg.smoothed is None:
+                r["grid_max_pitch_deg"], r["grid_max_yaw_deg"] = checks["max_pitch_deg"], checks["max_yaw_deg"]
+            r.update({f"{k}_violations": checks[k] for k in ("altitude", "clearance", "pitch", "yaw")})
+            r["max_pitch_deg"], r["max_yaw_deg"] = checks["max_pitch_deg"], checks["max_yaw_deg"]
+            r["smoothed_length_m"] = metrics.path_length_m(p_fly)
+            r["smoothed_arrival_s"] = float(t_fly[-1])
+            back_m, back_t = return_leg(p_grid, air.uav)
+            r["return_length_m"], r["return_s"] = back_m, back_t
+            r["back_s"] = float(t_fly[-1]) + air.fleet.on_station_s + back_t
+            why = feasibility(lg.length_m, float(t_fly[-1]) - lg.takeoff_s, back_m, back_t,
+                              air.fleet.on_station_s, air.uav)
+            if why:
+                r["status"], r["message"] = str(Status.INFEASIBLE), why
+        back.append(r["back_s"] if np.isfinite(r["back_s"]) else lg.ready_s)
+        rows.append(r)
+    return rows, np.asarray(back, dtype=np.float64)
+
+
+def _empty_traj() -> pd.DataFrame:
+    return pd.DataFrame({"uav": pd.Series([], dtype="int64"), "smoothed": pd.Series([], dtype=bool),
+                         **{c: pd.Series([], dtype="float64") for c in ("t_s", "x_m", "y_m", "z_m")},
+                         "fire_id": pd.Series([], dtype="int64")})
