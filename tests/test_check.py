@@ -130,3 +130,28 @@ def test_cli_rebuilds_the_grid_for_obstacle_contact(tmp_path, movingai_dir):
             "trajectories": _frame([(t, pts)]),
         })
         assert main([str(root)]) == expect
+
+
+def test_a_uav_leaves_the_airspace_after_its_time_on_station():
+    a = (np.array([0.0, 1.0]), np.array([[0.0, 0, 10], [10.0, 0, 10]]))
+    b = (np.array([50.0, 51.0]), np.array([[30.0, 0, 10], [12.0, 0, 10]]))  # arrives 2 m from a's station
+    assert check_separation([a, b], 5.0)  # a on station for good: b comes too close
+    assert check_separation([a, b], 5.0, hold_s=10.0) == []  # a left at t = 11 s
+    assert check_separation([a, b], 5.0, hold_s=60.0)
+
+
+def test_cli_checks_missions_that_overlap_in_time_together(tmp_path, capsys):
+    def rows(fire, t0, xs):
+        return pd.DataFrame({"run_id": "r", "seed": 0, "fire_id": fire, "uav": 0, "smoothed": False,
+                             "t_s": [t0, t0 + 1.0], "x_m": xs, "y_m": 0.0, "z_m": 10.0})
+
+    store = ResultStore(tmp_path)
+    traj = pd.concat([rows(0, 0.0, [0.0, 10.0]), rows(1, 50.0, [30.0, 12.0]), rows(2, 5000.0, [30.0, 11.0])])
+    empty = pd.DataFrame({"run_id": ["r"], "fire_id": [0]})
+    cfg = {"fleet": {"d_min_m": 5.0, "on_station_s": 100.0}}
+    store.write_run("r", cfg, "small", "astar", {"missions": empty, "legs": empty, "trajectories": traj})
+    assert main([str(tmp_path), "--no-obstacles"]) == 1
+    out = capsys.readouterr().out
+    # fire 1 arrives while fire 0's UAV is still on station; fire 2 comes long after it left
+    assert "fire 0 uav 0 fire 1 uav 0" in out and "fire 2" not in out
+    assert "checked 2 trajectory sets: 1 violation(s)" in out

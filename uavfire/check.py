@@ -1,8 +1,10 @@
 """``python -m uavfire.check RESULTS_DIR``: independent separation check of saved trajectories.
 
 Reads the ``trajectories`` table of every complete run (docs/results.md), groups
-it by mission (``run_id, seed, fire_id``) and by ``smoothed``, and runs
-:func:`uavfire.fleet.check_separation` on each group: pairwise distance >= D_min
+it by run and by ``smoothed``, joins missions whose time windows overlap (from the
+first take-off to the last arrival plus the run's ``fleet.on_station_s``: they
+share the airspace), and runs :func:`uavfire.fleet.check_separation` on each such
+set, each UAV live until its time on station ends: pairwise distance >= D_min
 at time steps <= 0.1 s, and -- when the run's grid can be rebuilt from its
 manifest config (a city preset and seed, or a MovingAI map) -- no contact with a
 non-free voxel. D_min is the run's ``fleet.d_min_m`` (5 m when absent) unless
@@ -71,9 +73,11 @@ def check_results(root, d_min_m: float | None = None, dt_s: float = 0.1, obstacl
     grids: dict = {}
     n_viol = 0
     n_groups = 0
-    for (run_id, seed, fire_id, smoothed), g in df.groupby(["run_id", "seed", "fire_id", "smoothed"], sort=True):
+    for (run_id, seed, smoothed), run in df.groupby(["run_id", "seed", "smoothed"], sort=True):
         config = manifests.get(run_id, {}).get("config", {}) or {}
-        d_min = d_min_m if d_min_m is not None else float((config.get("fleet") or {}).get("d_min_m", DEFAULT_D_MIN_M))
+        fleet = config.get("fleet") or {}
+        d_min = d_min_m if d_min_m is not None else float(fleet.get("d_min_m", DEFAULT_D_MIN_M))
+        hold_s = float(fleet.get("on_station_s", float("inf")))
         grid = None
         if obstacles:
             key = (run_id, int(seed))
@@ -82,22 +86,40 @@ def check_results(root, d_min_m: float | None = None, dt_s: float = 0.1, obstacl
                 if grids[key][0] is None:
                     print(f"note: run {run_id} seed {seed}: obstacle contact not checked ({grids[key][1]})", file=out)
             grid = grids[key][0]
-        uavs = sorted(g["uav"].unique())
-        trajs = []
-        for u in uavs:
-            tu = g[g["uav"] == u].sort_values("t_s", kind="stable")
-            trajs.append((tu["t_s"].to_numpy(), tu[["x_m", "y_m", "z_m"]].to_numpy()))
-        n_groups += 1
-        for v in check_separation(trajs, d_min, grid, dt_s):
-            n_viol += 1
-            other = f" uav {uavs[v.uav_b]}" if v.uav_b >= 0 else ""
-            what = f"distance {v.value_m:.3f} m < {v.limit_m:.3f} m" if v.kind == "separation" else \
-                f"inside a voxel of occupancy {int(v.value_m)}"
-            print(f"run {run_id} seed {seed} fire {fire_id} smoothed={bool(smoothed)}: {v.kind}: uav {uavs[v.uav_a]}"
-                  f"{other} at t={v.t_s:.2f} s ({v.x_m:.1f}, {v.y_m:.1f}, {v.z_m:.1f}) m: {what}"
-                  f" [{v.n_samples} samples]", file=out)
+        for fires, g in _airspace_sets(run, hold_s):
+            keys = sorted(set(zip(g["fire_id"], g["uav"])))
+            trajs = []
+            for f, u in keys:
+                tu = g[(g["fire_id"] == f) & (g["uav"] == u)].sort_values("t_s", kind="stable")
+                trajs.append((tu["t_s"].to_numpy(), tu[["x_m", "y_m", "z_m"]].to_numpy()))
+            n_groups += 1
+            for v in check_separation(trajs, d_min, grid, dt_s, hold_s=hold_s):
+                n_viol += 1
+                fa, ua = keys[v.uav_a]
+                other = f" fire {keys[v.uav_b][0]} uav {keys[v.uav_b][1]}" if v.uav_b >= 0 else ""
+                what = f"distance {v.value_m:.3f} m < {v.limit_m:.3f} m" if v.kind == "separation" else \
+                    f"inside a voxel of occupancy {int(v.value_m)}"
+                print(f"run {run_id} seed {seed} smoothed={bool(smoothed)}: {v.kind}: fire {fa} uav {ua}{other} "
+                      f"at t={v.t_s:.2f} s ({v.x_m:.1f}, {v.y_m:.1f}, {v.z_m:.1f}) m: {what}"
+                      f" [{v.n_samples} samples]", file=out)
     print(f"checked {n_groups} trajectory sets: {n_viol} violation(s)", file=out)
     return n_viol
+
+
+def _airspace_sets(run, hold_s: float):
+    """Missions of one run grouped by overlapping time windows: ``[(fire_ids, rows)]``."""
+    hold = hold_s if hold_s != float("inf") else 0.0
+    w = run.groupby("fire_id")["t_s"].agg(["min", "max"]).sort_values("min")
+    sets, cur, end = [], [], -float("inf")
+    for fire, (lo, hi) in w.iterrows():
+        if cur and lo > end:
+            sets.append(cur)
+            cur = []
+        cur.append(fire)
+        end = max(end, hi + hold) if len(cur) > 1 else hi + hold
+    if cur:
+        sets.append(cur)
+    return [(s, run[run["fire_id"].isin(s)]) for s in sets]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -54,7 +54,7 @@ def _positions(t_s: np.ndarray, pts: np.ndarray, ts: np.ndarray) -> np.ndarray:
 
 
 def check_separation(trajectories, d_min_m: float, grid: VoxelGrid | None = None, dt_s: float = 0.1,
-                     end_s: float | None = None) -> list[SeparationViolation]:
+                     end_s: float | None = None, hold_s: float = np.inf) -> list[SeparationViolation]:
     """Violations of UAV-UAV separation and obstacle contact.
 
     Parameters
@@ -68,7 +68,10 @@ def check_separation(trajectories, d_min_m: float, grid: VoxelGrid | None = None
     dt_s : float
         Largest time step (<= 0.1 s).
     end_s : float, optional
-        End of the mission (default: the last time of any UAV).
+        End of the mission (default: the last time of any UAV, plus ``hold_s`` when finite).
+    hold_s : float
+        How long each UAV stays at its last point (on station) before it leaves the
+        airspace; by default it stays for good.
 
     Returns
     -------
@@ -98,12 +101,13 @@ def check_separation(trajectories, d_min_m: float, grid: VoxelGrid | None = None
     if len(trajs) < 2:
         return out
     t_lo = min(t[0] for t, _ in trajs)
-    t_hi = max(t[-1] for t, _ in trajs) if end_s is None else float(end_s)
+    hold = float(hold_s) if np.isfinite(hold_s) else 0.0
+    t_hi = max(t[-1] for t, _ in trajs) + hold if end_s is None else float(end_s)
     n = int(np.ceil((t_hi - t_lo) / dt_s)) + 1
     ts = np.unique(np.concatenate([t_lo + np.arange(n) * dt_s, *[t for t, _ in trajs], [t_hi]]))
     ts = ts[ts <= t_hi]
     pos = [_positions(t, p, ts) for t, p in trajs]
-    live = [ts >= t[0] for t, _ in trajs]
+    live = [(ts >= t[0]) & (ts <= t[-1] + hold_s) for t, _ in trajs]
     for a in range(len(trajs)):
         for b in range(a + 1, len(trajs)):
             both = live[a] & live[b]
