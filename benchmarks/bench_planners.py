@@ -24,7 +24,6 @@ from uavfire.planners.improved_astar import ImprovedAStar
 from uavfire.planners.rrt_star import RRTStar, free_components
 from uavfire.problem import Problem
 
-DATA = "/work/shared/data/movingai/"
 
 
 def city_grid(nx, ny, nz, buildings, seed=0, band=None):
@@ -72,8 +71,8 @@ def compare(problems, planner, ref):
 
 
 @pytest.fixture(scope="module")
-def simple():
-    grid, scen = read_benchmark(DATA + "Simple.3dmap", DATA + "Simple.3dmap.3dscen")
+def simple(movingai_dir):
+    grid, scen = read_benchmark(movingai_dir / "Simple.3dmap", movingai_dir / "Simple.3dmap.3dscen")
     idx = np.linspace(0, len(scen) - 1, 300).astype(int)
     problems = [Problem(grid, scen[i].start, scen[i].goal) for i in idx]
     astar = AStar()
