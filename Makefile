@@ -6,14 +6,15 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 OUT    ?= results
-# Sweep size of the built-in default (`make sweep`); the paper's setup is 20.
-REPS   ?= 2
+# The main job's sweep (conf/experiment/): paper = 3 cities x 4 planners x 20 seeds x 7 days
+EXPERIMENT ?= paper
+JOBS   ?= $(shell nproc)
 
 # numba's on-disk cache stays inside the checkout (git-ignored)
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
 .DEFAULT_GOAL := help
-.PHONY: help install test sweep bench report movingai clean
+.PHONY: help install test sweep bench report check movingai clean
 
 help: ## list the targets
 	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-9s %s\n", $$1, $$2}'
@@ -28,8 +29,10 @@ $(STAMP): pyproject.toml
 test: install ## run the test suite
 	$(PY) -m pytest -q
 
-sweep: install ## the main job: a multirun over cities x planners x seeds into $(OUT)/
-	$(PY) -m uavfire.bench --multirun city=small,dual,large planner=astar reps=$(REPS) out=$(OUT)
+sweep: install ## the main job: the paper sweep (cities x planners x 20 seeds) into $(OUT)/, then the report
+	$(PY) -m uavfire.bench --multirun experiment=$(EXPERIMENT) hydra/launcher=joblib \
+		hydra.launcher.n_jobs=$(JOBS) out=$(OUT)
+	$(PY) -m uavfire.report $(OUT)
 
 bench: install ## speed benchmarks (pytest-benchmark), compile time reported apart
 	$(PY) -m pytest benchmarks --benchmark-only --benchmark-columns=min,median,mean,rounds -q
@@ -38,8 +41,11 @@ movingai: install ## exact A* on every shipped MovingAI scenario
 	$(PY) -m uavfire.movingai ../shared/data/movingai/arena.map ../shared/data/movingai/arena.map.scen
 	$(PY) -m uavfire.movingai ../shared/data/movingai/Simple.3dmap ../shared/data/movingai/Simple.3dmap.3dscen
 
-report: install ## tables and figures from $(OUT)/
+report: install ## tables and figures from $(OUT)/ into $(OUT)/report/
 	$(PY) -m uavfire.report $(OUT)
+
+check: install ## independent separation / obstacle check of every trajectory in $(OUT)/
+	$(PY) -m uavfire.check $(OUT)
 
 clean: ## remove caches (keeps .venv and results/)
 	rm -rf .numba_cache .pytest_cache .benchmarks .hypothesis

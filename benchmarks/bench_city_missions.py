@@ -1,6 +1,6 @@
 """Planners on real city missions: the Monte Carlo cities and their fires (issue 4 targets).
 
-- improved A* against exact A* on every fire of the ``dual`` city (seed 0) from the base, on the
+- improved A* against exact A* on every fire of each city type (seed 0) from the base, on the
   planning grid (inflated by D_min): at least 3x fewer expansions, mean length gap under 3 %.
 - APF across the ``large`` city: under 50 ms per mission.
 - RRT* iterations per second on the ``small`` city coarsened to about one million voxels.
@@ -36,13 +36,9 @@ def planner(name: str, **over):
     return make_planner(cfg.planner)
 
 
-@pytest.fixture(scope="module")
-def dual():
-    return city_problems("dual")
-
-
-def test_improved_astar_vs_astar_on_dual_city_fires(benchmark, dual):
-    _cfg, grid, problems = dual
+@pytest.mark.parametrize("city", ["small", "dual", "large"])
+def test_improved_astar_vs_astar_on_city_fires(benchmark, city):
+    _cfg, grid, problems = city_problems(city)
     exact, improved = planner("astar"), planner("improved_astar")
     exact.plan(problems[0])
     improved.plan(problems[0])
@@ -61,7 +57,7 @@ def test_improved_astar_vs_astar_on_dual_city_fires(benchmark, dual):
                 length_gap_mean_pct=100 * gap.mean(), length_gap_max_pct=100 * gap.max(),
                 time_gap_mean_pct=100 * tgap.mean(), runtime_ratio=t_exact / t_impr)
     benchmark.extra_info.update(info)
-    print("\nimproved A* vs exact A*, dual city seed 0: " + ", ".join(f"{k}={v:.3g}" for k, v in info.items()))
+    print(f"\nimproved A* vs exact A*, {city} city seed 0: " + ", ".join(f"{k}={v:.3g}" for k, v in info.items()))
     assert all(not path_violations(grid, b.path) for _, b in ok)
     assert info["expansion_ratio_total"] >= 3.0
     assert info["length_gap_mean_pct"] < 3.0

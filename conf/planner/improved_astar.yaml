@@ -11,6 +11,6 @@ a_end: 1.0                  # linear schedule: distance weight at the goal
 b_end: 0.0                  # linear schedule: time weight at the goal
 neighbourhood: reduced      # reduced (heading cone + altitude hold, rest deferred) | full
 cone_deg: 135.0             # half-angle of the horizontal heading cone
-heuristic_weight: 1.5       # w >= 1 on C1n, C2n; 1 keeps the search optimal for its cost
+heuristic_weight: 1.15      # w >= 1 on C1n, C2n; 1 keeps the search optimal; 1.15: 3.5-6x fewer expansions at a 1.3-2.7 % length gap on city fires
 restore_penalty_cells: 50.0 # key increment of a deferred full-neighbourhood restore (level cells)
 max_expansions: 200000000

@@ -395,7 +395,7 @@ class ImprovedAStarConfig:
     #: half-angle of the horizontal heading cone of the reduced neighbourhood, degrees
     cone_deg: float = 135.0
     #: heuristic weight w >= 1 on C1n and C2n (1 keeps the search optimal)
-    heuristic_weight: float = 1.5
+    heuristic_weight: float = 1.15
     #: key increment of a deferred expansion, in level cells of cost at the heuristic weights
     restore_penalty_cells: float = 50.0
     #: expansion budget; exhausting it ends the query with status ``timeout``

@@ -48,10 +48,11 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
         rep = tables.per_repetition(missions)
         sections = []
 
-        def emit(name: str, title: str, df: pd.DataFrame, index: bool = False):
+        def emit(name: str, title: str, df: pd.DataFrame, index: bool = False, markdown: bool = True):
             df = df.reset_index() if index else df
             df.to_csv(tmp / f"{name}.csv", index=False)
-            sections.append(f"## {title}\n\n{_markdown(df)}")
+            body = _markdown(df) if markdown else f"{len(df)} rows in `{name}.csv`.\n"
+            sections.append(f"## {title}\n\n{body}")
 
         emit("table2_total_cost", "Table 2: mean normalised total cost (planner x city)",
              tables.table2(missions), index=True)
@@ -60,7 +61,7 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
         fires = tables.fires_per_city(missions)
         emit("fig4_fires", "Fires per repetition (Fig. 4)", fires, index=True)
         emit("fig5_convergence", "Iterations to converge (Fig. 5)", tables.convergence_table(missions))
-        emit("repetitions", "Total cost per repetition (Fig. 6)", rep)
+        emit("repetitions", "Total cost per repetition (Fig. 6)", rep, markdown=False)
         planners = set(missions["planner"])
         ref = tables.REFERENCE_PLANNER if tables.REFERENCE_PLANNER in planners else "astar"
         emit("paired", f"Paired comparison with {ref} (Wilcoxon signed-rank, bootstrap 95 % CI of the mean "

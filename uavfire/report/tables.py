@@ -151,7 +151,8 @@ def optimality_gap(m: pd.DataFrame, planner: str = REFERENCE_PLANNER, exact: str
     }).reset_index()
 
 
-VIOLATION_COLUMNS = ("altitude_violations", "clearance_violations", "pitch_violations", "yaw_violations")
+VIOLATION_COLUMNS = ("altitude_violations", "clearance_violations", "pitch_violations", "yaw_violations",
+                     "separation_violations")
 
 
 def violation_rates(m: pd.DataFrame) -> pd.DataFrame:
