@@ -103,7 +103,8 @@ def _city_picture(root: Path, store: ResultStore, out: Path) -> list[Path]:
         t = sub[sub["seed"] == seed]
         if t.empty:
             continue
-        t = t[t["planner"] == sorted(t["planner"].unique())[0]]
+        prefer = [p for p in (tables.REFERENCE_PLANNER, "astar") if p in set(t["planner"])]
+        t = t[t["planner"] == (prefer[0] if prefer else sorted(t["planner"].unique())[0])]
         buildings = pd.read_parquet(files[0])
         return list(figures.city_paths(buildings, t, f"{city} city, seed {seed}, {t['planner'].iloc[0]}",
                                        out / f"city_{city}_top.png", out / f"city_{city}_3d.png"))
