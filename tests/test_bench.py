@@ -47,13 +47,15 @@ def test_map_experiment_writes_rows_and_resumes(tmp_path, movingai_dir):
     "override, needle",
     [("reps=0", "reps=0 is not allowed"), ("days=-1", "days=-1.0 is not allowed"),
      ("planner=nope", "Could not find 'planner/nope'"), ("seed=abc", "Value 'abc'"),
+     ("city=nope", "Could not find 'city/nope'"), ("experiment=nope", "Could not find 'experiment/nope'"),
+     ("fleet.size=0", "fleet.size=0 is not allowed"), ("planner=improved_astar planner.a=-1", "planner.a=-1"),
      ("foo=1", "Key 'foo' not in 'Config'"), ("map=/nonexistent.3dmap", "is not a file"),
      ("uav.cruise_mps=0", "uav.cruise_mps=0.0 is not allowed"),
      ("planner.max_expansions=0", "planner.max_expansions=0 is not allowed")],
 )
 def test_bad_input_exits_nonzero_and_writes_nothing(tmp_path, override, needle):
     out = tmp_path / "res"
-    p = bench(override, f"out={out}", cwd=tmp_path)
+    p = bench(*override.split(), f"out={out}", cwd=tmp_path)
     assert p.returncode != 0
     assert needle in p.stderr + p.stdout
     assert files(tmp_path) == []

@@ -22,19 +22,38 @@ def bench(*args, cwd, **kw):
                           **kw)
 
 
-def test_smoke_sweep_runs_every_job(tmp_path):
+def test_smoke_sweep_runs_every_job_and_the_report(tmp_path):
     p = bench("--multirun", "experiment=smoke", f"out={tmp_path}", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert "sweep: every job completed" in p.stdout
     store = ResultStore(tmp_path)
-    assert len(store.runs()) == 2
+    assert len(store.runs()) == 8
     m = store.load("missions")
-    assert set(m["seed"]) == {0, 1} and (m["status"] == "ok").all()
+    assert set(m["seed"]) == {0, 1} and set(m["planner"]) == {"astar", "improved_astar", "rrt_star", "apf"}
+    # every planner saw the same fires (common random numbers)
+    fires = m.groupby("planner").apply(lambda g: sorted(zip(g.seed, g.fire_id, g.time_s)), include_groups=False)
+    assert all(f == fires.iloc[0] for f in fires)
+    assert (m[m.planner.isin(["astar", "improved_astar"])]["status"] == "ok").all()
+    # the cities are written once per (city, seed), whichever planners ran
     assert len(list((tmp_path / "cities" / "city=small").glob("seed-*.parquet"))) == 2
+    r = subprocess.run([sys.executable, "-m", "uavfire.report", str(tmp_path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    t2 = pd.read_csv(tmp_path / "report" / "table2_total_cost.csv").set_index("planner")
+    assert set(t2.index) == {"astar", "improved_astar", "rrt_star", "apf"} and t2["small"].notna().all()
+    c = subprocess.run([sys.executable, "-m", "uavfire.check", str(tmp_path)], capture_output=True, text=True)
+    assert c.returncode == 0, c.stdout + c.stderr
+
+
+def test_submitit_local_launcher_runs_the_same_jobs(tmp_path):
+    p = bench("--multirun", "experiment=smoke", "planner=astar", "seed=0", "hydra/launcher=submitit_local",
+              f"out={tmp_path}", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert len(ResultStore(tmp_path).runs()) == 1
 
 
 def test_a_failing_job_does_not_stop_the_others(tmp_path):
-    p = bench("--multirun", "experiment=smoke", "seed=0", "days=1,-1", f"out={tmp_path}", cwd=tmp_path)
+    p = bench("--multirun", "experiment=smoke", "planner=astar", "seed=0", "days=1,-1", f"out={tmp_path}",
+              cwd=tmp_path)
     assert p.returncode == 1
     assert "sweep: 1 job(s) failed" in p.stderr and "days=-1.0 is not allowed" in p.stderr
     assert len(ResultStore(tmp_path).runs()) == 1

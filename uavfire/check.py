@@ -17,6 +17,7 @@ least one, 2 bad input (not a directory, no complete runs, missing columns).
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -70,22 +71,33 @@ def check_results(root, d_min_m: float | None = None, dt_s: float = 0.1, obstacl
     if missing:
         raise ValueError(f"{root}: the trajectories table lacks columns {missing} (docs/results.md)")
     manifests = {m["run_id"]: m for m in store.runs()}
-    grids: dict = {}
+
+    def scenario_key(item):
+        (run_id, seed, smoothed), _ = item
+        config = manifests.get(run_id, {}).get("config", {}) or {}
+        return json.dumps([config.get("city"), config.get("map")], sort_keys=True, default=str), int(seed), run_id, smoothed
+
+    # runs of one scenario (city config and seed) side by side, so its grid is rebuilt once
+    # and only one grid is held at a time (a large city is 100 M voxels)
+    groups = sorted(df.groupby(["run_id", "seed", "smoothed"], sort=True), key=scenario_key)
+    cached: tuple = (None, (None, "not built"))
     n_viol = 0
     n_groups = 0
-    for (run_id, seed, smoothed), run in df.groupby(["run_id", "seed", "smoothed"], sort=True):
+    for item in groups:
+        (run_id, seed, smoothed), run = item
         config = manifests.get(run_id, {}).get("config", {}) or {}
         fleet = config.get("fleet") or {}
         d_min = d_min_m if d_min_m is not None else float(fleet.get("d_min_m", DEFAULT_D_MIN_M))
         hold_s = float(fleet.get("on_station_s", float("inf")))
         grid = None
         if obstacles:
-            key = (run_id, int(seed))
-            if key not in grids:
-                grids[key] = _grid_for(config, int(seed))
-                if grids[key][0] is None:
-                    print(f"note: run {run_id} seed {seed}: obstacle contact not checked ({grids[key][1]})", file=out)
-            grid = grids[key][0]
+            key = scenario_key(item)[:2]
+            if cached[0] != key:
+                cached = (None, (None, ""))  # free the previous grid first
+                cached = (key, _grid_for(config, int(seed)))
+                if cached[1][0] is None:
+                    print(f"note: run {run_id} seed {seed}: obstacle contact not checked ({cached[1][1]})", file=out)
+            grid = cached[1][0]
         for fires, g in _airspace_sets(run, hold_s):
             keys = sorted(set(zip(g["fire_id"], g["uav"])))
             trajs = []

@@ -1,5 +1,5 @@
 # @package _global_
-# A quick end-to-end sweep (under 2 minutes on 2 cores); the tests use it.
+# A quick end-to-end sweep of every planner (well under 2 minutes on 2 cores); the tests use it.
 #   python -m uavfire.bench --multirun experiment=smoke
 days: 1.0
 reps: 1
@@ -7,5 +7,5 @@ hydra:
   sweeper:
     params:
       city: small
-      planner: astar
+      planner: astar,improved_astar,rrt_star,apf
       seed: 0,1
