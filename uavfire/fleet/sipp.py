@@ -34,6 +34,7 @@ import numpy as np
 
 from uavfire._numba import njit
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, SQRT3, VoxelGrid
+from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
 from uavfire.uav import UAVSpec
 from uavfire.fleet.reservations import Reservations, _hash_slot
 
@@ -157,10 +158,7 @@ def _sipp_kernel(occ, px, py, offsets, block_off, tau, s, t, ready_s, max_exp, h
     sclosed = np.zeros(cap, np.uint8)
     sshift = 64 - 16
     nstates = 0
-    hcap = 4096
-    hf = np.empty(hcap, np.float64)
-    hgv = np.empty(hcap, np.float64)
-    hs = np.empty(hcap, np.int64)
+    hn, hk = heap_new(4096)  # (f, arrival, slot), ties to the later arrival (uavfire.planners.heap)
     hsize = 0
     buf_lo = np.empty(1024, np.float64)
     buf_hi = np.empty(1024, np.float64)
@@ -191,59 +189,14 @@ def _sipp_kernel(occ, px, py, offsets, block_off, tau, s, t, ready_s, max_exp, h
         spar[slot] = -1
         smove[slot] = -1
         nstates += 1
-        if hsize >= hcap:
-            hcap *= 2
-            f2 = np.empty(hcap, np.float64)
-            g2 = np.empty(hcap, np.float64)
-            s2 = np.empty(hcap, np.int64)
-            f2[:hsize] = hf[:hsize]
-            g2[:hsize] = hgv[:hsize]
-            s2[:hsize] = hs[:hsize]
-            hf, hgv, hs = f2, g2, s2
-        # push
-        f = g0 + h0
-        k = hsize
-        while k > 0:
-            p = (k - 1) >> 1
-            if f < hf[p]:
-                hf[k] = hf[p]
-                hgv[k] = hgv[p]
-                hs[k] = hs[p]
-                k = p
-            else:
-                break
-        hf[k] = f
-        hgv[k] = g0
-        hs[k] = slot
-        hsize += 1
+        hn, hk = heap_reserve(hn, hk, hsize, 1)
+        hsize = heap_push(hn, hk, hsize, np.uint64(slot), g0 + h0, g0)
 
     expansions = 0
     goal_slot = -1
     while hsize > 0:
-        slot = hs[0]
-        gu = hgv[0]
-        hsize -= 1
-        if hsize > 0:
-            lf = hf[hsize]
-            lg = hgv[hsize]
-            ls = hs[hsize]
-            k = 0
-            while True:
-                c = 2 * k + 1
-                if c >= hsize:
-                    break
-                if c + 1 < hsize and hf[c + 1] < hf[c]:
-                    c += 1
-                if hf[c] < lf:
-                    hf[k] = hf[c]
-                    hgv[k] = hgv[c]
-                    hs[k] = hs[c]
-                    k = c
-                else:
-                    break
-            hf[k] = lf
-            hgv[k] = lg
-            hs[k] = ls
+        top, _f, gu, hsize = heap_pop(hn, hk, hsize)
+        slot = np.int64(top)
         if sclosed[slot] or gu > sg[slot]:
             continue
         sclosed[slot] = 1
@@ -290,21 +243,13 @@ def _sipp_kernel(occ, px, py, offsets, block_off, tau, s, t, ready_s, max_exp, h
                     z = remap[q]
                     p2[z] = remap[spar[q]] if spar[q] >= 0 else -1
             for q in range(hsize):
-                hs[q] = remap[hs[q]]
+                hn[q] = np.uint64(remap[np.int64(hn[q])])
             slot = remap[slot]
             skey, sg, send, spar, smove, sclosed = k2, g2, e2, p2, m2, c2
             cap = ncap
             sshift = nshift
-        if hsize + 26 * MAX_INTERVALS > hcap:
-            while hsize + 26 * MAX_INTERVALS > hcap:
-                hcap *= 2
-            f2 = np.empty(hcap, np.float64)
-            g2 = np.empty(hcap, np.float64)
-            s2 = np.empty(hcap, np.int64)
-            f2[:hsize] = hf[:hsize]
-            g2[:hsize] = hgv[:hsize]
-            s2[:hsize] = hs[:hsize]
-            hf, hgv, hs = f2, g2, s2
+        if hsize + 26 * MAX_INTERVALS > hn.shape[0]:
+            hn, hk = heap_reserve(hn, hk, hsize, 26 * MAX_INTERVALS)
         for m in range(26):
             if blocked & _REQ[m]:
                 continue
@@ -334,21 +279,7 @@ def _sipp_kernel(occ, px, py, offsets, block_off, tau, s, t, ready_s, max_exp, h
                 send[z] = jhi[j]
                 spar[z] = slot
                 smove[z] = m
-                f = arr + hw
-                k = hsize
-                while k > 0:
-                    p = (k - 1) >> 1
-                    if f < hf[p]:
-                        hf[k] = hf[p]
-                        hgv[k] = hgv[p]
-                        hs[k] = hs[p]
-                        k = p
-                    else:
-                        break
-                hf[k] = f
-                hgv[k] = arr
-                hs[k] = z
-                hsize += 1
+                hsize = heap_push(hn, hk, hsize, np.uint64(z), arr + hw, arr)
     if goal_slot < 0:
         return _UNREACHABLE, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
     n = 0

@@ -21,6 +21,7 @@ import numpy as np
 from uavfire._numba import njit
 from uavfire.config import check
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, SQRT3, VoxelGrid
+from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
 from uavfire.problem import PlanResult, Problem, Status, finish_path
 
 # kernel status codes
@@ -65,21 +66,7 @@ def _try_move(m, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmov
     pmove[v] = m
     state[v] = seen
     nf = ng + octile_cells(abs(ux + _DX[m] - tx), abs(uy + _DY[m] - ty), abs(uz + _DZ[m] - tz))
-    i = size
-    while i > 0:
-        p = (i - 1) >> 1
-        pf = hk[2 * p]
-        if nf < pf or (nf == pf and ng > hk[2 * p + 1]):
-            hn[i] = hn[p]
-            hk[2 * i] = pf
-            hk[2 * i + 1] = hk[2 * p + 1]
-            i = p
-        else:
-            break
-    hn[i] = v
-    hk[2 * i] = nf
-    hk[2 * i + 1] = ng
-    return size + 1
+    return heap_push(hn, hk, size, v, nf, ng)
 
 
 @njit
@@ -126,56 +113,19 @@ def _astar_kernel(occ, px, py, offsets, block_off, s, t, max_exp, g, pmove, stat
     ty = np.int64(r % pyu)
     tz = np.int64(r // pyu)
 
-    # Binary heap of (f, g, node): keys interleaved as hk[2i] = f, hk[2i+1] = g so
-    # one cache line serves a comparison (measured about 8 % faster than two arrays)
-    cap = 4096
-    hn = np.empty(cap, np.uint64)
-    hk = np.empty(2 * cap, np.float64)
-
+    # the heap of (f, g, node), ties to the larger g (uavfire.planners.heap)
+    hn, hk = heap_new(4096)
     sx = np.int64(s % pxu)
     r = s // pxu
     g[s] = 0.0
     state[s] = seen
     pmove[s] = 255
-    hn[0] = s
-    hk[0] = octile_cells(abs(sx - tx), abs(np.int64(r % pyu) - ty), abs(np.int64(r // pyu) - tz))
-    hk[1] = 0.0
-    size = 1
+    size = heap_push(hn, hk, 0, s, octile_cells(abs(sx - tx), abs(np.int64(r % pyu) - ty), abs(np.int64(r // pyu) - tz)),
+                     0.0)
     expansions = 0
 
     while size > 0:
-        # pop the minimum (f, then larger g first: ties go deep, fewer expansions)
-        u = hn[0]
-        gu = hk[1]
-        size -= 1
-        if size > 0:
-            ln = hn[size]
-            lf = hk[2 * size]
-            lg = hk[2 * size + 1]
-            i = 0
-            while True:
-                c = 2 * i + 1
-                if c >= size:
-                    break
-                cf = hk[2 * c]
-                cg = hk[2 * c + 1]
-                if c + 1 < size:
-                    df = hk[2 * c + 2]
-                    dg = hk[2 * c + 3]
-                    if df < cf or (df == cf and dg > cg):
-                        c += 1
-                        cf = df
-                        cg = dg
-                if cf < lf or (cf == lf and cg > lg):
-                    hn[i] = hn[c]
-                    hk[2 * i] = cf
-                    hk[2 * i + 1] = cg
-                    i = c
-                else:
-                    break
-            hn[i] = ln
-            hk[2 * i] = lf
-            hk[2 * i + 1] = lg
+        u, _fu, gu, size = heap_pop(hn, hk, size)
         if state[u] == closed:
             continue
         state[u] = closed
@@ -193,14 +143,9 @@ def _astar_kernel(occ, px, py, offsets, block_off, s, t, max_exp, g, pmove, stat
         r = u // pxu
         uy = np.int64(r % pyu)
         uz = np.int64(r // pyu)
-        # Make room for this expansion's pushes once, so a push never allocates.
-        if size + 26 > cap:
-            cap *= 2
-            n2 = np.empty(cap, np.uint64)
-            k2 = np.empty(2 * cap, np.float64)
-            n2[:size] = hn[:size]
-            k2[: 2 * size] = hk[: 2 * size]
-            hn, hk = n2, k2
+        # make room for this expansion's pushes once, so a push never allocates
+        if size + 26 > hn.shape[0]:  # rare: the call returns (refcounted) arrays
+            hn, hk = heap_reserve(hn, hk, size, 26)
         # The 26 moves as straight-line code: with a literal move number each
         # call folds its offsets, mask and step length to constants, which
         # measured about 2x faster than a loop over the move tables.

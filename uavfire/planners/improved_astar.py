@@ -33,6 +33,7 @@ from uavfire._numba import njit
 from uavfire.config import check
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, SQRT3, VoxelGrid
 from uavfire.planners.astar import _trace_back
+from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
 from uavfire.problem import PlanResult, Problem, Status, finish_path
 
 _OK, _UNREACHABLE, _BUDGET = 0, 1, 2
@@ -179,51 +180,19 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
     hw_a = h_weight * a_h
     hw_b = h_weight * b_h
 
-    cap = 4096
-    hn = np.empty(cap, np.uint64)
-    hf = np.empty(cap, np.float64)
-    hg = np.empty(cap, np.float64)
-
+    hn, hk = heap_new(4096)  # (f, g, entry), ties to the larger g (uavfire.planners.heap)
     sx = np.int64(s % pxu)
     r = s // pxu
     g[s] = 0.0
     state[s] = open_s
     pmove[s] = 255
-    hn[0] = s
-    hf[0] = _heuristic(tx - sx, ty - np.int64(r % pyu), tz - np.int64(r // pyu),
-                       cell_m, v_cruise, v_asc, v_desc, split_time, hw_a, hw_b)
-    hg[0] = 0.0
-    size = 1
+    size = heap_push(hn, hk, 0, s, _heuristic(tx - sx, ty - np.int64(r % pyu), tz - np.int64(r // pyu),
+                                              cell_m, v_cruise, v_asc, v_desc, split_time, hw_a, hw_b), 0.0)
     expansions = 0
     deferred = 0
 
     while size > 0:
-        entry = hn[0]
-        fu = hf[0]
-        gu = hg[0]
-        size -= 1
-        if size > 0:
-            ln = hn[size]
-            lf = hf[size]
-            lg = hg[size]
-            i = 0
-            while True:
-                c = 2 * i + 1
-                if c >= size:
-                    break
-                if c + 1 < size and (hf[c + 1] < hf[c] or (hf[c + 1] == hf[c] and hg[c + 1] > hg[c])):
-                    c += 1
-                if hf[c] < lf or (hf[c] == lf and hg[c] > lg):
-                    hn[i] = hn[c]
-                    hf[i] = hf[c]
-                    hg[i] = hg[c]
-                    i = c
-                else:
-                    break
-            hn[i] = ln
-            hf[i] = lf
-            hg[i] = lg
-
+        entry, fu, gu, size = heap_pop(hn, hk, size)
         is_rest = (entry & _DEFER) != 0
         u = entry & ~_DEFER
         su = state[u]
@@ -281,6 +250,8 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
             au = a0
             bu = b0
 
+        if size + 27 > hn.shape[0]:  # the moves and a deferred entry: no allocation below
+            hn, hk = heap_reserve(hn, hk, size, 27)
         pushed = 0
         for m in range(26):
             if not (moves >> m) & 1:
@@ -298,57 +269,12 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
             nf = ng + _heuristic(tx - ux - dxs[m], ty - uy - dys[m], tz - uz - dzs[m],
                                  cell_m, v_cruise, v_asc, v_desc, split_time, hw_a, hw_b)
             pushed += 1
-            if size == cap:
-                cap *= 2
-                n2 = np.empty(cap, np.uint64)
-                f2 = np.empty(cap, np.float64)
-                g2 = np.empty(cap, np.float64)
-                n2[:size] = hn[:size]
-                f2[:size] = hf[:size]
-                g2[:size] = hg[:size]
-                hn, hf, hg = n2, f2, g2
-            i = size
-            size += 1
-            while i > 0:
-                q = (i - 1) >> 1
-                if nf < hf[q] or (nf == hf[q] and ng > hg[q]):
-                    hn[i] = hn[q]
-                    hf[i] = hf[q]
-                    hg[i] = hg[q]
-                    i = q
-                else:
-                    break
-            hn[i] = v
-            hf[i] = nf
-            hg[i] = ng
+            size = heap_push(hn, hk, size, v, nf, ng)
 
         if not is_rest and state[u] == half:
             # defer the rest of the neighbourhood; a dead end restores it at once
             nf = fu + penalty if pushed > 0 else fu
-            ne = u | _DEFER
-            if size == cap:
-                cap *= 2
-                n2 = np.empty(cap, np.uint64)
-                f2 = np.empty(cap, np.float64)
-                g2 = np.empty(cap, np.float64)
-                n2[:size] = hn[:size]
-                f2[:size] = hf[:size]
-                g2[:size] = hg[:size]
-                hn, hf, hg = n2, f2, g2
-            i = size
-            size += 1
-            while i > 0:
-                q = (i - 1) >> 1
-                if nf < hf[q] or (nf == hf[q] and gu > hg[q]):
-                    hn[i] = hn[q]
-                    hf[i] = hf[q]
-                    hg[i] = hg[q]
-                    i = q
-                else:
-                    break
-            hn[i] = ne
-            hf[i] = nf
-            hg[i] = gu
+            size = heap_push(hn, hk, size, u | _DEFER, nf, gu)
     return _UNREACHABLE, expansions, deferred, np.inf
 
 
