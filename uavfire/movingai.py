@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from uavfire.atomic import write_frame
 from uavfire.io.movingai import MapFormatError, read_benchmark
 
 TOLERANCE = 1e-3
@@ -51,13 +52,8 @@ def run(map_path, scen_path, every: int = 1, limit: int | None = None):
 
 
 def write_table(df, out: Path) -> None:
-    """Write by extension to a temporary name, then rename (no partial file)."""
-    tmp = out.with_name(f".{out.name}.tmp")
-    if out.suffix == ".parquet":
-        df.to_parquet(tmp, index=False)
-    else:
-        df.to_csv(tmp, index=False)
-    tmp.replace(out)
+    """Write by extension, atomically (no partial file)."""
+    write_frame(df, out)
 
 
 def main(argv=None) -> int:

@@ -34,6 +34,7 @@ import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
 import uavfire
+from uavfire.atomic import atomic_path, write_text
 
 RUN_TABLES = ("missions", "legs", "trajectories")
 PARTITIONS = ("city", "planner")
@@ -87,21 +88,8 @@ def provenance(config: dict) -> dict[str, str]:
 
 
 def _atomic_parquet(table: pa.Table, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
+    with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def _atomic_text(text: str, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def check_out_dir(out) -> Path:
@@ -155,7 +143,7 @@ class ResultStore:
             files[name] = str(path.relative_to(self.root))
         manifest = {"run_id": run_id, "city": city, "planner": planner, "files": files, "config": config,
                     **{k: meta[k] for k in ("uavfire.version", "uavfire.git_revision")}}
-        _atomic_text(json.dumps(manifest, indent=1, sort_keys=True, default=str), self.manifest_path(run_id))
+        write_text(json.dumps(manifest, indent=1, sort_keys=True, default=str), self.manifest_path(run_id))
 
     def write_city(self, city: str, seed: int, city_id: str, buildings: pd.DataFrame, config: dict) -> Path:
         """Write a city's buildings table once per (city, seed, city config)."""

@@ -22,19 +22,19 @@ a half-written table.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from uavfire.atomic import TABLE_FORMATS, write_frame
 from uavfire.city.config import BUILDING_TYPES
 
 COLUMNS = ["id", "x_m", "y_m", "width_m", "depth_m", "height_m", "type", "cluster"]
 _INT = ("id", "cluster")
 _FLOAT = ("x_m", "y_m", "width_m", "depth_m", "height_m")
 _POSITIVE = ("width_m", "depth_m", "height_m")
-_SUFFIXES = {".parquet": "parquet", ".pq": "parquet", ".csv": "csv"}
+_SUFFIXES = TABLE_FORMATS
 
 
 class TableError(ValueError):
@@ -103,18 +103,8 @@ def validate_buildings(df: pd.DataFrame, source: str = "buildings table") -> pd.
 
 
 def _atomic_write(df: pd.DataFrame, path: Path) -> None:
-    fmt = table_format(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        if fmt == "parquet":
-            df.to_parquet(tmp, index=False)
-        else:
-            df.to_csv(tmp, index=False)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    table_format(path)  # the table's own error for a bad extension
+    write_frame(df, path)
 
 
 def write_table(df: pd.DataFrame, path) -> Path:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import matplotlib
@@ -14,6 +13,8 @@ import pandas as pd  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
+from uavfire.atomic import save_figure  # noqa: E402
+
 PLANNER_ORDER = ("astar", "improved_astar", "rrt_star", "apf", "sipp")
 CITY_ORDER = ("small", "dual", "large")
 
@@ -24,16 +25,8 @@ def ordered(values, order) -> list:
 
 
 def save(fig, path: Path) -> Path:
-    """Write to a temporary name, then rename (no half-written picture)."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        fig.savefig(tmp, format=path.suffix.lstrip("."), dpi=120, bbox_inches="tight")
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
-    return path
+    """Write atomically (no half-written picture)."""
+    return save_figure(fig, path)
 
 
 def fig4_fires(fires: pd.DataFrame, path: Path) -> Path:
