@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from uavfire.report import make_report, tables
+from uavfire.report import tables
 from uavfire.report.__main__ import main
 
 

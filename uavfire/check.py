@@ -98,7 +98,7 @@ def check_results(root, d_min_m: float | None = None, dt_s: float = 0.1, obstacl
                 if cached[1][0] is None:
                     print(f"note: run {run_id} seed {seed}: obstacle contact not checked ({cached[1][1]})", file=out)
             grid = cached[1][0]
-        for fires, g in _airspace_sets(run, hold_s):
+        for _fires, g in _airspace_sets(run, hold_s):
             keys = sorted(set(zip(g["fire_id"], g["uav"])))
             trajs = []
             for f, u in keys:

@@ -31,8 +31,8 @@ import numpy as np
 
 from uavfire._numba import njit
 from uavfire.config import check
-from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, SQRT3, VoxelGrid
-from uavfire.planners.astar import _trace_back
+from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, VoxelGrid
+from uavfire.planners.astar import _trace_back, octile_cells
 from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
 from uavfire.problem import PlanResult, Problem, Status, finish_path
 
@@ -55,18 +55,6 @@ def _octile2(ax, ay):
 
 
 @njit
-def _octile3(ax, ay, az):
-    """3D octile distance in cells (sorted so that ax >= ay >= az)."""
-    if ax < ay:
-        ax, ay = ay, ax
-    if ay < az:
-        ay, az = az, ay
-    if ax < ay:
-        ax, ay = ay, ax
-    return ax + (SQRT2 - 1.0) * ay + (SQRT3 - SQRT2) * az
-
-
-@njit
 def _heuristic(ddx, ddy, ddz, cell_m, v_cruise, v_asc, v_desc, split_time, a_h, b_h):
     """``a_h C1n + b_h C2n`` from a voxel ``(ddx, ddy, ddz)`` cells short of the goal.
 
@@ -82,13 +70,13 @@ def _heuristic(ddx, ddy, ddz, cell_m, v_cruise, v_asc, v_desc, split_time, a_h, 
     az = abs(ddz)
     h = 0.0
     if a_h > 0.0:
-        h += a_h * cell_m * _octile3(ax, ay, az)
+        h += a_h * cell_m * octile_cells(ax, ay, az)
     if b_h > 0.0:
         if split_time:
             vz = v_asc if ddz > 0 else v_desc
             h += b_h * cell_m * (az / vz + _octile2(ax, ay) / v_cruise)
         else:
-            h += b_h * cell_m * _octile3(ax, ay, az) / max(v_cruise, max(v_asc, v_desc))
+            h += b_h * cell_m * octile_cells(ax, ay, az) / max(v_cruise, max(v_asc, v_desc))
     return h
 
 
