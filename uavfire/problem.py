@@ -1,5 +1,8 @@
 """What a planner receives (:class:`Problem`) and returns (:class:`PlanResult`).
 
+A planner's own parameters (the eq. 16 weights of improved A*, RRT*'s budgets)
+are its config, not part of the problem: the same problem goes to every planner.
+
 A planner is any object with a ``name`` and a ``plan(problem) -> PlanResult``
 method (:class:`Planner`). It receives the problem; it never owns or mutates the
 grid (STYLE.md, "From OMPL").
@@ -44,8 +47,6 @@ class Problem:
     uav : UAVSpec
     reservations : object or None
         Space-time reservations of earlier flights (dynamic obstacles), or None.
-    weights : tuple of float
-        ``(a, b)`` of eq. 16: distance and time weights.
     t0_s : float
         Launch time of the flight; waypoint times start here.
     """
@@ -55,7 +56,6 @@ class Problem:
     goal: tuple
     uav: UAVSpec = field(default_factory=UAVSpec)
     reservations: Any = None
-    weights: tuple = (1.0, 0.0)
     t0_s: float = 0.0
 
     def __post_init__(self):

@@ -346,8 +346,8 @@ class ImprovedAStar:
 
     Notes
     -----
-    eq. 16 with eq. 6 (length) and eq. 8-9 (time). ``Problem.weights`` is not
-    read: the weights are the planner's config (``planner.a``, ``planner.b``).
+    eq. 16 with eq. 6 (length) and eq. 8-9 (time). The weights are the planner's
+    config (``planner.a``, ``planner.b``).
     """
 
     name = "improved_astar"
