@@ -129,14 +129,13 @@ def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str):
     info = planner_info(cfg)
     if sc.missions:  # compile / load kernels and fault in buffers outside the timed missions
         m = sc.missions[0]
-        warm = Airspace(air.grid, air.plan_grid, air.base, cfg.fleet, air.uav, air.band_m)  # its own reservations
-        run_mission(warm, planner, m.fire_id, m.time_s, m.goal, info, start=m.start)
+        run_mission(air.fresh(), planner, m.fire_id, m.time_s, m.goal, info, start=m.start)
     missions, legs, trajs = [], [], []
     bar = tqdm(sorted(sc.missions, key=lambda m: (m.time_s, m.fire_id)), desc=f"{sc.label} seed {seed} {planner.name}",
                unit="fire", leave=False, disable=not sys.stderr.isatty())  # a bar in a terminal, quiet in logs and CI
     for m in bar:
         if not sc.shared_airspace:  # independent queries: each flies alone
-            air = Airspace(air.grid, air.plan_grid, air.base, cfg.fleet, air.uav, air.band_m)
+            air = air.fresh()
         row, leg_rows, traj = run_mission(air, planner, m.fire_id, m.time_s, m.goal, info, m.optimal_m, m.start)
         missions.append(row)
         legs.extend(leg_rows)

@@ -73,6 +73,10 @@ class Airspace:
             n = self.fleet.shared_fleet_size or self.fleet.size
             self.free_at_s = np.zeros(n)
 
+    def fresh(self) -> "Airspace":
+        """The same grids and fleet with empty reservations and an idle pool."""
+        return Airspace(self.grid, self.plan_grid, self.base, self.fleet, self.uav, self.band_m)
+
     def dispatch(self, fire_s: float) -> tuple[float, np.ndarray]:
         """Launch time for a fire reported at ``fire_s`` and the pool UAVs it takes."""
         if self.fleet.availability != "shared":
