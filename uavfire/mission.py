@@ -120,12 +120,10 @@ def leg_checks(air: Airspace, points_m: np.ndarray) -> dict:
     """Constraint violations of one flown trajectory (eq. 11-14) and its worst angles."""
     p = np.asarray(points_m, dtype=np.float64)
     out = {"altitude": 0, "clearance": 0, "pitch": 0, "yaw": 0}
+    k = _takeoff_len(p)  # the vertical climb from the pad: exempt from the band and from clearance
     if air.band_m is not None:
-        k = _takeoff_len(p)
         out["altitude"] = len(metrics.altitude_violations(p[k:], air.band_m[0], air.band_m[1]))
-    # the pad column and the hover at the station are allowed next to buildings only as
-    # far as the planner's grid allowed them; the raw-grid check reports what was flown
-    out["clearance"] = len(metrics.clearance_violations(air.grid, p[_takeoff_len(p):], air.fleet.d_min_m))
+    out["clearance"] = len(metrics.clearance_violations(air.grid, p[k:], air.fleet.d_min_m))
     out["pitch"] = len(metrics.pitch_violations(p, air.uav.max_pitch_deg))
     out["yaw"] = len(metrics.yaw_violations(p, air.uav.max_yaw_deg))
     pitch = metrics.pitch_deg(p)
