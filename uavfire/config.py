@@ -23,14 +23,7 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
 
-class ConfigError(ValueError):
-    """A config value that is out of range; the message names the key."""
-
-
-def check(cond: bool, key: str, value, allowed: str) -> None:
-    """Raise :class:`ConfigError` naming ``key``, ``value`` and what is allowed."""
-    if not cond:
-        raise ConfigError(f"{key}={value!r} is not allowed; {allowed}")
+from uavfire.errors import ConfigError, check  # noqa: F401  (re-exported for old imports)
 
 
 @dataclass
