@@ -8,7 +8,8 @@ import sys
 import pytest
 from omegaconf import OmegaConf
 
-from uavfire.config import ConfigError, compose, resolve
+from uavfire.config import compose, resolve
+from uavfire.errors import ConfigError
 from uavfire.results import ResultStore
 
 

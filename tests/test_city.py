@@ -27,7 +27,8 @@ from uavfire.city import (
 from uavfire.city.__main__ import main as city_main
 from uavfire.city.layout import lognormal_truncated_ppf, street_lines, weibull_shifted_ppf
 from uavfire.city.model import city_code, scenario_rng
-from uavfire.config import ConfigError, compose, resolve
+from uavfire.config import compose, resolve
+from uavfire.errors import ConfigError
 from uavfire.grid import BUILDING, FREE, NO_FLY
 
 REPO = Path(__file__).resolve().parent.parent

@@ -11,7 +11,8 @@ import pytest
 from scipy import stats
 
 from uavfire.city import build_city
-from uavfire.config import ConfigError, compose, resolve
+from uavfire.config import compose, resolve
+from uavfire.errors import ConfigError
 from uavfire.fire import EVENT_COLUMNS, FireConfig, f_h, ignition_weights, risk_map, sample_fires, standoff_cells
 from uavfire.grid import BUILDING
 from uavfire.metrics import clearance_m

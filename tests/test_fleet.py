@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from naive_fleet import NaiveReservations, naive_first_conflict, naive_min_separation
-from uavfire.config import ConfigError, compose, resolve
+from uavfire.config import compose, resolve
+from uavfire.errors import ConfigError
 from uavfire.fleet import (FleetConfig, Reservations, TimedPath, check_separation, plan_fleet,
                            required_radius_m, resolve_conflicts)
 from uavfire.grid import VoxelGrid

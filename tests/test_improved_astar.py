@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 from omegaconf import OmegaConf
 
 from naive_planners import dijkstra_ref, improved_astar_ref, random_city, random_free_voxel
-from uavfire.config import CONF_DIR, ConfigError
+from uavfire.config import CONF_DIR
+from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid
 from uavfire.io.movingai import read_benchmark
 from uavfire.metrics import path_violations

@@ -20,7 +20,8 @@ from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from uavfire.config import CONF_DIR, ConfigError, register, resolve
+from uavfire.config import CONF_DIR, register, resolve
+from uavfire.errors import ConfigError
 
 register()
 

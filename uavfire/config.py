@@ -19,39 +19,15 @@ from typing import Any, Optional
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 
+from uavfire.city.config import CityConfig
+from uavfire.errors import ConfigError, check
+from uavfire.fire.config import FireConfig
+from uavfire.fleet.config import FleetConfig
+from uavfire.planners import PLANNER_CONFIGS
+from uavfire.uav import UAVSpec
+
 #: The ``conf/`` directory of the checkout (the package is installed editable).
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
-
-
-from uavfire.errors import ConfigError, check  # noqa: F401  (re-exported for old imports)
-
-
-@dataclass
-class UAVConfig:
-    """``conf/uav/*.yaml``: see :class:`uavfire.uav.UAVSpec` (M300 RTK defaults)."""
-
-    name: str = "m300"
-    cruise_mps: float = 23.0
-    ascent_mps: float = 6.0
-    descent_mps: float = 5.0
-    max_pitch_deg: float = 30.0
-    max_yaw_deg: float = 90.0
-    range_m: float = 15_000.0
-    endurance_s: float = 3300.0
-    size_m: list = field(default_factory=lambda: [0.81, 0.67, 0.43])
-
-    def __post_init__(self):
-        for key in ("cruise_mps", "ascent_mps", "descent_mps", "range_m", "endurance_s"):
-            v = getattr(self, key)
-            check(v > 0, f"uav.{key}", v, "must be > 0")
-        for key in ("max_pitch_deg", "max_yaw_deg"):
-            v = getattr(self, key)
-            check(0 < v <= 180, f"uav.{key}", v, "must be in (0, 180]")
-
-    def spec(self):
-        from uavfire.uav import UAVSpec
-
-        return UAVSpec(**{**self.__dict__, "size_m": tuple(self.size_m)})
 
 
 @dataclass
@@ -60,7 +36,7 @@ class Config:
 
     city: Any = MISSING
     planner: Any = MISSING
-    uav: UAVConfig = field(default_factory=UAVConfig)
+    uav: UAVSpec = field(default_factory=UAVSpec)
     fire: Any = MISSING
     #: the fleet and its deconfliction (``conf/fleet/``), once that group exists
     fleet: Any = None
@@ -85,34 +61,15 @@ class Config:
         check(bool(self.out), "out", self.out, "must name a directory")
 
 
-def _planner_schemas() -> dict:
-    from uavfire.planners import PLANNER_CONFIGS
-
-    return PLANNER_CONFIGS
-
-
 def _group_schemas() -> dict[str, dict]:
     """``{group: {schema_name: dataclass}}`` from the modules that own them."""
-    groups: dict[str, dict] = {"uav": {"uav_schema": UAVConfig}, "planner": {}}
-    for name, cls in _planner_schemas().items():
-        groups["planner"][f"{name}_schema"] = cls
-    # --- city and fire schemas (owned by uavfire.city / uavfire.fire) -----------
-    try:
-        from uavfire.city.config import CityConfig
-        from uavfire.fire.config import FireConfig
-    except ImportError:  # pragma: no cover - before the city model exists
-        pass
-    else:
-        groups["city"] = {"city_schema": CityConfig}
-        groups["fire"] = {"fire_schema": FireConfig}
-    # --- fleet schema (owned by uavfire.fleet) ------------------------------------
-    try:
-        from uavfire.fleet.config import FleetConfig
-    except ImportError:  # pragma: no cover - before the fleet module exists
-        pass
-    else:
-        groups["fleet"] = {"fleet_schema": FleetConfig}
-    return groups
+    return {
+        "uav": {"uav_schema": UAVSpec},
+        "planner": {f"{name}_schema": cls for name, cls in PLANNER_CONFIGS.items()},
+        "city": {"city_schema": CityConfig},
+        "fire": {"fire_schema": FireConfig},
+        "fleet": {"fleet_schema": FleetConfig},
+    }
 
 
 def register() -> None:

@@ -33,7 +33,8 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from uavfire.config import Config, ConfigError, check
+from uavfire.config import Config
+from uavfire.errors import ConfigError, check
 from uavfire.mission import Airspace, frame, leg_template, mission_template, run_mission
 from uavfire.results import ResultStore, config_hash
 
@@ -113,7 +114,7 @@ def airspace(cfg: Config, sc: Scenario) -> Airspace:
         bx, by, _ = sc.base
         shaft = [(bx, by, z) for z in range(sc.grid.nz) if sc.grid.occ[z, by, bx] == 0 and z <= sc.band_z[0]]
         plan_grid = inflate(sc.grid, cfg.fleet.d_min_m, keep=shaft)
-    return Airspace(sc.grid, plan_grid, sc.base, cfg.fleet, cfg.uav.spec(), sc.band_m)
+    return Airspace(sc.grid, plan_grid, sc.base, cfg.fleet, cfg.uav, sc.band_m)
 
 
 def planner_info(cfg: Config) -> dict:

@@ -1,18 +1,26 @@
 """The UAV specification and per-segment flight time (eq. 8-9).
 
 Defaults are the DJI Matrice 300 RTK of the paper's section 5.2.2.
+:class:`UAVSpec` is also the structured config of ``conf/uav/*.yaml`` (registered
+as ``uav/uav_schema``): one definition for the YAML, the checks and the planners.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Tuple
 
 import numpy as np
 
+from uavfire.errors import check, check_range
 
-@dataclass(frozen=True)
+
+@dataclass
 class UAVSpec:
-    """Performance limits of one UAV.
+    """Performance limits of one UAV (``conf/uav/*.yaml``).
+
+    Not frozen: Hydra merges command-line overrides into the schema's fields, which
+    a frozen dataclass refuses. Treat an instance as read-only all the same.
 
     Parameters
     ----------
@@ -35,17 +43,18 @@ class UAVSpec:
     max_yaw_deg: float = 90.0
     range_m: float = 15_000.0
     endurance_s: float = 55.0 * 60.0
-    size_m: tuple = (0.81, 0.67, 0.43)
+    size_m: Tuple[float, float, float] = (0.81, 0.67, 0.43)
 
     def __post_init__(self):
         for key in ("cruise_mps", "ascent_mps", "descent_mps", "range_m", "endurance_s"):
-            value = getattr(self, key)
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"uav.{key} must be a positive number; got {value!r}")
+            check_range(f"uav.{key}", getattr(self, key), 0.0, lo_open=True)
         for key in ("max_pitch_deg", "max_yaw_deg"):
-            value = getattr(self, key)
-            if not (np.isfinite(value) and 0 < value <= 180):
-                raise ValueError(f"uav.{key} must be in (0, 180] degrees; got {value!r}")
+            check_range(f"uav.{key}", getattr(self, key), 0.0, 180.0, lo_open=True)
+        # the YAML gives a list; a tuple keeps the spec comparable and printable as one
+        self.size_m = tuple(self.size_m)
+        check(len(self.size_m) == 3, "uav.size_m", list(self.size_m), "must be [length_m, width_m, height_m]")
+        for i, v in enumerate(self.size_m):
+            check_range(f"uav.size_m[{i}]", v, 0.0, lo_open=True)
 
     def segment_speeds_mps(self, dz: np.ndarray) -> np.ndarray:
         """Speed of each segment from its height change (eq. 9).

@@ -1,4 +1,4 @@
-# DJI Matrice 300 RTK (paper section 5.2.2). Schema: uavfire.config.UAVConfig.
+# DJI Matrice 300 RTK (paper section 5.2.2). Schema: uavfire.uav.UAVSpec.
 defaults:
   - uav_schema
 

@@ -8,7 +8,8 @@ Public API::
     city_from_table(buildings, cfg) -> City
 """
 
-from uavfire.city.config import BUILDING_TYPES, CityConfig, ClusterConfig, NoFlyBox, ResidentialType
+from uavfire.city.config import CityConfig, ClusterConfig, NoFlyBox, ResidentialType
+from uavfire.city.layout import BUILDING_TYPES
 from uavfire.city.model import City, build_city, city_from_table, scenario_rng, scenario_seed
 from uavfire.city.table import COLUMNS, TableError, read_buildings, validate_buildings, write_buildings
 from uavfire.city.voxel import voxelise

@@ -18,7 +18,8 @@ def main(argv: list[str] | None = None) -> int:
     if any(a in ("-h", "--help") for a in argv):
         print(__doc__)
         return 0
-    from uavfire.config import ConfigError, compose, resolve
+    from uavfire.config import compose, resolve
+    from uavfire.errors import ConfigError
 
     try:
         cfg = resolve(compose(argv))

@@ -13,14 +13,11 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Dict, List, Optional
 
-from uavfire.config import check
+from uavfire.city.layout import BUILDING_TYPES, SUPPORT_RADII, lot_counts
+from uavfire.errors import check
 
-#: Building types of the buildings table (its ``type`` column).
-BUILDING_TYPES = ("commercial", "highrise_residential", "single_storey", "villa")
 #: The residential types of Table 1.
 RESIDENTIAL_TYPES = BUILDING_TYPES[1:]
-#: A cluster's support: lots farther than this many radii from its centre are never drawn.
-SUPPORT_RADII = 3.0
 
 
 @dataclass
@@ -180,7 +177,7 @@ class CityConfig:
         z_lo, z_hi = self.band_voxels()
         check(z_lo <= z_hi, "city.band_max_m", self.band_max_m, "the band must contain at least one voxel centre")
         check(len(self.clusters) >= 1, "city.clusters", self.clusters, "must list at least one cluster")
-        lots = self.lot_centres_count()
+        lots = lot_counts(self)
         for i, c in enumerate(self.clusters):
             key = f"city.clusters[{i}]"
             check(c.type in BUILDING_TYPES, f"{key}.type", c.type, f"allowed: {', '.join(BUILDING_TYPES)}")
@@ -241,23 +238,6 @@ class CityConfig:
         z_lo = max(0, int(math.ceil(self.band_min_m / c - 0.5 - 1e-9)))
         z_hi = min(nz - 1, int(math.floor(self.band_max_m / c - 0.5 + 1e-9)))
         return z_lo, z_hi
-
-    def lattice(self):
-        """Lot centres of the block lattice, ``(x_m, y_m)`` arrays (see :mod:`uavfire.city.layout`)."""
-        from uavfire.city.layout import lot_centres
-
-        return lot_centres(self)
-
-    def lot_centres_count(self) -> list[int]:
-        """Per cluster, the number of lots within its support (the most it can build on)."""
-        import numpy as np
-
-        x, y = self.lattice()
-        out = []
-        for c in self.clusters:
-            r2 = (x - c.x_m) ** 2 + (y - c.y_m) ** 2
-            out.append(int(np.count_nonzero(r2 <= (SUPPORT_RADII * c.radius_m) ** 2)))
-        return out
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -1,5 +1,9 @@
 """Monte Carlo city layout: block lattice, cluster lots, footprints and heights.
 
+This module owns the lattice; :mod:`uavfire.city.config` calls :func:`lot_counts`
+to refuse a cluster that cannot fit, so it imports nothing of the config (each
+``cfg`` below is a :class:`uavfire.city.config.CityConfig`, read by attribute).
+
 The city is a lattice of square blocks separated by streets (free corridors).
 Each block is cut into square lots. Each cluster draws its number of lots
 without replacement, with weight ``exp(-r^2 / (2 radius^2))`` (density falling off
@@ -27,7 +31,10 @@ import math
 import numpy as np
 from scipy import special
 
-from uavfire.city.config import BUILDING_TYPES, SUPPORT_RADII, CityConfig
+#: Building types of the buildings table (its ``type`` column); the first is commercial.
+BUILDING_TYPES = ("commercial", "highrise_residential", "single_storey", "villa")
+#: A cluster's support: lots farther than this many radii from its centre are never drawn.
+SUPPORT_RADII = 3.0
 
 #: footprint edge as a fraction of the (sub)lot edge, ``(low, high)``, per type
 FOOTPRINT_FRAC = {
@@ -63,7 +70,7 @@ def _axis(extent_m: float, block_m: float, street_m: float, lot_m: float):
     return centres, streets
 
 
-def lot_centres(cfg: CityConfig) -> tuple[np.ndarray, np.ndarray]:
+def lot_centres(cfg) -> tuple[np.ndarray, np.ndarray]:
     """Centres ``(x_m, y_m)`` of every lot of the block lattice, y-major order."""
     cx, _ = _axis(cfg.width_m, cfg.block_m, cfg.street_m, cfg.lot_m)
     cy, _ = _axis(cfg.depth_m, cfg.block_m, cfg.street_m, cfg.lot_m)
@@ -71,7 +78,14 @@ def lot_centres(cfg: CityConfig) -> tuple[np.ndarray, np.ndarray]:
     return xx.ravel(), yy.ravel()
 
 
-def street_lines(cfg: CityConfig) -> tuple[np.ndarray, np.ndarray]:
+def lot_counts(cfg) -> list[int]:
+    """Per cluster, the number of lots within its support (the most it can build on)."""
+    x, y = lot_centres(cfg)
+    return [int(np.count_nonzero((x - c.x_m) ** 2 + (y - c.y_m) ** 2 <= (SUPPORT_RADII * c.radius_m) ** 2))
+            for c in cfg.clusters]
+
+
+def street_lines(cfg) -> tuple[np.ndarray, np.ndarray]:
     """Centre lines of the streets along x and along y, metres."""
     _, sx = _axis(cfg.width_m, cfg.block_m, cfg.street_m, cfg.lot_m)
     _, sy = _axis(cfg.depth_m, cfg.block_m, cfg.street_m, cfg.lot_m)
@@ -124,7 +138,7 @@ def _heights(u, is_comm, mu, sigma, h_max_m, lam_m, k, h_min_m) -> np.ndarray:
 # -- the layout ------------------------------------------------------------------------
 
 
-def cluster_params(cfg: CityConfig, rng: np.random.Generator) -> dict:
+def cluster_params(cfg, rng: np.random.Generator) -> dict:
     """Per-cluster parameters; Table 1's lam and k drawn uniformly in their ranges.
 
     Two uniforms are drawn for every cluster (commercial ones too), so a cluster's
@@ -154,7 +168,7 @@ def cluster_params(cfg: CityConfig, rng: np.random.Generator) -> dict:
     }
 
 
-def draw_lots(cfg: CityConfig, params: dict, lot_x, lot_y, rng: np.random.Generator):
+def draw_lots(cfg, params: dict, lot_x, lot_y, rng: np.random.Generator):
     """Each cluster draws its lots; returns ``(claims, weight)``, both (n_clusters, n_lots).
 
     Weighted sampling without replacement by the Gumbel top-k trick: the ``n``
@@ -176,7 +190,7 @@ def draw_lots(cfg: CityConfig, params: dict, lot_x, lot_y, rng: np.random.Genera
     return claims, np.exp(log_w)
 
 
-def generate_buildings(cfg: CityConfig, rng: np.random.Generator):
+def generate_buildings(cfg, rng: np.random.Generator):
     """Monte Carlo buildings of a city preset.
 
     Returns

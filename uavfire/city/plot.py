@@ -12,7 +12,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
 from uavfire.atomic import save_figure  # noqa: E402
-from uavfire.city.config import SUPPORT_RADII  # noqa: E402
+from uavfire.city.layout import SUPPORT_RADII  # noqa: E402
 
 _COLOURS = {"commercial": "tab:red", "highrise_residential": "tab:blue", "single_storey": "tab:green", "villa": "tab:purple"}
 

@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from uavfire.atomic import TABLE_FORMATS, write_frame
-from uavfire.city.config import BUILDING_TYPES
+from uavfire.city.layout import BUILDING_TYPES
 
 COLUMNS = ["id", "x_m", "y_m", "width_m", "depth_m", "height_m", "type", "cluster"]
 _INT = ("id", "cluster")

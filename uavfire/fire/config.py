@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Dict
 
-from uavfire.config import check
+from uavfire.errors import check
 
 _TYPES = ("commercial", "highrise_residential", "single_storey", "villa")
 

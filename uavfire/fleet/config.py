@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, field
 from typing import List, Optional
 
-from uavfire.config import check
+from uavfire.errors import check
 
 ROLES = ("suppression", "reconnaissance", "relay", "supply")
 METHODS = ("resolve", "sipp")

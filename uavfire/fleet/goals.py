@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavfire.config import ConfigError
+from uavfire.errors import ConfigError
 from uavfire.grid import BUILDING, FREE, VoxelGrid
 from uavfire.metrics import clearance_m
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from uavfire.config import ConfigError
+from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid
 from uavfire.metrics import path_length_m
 from uavfire.problem import Problem, Status

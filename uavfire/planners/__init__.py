@@ -6,6 +6,7 @@ its config schema (registered in Hydra's ConfigStore by :mod:`uavfire.config`).
 
 from __future__ import annotations
 
+from uavfire.errors import check
 from uavfire.planners.apf import APF, APFConfig
 from uavfire.planners.astar import AStar, AStarConfig
 from uavfire.planners.improved_astar import ImprovedAStar, ImprovedAStarConfig
@@ -17,7 +18,5 @@ PLANNER_CONFIGS = {"astar": AStarConfig, "improved_astar": ImprovedAStarConfig, 
 
 def make_planner(cfg):
     """Build the planner a resolved planner config names."""
-    from uavfire.config import check
-
     check(cfg.name in PLANNERS, "planner.name", cfg.name, f"allowed: {', '.join(sorted(PLANNERS))}")
     return PLANNERS[cfg.name].from_config(cfg)

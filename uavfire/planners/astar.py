@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.config import check
+from uavfire.errors import check
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, SQRT3, VoxelGrid
 from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
 from uavfire.problem import PlanResult, Problem, Status, finish_path

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.config import check
+from uavfire.errors import check
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, VoxelGrid
 from uavfire.planners.astar import _trace_back, octile_cells
 from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve

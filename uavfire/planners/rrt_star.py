@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.config import check
+from uavfire.errors import check
 from uavfire.grid import MOVE_REQUIRED, VoxelGrid
 from uavfire.problem import PlanResult, Problem, Status, finish_path
 

@@ -1,0 +1,218 @@
+"""The import graph of ``uavfire/`` has no cycle.
+
+The graph is read from the source with :mod:`ast`, so nothing is imported to build
+it. Every ``import`` and ``from ... import`` counts, at module level and inside
+functions alike: a function-level import that dodges a cycle at import time is
+still a cycle between the two modules' concerns.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = "uavfire"
+ROOT = Path(__file__).resolve().parent.parent / PACKAGE
+
+
+def _module_name(path: Path, root: Path) -> str:
+    parts = list(path.relative_to(root.parent).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def package_modules(root: Path = ROOT) -> dict[str, Path]:
+    """``{dotted module name: source file}`` for every ``.py`` file of the package."""
+    return {_module_name(p, root): p for p in sorted(root.rglob("*.py"))}
+
+
+def _resolve_from(module: str, is_package: bool, node: ast.ImportFrom) -> str:
+    """Absolute name of the module a ``from X import ...`` reads from."""
+    if node.level == 0:
+        return node.module or ""
+    base = module.split(".")
+    # a package's own __init__ is its level-1 anchor; a plain module's is its parent
+    drop = node.level - 1 if is_package else node.level
+    base = base[: len(base) - drop] if drop else base
+    return ".".join(base + ([node.module] if node.module else []))
+
+
+def imports_of(module: str, path: Path, modules: dict[str, Path]) -> set[str]:
+    """Modules of the package that ``module`` imports anywhere in its source.
+
+    ``from P import name`` is an import of ``P.name`` when that is a module of the
+    package, else of ``P``; ``import P.Q`` is an import of ``P.Q``.
+    """
+    tree = ast.parse(path.read_text(), filename=str(path))
+    is_package = path.name == "__init__.py"
+    out: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name in modules:
+                    out.add(alias.name)
+        elif isinstance(node, ast.ImportFrom):
+            src = _resolve_from(module, is_package, node)
+            for alias in node.names:
+                sub = f"{src}.{alias.name}"
+                if sub in modules:
+                    out.add(sub)
+                elif src in modules:
+                    out.add(src)
+    out.discard(module)
+    return out
+
+
+def import_graph(root: Path = ROOT) -> dict[str, set[str]]:
+    modules = package_modules(root)
+    return {m: imports_of(m, p, modules) for m, p in modules.items()}
+
+
+def tangles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (each lies on a cycle).
+
+    Tarjan's algorithm, iterative; a component of one module is a cycle only if the
+    module imports itself (never, since :func:`imports_of` drops that edge).
+    """
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    on_stack: set[str] = set()
+    stack: list[str] = []
+    components: list[list[str]] = []
+    counter = 0
+    for root in sorted(graph):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            v, it = work[-1]
+            for w in it:
+                if w not in index:
+                    index[w] = low[w] = counter
+                    counter += 1
+                    stack.append(w)
+                    on_stack.add(w)
+                    work.append((w, iter(sorted(graph[w]))))
+                    break
+                if w in on_stack:
+                    low[v] = min(low[v], index[w])
+            else:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[v])
+                if low[v] == index[v]:
+                    comp = []
+                    while True:
+                        w = stack.pop()
+                        on_stack.discard(w)
+                        comp.append(w)
+                        if w == v:
+                            break
+                    if len(comp) > 1:
+                        components.append(sorted(comp))
+    return components
+
+
+def find_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """One cycle (a closed walk ``a -> b -> ... -> a``) per tangle of :func:`tangles`."""
+    return [_cycle_in(graph, set(c)) for c in tangles(graph)]
+
+
+def _cycle_in(graph: dict[str, set[str]], comp: set[str]) -> list[str]:
+    """A shortest cycle through the first module of a strongly connected component."""
+    start = min(comp)
+    prev = {start: None}
+    frontier = [start]
+    while frontier:
+        nxt = []
+        for v in frontier:
+            for w in sorted(graph[v] & comp):
+                if w == start:
+                    path = [v]
+                    while prev[path[-1]] is not None:
+                        path.append(prev[path[-1]])
+                    return path[::-1] + [start]
+                if w not in prev:
+                    prev[w] = v
+                    nxt.append(w)
+        frontier = nxt
+    raise AssertionError(f"no cycle through {start} in {sorted(comp)}")  # pragma: no cover
+
+
+def test_package_has_no_import_cycle():
+    graph = import_graph()
+    found = [(comp, _cycle_in(graph, set(comp))) for comp in tangles(graph)]
+    assert not found, "import cycles:\n" + "\n".join(
+        f"{' -> '.join(cycle)}  (tangle of {len(comp)}: {', '.join(comp)})" for comp, cycle in found)
+
+
+def test_config_collector_is_never_imported_back():
+    """``uavfire.config`` registers the schemas; no module it reaches may import it."""
+    graph = import_graph()
+    reached, todo = set(), ["uavfire.config"]
+    while todo:
+        for w in graph[todo.pop()]:
+            if w not in reached:
+                reached.add(w)
+                todo.append(w)
+    assert "uavfire.config" not in reached
+    back = sorted(m for m in reached if "uavfire.config" in graph[m])
+    assert not back, f"imported by modules that uavfire.config collects: {back}"
+
+
+def test_errors_module_is_the_bottom():
+    assert import_graph()["uavfire.errors"] == set()
+
+
+# -- the graph reader itself, on a hand-made package ---------------------------------
+
+
+def _write(root: Path, files: dict[str, str]) -> Path:
+    pkg = root / PACKAGE
+    for rel, text in files.items():
+        p = pkg / rel
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(text)
+    return pkg
+
+
+def test_reader_sees_function_level_and_relative_imports(tmp_path):
+    pkg = _write(tmp_path, {
+        "__init__.py": "",
+        "a.py": "from uavfire.b import f\n",
+        "b.py": "def f():\n    from . import c\n    return c\n",
+        "c.py": "import uavfire.sub.d\n",
+        "sub/__init__.py": "from .d import g\n",
+        "sub/d.py": "def g():\n    from ..a import x\n",
+        "e.py": "import numpy\nfrom uavfire import sub\n",
+    })
+    graph = import_graph(pkg)
+    assert graph["uavfire.a"] == {"uavfire.b"}
+    assert graph["uavfire.b"] == {"uavfire.c"}
+    assert graph["uavfire.c"] == {"uavfire.sub.d"}
+    assert graph["uavfire.sub"] == {"uavfire.sub.d"}
+    assert graph["uavfire.sub.d"] == {"uavfire.a"}
+    assert graph["uavfire.e"] == {"uavfire.sub"}
+    cycles = find_cycles(graph)
+    assert cycles == [["uavfire.a", "uavfire.b", "uavfire.c", "uavfire.sub.d", "uavfire.a"]]
+
+
+@pytest.mark.parametrize("edges, n_cycles", [
+    ({"x": {"y"}, "y": set()}, 0),
+    ({"x": {"y"}, "y": {"x"}}, 1),
+    ({"x": {"y"}, "y": {"x"}, "p": {"q"}, "q": {"p", "x"}}, 2),
+    ({"x": {"y"}, "y": {"z"}, "z": {"x", "w"}, "w": set()}, 1),
+])
+def test_cycle_finder(edges, n_cycles):
+    cycles = find_cycles(edges)
+    assert len(cycles) == n_cycles
+    for c in cycles:
+        assert c[0] == c[-1]
+        assert all(b in edges[a] for a, b in zip(c, c[1:]))
