@@ -97,6 +97,8 @@ class PaddedGrid:
     pz: int
     offsets: np.ndarray
     block_offsets: np.ndarray
+    #: border width (1 for the 26 unit moves; a move set of reach R needs R)
+    pad: int = 1
 
     @property
     def offsets_u(self) -> np.ndarray:
@@ -108,8 +110,8 @@ class PaddedGrid:
 
     def index(self, v) -> int:
         """Padded flat index of unpadded voxel ``v = (x, y, z)``."""
-        x, y, z = (int(c) for c in v)
-        return (x + 1) + self.px * ((y + 1) + self.py * (z + 1))
+        x, y, z = (int(c) + self.pad for c in v)
+        return x + self.px * (y + self.py * z)
 
     def unravel(self, idx: np.ndarray) -> np.ndarray:
         """Unpadded ``(n, 3)`` voxel coordinates of padded flat indices."""
@@ -118,7 +120,7 @@ class PaddedGrid:
         r = idx // self.px
         y = r % self.py
         z = r // self.py
-        return np.stack([x - 1, y - 1, z - 1], axis=-1)
+        return np.stack([x - self.pad, y - self.pad, z - self.pad], axis=-1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -199,11 +201,21 @@ class VoxelGrid:
     # -- kernel view -------------------------------------------------------------
     @cached_property
     def padded(self) -> PaddedGrid:
-        """The kernel view (built once per grid; the grid is treated as immutable)."""
+        """The kernel view with a one-voxel border (built once per grid; the grid is immutable)."""
+        return self.padded_by(1)
+
+    def padded_by(self, pad: int) -> PaddedGrid:
+        """The kernel view with a ``pad``-voxel blocked border (cached per width)."""
+        cache = self.__dict__.setdefault("_padded_views", {})
+        if pad not in cache:
+            cache[pad] = self._make_padded(int(pad))
+        return cache[pad]
+
+    def _make_padded(self, pad: int) -> PaddedGrid:
         nz, ny, nx = self.shape
-        pz, py, px = nz + 2, ny + 2, nx + 2
+        pz, py, px = nz + 2 * pad, ny + 2 * pad, nx + 2 * pad
         occ = np.full((pz, py, px), NO_FLY, dtype=np.uint8)
-        occ[1:-1, 1:-1, 1:-1] = self.occ
+        occ[pad:-pad, pad:-pad, pad:-pad] = self.occ
         offsets = MOVES[:, 0] + px * (MOVES[:, 1] + py * MOVES[:, 2])
         block = np.zeros(27, dtype=np.int64)
         for dz in (-1, 0, 1):
@@ -211,12 +223,13 @@ class VoxelGrid:
                 for dx in (-1, 0, 1):
                     b = (dx + 1) + 3 * (dy + 1) + 9 * (dz + 1)
                     block[b] = dx + px * (dy + py * dz)
-        return PaddedGrid(occ.reshape(-1), px, py, pz, offsets.astype(np.int64), block)
+        return PaddedGrid(occ.reshape(-1), px, py, pz, offsets.astype(np.int64), block, pad)
 
     def __getstate__(self):
-        # the padded view is derived; do not ship it to worker processes
+        # the padded views are derived; do not ship them to worker processes
         state = dict(self.__dict__)
         state.pop("padded", None)
+        state.pop("_padded_views", None)
         return state
 
     def __setstate__(self, state):

@@ -1,0 +1,84 @@
+"""Slow, obvious references for the motion model (never imports uavfire's kernels).
+
+- :func:`swept_voxels`: the voxels a centre-to-centre segment touches, found by
+  walking the segment in steps fine enough to land exactly on every face, edge and
+  corner crossing (crossings of a move of reach <= 3 sit at parameters with
+  denominators dividing 12) and taking every voxel within a hair of each sample.
+- :func:`pitch_moves`: the primitive offsets within a reach whose pitch is in the limit.
+- :func:`dijkstra_cost`: scipy's csgraph Dijkstra over the explicit move graph.
+"""
+
+from __future__ import annotations
+
+import math
+from itertools import product
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+
+def swept_voxels(d) -> set:
+    d = np.asarray(d, dtype=float)
+    out = set()
+    n = 12 * 35  # every crossing parameter (2k + 1) / (2 |d_i|), |d_i| <= 3, is a multiple of 1/12
+    for k in range(n + 1):
+        p = d * k / n
+        rng = [sorted({math.floor(c + 0.5 - 1e-9), math.floor(c + 0.5 + 1e-9)}) for c in p]
+        for c in product(*rng):
+            # voxel c is the closed cube [c - 1/2, c + 1/2]: include it if p is inside
+            if all(abs(p[i] - c[i]) <= 0.5 + 1e-9 for i in range(3)):
+                out.add(tuple(int(x) for x in c))
+    out.discard((0, 0, 0))
+    return out
+
+
+def pitch_moves(max_pitch_deg: float, reach: int) -> set:
+    out = set()
+    for d in product(range(-reach, reach + 1), repeat=3):
+        if d == (0, 0, 0) or math.gcd(math.gcd(abs(d[0]), abs(d[1])), abs(d[2])) != 1:
+            continue
+        h = math.hypot(d[0], d[1])
+        if h == 0:
+            if abs(d[2]) == 1:
+                out.add(d)
+            continue
+        if math.degrees(math.atan(abs(d[2]) / h)) <= max_pitch_deg + 1e-9:
+            out.add(d)
+    return out
+
+
+def legal(occ, v, d, sweep) -> bool:
+    nz, ny, nx = occ.shape
+    for e in sweep:
+        x, y, z = v[0] + e[0], v[1] + e[1], v[2] + e[2]
+        if not (0 <= x < nx and 0 <= y < ny and 0 <= z < nz) or occ[z, y, x]:
+            return False
+    return True
+
+
+def dijkstra_cost(occ, start, goal, moves, vertical="columns", takeoff_top_z=None, cost=None):
+    """Least cost from ``start`` to ``goal`` (cells; ``cost(d)`` overrides the length)."""
+    nz, ny, nx = occ.shape
+    idx = lambda v: v[0] + nx * (v[1] + ny * v[2])  # noqa: E731
+    sweeps = {d: swept_voxels(d) for d in moves}
+    rows, cols, w = [], [], []
+    for z, y, x in product(range(nz), range(ny), range(nx)):
+        if occ[z, y, x]:
+            continue
+        v = (x, y, z)
+        for d in moves:
+            if d[0] == 0 and d[1] == 0 and vertical == "columns":
+                top = nz - 1 if takeoff_top_z is None else takeoff_top_z
+                in_start = (x, y) == tuple(start[:2]) and max(z, z + d[2]) <= top
+                in_goal = (x, y) == tuple(goal[:2])
+                if not (in_start or in_goal):
+                    continue
+            if legal(occ, v, d, sweeps[d]):
+                rows.append(idx(v))
+                cols.append(idx((x + d[0], y + d[1], z + d[2])))
+                w.append(math.sqrt(sum(c * c for c in d)) if cost is None else cost(d))
+    n = nx * ny * nz
+    graph = csr_matrix((w, (rows, cols)), shape=(n, n))
+    dist = dijkstra(graph, indices=idx(start))
+    return float(dist[idx(goal)])

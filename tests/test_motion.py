@@ -1,0 +1,151 @@
+"""The motion model (uavfire.motion) and the search over it (uavfire.planners.lattice)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from naive_motion import dijkstra_cost, legal, pitch_moves, swept_voxels
+from uavfire.errors import ConfigError
+from uavfire.grid import VoxelGrid
+from uavfire.motion import MAX_REACH, move_set, supercover
+from uavfire.planners.lattice import OK, UNREACHABLE, LatticeBuffers, LatticeTables, lattice_search
+from uavfire.uav import UAVSpec
+
+
+def test_pitch_limited_set_at_30_deg_has_the_paper_climbs_and_nothing_steeper():
+    ms = move_set("pitch_limited", 30.0, 2)
+    moves = {tuple(int(c) for c in d) for d in ms.moves}
+    for d in [(2, 0, 1), (2, 1, 1), (2, 2, 1), (-2, 1, -1), (1, 0, 0), (1, 1, 0), (2, 1, 0)]:
+        assert d in moves
+    for d in [(1, 0, 1), (1, 1, 1), (2, 0, 2), (2, 0, 0), (2, 2, 0)]:
+        assert d not in moves
+    assert moves == pitch_moves(30.0, 2)
+    angles = sorted({round(math.degrees(math.atan2(abs(d[2]), math.hypot(d[0], d[1]))), 1)
+                     for d in moves if d[2] and (d[0] or d[1])})
+    assert angles == [19.5, 24.1, 26.6]
+    assert ms.steepest_deg == pytest.approx(math.degrees(math.atan(0.5)))
+    assert int(ms.vertical.sum()) == 2  # (0, 0, +-1): legal only in exempt columns
+
+
+def test_pitch_limited_set_at_45_deg_contains_the_unit_climbs():
+    moves = {tuple(int(c) for c in d) for d in move_set("pitch_limited", 45.0, 1).moves}
+    assert {(1, 0, 1), (1, 1, 1), (0, -1, -1)} <= moves
+    assert moves == pitch_moves(45.0, 1)
+
+
+@pytest.mark.parametrize("pitch,reach", [(30.0, 1), (30.0, 3), (20.0, 3), (60.0, 2), (10.0, 2)])
+def test_move_sets_match_the_reference(pitch, reach):
+    ms = move_set("pitch_limited", pitch, reach)
+    assert {tuple(int(c) for c in d) for d in ms.moves} == pitch_moves(pitch, reach)
+    np.testing.assert_allclose(ms.cells, np.sqrt((ms.moves**2).sum(axis=1)))
+
+
+def test_supercover_matches_the_sampled_reference_for_every_move():
+    for reach in (1, 2, 3):
+        for d in move_set("pitch_limited", 50.0 if reach == 3 else 80.0, reach).moves:
+            assert {tuple(int(c) for c in e) for e in supercover(d)} == swept_voxels(d), d
+
+
+def test_grid26_sweep_is_the_no_corner_cutting_box():
+    ms = move_set("grid26")
+    assert ms.n == 26 and not ms.vertical.any()
+    for d, sw in zip(ms.moves, ms.sweep):
+        box = {(ex, ey, ez) for ex in {0, d[0]} for ey in {0, d[1]} for ez in {0, d[2]}} - {(0, 0, 0)}
+        assert {tuple(int(c) for c in e) for e in sw} == box
+
+
+@pytest.mark.parametrize("key,kw", [
+    ("uav.max_pitch_deg", dict(max_pitch_deg=0.0)),
+    ("uav.max_pitch_deg", dict(max_pitch_deg=90.0)),
+    ("uav.max_pitch_deg", dict(max_pitch_deg=float("nan"))),
+    ("motion.reach", dict(reach=0)),
+    ("motion.reach", dict(reach=MAX_REACH + 1)),
+    ("motion.model", dict(model="hexagonal")),
+    ("motion.vertical", dict(vertical="sometimes")),
+])
+def test_bad_motion_parameters_are_refused_by_name(key, kw):
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        move_set(**{"model": "pitch_limited", "max_pitch_deg": 30.0, "reach": 2, "vertical": "columns", **kw})
+
+
+def _search(occ, start, goal, ms, **kw):
+    grid = VoxelGrid(occ)
+    tables = LatticeTables(grid, ms)
+    buf = LatticeBuffers(tables.pg.occ.size)
+    return lattice_search(tables, buf, start, goal, UAVSpec(), **kw)
+
+
+def _random_case(rng, shape=(5, 9, 9), density=0.25):
+    occ = (rng.random(shape) < density).astype(np.uint8)
+    free = np.argwhere(occ == 0)
+    a, b = free[rng.choice(len(free), 2, replace=False)]
+    return occ, (int(a[2]), int(a[1]), int(a[0])), (int(b[2]), int(b[1]), int(b[0]))
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_exact_search_equals_dijkstra_over_the_same_move_graph(seed):
+    rng = np.random.default_rng(seed)
+    reach = 1 + seed % 2 + (seed % 7 == 0)
+    pitch = [30.0, 45.0, 20.0][seed % 3]
+    vertical = "anywhere" if seed % 5 == 0 else "columns"
+    occ, s, t = _random_case(rng)
+    ms = move_set("pitch_limited", pitch, reach, vertical)
+    top = None if seed % 4 else int(rng.integers(0, occ.shape[0]))
+    code, _exp, _d, cost_m, path = _search(occ, s, t, ms, takeoff_top_z=top)
+    ref = dijkstra_cost(occ, s, t, {tuple(int(c) for c in d) for d in ms.moves}, vertical, top)
+    if math.isinf(ref):
+        assert code == UNREACHABLE
+        return
+    assert code == OK
+    assert cost_m == pytest.approx(ref * 5.0, abs=1e-9)
+    # the path is made of legal moves of the set, and its length is the cost
+    steps = np.diff(path, axis=0)
+    moves = {tuple(int(c) for c in d) for d in ms.moves}
+    for v, d in zip(path[:-1], steps):
+        d = tuple(int(c) for c in d)
+        assert d in moves and legal(occ, v, d, swept_voxels(d))
+    assert np.sqrt((steps**2).sum(axis=1)).sum() * 5.0 == pytest.approx(cost_m)
+
+
+def test_vertical_moves_only_in_the_start_and_goal_columns():
+    # a 3-wide, 1-deep slot: a 26.6 deg climb needs 2 cells of run per layer, so the
+    # 5 layers up to the goal need the exempt vertical columns
+    occ = np.ones((6, 3, 5), np.uint8)
+    occ[:, 1, 1:4] = 0
+    ms = move_set("pitch_limited", 30.0, 2)
+    code, _e, _d, cost, path = _search(occ, (1, 1, 0), (3, 1, 5), ms, takeoff_top_z=5)
+    assert code == OK
+    assert cost == pytest.approx(5.0 * (4 + math.sqrt(5)))  # 4 layers up the start column, one (2,0,1) climb
+    code, *_ = _search(occ, (1, 1, 0), (3, 1, 5), ms, takeoff_top_z=0)
+    assert code == OK  # the goal column still allows the final vertical climb
+    occ[0:5, 1, 3] = 1  # no goal column below the goal
+    code, *_ = _search(occ, (1, 1, 0), (3, 1, 5), ms, takeoff_top_z=5)
+    assert code == OK  # up the take-off column to layer 4, then one (2,0,1) climb
+    code, *_ = _search(occ, (1, 1, 0), (3, 1, 5), ms, takeoff_top_z=0)
+    assert code == UNREACHABLE  # no exempt column reaches: eq. 13 forbids every climb here
+    code, *_ = _search(occ, (1, 1, 0), (3, 1, 5), move_set("pitch_limited", 30.0, 2, "anywhere"), takeoff_top_z=0)
+    assert code == OK  # hover-climb anywhere
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_eq16_weights_match_dijkstra_with_the_same_step_costs(seed):
+    rng = np.random.default_rng(100 + seed)
+    occ, s, t = _random_case(rng)
+    ms = move_set("pitch_limited", 30.0, 2)
+    uav = UAVSpec()
+    a, b = float(rng.uniform(0.1, 2.0)), float(rng.uniform(0.0, 20.0))
+
+    def step(d):
+        length = math.sqrt(sum(c * c for c in d))
+        v = uav.ascent_mps if d[2] > 0 else uav.descent_mps if d[2] < 0 else uav.cruise_mps
+        return a * length + b * length / v  # per cell edge (eq. 16 with eq. 9 speeds)
+
+    code, _e, _d, cost, _p = _search(occ, s, t, ms, a0=a, b0=b)
+    ref = dijkstra_cost(occ, s, t, {tuple(int(c) for c in d) for d in ms.moves}, cost=step)
+    if math.isinf(ref):
+        assert code == UNREACHABLE
+    else:
+        assert code == OK and cost == pytest.approx(ref * 5.0, rel=1e-12)
