@@ -149,3 +149,32 @@ def test_eq16_weights_match_dijkstra_with_the_same_step_costs(seed):
         assert code == UNREACHABLE
     else:
         assert code == OK and cost == pytest.approx(ref * 5.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("a,b", [(1.0, 0.0), (1.0, 3.0), (0.0, 1.0), (0.3, 30.0)])
+def test_gauge_heuristic_is_consistent_and_exact_on_lattice_offsets(a, b):
+    from uavfire.planners.lattice import gauge, gauge_h
+
+    ms = move_set("pitch_limited", 30.0, 2)
+    uav = UAVSpec()
+    vz = np.where(ms.moves[:, 2] > 0, uav.ascent_mps, np.where(ms.moves[:, 2] < 0, uav.descent_mps, uav.cruise_mps))
+    costs = a * ms.cells + b * ms.cells / vz
+    fold = b == 0.0
+    W = gauge(ms, costs, fold)
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        d = rng.integers(-12, 13, 3)
+        h = gauge_h(int(d[0]), int(d[1]), int(d[2]), W, fold)
+        for m, mv in enumerate(ms.moves):
+            e = d - mv
+            assert h <= costs[m] + gauge_h(int(e[0]), int(e[1]), int(e[2]), W, fold) + 1e-9
+    # on an empty grid with vertical moves everywhere the bound is the LP relaxation:
+    # never above the Dijkstra cost, and equal to it on offsets the moves tile exactly
+    occ = np.zeros((5, 9, 9), np.uint8)
+    moves = {tuple(int(c) for c in mv): float(c) for mv, c in zip(ms.moves, costs)}
+    for t in [(8, 4, 2), (8, 8, 4), (6, 0, 3), (8, 2, 0), (3, 1, 4)]:
+        ref = dijkstra_cost(occ, (0, 0, 0), t, set(moves), "anywhere", cost=lambda d: moves[d])
+        h = gauge_h(t[0], t[1], t[2], W, fold)
+        assert h <= ref + 1e-9
+        if t in [(8, 4, 2), (8, 8, 4), (6, 0, 3)] and b == 0:
+            assert h == pytest.approx(ref)

@@ -11,17 +11,17 @@ segment sweeps (:func:`uavfire.motion.supercover`) is set. Pure vertical moves a
 legal only in the start's column up to ``take_top_z`` and anywhere in the goal's
 column, unless the model allows hover-climbs anywhere.
 
-Heuristics (both are exact distances in a relaxed, obstacle-free space in which
-every move of the set is a feasible path, hence admissible *and* consistent):
-
-- length: climbing ``|dz|`` over a horizontal distance ``D`` with slopes at most
-  ``tan s`` (``s`` the set's steepest non-vertical move) and vertical flight
-  allowed anywhere costs at least ``max(0, |dz| - D tan s) + hypot(D, min(|dz|, D tan s))``;
-- time (eq. 8-9): ``dz+ / v_up + dz- / v_down + D / v_cruise``. A move of length
-  ``l`` rising ``dz`` over ``h`` takes ``l / v_up`` and ``l >= dz + h v_up / v_cruise``
-  whenever its slope is at most ``(1 - c^2) / 2c`` with ``c = v_up / v_cruise``
-  (60 deg for the M300); the wrapper checks the set's slope against that and falls
-  back to the length bound at the fastest speed otherwise.
+Heuristic: the exact obstacle-free cost of the *relaxed* lattice, in which a move may
+be flown any non-negative real number of times. Its value at an offset ``D`` is
+``max_k w_k . D`` over the vertices ``w_k`` of ``{w : w . d_m <= c_m for every move m}``
+(``c_m`` the move's cost, with the weights' smallest values), which :func:`gauge` finds
+as the facets of the convex hull of the points ``d_m / c_m``. Every move satisfies
+``w . d_m <= c_m``, so the bound is admissible and consistent (``h(u) <= c(u, v) + h(v)``);
+with length costs it is the 3D analogue of the octile distance for this move set. The
+move set and costs are symmetric in x, y and their swap, so the kernel folds the
+offset to ``|dx| >= |dy| >= 0`` and keeps only the vertices with ``w_x >= w_y >= 0``.
+Pure vertical moves are in the relaxation (they are legal in the exempt columns), so
+the bound holds in every vertical mode.
 """
 
 from __future__ import annotations
@@ -39,42 +39,29 @@ DEFER = np.uint64(1) << np.uint64(63)
 
 
 @njit
-def h_length(ddx, ddy, ddz, tan_s):
-    """Lower bound (cells) of the length still to fly over offset ``(ddx, ddy, ddz)``."""
-    d = math.sqrt(float(ddx * ddx + ddy * ddy))
-    climb = abs(float(ddz))
-    slope = tan_s * d
-    if climb <= slope:
-        return math.sqrt(d * d + climb * climb)
-    return (climb - slope) + math.sqrt(d * d + slope * slope)
+def gauge_h(ddx, ddy, ddz, W, fold_z):
+    """The relaxed-lattice lower bound of the cost still to pay over offset ``(ddx, ddy, ddz)``.
 
-
-@njit
-def h_time(ddx, ddy, ddz, tan_s, v_cruise, v_up, v_down, split):
-    """Lower bound (cell edges / (m/s)) of the flight time still needed (eq. 8-9)."""
-    if split:
-        d = math.sqrt(float(ddx * ddx + ddy * ddy))
-        if ddz > 0:
-            return ddz / v_up + d / v_cruise
-        return -ddz / v_down + d / v_cruise
-    return h_length(ddx, ddy, ddz, tan_s) / max(v_cruise, max(v_up, v_down))
-
-
-@njit
-def _h(ddx, ddy, ddz, tan_s, v_cruise, v_up, v_down, split, wa, wb):
+    ``fold_z``: the costs are the same up and down (length only), so ``W`` holds only
+    the vertices with ``w_z >= 0`` and the offset is folded to ``|dz|``.
+    """
+    ax = abs(ddx)
+    ay = abs(ddy)
+    if ay > ax:
+        ax, ay = ay, ax
+    az = abs(ddz) if fold_z else ddz
     h = 0.0
-    if wa > 0.0:
-        h += wa * h_length(ddx, ddy, ddz, tan_s)
-    if wb > 0.0:
-        h += wb * h_time(ddx, ddy, ddz, tan_s, v_cruise, v_up, v_down, split)
+    for k in range(W.shape[0]):
+        v = W[k, 0] * ax + W[k, 1] * ay + W[k, 2] * az
+        if v > h:
+            h = v
     return h
 
 
 @njit
 def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
                    offsets, req, block_off, len_c, time_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
-                   tan_s, v_cruise, v_up, v_down, split,
-                   a0, b0, a1, b1, linear, d0_cells, h_weight, reduced, cos_cone, penalty):
+                   W, fold_z, a0, b0, a1, b1, linear, d0_cells, reduced, cos_cone, penalty):
     """Search from padded index ``s`` to ``t`` over a move set.
 
     Parameters
@@ -108,15 +95,13 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
         Vertical moves legal everywhere (hover-climb option).
     take_top_z : int
         Highest padded layer a vertical move may reach in the start's column.
-    tan_s : float
-        Tangent of the set's steepest non-vertical slope (heuristics).
-    v_cruise, v_up, v_down : float
-        eq. 9 speeds; ``split`` selects the time bound (module docstring).
+    W : float64[k, 3]
+        Folded vertices of the heuristic (:func:`gauge`), the heuristic weight included.
+    fold_z : bool
+        The costs are symmetric in z: fold ``dz`` too (:func:`gauge_h`).
     a0, b0, a1, b1, linear, d0_cells : float, float, float, float, bool, float
         eq. 16 weights at flight progress 0 and 1 (``linear`` interpolates by
         progress ``p = 1 - d(v, goal) / d0``).
-    h_weight : float
-        Heuristic weight ``w >= 1`` (1 keeps the search optimal for its cost).
     reduced : bool
         Reduced neighbourhood (heading cone, altitude hold; the rest deferred).
     cos_cone : float
@@ -151,10 +136,6 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
     r = s // pxu
     sy = np.int64(r % pyu)
     sz = np.int64(r // pyu)
-    a_h = min(a0, a1) if linear else a0
-    b_h = min(b0, b1) if linear else b0
-    wa = h_weight * a_h
-    wb = h_weight * b_h
     blocked = np.zeros(nw, np.uint64)
     kept = np.zeros(nm, np.bool_)
     hn_ = np.zeros(nm, np.float64)  # horizontal norm of each move (cone test)
@@ -166,7 +147,7 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
     g[s] = 0.0
     state[s] = open_s
     pmove[s] = 255
-    size = heap_push(hn, hk, 0, s, _h(tx - sx, ty - sy, tz - sz, tan_s, v_cruise, v_up, v_down, split, wa, wb), 0.0)
+    size = heap_push(hn, hk, 0, s, gauge_h(tx - sx, ty - sy, tz - sz, W, fold_z), 0.0)
     expansions = 0
     deferred = 0
 
@@ -272,8 +253,7 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
             g[v] = ng
             pmove[v] = m
             state[v] = open_s
-            nf = ng + _h(tx - ux - mdx[m], ty - uy - mdy[m], tz - uz - mdz[m], tan_s, v_cruise, v_up, v_down,
-                         split, wa, wb)
+            nf = ng + gauge_h(tx - ux - mdx[m], ty - uy - mdy[m], tz - uz - mdz[m], W, fold_z)
             pushed += 1
             size = heap_push(hn, hk, size, v, nf, ng)
 
@@ -298,17 +278,17 @@ class LatticeTables:
         self.block_off_u = ms.block_offsets(pg.px, pg.py).view(np.uint64)
         self.mdx, self.mdy, self.mdz = (np.ascontiguousarray(ms.moves[:, k]) for k in range(3))
         self.vert = np.ascontiguousarray(ms.vertical)
-        self.tan_s = math.tan(math.radians(ms.steepest_deg))
 
 
 class LatticeBuffers:
     """Per-voxel search state for one padded grid, reused across queries (generation stamps)."""
 
     def __init__(self, n: int):
-        # filled, not just allocated: pages are faulted in here, not inside a timed query
-        self.g = np.zeros(n, np.float64)
+        # filled (np.full writes every page; np.zeros would map them lazily), so that a
+        # query never pays for first-touch page faults
+        self.g = np.full(n, np.inf)
         self.pmove = np.full(n, 255, np.uint8)
-        self.state = np.zeros(n, np.uint32)
+        self.state = np.full(n, 0, np.uint32)
         self.gen = 0
 
     def next_gen(self) -> int:
@@ -319,12 +299,33 @@ class LatticeBuffers:
         return self.gen
 
 
-def time_split_ok(ms, uav) -> bool:
-    """Whether the split time bound (module docstring) is admissible for this set and UAV."""
-    c = max(uav.ascent_mps, uav.descent_mps) / uav.cruise_mps
-    if c >= 1.0:
-        return False
-    return math.tan(math.radians(ms.steepest_deg)) <= (1.0 - c * c) / (2.0 * c) + 1e-12
+def gauge(ms, costs, fold_z: bool = False) -> np.ndarray:
+    """Folded vertices ``w`` (``w_x >= w_y >= 0``, and ``w_z >= 0`` with ``fold_z``) of
+    ``{w : w . d_m <= costs_m}``, shape (k, 3).
+
+    Each facet ``n . x = 1`` of the convex hull of the points ``d_m / costs_m`` is a
+    vertex ``n`` of the polytope (polar duality; the moves surround the origin).
+    """
+    from scipy.spatial import ConvexHull
+
+    pts = ms.moves.astype(np.float64) / np.asarray(costs, dtype=np.float64)[:, None]
+    hull = ConvexHull(pts)
+    # qhull facets: normal . x + offset = 0 with offset < 0 (origin inside)
+    w = hull.equations[:, :3] / -hull.equations[:, 3:4]
+    w = w[(w[:, 0] >= w[:, 1] - 1e-12) & (w[:, 1] >= -1e-12)]
+    if fold_z:
+        w = w[w[:, 2] >= -1e-12]
+    return np.ascontiguousarray(np.unique(np.round(w, 12), axis=0))
+
+
+_GAUGES: dict = {}
+
+
+def cached_gauge(ms, costs, fold_z: bool) -> np.ndarray:
+    key = (ms.moves.tobytes(), np.asarray(costs, dtype=np.float64).tobytes(), fold_z)
+    if key not in _GAUGES:
+        _GAUGES[key] = gauge(ms, costs, fold_z)
+    return _GAUGES[key]
 
 
 @njit
@@ -367,15 +368,17 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
     time_c = ms.cells / vz
     d0 = float(np.linalg.norm(np.subtract(goal, start)))
     a_h, b_h = min(a0, a1), min(b0, b1)
+    # length-only costs are the same up and down: fold z (half the vertices to test)
+    fold_z = max(b0, b1) == 0.0
+    W = cached_gauge(ms, a_h * len_c + b_h * time_c, fold_z) * float(h_weight)
     penalty = penalty_cells * h_weight * (a_h + b_h / uav.cruise_mps)
     top = (pg.pz - 1) if takeoff_top_z is None else int(takeoff_top_z) + pg.pad
     gen = buf.next_gen()
     code, exp, deferred, cost = lattice_kernel(
         pg.occ, pg.px, pg.py, pg.index(start), pg.index(goal), int(max_expansions), buf.g, buf.pmove, buf.state, gen,
         tables.offsets_u, tables.req, tables.block_off_u, len_c, time_c, tables.mdx, tables.mdy, tables.mdz,
-        tables.vert, bool(ms.vertical_anywhere), top, tables.tan_s, float(uav.cruise_mps), float(uav.ascent_mps),
-        float(uav.descent_mps), time_split_ok(ms, uav), float(a0), float(b0), float(a1), float(b1), bool(linear), d0,
-        float(h_weight), bool(reduced), math.cos(math.radians(cone_deg)), float(penalty),
+        tables.vert, bool(ms.vertical_anywhere), top, W, fold_z, float(a0), float(b0), float(a1), float(b1), bool(linear), d0,
+        bool(reduced), math.cos(math.radians(cone_deg)), float(penalty),
     )
     path = pg.unravel(trace_moves(pg.index(goal), buf.pmove, tables.offsets)) if code == OK else None
     return code, exp, deferred, cost * cell, path
