@@ -302,3 +302,29 @@ def ascii_picture(ms: MoveSet) -> str:
             row.append(f"{max(ang):5.1f}" if ang else ("   up" if (dx, dy) == (0, 0) else "    ."))
         lines.append(" ".join(row))
     return "\n".join(lines)
+
+
+@dataclass
+class MotionConfig:
+    """``motion.*``: the motion model of the flights (module docstring).
+
+    ``model: auto`` resolves to ``pitch_limited`` on a city and ``grid26`` on a
+    MovingAI map (whose optimal lengths assume the 26 unit moves).
+    """
+
+    #: ``auto``, ``pitch_limited`` or ``grid26``
+    model: str = "auto"
+    #: largest component of a primitive move (cells), 1 to MAX_REACH
+    reach: int = 2
+    #: ``columns`` (vertical only in the take-off and final columns) or ``anywhere``
+    vertical: str = "columns"
+
+    def __post_init__(self):
+        check(self.model in ("auto",) + MODELS, "motion.model", self.model, f"allowed: auto, {', '.join(MODELS)}")
+        check_int("motion.reach", self.reach, 1, MAX_REACH)
+        check(self.vertical in VERTICAL_MODES, "motion.vertical", self.vertical, f"allowed: {', '.join(VERTICAL_MODES)}")
+
+    def move_set(self, max_pitch_deg: float, on_city: bool = True) -> MoveSet:
+        """The move set this config names for a UAV with pitch limit ``max_pitch_deg``."""
+        model = self.model if self.model != "auto" else ("pitch_limited" if on_city else "grid26")
+        return move_set(model, float(max_pitch_deg), int(self.reach), self.vertical)

@@ -49,6 +49,12 @@ class Problem:
         Space-time reservations of earlier flights (dynamic obstacles), or None.
     t0_s : float
         Launch time of the flight; waypoint times start here.
+    motion : MoveSet or None
+        The legal moves (:mod:`uavfire.motion`); None means the 26 unit moves
+        (``grid26``, the MovingAI rule).
+    takeoff_top_z : int or None
+        Highest layer of the take-off column above ``start`` in which a vertical
+        climb is legal (the shaft up to the altitude band); None: the whole column.
     """
 
     grid: VoxelGrid
@@ -57,6 +63,8 @@ class Problem:
     uav: UAVSpec = field(default_factory=UAVSpec)
     reservations: Any = None
     t0_s: float = 0.0
+    motion: Any = None
+    takeoff_top_z: int | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "start", tuple(int(c) for c in self.start))
@@ -119,6 +127,11 @@ class PlanResult:
     @property
     def ok(self) -> bool:
         return self.status is Status.OK
+
+
+def is_lattice(problem: "Problem") -> bool:
+    """Whether the problem's motion model is a generated move set (not the 26 unit moves)."""
+    return problem.motion is not None and problem.motion.name != "grid26"
 
 
 class Planner(Protocol):

@@ -22,7 +22,8 @@ from uavfire._numba import njit
 from uavfire.errors import check
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, SQRT3, VoxelGrid
 from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
-from uavfire.problem import PlanResult, Problem, Status, finish_path
+from uavfire.planners.lattice import LatticeSearcher
+from uavfire.problem import PlanResult, Problem, Status, finish_path, is_lattice
 
 # kernel status codes
 _OK, _UNREACHABLE, _BUDGET = 0, 1, 2
@@ -246,6 +247,7 @@ class AStar:
         AStarConfig(max_expansions=int(max_expansions))  # range check
         self.max_expansions = int(max_expansions)
         self._buf: SearchBuffers | None = None
+        self._lattice = LatticeSearcher()
 
     @classmethod
     def from_config(cls, cfg: AStarConfig) -> "AStar":
@@ -273,7 +275,10 @@ class AStar:
         err = problem.input_error()
         if err:
             return PlanResult(Status.INVALID_INPUT, message=err)
-        code, exp, _cost, ppath = self.search(problem.grid, problem.start, problem.goal)
+        if is_lattice(problem):  # a generated move set (pitch_limited): the lattice kernel
+            code, exp, _d, _cost, path = self._lattice.run(problem, max_expansions=self.max_expansions)
+        else:
+            code, exp, _cost, ppath = self.search(problem.grid, problem.start, problem.goal)
         runtime = time.perf_counter() - t0
         if code == _UNREACHABLE:
             return PlanResult(Status.UNREACHABLE, iterations=exp, converge_iter=exp, runtime_s=runtime,
@@ -281,5 +286,6 @@ class AStar:
         if code == _BUDGET:
             return PlanResult(Status.TIMEOUT, iterations=exp, converge_iter=exp, runtime_s=runtime,
                               message=f"expansion budget {self.max_expansions} exhausted")
-        path = problem.grid.padded.unravel(ppath)
+        if not is_lattice(problem):
+            path = problem.grid.padded.unravel(ppath)
         return finish_path(problem, path, iterations=exp, converge_iter=exp, runtime_s=runtime)

@@ -34,7 +34,8 @@ from uavfire.errors import check
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, VoxelGrid
 from uavfire.planners.astar import _trace_back, octile_cells
 from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
-from uavfire.problem import PlanResult, Problem, Status, finish_path
+from uavfire.planners.lattice import LatticeSearcher
+from uavfire.problem import PlanResult, Problem, Status, finish_path, is_lattice
 
 _OK, _UNREACHABLE, _BUDGET = 0, 1, 2
 _DX, _DY, _DZ = (np.ascontiguousarray(MOVES[:, k]) for k in range(3))
@@ -357,6 +358,7 @@ class ImprovedAStar:
             raise TypeError("pass either a config or keyword arguments, not both")
         self.cfg = cfg if cfg is not None else ImprovedAStarConfig(**kw)
         self._buf: ImprovedBuffers | None = None
+        self._lattice = LatticeSearcher()
 
     @classmethod
     def from_config(cls, cfg: ImprovedAStarConfig) -> "ImprovedAStar":
@@ -371,8 +373,15 @@ class ImprovedAStar:
         """Run the kernel; returns ``(code, expansions, deferred, cost, padded_path)``.
 
         ``cost`` is the eq. 16 cost ``sum a(p) len_m + b(p) time_s`` of the path found.
+        On a generated move set (``pitch_limited``) the path is in voxels, not padded.
         """
         c = self.cfg
+        if is_lattice(problem):
+            linear = c.schedule == "linear"
+            return self._lattice.run(
+                problem, a0=c.a, b0=c.b, a1=c.a_end if linear else None, b1=c.b_end if linear else None,
+                h_weight=c.heuristic_weight, reduced=c.neighbourhood == "reduced", cone_deg=c.cone_deg,
+                penalty_cells=c.restore_penalty_cells, max_expansions=c.max_expansions)
         grid = problem.grid
         uav = problem.uav
         pg = grid.padded
@@ -415,6 +424,6 @@ class ImprovedAStar:
         if code == _BUDGET:
             return PlanResult(Status.TIMEOUT, iterations=exp, converge_iter=exp, runtime_s=runtime,
                               message=f"expansion budget {self.cfg.max_expansions} exhausted; {detail}")
-        path = problem.grid.padded.unravel(ppath)
+        path = ppath if is_lattice(problem) else problem.grid.padded.unravel(ppath)
         return finish_path(problem, path, iterations=exp, converge_iter=exp, runtime_s=runtime,
                            message=f"eq. 16 cost {cost:.6g}; {detail}")

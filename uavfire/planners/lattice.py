@@ -382,3 +382,23 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
     )
     path = pg.unravel(trace_moves(pg.index(goal), buf.pmove, tables.offsets)) if code == OK else None
     return code, exp, deferred, cost * cell, path
+
+
+class LatticeSearcher:
+    """Tables and buffers for one (grid, move set), kept across a planner's queries."""
+
+    def __init__(self):
+        self._tables: LatticeTables | None = None
+        self._buf: LatticeBuffers | None = None
+
+    def run(self, problem, **kw):
+        """:func:`lattice_search` on ``problem`` (its motion, start, goal, UAV, take-off column)."""
+        ms, grid = problem.motion, problem.grid
+        if self._tables is None or self._tables.grid is not grid or self._tables.ms is not ms:
+            self._tables = LatticeTables(grid, ms)
+        n = self._tables.pg.occ.size
+        if self._buf is None or self._buf.g.size != n:
+            self._buf = None  # drop the old buffers before allocating new ones
+            self._buf = LatticeBuffers(n)
+        return lattice_search(self._tables, self._buf, problem.start, problem.goal, problem.uav,
+                              takeoff_top_z=problem.takeoff_top_z, **kw)
