@@ -178,3 +178,23 @@ def test_gauge_heuristic_is_consistent_and_exact_on_lattice_offsets(a, b):
         assert h <= ref + 1e-9
         if t in [(8, 4, 2), (8, 8, 4), (6, 0, 3)] and b == 0:
             assert h == pytest.approx(ref)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_fleet_coupled_time_term_limits(seed):
+    """eq. 16 against the fleet's last arrival: far in the future, time costs nothing
+    (the distance-only optimum); in the past, it is the plain time term."""
+    rng = np.random.default_rng(200 + seed)
+    occ, s, t = _random_case(rng)
+    ms = move_set("pitch_limited", 30.0, 2)
+    plain = _search(occ, s, t, ms, a0=1.0, b0=10.0)
+    if plain[0] != OK:
+        return
+    past = _search(occ, s, t, ms, a0=1.0, b0=10.0, last_arrival_s=-1e9)
+    assert past[0] == OK and past[3] == pytest.approx(plain[3])
+    far = _search(occ, s, t, ms, a0=1.0, b0=10.0, last_arrival_s=1e9)
+    length_only = _search(occ, s, t, ms, a0=1.0, b0=0.0)
+    assert far[0] == OK and far[3] == pytest.approx(length_only[3])
+    # in between: never cheaper than the distance part alone, never dearer than uncoupled
+    mid = _search(occ, s, t, ms, a0=1.0, b0=10.0, last_arrival_s=5.0)
+    assert length_only[3] - 1e-9 <= mid[3] <= plain[3] + 1e-9

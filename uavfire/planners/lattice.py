@@ -61,7 +61,8 @@ def gauge_h(ddx, ddy, ddz, W, fold_z):
 @njit
 def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
                    offsets, req, block_off, len_c, time_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
-                   W, fold_z, a0, b0, a1, b1, linear, d0_cells, reduced, cos_cone, penalty):
+                   W, fold_z, a0, b0, a1, b1, linear, d0_cells, reduced, cos_cone, penalty,
+                   coupled, last_c, Wt, wb, gt):
     """Search from padded index ``s`` to ``t`` over a move set.
 
     Parameters
@@ -108,6 +109,16 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
         Cosine of the heading cone's half-angle.
     penalty : float
         Key increment of a deferred expansion.
+    coupled : bool
+        Measure the time term against the fleet's last arrival (eq. 10, the "last
+        drone" of eq. 16): a step costs ``b`` times only the part of its time that
+        lies past ``last_c``, so the sum is how much this flight delays the fleet.
+    last_c : float
+        The fleet's last arrival so far, relative to this flight's start (kernel units).
+    Wt : float64[k, 3]
+        Unweighted time gauge (for the coupled bound); ``wb`` its weight ``w min b``.
+    gt : float64[:]
+        Per-voxel flight time so far (used only when ``coupled``; size 1 otherwise).
 
     Returns
     -------
@@ -147,7 +158,11 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
     g[s] = 0.0
     state[s] = open_s
     pmove[s] = 255
-    size = heap_push(hn, hk, 0, s, gauge_h(tx - sx, ty - sy, tz - sz, W, fold_z), 0.0)
+    h0 = gauge_h(tx - sx, ty - sy, tz - sz, W, fold_z)
+    if coupled:
+        gt[s] = 0.0
+        h0 += wb * max(0.0, gauge_h(tx - sx, ty - sy, tz - sz, Wt, False) - last_c)
+    size = heap_push(hn, hk, 0, s, h0, 0.0)
     expansions = 0
     deferred = 0
 
@@ -247,13 +262,24 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
             sv = state[v]
             if sv == half or sv == full:
                 continue
-            ng = gu + au * len_c[m] + bu * time_c[m]
+            tau = time_c[m]
+            if coupled:  # only the time past the fleet's last arrival counts (eq. 10)
+                tu = gt[u]
+                tau = max(0.0, min(tau, tu + tau - last_c))
+            ng = gu + au * len_c[m] + bu * tau
             if sv == open_s and ng >= g[v]:
                 continue
             g[v] = ng
             pmove[v] = m
             state[v] = open_s
-            nf = ng + gauge_h(tx - ux - mdx[m], ty - uy - mdy[m], tz - uz - mdz[m], W, fold_z)
+            ddx = tx - ux - mdx[m]
+            ddy = ty - uy - mdy[m]
+            ddz = tz - uz - mdz[m]
+            nf = ng + gauge_h(ddx, ddy, ddz, W, fold_z)
+            if coupled:
+                tv = gt[u] + time_c[m]
+                gt[v] = tv
+                nf += wb * max(0.0, tv + gauge_h(ddx, ddy, ddz, Wt, False) - last_c)
             pushed += 1
             size = heap_push(hn, hk, size, v, nf, ng)
 
@@ -289,6 +315,8 @@ class LatticeBuffers:
         self.g = np.full(n, np.inf)
         self.pmove = np.full(n, 255, np.uint8)
         self.state = np.full(n, 0, np.uint32)
+        #: flight time so far, allocated only for the fleet-coupled time term
+        self.gt: np.ndarray | None = None
         self.gen = 0
 
     def next_gen(self) -> int:
@@ -347,13 +375,15 @@ def trace_moves(t, pmove, offsets):
 
 def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav, *, a0=1.0, b0=0.0,
                    a1=None, b1=None, h_weight=1.0, reduced=False, cone_deg=180.0, penalty_cells=0.0,
-                   max_expansions=200_000_000, takeoff_top_z=None):
+                   max_expansions=200_000_000, takeoff_top_z=None, last_arrival_s=-np.inf, t0_s=0.0):
     """Run :func:`lattice_kernel`; returns ``(code, expansions, deferred, cost, path_voxels)``.
 
     ``cost`` is ``sum a(p) len_m + b(p) time_s`` of the path (metres and seconds, eq. 16);
     ``path_voxels`` is an ``(n, 3)`` array (None unless ``code == OK``). ``takeoff_top_z``
     is the highest layer a vertical climb in the start's column may reach (None: the
-    whole column).
+    whole column). ``last_arrival_s`` (absolute, with the flight starting at ``t0_s``)
+    couples the time term to the fleet's last arrival (eq. 10): finite and ``b > 0``
+    turn it on.
     """
     ms = tables.ms
     pg = tables.pg
@@ -368,9 +398,23 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
     time_c = ms.cells / vz
     d0 = float(np.linalg.norm(np.subtract(goal, start)))
     a_h, b_h = min(a0, a1), min(b0, b1)
+    coupled = bool(np.isfinite(last_arrival_s)) and max(b0, b1) > 0.0
+    # each step costs at least its cheaper end of the schedule (a, b are linear in progress)
+    step_lo = np.minimum(a0 * len_c + b0 * time_c, a1 * len_c + b1 * time_c)
+    if coupled:  # the distance part alone, plus the coupled time bound in the kernel
+        step_lo = a_h * len_c
     # length-only costs are the same up and down: fold z (half the vertices to test)
-    fold_z = max(b0, b1) == 0.0
-    W = cached_gauge(ms, a_h * len_c + b_h * time_c, fold_z) * float(h_weight)
+    fold_z = coupled or max(b0, b1) == 0.0
+    W = cached_gauge(ms, step_lo, fold_z) * float(h_weight) if step_lo.max() > 0 else np.zeros((1, 3))
+    Wt = cached_gauge(ms, time_c, False)
+    wb = float(h_weight) * b_h
+    last_c = (float(last_arrival_s) - float(t0_s)) / cell if coupled else 0.0
+    if coupled:
+        if buf.gt is None or buf.gt.size != buf.g.size:
+            buf.gt = np.full(buf.g.size, 0.0)
+        gt = buf.gt
+    else:
+        gt = np.zeros(1)
     penalty = penalty_cells * h_weight * (a_h + b_h / uav.cruise_mps)
     top = (pg.pz - 1) if takeoff_top_z is None else int(takeoff_top_z) + pg.pad
     gen = buf.next_gen()
@@ -378,7 +422,7 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
         pg.occ, pg.px, pg.py, pg.index(start), pg.index(goal), int(max_expansions), buf.g, buf.pmove, buf.state, gen,
         tables.offsets_u, tables.req, tables.block_off_u, len_c, time_c, tables.mdx, tables.mdy, tables.mdz,
         tables.vert, bool(ms.vertical_anywhere), top, W, fold_z, float(a0), float(b0), float(a1), float(b1), bool(linear), d0,
-        bool(reduced), math.cos(math.radians(cone_deg)), float(penalty),
+        bool(reduced), math.cos(math.radians(cone_deg)), float(penalty), coupled, last_c, Wt, wb, gt,
     )
     path = pg.unravel(trace_moves(pg.index(goal), buf.pmove, tables.offsets)) if code == OK else None
     return code, exp, deferred, cost * cell, path
@@ -401,4 +445,4 @@ class LatticeSearcher:
             self._buf = None  # drop the old buffers before allocating new ones
             self._buf = LatticeBuffers(n)
         return lattice_search(self._tables, self._buf, problem.start, problem.goal, problem.uav,
-                              takeoff_top_z=problem.takeoff_top_z, **kw)
+                              takeoff_top_z=problem.takeoff_top_z, t0_s=problem.t0_s, **kw)
