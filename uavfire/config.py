@@ -23,6 +23,7 @@ from uavfire.city.config import CityConfig
 from uavfire.errors import ConfigError, check
 from uavfire.fire.config import FireConfig
 from uavfire.fleet.config import FleetConfig
+from uavfire.motion import MotionConfig
 from uavfire.planners import PLANNER_CONFIGS
 from uavfire.uav import UAVSpec
 
@@ -37,6 +38,8 @@ class Config:
     city: Any = MISSING
     planner: Any = MISSING
     uav: UAVSpec = field(default_factory=UAVSpec)
+    #: the legal moves (``motion.model``: auto | pitch_limited | grid26, ``reach``, ``vertical``)
+    motion: MotionConfig = field(default_factory=MotionConfig)
     fire: Any = MISSING
     #: the fleet and its deconfliction (``conf/fleet/``), once that group exists
     fleet: Any = None

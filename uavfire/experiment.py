@@ -114,7 +114,10 @@ def airspace(cfg: Config, sc: Scenario) -> Airspace:
         bx, by, _ = sc.base
         shaft = [(bx, by, z) for z in range(sc.grid.nz) if sc.grid.occ[z, by, bx] == 0 and z <= sc.band_z[0]]
         plan_grid = inflate(sc.grid, cfg.fleet.d_min_m, keep=shaft)
-    return Airspace(sc.grid, plan_grid, sc.base, cfg.fleet, cfg.uav, sc.band_m)
+    # the move set: pitch-limited on a city (eq. 13), the 26 unit moves on a MovingAI map
+    motion = cfg.motion.move_set(cfg.uav.max_pitch_deg, on_city=sc.band_m is not None)
+    top = sc.band_z[0] if sc.band_z is not None else None
+    return Airspace(sc.grid, plan_grid, sc.base, cfg.fleet, cfg.uav, sc.band_m, motion=motion, takeoff_top_z=top)
 
 
 def planner_info(cfg: Config) -> dict:

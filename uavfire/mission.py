@@ -63,6 +63,10 @@ class Airspace:
     fleet: FleetConfig
     uav: UAVSpec
     band_m: tuple | None = None
+    #: the legal moves (:mod:`uavfire.motion`; None = the 26 unit moves)
+    motion: object = None
+    #: top layer of the take-off column (vertical climbs above the base end there)
+    takeoff_top_z: int | None = None
     reservations: Reservations | None = None
     #: shared availability: when each UAV of the pool is free again (s)
     free_at_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -75,7 +79,8 @@ class Airspace:
 
     def fresh(self) -> "Airspace":
         """The same grids and fleet with empty reservations and an idle pool."""
-        return Airspace(self.grid, self.plan_grid, self.base, self.fleet, self.uav, self.band_m)
+        return Airspace(self.grid, self.plan_grid, self.base, self.fleet, self.uav, self.band_m, self.motion,
+                        self.takeoff_top_z)
 
     def dispatch(self, fire_s: float) -> tuple[float, np.ndarray]:
         """Launch time for a fire reported at ``fire_s`` and the pool UAVs it takes."""
@@ -192,7 +197,8 @@ def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, plann
            "goal_x": goal[0], "goal_y": goal[1], "goal_z": goal[2], "n_uav": air.fleet.size, "optimal_m": optimal_m}
     try:
         fr = plan_fleet(air.plan_grid, start, goal, air.uav, air.fleet, planner, t0_s=launch_s,
-                        reservations=air.reservations, label=f"fire {fire_id}")
+                        reservations=air.reservations, label=f"fire {fire_id}", motion=air.motion,
+                        takeoff_top_z=air.takeoff_top_z)
     except Exception as exc:  # noqa: BLE001 - a failure is a row, never a crash of the run
         row.update(status=str(Status.ERROR), runtime_s=time.perf_counter() - t_start,
                    message=f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=3)}")

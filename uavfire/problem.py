@@ -55,6 +55,10 @@ class Problem:
     takeoff_top_z : int or None
         Highest layer of the take-off column above ``start`` in which a vertical
         climb is legal (the shaft up to the altitude band); None: the whole column.
+    fleet_last_arrival_s : float
+        When the last UAV of this flight's fleet planned so far arrives (absolute
+        seconds; -inf for the first). eq. 16's time term counts only what this
+        flight adds past it (eq. 10: C2 is the last UAV's arrival).
     """
 
     grid: VoxelGrid
@@ -65,6 +69,7 @@ class Problem:
     t0_s: float = 0.0
     motion: Any = None
     takeoff_top_z: int | None = None
+    fleet_last_arrival_s: float = float("-inf")
 
     def __post_init__(self):
         object.__setattr__(self, "start", tuple(int(c) for c in self.start))

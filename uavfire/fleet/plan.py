@@ -201,7 +201,8 @@ def fleet_radius_m(grid: VoxelGrid, cfg: FleetConfig) -> float:
 
 
 def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg: FleetConfig, planner,
-               t0_s: float = 0.0, reservations: Reservations | None = None, label: str = "") -> FleetResult:
+               t0_s: float = 0.0, reservations: Reservations | None = None, label: str = "", motion=None,
+               takeoff_top_z: int | None = None) -> FleetResult:
     """Plan the fleet of one fire: goals, prioritised deconfliction, smoothing, checks.
 
     Parameters
@@ -228,6 +229,10 @@ def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg:
         radius must be at least :func:`fleet_radius_m`. None: a fresh table.
     label : str
         Prefix of the owner labels (e.g. ``"fire 3"``).
+    motion : MoveSet, optional
+        The legal moves (:mod:`uavfire.motion`); None: the 26 unit moves.
+    takeoff_top_z : int, optional
+        Top layer of the take-off column above the base (vertical climbs end there).
 
     Returns
     -------
@@ -293,7 +298,10 @@ def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg:
                 legs.append(leg)
                 continue
         else:
-            pr = planner.plan(Problem(grid, base, leg.goal, uav, reservations=res, t0_s=leg.ready_s))
+            # the fleet's last arrival so far: eq. 16's time term is measured against it (eq. 10)
+            last = max((lg.arrival_s for lg in legs if lg.ok), default=-np.inf)
+            pr = planner.plan(Problem(grid, base, leg.goal, uav, reservations=res, t0_s=leg.ready_s, motion=motion,
+                                      takeoff_top_z=takeoff_top_z, fleet_last_arrival_s=last))
             leg.plan_runtime_s = pr.runtime_s
             leg.iterations = pr.iterations
             leg.converge_iter = pr.converge_iter

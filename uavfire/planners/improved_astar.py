@@ -315,6 +315,8 @@ class ImprovedAStarConfig:
     restore_penalty_cells: float = 50.0
     #: expansion budget; exhausting it ends the query with status ``timeout``
     max_expansions: int = 200_000_000
+    #: measure the time term against the fleet's last arrival so far (eq. 10, 16)
+    fleet_coupled: bool = True
 
     def __post_init__(self):
         for key in ("a", "b", "a_end", "b_end"):
@@ -381,7 +383,8 @@ class ImprovedAStar:
             return self._lattice.run(
                 problem, a0=c.a, b0=c.b, a1=c.a_end if linear else None, b1=c.b_end if linear else None,
                 h_weight=c.heuristic_weight, reduced=c.neighbourhood == "reduced", cone_deg=c.cone_deg,
-                penalty_cells=c.restore_penalty_cells, max_expansions=c.max_expansions)
+                penalty_cells=c.restore_penalty_cells, max_expansions=c.max_expansions,
+                last_arrival_s=problem.fleet_last_arrival_s if c.fleet_coupled else -np.inf)
         grid = problem.grid
         uav = problem.uav
         pg = grid.padded
