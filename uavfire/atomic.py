@@ -10,8 +10,62 @@ with ``.`` or ``_``).
 from __future__ import annotations
 
 import os
+import tempfile
 from contextlib import contextmanager
 from pathlib import Path
+
+from uavfire.errors import ConfigError
+
+
+def check_dir_writable(key: str, value, path=None) -> Path:
+    """Refuse a directory that cannot hold new files, without creating anything.
+
+    ``path`` (default ``value``) and every parent up to the first one that exists
+    must be a directory or not exist yet, and the first existing one must be
+    writable: the directory can then be created when the first file is written, so
+    a run that fails before that leaves no empty directory behind.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``key``, ``value`` and the part of ``path`` that is in the way.
+    """
+    path = Path(value if path is None else path)
+    head = f"{key}={str(value)!r} is not allowed"
+    p = path
+    while not p.exists():
+        if p.is_symlink():  # a dangling link: mkdir would fail only after the work
+            raise ConfigError(f"{head}: {p} is a broken symbolic link; it must be a directory (created if missing)")
+        if p.parent == p:
+            break
+        p = p.parent
+    if p.exists() and not p.is_dir():
+        raise ConfigError(f"{head}: {p} is a file; it must be a directory (created if missing)")
+    if not _can_create_in(p):
+        raise ConfigError(f"{head}: {p} is not writable; it must be a directory this user can write")
+    return path
+
+
+def _can_create_in(d: Path) -> bool:
+    """Whether a file can be created in directory ``d`` (tried: permission bits do not bind root, mounts may be read-only)."""
+    if not os.access(d, os.W_OK | os.X_OK):
+        return False
+    try:
+        fd, name = tempfile.mkstemp(prefix=".uavfire-probe-", dir=d)
+    except OSError:
+        return False
+    os.close(fd)
+    os.unlink(name)
+    return True
+
+
+def check_file_writable(key: str, value) -> Path:
+    """Refuse a file path that is a directory or whose directory cannot be created or written."""
+    path = Path(value)
+    if path.is_dir():
+        raise ConfigError(f"{key}={str(value)!r} is not allowed: it is a directory; it must name a file")
+    check_dir_writable(key, value, path.parent)
+    return path
 
 
 @contextmanager

@@ -27,21 +27,47 @@ register()
 
 
 def run(cfg: DictConfig) -> list[dict]:
-    """Resolve, validate and run one experiment; raises ConfigError / ResultsError on bad input."""
+    """Resolve, validate and run one experiment; raises ConfigError / ResultsError on bad input.
+
+    Every check that needs no scenario runs first, the output directories
+    included; nothing is created until the first file of a complete run is written.
+    """
     from uavfire.experiment import run_experiment
     from uavfire.io.movingai import MapFormatError
-    from uavfire.results import ResultsError, ResultStore, check_out_dir
+    from uavfire.results import ResultStore
 
     c = resolve(cfg)
     config = OmegaConf.to_container(cfg, resolve=True)
     config.pop("hydra", None)
-    store = ResultStore(check_out_dir(c.out))
+    check_outputs(c)
+    store = ResultStore(c.out)
     try:
         return run_experiment(c, config, store, progress=_report)
     except MapFormatError as exc:
         raise ConfigError(str(exc)) from None
-    except ResultsError:
-        raise
+
+
+def check_outputs(c) -> None:
+    """Refuse an ``out`` whose run directories could not be written, before any work.
+
+    Checks ``out`` itself, the manifests' ``_runs/``, each table's partition
+    directory ``<table>/city=<city>/planner=<planner>/`` and, for a city, its
+    ``cities/city=<city>/``: each must be a directory or creatable (nothing is
+    created here).
+    """
+    from uavfire.atomic import check_dir_writable
+    from uavfire.experiment import map_label
+    from uavfire.results import RUN_TABLES, ResultStore
+
+    store = ResultStore(c.out)
+    label = map_label(c.map) if c.map else c.city.name
+    planner = getattr(c.planner, "name", "")
+    dirs = [store.root, store.manifest_path("x").parent]
+    dirs += [store.run_path(t, "x", label, planner).parent for t in RUN_TABLES]
+    if not c.map:
+        dirs.append(store.root / "cities" / f"city={label}")
+    for d in dirs:
+        check_dir_writable("out", c.out, d)
 
 
 def _report(summary: dict) -> None:

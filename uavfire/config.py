@@ -12,20 +12,29 @@ collects and registers them.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING, DictConfig, OmegaConf
+from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 from uavfire.city.config import CityConfig
-from uavfire.errors import ConfigError, check
+from uavfire.errors import ConfigError, check, check_int, check_range
 from uavfire.fire.config import FireConfig
 from uavfire.fleet.config import FleetConfig
 from uavfire.motion import MotionConfig
 from uavfire.planners import PLANNER_CONFIGS
 from uavfire.uav import UAVSpec
+
+#: documented ranges of the top-level keys (README "Configuration"): ``seed`` is an
+#: int64 column of every table; a run is at most a year of fires; a MovingAI run at most
+#: 100 000 queries
+MAX_SEED = 2**63 - 1
+MAX_REPS = 10_000
+MAX_DAYS = 365.0
+MAX_MISSIONS = 100_000
 
 #: The ``conf/`` directory of the checkout (the package is installed editable).
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
@@ -57,11 +66,23 @@ class Config:
     missions: int = 20
 
     def __post_init__(self):
-        check(self.seed >= 0, "seed", self.seed, "must be >= 0")
-        check(self.reps >= 1, "reps", self.reps, "must be >= 1")
-        check(self.days > 0, "days", self.days, "must be > 0")
-        check(self.missions >= 1, "missions", self.missions, "must be >= 1")
-        check(bool(self.out), "out", self.out, "must name a directory")
+        check_int("seed", self.seed, 0, MAX_SEED)
+        check_int("reps", self.reps, 1, MAX_REPS)
+        check(self.seed + self.reps - 1 <= MAX_SEED, "reps", self.reps,
+              f"the last seed, seed + reps - 1, must be <= {MAX_SEED} (seed={self.seed})")
+        check_range("days", self.days, 0.0, MAX_DAYS, lo_open=True)
+        check_int("missions", self.missions, 1, MAX_MISSIONS)
+        check(isinstance(self.out, str) and bool(self.out.strip()), "out", self.out, "must name a directory")
+        if self.map is None:
+            check(self.scen is None, "scen", self.scen,
+                  "applies to a MovingAI map only: give map=PATH with it, or drop scen= on a city run")
+        else:
+            check(bool(str(self.map).strip()), "map", self.map, "must name a MovingAI .map or .3dmap file")
+        # across groups: the work a run would do, refused before any of it starts
+        if isinstance(self.fleet, FleetConfig) and isinstance(self.uav, UAVSpec):
+            self.fleet.check_flight(self.uav)
+        if self.map is None and isinstance(self.city, CityConfig) and isinstance(self.fire, FireConfig):
+            self.fire.check_period(self.city.name, self.days)
 
 
 def _group_schemas() -> dict[str, dict]:
@@ -92,6 +113,7 @@ def resolve(cfg: DictConfig) -> Config:
     ConfigError
         Naming the first key whose value is out of range.
     """
+    check_known_keys(cfg)
     try:
         return OmegaConf.to_object(cfg)
     except ConfigError:
@@ -101,6 +123,36 @@ def resolve(cfg: DictConfig) -> Config:
         if isinstance(cause, ConfigError):
             raise cause from None
         raise ConfigError(str(exc)) from None
+
+
+def check_known_keys(node, prefix: str = "") -> None:
+    """Refuse a key that no schema declares (a ``+key=value`` addition, say).
+
+    Hydra's ``+`` adds keys to a structured config, and :func:`resolve` would drop
+    them silently while they still changed the run id (the hash of the composed
+    config). Keys under a ``Dict[str, ...]`` field (``fire.rate_per_day.metro``)
+    are data, not schema keys, and are allowed.
+    """
+    if isinstance(node, (DictConfig, ListConfig)) and (node._is_none() or node._is_missing()):
+        return
+    if isinstance(node, ListConfig):
+        for i, v in enumerate(node):
+            check_known_keys(v, f"{prefix}[{i}]")
+        return
+    if not isinstance(node, DictConfig):
+        return
+    schema = OmegaConf.get_type(node)
+    fields = {f.name for f in dataclasses.fields(schema)} if dataclasses.is_dataclass(schema) else None
+    for key in node.keys():
+        if prefix == "" and key == "hydra":
+            continue
+        name = f"{prefix}.{key}" if prefix else str(key)
+        if fields is not None and key not in fields:
+            raise ConfigError(
+                f"+{name}={OmegaConf.select(node, str(key), throw_on_missing=False)!r} is not allowed: "
+                f"{schema.__name__} has no key {key!r}; allowed keys: {', '.join(sorted(fields))}"
+            )
+        check_known_keys(node._get_node(key), name)
 
 
 def compose(overrides: list[str] | None = None, config_name: str = "config") -> DictConfig:

@@ -23,7 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from uavfire.atomic import write_frame
+from uavfire.atomic import check_file_writable, write_frame
+from uavfire.errors import ConfigError, check
 from uavfire.io.movingai import MapFormatError, read_benchmark
 
 TOLERANCE = 1e-3
@@ -68,14 +69,13 @@ def main(argv=None) -> int:
         ap.error(f"--every must be >= 1; got {a.every}")
     if a.limit is not None and a.limit < 1:
         ap.error(f"--limit must be >= 1; got {a.limit}")
-    if a.out is not None:
-        if a.out.suffix not in (".parquet", ".csv"):
-            ap.error(f"--out {a.out}: unknown extension {a.out.suffix!r}; allowed .parquet or .csv")
-        if not a.out.parent.is_dir():
-            ap.error(f"--out {a.out}: directory {a.out.parent} does not exist")
     try:
+        if a.out is not None:  # before any work: a bad --out must not cost a whole benchmark
+            check_file_writable("--out", a.out)
+            check(a.out.suffix in (".parquet", ".csv"), "--out", str(a.out),
+                  f"unknown extension {a.out.suffix!r}; allowed .parquet or .csv")
         df = run(a.map, a.scen, a.every, a.limit)
-    except MapFormatError as exc:
+    except (MapFormatError, ConfigError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if a.out is not None:

@@ -15,6 +15,13 @@ import numpy as np
 from uavfire.errors import check, check_range
 
 
+#: upper ends of the documented ranges (docs/model.md "Allowed values")
+MAX_SPEED_MPS = 150.0
+MAX_RANGE_M = 1_000_000.0
+MAX_ENDURANCE_S = 86_400.0
+MAX_SIZE_M = 100.0
+
+
 @dataclass
 class UAVSpec:
     """Performance limits of one UAV (``conf/uav/*.yaml``).
@@ -46,15 +53,20 @@ class UAVSpec:
     size_m: Tuple[float, float, float] = (0.81, 0.67, 0.43)
 
     def __post_init__(self):
-        for key in ("cruise_mps", "ascent_mps", "descent_mps", "range_m", "endurance_s"):
-            check_range(f"uav.{key}", getattr(self, key), 0.0, lo_open=True)
-        for key in ("max_pitch_deg", "max_yaw_deg"):
-            check_range(f"uav.{key}", getattr(self, key), 0.0, 180.0, lo_open=True)
+        # documented ranges (docs/model.md "Allowed values"): wide enough for any
+        # multirotor, and finite, so no speed or budget becomes an endless flight later
+        for key in ("cruise_mps", "ascent_mps", "descent_mps"):
+            check_range(f"uav.{key}", getattr(self, key), 0.0, MAX_SPEED_MPS, lo_open=True)
+        check_range("uav.range_m", self.range_m, 0.0, MAX_RANGE_M, lo_open=True)
+        check_range("uav.endurance_s", self.endurance_s, 0.0, MAX_ENDURANCE_S, lo_open=True)
+        # a flight-path angle is at most 90 deg; a heading change at most 180 deg
+        check_range("uav.max_pitch_deg", self.max_pitch_deg, 0.0, 90.0, lo_open=True)
+        check_range("uav.max_yaw_deg", self.max_yaw_deg, 0.0, 180.0, lo_open=True)
         # the YAML gives a list; a tuple keeps the spec comparable and printable as one
         self.size_m = tuple(self.size_m)
         check(len(self.size_m) == 3, "uav.size_m", list(self.size_m), "must be [length_m, width_m, height_m]")
         for i, v in enumerate(self.size_m):
-            check_range(f"uav.size_m[{i}]", v, 0.0, lo_open=True)
+            check_range(f"uav.size_m[{i}]", v, 0.0, MAX_SIZE_M, lo_open=True)
 
     def segment_speeds_mps(self, dz: np.ndarray) -> np.ndarray:
         """Speed of each segment from its height change (eq. 9).

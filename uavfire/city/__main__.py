@@ -18,11 +18,14 @@ def main(argv: list[str] | None = None) -> int:
     if any(a in ("-h", "--help") for a in argv):
         print(__doc__)
         return 0
+    from uavfire.atomic import check_dir_writable
     from uavfire.config import compose, resolve
-    from uavfire.errors import ConfigError
+    from uavfire.errors import ConfigError, check
 
     try:
         cfg = resolve(compose(argv))
+        check(cfg.map is None, "map", cfg.map, "is for python -m uavfire.bench; this command builds a city (city=NAME)")
+        out = check_dir_writable("out", cfg.out, Path(cfg.out) / "cities")
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -42,7 +45,6 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    out = Path(cfg.out) / "cities"
     stem = f"{city.city_type}_seed{cfg.seed}"
     paths = [
         write_buildings(city.buildings, out / f"{stem}_buildings.parquet"),

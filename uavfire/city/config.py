@@ -13,8 +13,20 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Dict, List, Optional
 
-from uavfire.city.layout import BUILDING_TYPES, SUPPORT_RADII, lot_counts
-from uavfire.errors import check
+from uavfire.city.layout import BUILDING_TYPES, MIN_SETBACK_M, PLOTS_PER_SIDE, SUPPORT_RADII, lot_counts, lots_per_axis
+from uavfire.errors import check, check_int, check_range
+from uavfire.grid import MAX_VOXELS, available_bytes
+
+#: upper ends of the documented ranges (docs/model.md "Allowed values")
+MAX_EXTENT_M = 100_000.0
+MAX_HEIGHT_M = 2_000.0
+MAX_CLUSTERS = 1_000
+#: peak bytes per voxel of a city run: the grid and its padded, obstacle-only and
+#: inflated copies, the planners' per-voxel search buffers and the fire fields. Measured
+#: on the small preset (11.5 M voxels): about 25 B per voxel above the interpreter.
+BYTES_PER_VOXEL = 32
+#: the lot draw holds a few (clusters x lots) float arrays (uavfire.city.layout.draw_lots)
+MAX_CLUSTER_LOTS = 20_000_000
 
 #: The residential types of Table 1.
 RESIDENTIAL_TYPES = BUILDING_TYPES[1:]
@@ -120,12 +132,18 @@ class CityConfig:
     # -- checks ------------------------------------------------------------------
     def validate(self) -> None:
         """Every range check; raises :class:`uavfire.config.ConfigError` naming the key."""
-        for key in ("width_m", "depth_m", "height_m", "cell_m", "block_m", "lot_m", "h_max_m"):
-            v = getattr(self, key)
-            check(math.isfinite(v) and v > 0, f"city.{key}", v, "must be a positive number of metres")
-        check(math.isfinite(self.street_m) and self.street_m >= 0, "city.street_m", self.street_m, "must be >= 0")
-        check(self.commercial_sigma > 0, "city.commercial_sigma", self.commercial_sigma, "must be > 0")
-        check(math.isfinite(self.commercial_mu), "city.commercial_mu", self.commercial_mu, "must be finite")
+        for key in ("width_m", "depth_m"):
+            check_range(f"city.{key}", getattr(self, key), 0.0, MAX_EXTENT_M, lo_open=True)
+        check_range("city.height_m", self.height_m, 0.0, MAX_HEIGHT_M, lo_open=True)
+        for key in ("cell_m", "block_m", "lot_m"):
+            check_range(f"city.{key}", getattr(self, key), 0.0, MAX_EXTENT_M, lo_open=True)
+        check_range("city.h_max_m", self.h_max_m, 0.0, MAX_HEIGHT_M, lo_open=True)
+        check_range("city.street_m", self.street_m, 0.0, MAX_EXTENT_M)
+        check_range("city.commercial_mu", self.commercial_mu, 0.0, 10.0)  # ln(metres): median 1 m .. 22 km
+        check_range("city.commercial_sigma", self.commercial_sigma, 0.0, 10.0, lo_open=True)
+        check_range("city.band_min_m", self.band_min_m, 0.0, MAX_HEIGHT_M)
+        check_range("city.band_max_m", self.band_max_m, 0.0, MAX_HEIGHT_M)
+        check_range("city.base_clearance_m", self.base_clearance_m, 0.0, 1_000.0)
         ratio = self.block_m / self.lot_m
         check(
             abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1,
@@ -146,15 +164,19 @@ class CityConfig:
             self.cell_m,
             f"must be at most lot_m / 4 = {self.lot_m / 4} m so that a house fits in voxels",
         )
+        self.check_size()
         for t in RESIDENTIAL_TYPES:
             check(t in self.residential, "city.residential", sorted(self.residential), f"must define {t}")
         for t, r in self.residential.items():
             key = f"city.residential.{t}"
             check(t in RESIDENTIAL_TYPES, key, t, f"allowed types: {', '.join(RESIDENTIAL_TYPES)}")
+            check_range(f"{key}.lam_m", r.lam_m, 0.0, MAX_HEIGHT_M, lo_open=True)
+            check_range(f"{key}.lam_pm_m", r.lam_pm_m, 0.0, MAX_HEIGHT_M)
+            check_range(f"{key}.k", r.k, 0.0, 100.0, lo_open=True)
+            check_range(f"{key}.k_pm", r.k_pm, 0.0, 100.0)
+            check_range(f"{key}.h_min_m", r.h_min_m, 0.0, MAX_HEIGHT_M)
             check(r.lam_m - r.lam_pm_m > 0, f"{key}.lam_m", r.lam_m, f"lam_m - lam_pm_m must be > 0 (lam_pm_m={r.lam_pm_m})")
             check(r.k - r.k_pm > 0, f"{key}.k", r.k, f"k - k_pm must be > 0 (k_pm={r.k_pm})")
-            check(r.lam_pm_m >= 0 and r.k_pm >= 0, f"{key}.lam_pm_m", r.lam_pm_m, "the +- ranges must be >= 0")
-            check(r.h_min_m >= 0, f"{key}.h_min_m", r.h_min_m, "must be >= 0")
             check(
                 self.h_max_m > r.h_min_m,
                 "city.h_max_m",
@@ -167,7 +189,6 @@ class CityConfig:
             self.h_max_m,
             f"must be <= height_m={self.height_m} (the buildings must fit in the grid)",
         )
-        check(0 <= self.band_min_m, "city.band_min_m", self.band_min_m, "must be >= 0")
         check(
             self.band_min_m < self.band_max_m <= self.height_m,
             "city.band_max_m",
@@ -176,19 +197,43 @@ class CityConfig:
         )
         z_lo, z_hi = self.band_voxels()
         check(z_lo <= z_hi, "city.band_max_m", self.band_max_m, "the band must contain at least one voxel centre")
-        check(len(self.clusters) >= 1, "city.clusters", self.clusters, "must list at least one cluster")
-        lots = lot_counts(self)
+        check(1 <= len(self.clusters) <= MAX_CLUSTERS, "city.clusters", f"[{len(self.clusters)} clusters]",
+              f"must list 1 to {MAX_CLUSTERS} clusters")
+        n_lots = lots_per_axis(self.width_m, self.block_m, self.street_m, self.lot_m) * lots_per_axis(
+            self.depth_m, self.block_m, self.street_m, self.lot_m)
+        check(
+            len(self.clusters) * n_lots <= MAX_CLUSTER_LOTS,
+            "city.lot_m",
+            self.lot_m,
+            f"{len(self.clusters)} clusters x {n_lots:,} lots = {len(self.clusters) * n_lots:,} lot draws; the cap is "
+            f"{MAX_CLUSTER_LOTS:,} (give larger lots or blocks, or fewer clusters)",
+        )
         for i, c in enumerate(self.clusters):
             key = f"city.clusters[{i}]"
             check(c.type in BUILDING_TYPES, f"{key}.type", c.type, f"allowed: {', '.join(BUILDING_TYPES)}")
+            for a in ("x_m", "y_m"):
+                check_range(f"{key}.{a}", getattr(c, a), 0.0, MAX_EXTENT_M)
+            check_range(f"{key}.radius_m", c.radius_m, 0.0, MAX_EXTENT_M, lo_open=True)
+            check_int(f"{key}.lots", c.lots, 1)  # the upper end: the lots in its support, below
+            # a lot holds p x p plots; each keeps MIN_SETBACK_M on every side
+            plot_m = self.lot_m / PLOTS_PER_SIDE[c.type]
+            check(
+                plot_m > 2 * MIN_SETBACK_M,
+                "city.lot_m",
+                self.lot_m,
+                f"{key} ({c.type}) splits a lot into {PLOTS_PER_SIDE[c.type]} x {PLOTS_PER_SIDE[c.type]} plots of "
+                f"{plot_m:g} m, which leave no footprint inside the {MIN_SETBACK_M:g} m setback; give "
+                f"lot_m > {2 * MIN_SETBACK_M * PLOTS_PER_SIDE[c.type]:g} m",
+            )
+        lots = lot_counts(self)
+        for i, c in enumerate(self.clusters):
+            key = f"city.clusters[{i}]"
             check(
                 0 <= c.x_m <= self.width_m and 0 <= c.y_m <= self.depth_m,
                 f"{key}.x_m/y_m",
                 (c.x_m, c.y_m),
                 f"the centre must lie inside the city (0..{self.width_m}, 0..{self.depth_m})",
             )
-            check(math.isfinite(c.radius_m) and c.radius_m > 0, f"{key}.radius_m", c.radius_m, "must be > 0")
-            check(c.lots >= 1, f"{key}.lots", c.lots, "must be >= 1")
             avail = lots[i]
             check(
                 c.lots <= avail,
@@ -201,6 +246,8 @@ class CityConfig:
             key = f"city.no_fly[{i}]"
             for a, hi in (("x", self.width_m), ("y", self.depth_m), ("z", self.height_m)):
                 lo_v, hi_v = getattr(b, f"{a}0_m"), getattr(b, f"{a}1_m")
+                check_range(f"{key}.{a}0_m", lo_v, 0.0, MAX_EXTENT_M)
+                check_range(f"{key}.{a}1_m", hi_v, 0.0, MAX_EXTENT_M)
                 check(lo_v < hi_v, f"{key}.{a}1_m", hi_v, f"must exceed {a}0_m={lo_v}")
                 check(
                     0 <= lo_v and hi_v <= hi,
@@ -208,17 +255,35 @@ class CityConfig:
                     (lo_v, hi_v),
                     f"the box lies (partly) outside the city: allowed 0..{hi}",
                 )
-        check(math.isfinite(self.base_clearance_m) and self.base_clearance_m >= 0, "city.base_clearance_m",
-              self.base_clearance_m, "must be >= 0 metres")
         if self.base_xy_m is not None:
             check(len(self.base_xy_m) == 2, "city.base_xy_m", self.base_xy_m, "must be [x_m, y_m] or null")
             bx, by = self.base_xy_m
+            check_range("city.base_xy_m[0]", bx, 0.0, MAX_EXTENT_M)
+            check_range("city.base_xy_m[1]", by, 0.0, MAX_EXTENT_M)
             check(
                 0 <= bx <= self.width_m and 0 <= by <= self.depth_m,
                 "city.base_xy_m",
                 list(self.base_xy_m),
                 "must lie inside the city area",
             )
+
+    def check_size(self, limit_bytes: int | None = None) -> None:
+        """Refuse a grid beyond :data:`uavfire.grid.MAX_VOXELS` or the memory available, before allocating it.
+
+        ``limit_bytes`` (default: the memory available now) is compared with
+        :data:`BYTES_PER_VOXEL` times the voxel count.
+        """
+        nz, ny, nx = self.shape
+        voxels = nx * ny * nz
+        grid = f"{self.width_m:g} x {self.depth_m:g} x {self.height_m:g} m at {self.cell_m:g} m is {nx} x {ny} x {nz}"
+        need = voxels * BYTES_PER_VOXEL
+        check(voxels <= MAX_VOXELS, "city.cell_m", self.cell_m,
+              f"the grid {grid} = {voxels:,} voxels (about {need / 2**30:,.1f} GiB for a run); the cap is "
+              f"{MAX_VOXELS:,} voxels (give a larger cell or a smaller city)")
+        limit = available_bytes() if limit_bytes is None else limit_bytes
+        check(need <= limit, "city.cell_m", self.cell_m,
+              f"the grid {grid} = {voxels:,} voxels needs about {need / 2**30:.1f} GiB for a run; only "
+              f"{limit / 2**30:.1f} GiB are available")
 
     # -- derived geometry ----------------------------------------------------------
     @property

@@ -54,6 +54,12 @@ ROUND_M = 0.01
 TYPE_CODE = {t: i for i, t in enumerate(BUILDING_TYPES)}
 
 
+def lots_per_axis(extent_m: float, block_m: float, street_m: float, lot_m: float) -> int:
+    """Lots of the lattice along one axis (blocks times lots per block), without building it."""
+    n_blocks = int(math.floor((extent_m - street_m) / (block_m + street_m) + 1e-9))
+    return max(n_blocks, 0) * int(round(block_m / lot_m))
+
+
 def _axis(extent_m: float, block_m: float, street_m: float, lot_m: float):
     """Lot centres and street centre lines along one axis.
 

@@ -23,6 +23,7 @@ import pandas as pd
 from uavfire._numba import njit
 from uavfire.city.config import CityConfig
 from uavfire.city.table import TableError, validate_buildings
+from uavfire.errors import ConfigError
 from uavfire.grid import BUILDING, FREE, NO_FLY, VoxelGrid
 
 _EPS = 1e-9
@@ -133,9 +134,11 @@ def locate_base(top: np.ndarray, cfg: CityConfig) -> tuple[int, int, int]:
         centre_m = ndimage.distance_transform_edt(top == 0) * cfg.cell_m
         ok &= centre_m - cfg.cell_m * math.sqrt(0.5) >= cfg.base_clearance_m
     if not ok.any():
-        raise ValueError(
-            f"city: no open ground column for the base with city.base_clearance_m={cfg.base_clearance_m} "
-            "(every column holds a building or a no-fly box, or is too near one)")
+        # found only once the city is built, but still an input error naming the key
+        raise ConfigError(
+            f"city.base_clearance_m={cfg.base_clearance_m!r} is not allowed for this city: no open ground column "
+            "for the base (every column holds a building or a no-fly box, or is nearer to one); give a smaller "
+            "clearance, fewer lots or a base_xy_m in open ground")
     bx_m, by_m = cfg.base_xy_m if cfg.base_xy_m is not None else (0.5 * cfg.width_m, 0.5 * cfg.depth_m)
     ny, nx = top.shape
     cx = (np.arange(nx) + 0.5) * cfg.cell_m - bx_m

@@ -6,13 +6,24 @@ by :mod:`uavfire.config`. Range checks run in ``__post_init__`` and name the key
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Dict
 
-from uavfire.errors import check
+from uavfire.errors import check, check_range
 
 _TYPES = ("commercial", "highrise_residential", "single_storey", "villa")
+
+
+#: upper ends of the documented ranges (docs/model.md "Allowed values")
+MAX_WEIGHT = 1000.0
+MAX_RADIUS_M = 10_000.0
+MAX_STANDOFF_M = 100.0
+MAX_HEIGHT_M = 10_000.0  # above every building: no commercial fire
+MAX_RATE_PER_DAY = 1000.0
+#: the most fires one run may expect (``rate x days``): each is a planned mission, so
+#: this caps a run's work (at ~1 s per mission, a few hours); a year of the large preset
+#: expects 2 190
+MAX_FIRES_PER_RUN = 10_000
 
 
 def _rates() -> dict:
@@ -48,28 +59,36 @@ class FireConfig:
 
     def __post_init__(self):
         for key in ("alpha", "beta"):
-            v = getattr(self, key)
-            check(math.isfinite(v) and v >= 0, f"fire.{key}", v, "must be >= 0")
+            check_range(f"fire.{key}", getattr(self, key), 0.0, MAX_WEIGHT)
         check(
             self.alpha + self.beta > 0,
             "fire.alpha/beta",
             (self.alpha, self.beta),
             "alpha = beta = 0 makes eq. 4 undefined (0 / 0); at least one must be > 0",
         )
-        check(self.density_radius_m > 0, "fire.density_radius_m", self.density_radius_m, "must be > 0")
-        check(self.standoff_m > 0, "fire.standoff_m", self.standoff_m, "must be > 0")
-        check(0 <= self.dense_min_b <= 1, "fire.dense_min_b", self.dense_min_b, "must be in [0, 1]")
-        check(self.commercial_min_height_m >= 0, "fire.commercial_min_height_m", self.commercial_min_height_m, "must be >= 0")
+        check_range("fire.density_radius_m", self.density_radius_m, 0.0, MAX_RADIUS_M, lo_open=True)
+        # D_min beyond 100 m leaves no free stand-off beside most buildings of a city block
+        check_range("fire.standoff_m", self.standoff_m, 0.0, MAX_STANDOFF_M, lo_open=True)
+        check_range("fire.dense_min_b", self.dense_min_b, 0.0, 1.0)
+        check_range("fire.commercial_min_height_m", self.commercial_min_height_m, 0.0, MAX_HEIGHT_M)
         for k, v in dict(self.population_weight).items():
             check(k in _TYPES, "fire.population_weight", k, f"allowed types: {', '.join(_TYPES)}")
-            check(math.isfinite(v) and v >= 0, f"fire.population_weight.{k}", v, "must be >= 0")
+            check_range(f"fire.population_weight.{k}", v, 0.0, MAX_WEIGHT)
         for k, v in dict(self.rate_per_day).items():
-            check(math.isfinite(v) and v > 0, f"fire.rate_per_day.{k}", v, "must be > 0 fires per day")
+            check_range(f"fire.rate_per_day.{k}", v, 0.0, MAX_RATE_PER_DAY, lo_open=True)
+        check_range("fire.default_rate_per_day", self.default_rate_per_day, 0.0, MAX_RATE_PER_DAY, lo_open=True)
+
+    def check_period(self, city_type: str, days: float) -> None:
+        """Refuse a period whose expected fire count (``rate x days``) exceeds :data:`MAX_FIRES_PER_RUN`."""
+        rate = self.rate_for(city_type)
+        key = f"fire.rate_per_day.{city_type}" if city_type in self.rate_per_day else "fire.default_rate_per_day"
+        expect = rate * days
         check(
-            math.isfinite(self.default_rate_per_day) and self.default_rate_per_day > 0,
-            "fire.default_rate_per_day",
-            self.default_rate_per_day,
-            "must be > 0 fires per day",
+            expect <= MAX_FIRES_PER_RUN,
+            "days",
+            days,
+            f"{key}={rate:g} x days={days:g} expects {expect:,.0f} fires in one run; the cap is "
+            f"{MAX_FIRES_PER_RUN:,} (lower the rate or days, or split the period over seeds)",
         )
 
     def rate_for(self, city_type: str) -> float:

@@ -31,6 +31,7 @@ import pandas as pd
 from uavfire.city.model import FIRE_STREAM, scenario_rng
 from uavfire.fire.config import FireConfig
 from uavfire.fire.risk import ignition_weights, risk_map
+from uavfire.errors import ConfigError
 from uavfire.grid import BUILDING, FREE
 
 EVENT_COLUMNS = ["fire_id", "time_s", "building_id", "fire_x", "fire_y", "fire_z", "goal_x", "goal_y", "goal_z"]
@@ -97,7 +98,8 @@ def sample_fires(city, cfg: FireConfig, seed: int, days: float) -> pd.DataFrame:
     P_ign (eq. 3) = P_base (eq. 4) * f_h (eq. 5).
     """
     if not (isinstance(days, (int, float)) and math.isfinite(days) and days > 0):
-        raise ValueError(f"days={days!r} is not allowed; must be > 0")
+        raise ConfigError(f"days={days!r} is not allowed; must be > 0")
+    cfg.check_period(city.city_type, days)
     rate = cfg.rate_for(city.city_type)
     rng = scenario_rng(city.city_type, seed, FIRE_STREAM)
     risk = risk_map(city, cfg)
@@ -105,9 +107,13 @@ def sample_fires(city, cfg: FireConfig, seed: int, days: float) -> pd.DataFrame:
     cdf = np.cumsum(W.ravel())
     total = cdf[-1] if cdf.size else 0.0
     if not total > 0:
-        raise ValueError(
-            f"fire: city {city.city_type!r} has no rescue-suitable building voxel inside the band "
-            f"(commercial taller than {cfg.commercial_min_height_m} m or residential with B >= {cfg.dense_min_b})"
+        # an input error found only once the city exists: still a ConfigError naming the keys
+        raise ConfigError(
+            f"fire.commercial_min_height_m={cfg.commercial_min_height_m!r} / fire.dense_min_b={cfg.dense_min_b!r}: "
+            f"city {city.city_type!r} has no rescue-suitable building voxel inside the band "
+            f"(commercial taller than {cfg.commercial_min_height_m} m or residential with B >= {cfg.dense_min_b}, "
+            f"between city.band_min_m={city.cfg.band_min_m} and city.band_max_m={city.cfg.band_max_m}); "
+            "lower the thresholds or widen the band"
         )
 
     n = int(rng.poisson(rate * days))
@@ -134,7 +140,11 @@ def sample_fires(city, cfg: FireConfig, seed: int, days: float) -> pd.DataFrame:
         pending = pending[~ok]
     else:
         if pending.size:
-            raise RuntimeError(f"fire: no valid stand-off found for {pending.size} fires after {MAX_ROUNDS} rounds")
+            raise ConfigError(
+                f"fire.standoff_m={cfg.standoff_m!r} is not allowed for city {city.city_type!r}: no free stand-off "
+                f"voxel {cfg.standoff_m} m from a facade was found for {pending.size} fires after {MAX_ROUNDS} rounds; "
+                "give a smaller stand-off"
+            )
     ids = city.buildings["id"].to_numpy()
     return pd.DataFrame(
         {

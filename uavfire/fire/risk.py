@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from uavfire.errors import ConfigError
 from uavfire.fire.config import FireConfig
 
 
@@ -120,9 +121,9 @@ def risk_map(city, cfg: FireConfig) -> RiskMap:
     raw = cfg.alpha * B + cfg.beta * N
     total = raw.sum() * c * c
     if not total > 0:
-        raise ValueError(
-            f"fire: alpha*B + beta*N is zero everywhere (alpha={cfg.alpha}, beta={cfg.beta}); "
-            "eq. 4 cannot be normalised"
+        raise ConfigError(
+            f"fire.alpha/beta=({cfg.alpha}, {cfg.beta}) is not allowed for this city: alpha*B + beta*N is zero "
+            "everywhere, so eq. 4 cannot be normalised; give a weight > 0 to a density that is not zero"
         )
     p_base = raw / total
     fp = city.footprints

@@ -11,11 +11,29 @@ import math
 from dataclasses import dataclass, field
 from typing import List, Optional
 
-from uavfire.errors import check
+from uavfire.errors import check, check_int, check_range
 
 ROLES = ("suppression", "reconnaissance", "relay", "supply")
 METHODS = ("resolve", "sipp")
 AVAILABILITY = ("independent", "shared")
+
+
+#: upper ends of the documented ranges (docs/fleet.md "Allowed values")
+MAX_FLEET = 100
+MAX_TIME_S = 86_400.0
+MAX_D_MIN_M = 100.0
+MAX_ROUNDS = 10_000
+MAX_SHIFT_LAYERS = 100
+MAX_SIPP_EXPANSIONS = 10**10
+MIN_SPACING_M, MAX_SPACING_M = 0.01, 100.0
+#: the most smoothed samples one flight may have: a flight is at most ``uav.range_m``
+#: long, so ``range_m / smooth_spacing_m`` bounds its samples (and trajectory rows);
+#: 10^6 allows 1.5 cm spacing over the M300's 15 km
+MAX_SAMPLES_PER_FLIGHT = 1_000_000
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 def _roles() -> list:
@@ -91,34 +109,52 @@ class FleetConfig:
     inflate: bool = True
 
     def __post_init__(self):
-        check(isinstance(self.size, int) and self.size >= 1, "fleet.size", self.size, "must be an integer >= 1")
+        check_int("fleet.size", self.size, 1, MAX_FLEET)
         check(len(self.roles) >= 1, "fleet.roles", list(self.roles), "must name at least one role")
         for r in self.roles:
             check(r in ROLES, "fleet.roles", r, f"allowed: {', '.join(ROLES)}")
-        check(math.isfinite(self.launch_interval_s) and self.launch_interval_s >= 0,
-              "fleet.launch_interval_s", self.launch_interval_s, "must be >= 0")
+        check_range("fleet.launch_interval_s", self.launch_interval_s, 0.0, MAX_TIME_S)
         if len(self.launch_times_s):
             check(len(self.launch_times_s) == self.size, "fleet.launch_times_s", list(self.launch_times_s),
                   f"must give one time per UAV (fleet.size={self.size}) or be empty")
             for t in self.launch_times_s:
-                check(math.isfinite(t) and t >= 0, "fleet.launch_times_s", t, "launch times must be >= 0")
-        check(math.isfinite(self.d_min_m) and self.d_min_m > 0, "fleet.d_min_m", self.d_min_m, "must be > 0")
+                check_range("fleet.launch_times_s", t, 0.0, MAX_TIME_S)
+        check_range("fleet.d_min_m", self.d_min_m, 0.0, MAX_D_MIN_M, lo_open=True)
         check(self.method in METHODS, "fleet.method", self.method, f"allowed: {', '.join(METHODS)}")
-        check(self.max_rounds >= 1, "fleet.max_rounds", self.max_rounds, "must be >= 1")
-        check(self.max_shift_layers >= 0, "fleet.max_shift_layers", self.max_shift_layers, "must be >= 0")
-        check(self.max_wait_s >= 0, "fleet.max_wait_s", self.max_wait_s, "must be >= 0")
-        check(self.sipp_max_expansions >= 1, "fleet.sipp_max_expansions", self.sipp_max_expansions, "must be >= 1")
-        check(math.isfinite(self.smooth_spacing_m) and self.smooth_spacing_m > 0,
-              "fleet.smooth_spacing_m", self.smooth_spacing_m, "must be > 0")
+        check_int("fleet.max_rounds", self.max_rounds, 1, MAX_ROUNDS)
+        check_int("fleet.max_shift_layers", self.max_shift_layers, 0, MAX_SHIFT_LAYERS)
+        check_range("fleet.max_wait_s", self.max_wait_s, 0.0, MAX_TIME_S)
+        check_int("fleet.sipp_max_expansions", self.sipp_max_expansions, 1, MAX_SIPP_EXPANSIONS)
+        check_range("fleet.smooth_spacing_m", self.smooth_spacing_m, MIN_SPACING_M, MAX_SPACING_M)
         check(self.availability in AVAILABILITY, "fleet.availability", self.availability,
               f"allowed: {', '.join(AVAILABILITY)}")
-        check(math.isfinite(self.turnaround_s) and self.turnaround_s >= 0, "fleet.turnaround_s",
-              self.turnaround_s, "must be >= 0")
-        check(self.on_station_s >= 0, "fleet.on_station_s", self.on_station_s,
-              "must be >= 0 seconds (.inf: the station is held for good)")
+        check_range("fleet.turnaround_s", self.turnaround_s, 0.0, MAX_TIME_S)
+        # .inf is meaningful here (the station is held for good); anything else is a finite time
+        if self.on_station_s != math.inf:
+            check(_is_number(self.on_station_s) and math.isfinite(self.on_station_s)
+                  and 0 <= self.on_station_s <= MAX_TIME_S, "fleet.on_station_s", self.on_station_s,
+                  f"must be a number of seconds in [0, {MAX_TIME_S:g}], or .inf (the station is held for good)")
         if self.shared_fleet_size is not None:
+            check_int("fleet.shared_fleet_size", self.shared_fleet_size, 1, MAX_FLEET)
             check(self.shared_fleet_size >= self.size, "fleet.shared_fleet_size", self.shared_fleet_size,
                   f"must be >= fleet.size={self.size} (a fire needs a full fleet)")
+
+    def check_flight(self, uav) -> None:
+        """Refuse a smoothing spacing whose samples per flight would exceed :data:`MAX_SAMPLES_PER_FLIGHT`.
+
+        A flight is at most ``uav.range_m`` long, so ``range_m / smooth_spacing_m``
+        bounds the samples of one smoothed flight.
+        """
+        if not self.smooth:
+            return
+        n = uav.range_m / self.smooth_spacing_m
+        check(
+            n <= MAX_SAMPLES_PER_FLIGHT,
+            "fleet.smooth_spacing_m",
+            self.smooth_spacing_m,
+            f"uav.range_m={uav.range_m:g} / smooth_spacing_m gives up to {n:,.0f} samples per flight; the cap is "
+            f"{MAX_SAMPLES_PER_FLIGHT:,} (spacing >= {uav.range_m / MAX_SAMPLES_PER_FLIGHT:g} m)",
+        )
 
     def role(self, k: int) -> str:
         """Role of UAV ``k`` (roles cycle when fewer than ``size`` are given)."""

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from uavfire.grid import BUILDING, VoxelGrid
+from uavfire.grid import BUILDING, MAX_VOXELS, VoxelGrid, available_bytes
 
 PASSABLE_2D = set(".GS")
 TERRAIN_2D = set(".G@OTSW")
@@ -42,23 +42,15 @@ class Scenario:
     line: int
 
 
-def available_bytes() -> int:
-    """Memory available to this process (MemAvailable), or a large number if unknown."""
-    try:
-        with open("/proc/meminfo") as f:
-            for row in f:
-                if row.startswith("MemAvailable:"):
-                    return int(row.split()[1]) * 1024
-    except OSError:
-        pass
-    return 1 << 62
-
-
 def check_size(path, line: int, dims: tuple, limit_bytes: int | None = None) -> None:
     """Refuse a declared grid size that is not positive or cannot fit in memory."""
     if any(d <= 0 for d in dims):
         raise MapFormatError(f"{path}:{line}: declared size {dims} must be positive in every dimension")
-    need = int(np.prod([int(d) for d in dims], dtype=object)) * BYTES_PER_VOXEL
+    voxels = int(np.prod([int(d) for d in dims], dtype=object))
+    need = voxels * BYTES_PER_VOXEL
+    if voxels > MAX_VOXELS:
+        raise MapFormatError(f"{path}:{line}: declared size {dims} is {voxels:,} voxels (about "
+                             f"{need / 2**30:,.1f} GiB for the grid and search buffers); the cap is {MAX_VOXELS:,}")
     limit = available_bytes() if limit_bytes is None else limit_bytes
     if need > limit:
         raise MapFormatError(

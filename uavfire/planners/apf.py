@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.errors import check
+from uavfire.errors import check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, VoxelGrid
 from uavfire.planners.rrt_star import connected, converge_iteration
 from uavfire.problem import PlanResult, Problem, Status, finish_path
@@ -259,16 +259,13 @@ class APFConfig:
     time_budget_s: float = 2.0
 
     def __post_init__(self):
-        for key in ("attract_gain", "influence_m", "raise_cells", "time_budget_s"):
-            v = getattr(self, key)
-            check(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, f"planner.{key}", v,
-                  "must be a finite number > 0")
-        check(isinstance(self.repulse_gain, (int, float)) and math.isfinite(self.repulse_gain)
-              and self.repulse_gain >= 0, "planner.repulse_gain", self.repulse_gain, "must be a finite number >= 0")
-        check(isinstance(self.max_iterations, int) and self.max_iterations >= 1, "planner.max_iterations",
-              self.max_iterations, "must be an integer >= 1")
-        check(isinstance(self.max_escapes, int) and self.max_escapes >= 0, "planner.max_escapes",
-              self.max_escapes, "must be an integer >= 0")
+        check_range("planner.attract_gain", self.attract_gain, 0.0, 1e6, lo_open=True)
+        check_range("planner.repulse_gain", self.repulse_gain, 0.0, 1e9)
+        check_range("planner.influence_m", self.influence_m, 0.0, 1000.0, lo_open=True)
+        check_range("planner.raise_cells", self.raise_cells, 0.0, 1e6, lo_open=True)
+        check_range("planner.time_budget_s", self.time_budget_s, 0.0, 3600.0, lo_open=True)
+        check_int("planner.max_iterations", self.max_iterations, 1, 10**9)
+        check_int("planner.max_escapes", self.max_escapes, 0, 10**9)
 
 
 class APF:

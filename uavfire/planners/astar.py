@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.errors import check
+from uavfire.errors import check, check_int
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, SQRT3, VoxelGrid
 from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
 from uavfire.planners.lattice import LatticeSearcher
@@ -220,6 +220,11 @@ class SearchBuffers:
         return self.gen
 
 
+#: the largest expansion budget (docs/planners.md "Allowed values"): beyond every voxel
+#: of the largest grid uavfire builds, so it never cuts a search that could finish
+MAX_EXPANSIONS = 10**12
+
+
 @dataclass
 class AStarConfig:
     """``conf/planner/astar.yaml``."""
@@ -229,7 +234,7 @@ class AStarConfig:
     max_expansions: int = 200_000_000
 
     def __post_init__(self):
-        check(self.max_expansions >= 1, "planner.max_expansions", self.max_expansions, "must be >= 1")
+        check_int("planner.max_expansions", self.max_expansions, 1, MAX_EXPANSIONS)
 
 
 class AStar:

@@ -30,9 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.errors import check
+from uavfire.errors import check, check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, VoxelGrid
-from uavfire.planners.astar import _trace_back, octile_cells
+from uavfire.planners.astar import MAX_EXPANSIONS, _trace_back, octile_cells
 from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
 from uavfire.planners.lattice import LatticeSearcher
 from uavfire.problem import PlanResult, Problem, Status, finish_path, is_lattice
@@ -286,8 +286,8 @@ class ImprovedBuffers:
         return self.gen
 
 
-def _finite_nonneg(v) -> bool:
-    return isinstance(v, (int, float)) and math.isfinite(v) and v >= 0
+#: upper end of the eq. 16 weights (docs/planners.md "Allowed values")
+MAX_WEIGHT = 1e6
 
 
 @dataclass
@@ -320,8 +320,7 @@ class ImprovedAStarConfig:
 
     def __post_init__(self):
         for key in ("a", "b", "a_end", "b_end"):
-            v = getattr(self, key)
-            check(_finite_nonneg(v), f"planner.{key}", v, "must be a finite number >= 0")
+            check_range(f"planner.{key}", getattr(self, key), 0.0, MAX_WEIGHT)
         check(self.a > 0 or self.b > 0, "planner.a", self.a, f"a and b must not both be 0 (b={self.b!r})")
         check(self.schedule in SCHEDULES, "planner.schedule", self.schedule, f"allowed: {', '.join(SCHEDULES)}")
         if self.schedule == "linear":
@@ -329,14 +328,10 @@ class ImprovedAStarConfig:
                   f"a_end and b_end must not both be 0 (b_end={self.b_end!r})")
         check(self.neighbourhood in NEIGHBOURHOODS, "planner.neighbourhood", self.neighbourhood,
               f"allowed: {', '.join(NEIGHBOURHOODS)}")
-        check(isinstance(self.cone_deg, (int, float)) and 45.0 <= self.cone_deg <= 180.0,
-              "planner.cone_deg", self.cone_deg, "must be in [45, 180] degrees")
-        check(isinstance(self.heuristic_weight, (int, float)) and math.isfinite(self.heuristic_weight)
-              and self.heuristic_weight >= 1.0, "planner.heuristic_weight", self.heuristic_weight,
-              "must be a finite number >= 1")
-        check(_finite_nonneg(self.restore_penalty_cells), "planner.restore_penalty_cells",
-              self.restore_penalty_cells, "must be a finite number >= 0")
-        check(self.max_expansions >= 1, "planner.max_expansions", self.max_expansions, "must be >= 1")
+        check_range("planner.cone_deg", self.cone_deg, 45.0, 180.0)
+        check_range("planner.heuristic_weight", self.heuristic_weight, 1.0, 100.0)
+        check_range("planner.restore_penalty_cells", self.restore_penalty_cells, 0.0, 1e6)
+        check_int("planner.max_expansions", self.max_expansions, 1, MAX_EXPANSIONS)
 
 
 class ImprovedAStar:

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.errors import check
+from uavfire.errors import check, check_int, check_range
 from uavfire.grid import MOVE_REQUIRED, VoxelGrid
 from uavfire.problem import PlanResult, Problem, Status, finish_path
 
@@ -454,6 +454,11 @@ def _polyline_voxels(occ, px, py, pts, req, block_off):
 # -- planner ----------------------------------------------------------------------
 
 
+#: upper ends of the documented ranges (docs/planners.md "Allowed values")
+MAX_ITERATIONS = 10_000_000
+MAX_BUDGET_S = 3600.0
+
+
 @dataclass
 class RRTStarConfig:
     """``conf/planner/rrt_star.yaml`` (see ``docs/planners.md``)."""
@@ -473,17 +478,13 @@ class RRTStarConfig:
     seed: int = 0
 
     def __post_init__(self):
-        check(isinstance(self.max_iterations, int) and self.max_iterations >= 1, "planner.max_iterations",
-              self.max_iterations, "must be an integer >= 1")
-        check(isinstance(self.time_budget_s, (int, float)) and math.isfinite(self.time_budget_s)
-              and self.time_budget_s > 0, "planner.time_budget_s", self.time_budget_s, "must be a finite number > 0")
-        check(isinstance(self.step_cells, (int, float)) and math.isfinite(self.step_cells) and self.step_cells >= 0.5,
-              "planner.step_cells", self.step_cells, "must be a finite number >= 0.5")
-        check(isinstance(self.goal_bias, (int, float)) and 0.0 <= self.goal_bias < 1.0, "planner.goal_bias",
-              self.goal_bias, "must be in [0, 1)")
-        check(isinstance(self.gamma_factor, (int, float)) and math.isfinite(self.gamma_factor)
-              and self.gamma_factor > 0, "planner.gamma_factor", self.gamma_factor, "must be a finite number > 0")
-        check(isinstance(self.seed, int) and self.seed >= 0, "planner.seed", self.seed, "must be an integer >= 0")
+        # the tree's arrays hold max_iterations + 1 nodes (about 130 B each): 10^7 is 1.3 GB
+        check_int("planner.max_iterations", self.max_iterations, 1, MAX_ITERATIONS)
+        check_range("planner.time_budget_s", self.time_budget_s, 0.0, MAX_BUDGET_S, lo_open=True)
+        check_range("planner.step_cells", self.step_cells, 0.5, 1000.0)
+        check_range("planner.goal_bias", self.goal_bias, 0.0, 1.0, hi_open=True)
+        check_range("planner.gamma_factor", self.gamma_factor, 0.0, 100.0, lo_open=True)
+        check_int("planner.seed", self.seed, 0, 2**64 - 1)
 
 
 def kf_gamma(free_cells: float, gamma_factor: float, dim: int = 3) -> float:
