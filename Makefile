@@ -14,7 +14,7 @@ JOBS   ?= $(shell nproc)
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
 .DEFAULT_GOAL := help
-.PHONY: help install test sweep bench report check movingai clean
+.PHONY: help install test sweep weights bench report check movingai clean
 
 help: ## list the targets
 	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-9s %s\n", $$1, $$2}'
@@ -33,6 +33,11 @@ sweep: install ## the main job: the paper sweep (cities x planners x 20 seeds) i
 	$(PY) -m uavfire.bench --multirun experiment=$(EXPERIMENT) hydra/launcher=joblib \
 		hydra.launcher.n_jobs=$(JOBS) out=$(OUT)
 	$(PY) -m uavfire.report $(OUT)
+
+weights: install ## eq. 16's time term: improved A* over b/a = 0..100 and exact A* -> results/weights/, its report
+	$(PY) -m uavfire.bench --multirun experiment=weights_reference hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS)
+	$(PY) -m uavfire.bench --multirun experiment=weights hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS)
+	$(PY) -m uavfire.report results/weights
 
 bench: install ## speed benchmarks (pytest-benchmark), compile time reported apart
 	$(PY) -m pytest benchmarks --benchmark-only --benchmark-columns=min,median,mean,rounds -q

@@ -37,17 +37,21 @@ def move_time_s(m, cell_m, cruise, ascent, descent) -> float:
     return length / v
 
 
-def weights_at(v, start, goal, a0, b0, a1, b1, linear):
-    """Eq. 16 schedule: weights interpolated by straight-line progress of voxel ``v``."""
+def least_cost(start, goal, cell_m, speeds, a0, b0, a1, b1):
+    """The schedule's progress unit: the heuristic at the start at the cheaper weights."""
+    return heuristic_ref(start, goal, cell_m, speeds, min(a0, a1), min(b0, b1))
+
+
+def weights_at(g, c0, a0, b0, a1, b1, linear):
+    """Eq. 16 schedule: weights interpolated by progress = cost paid so far ``g`` over ``c0``."""
     if not linear:
         return a0, b0
-    d0 = math.dist(start, goal)
-    p = 1.0 if d0 == 0 else min(1.0, max(0.0, 1.0 - math.dist(v, goal) / d0))
+    p = 1.0 if c0 <= 0 else min(1.0, max(0.0, g / c0))
     return a0 + (a1 - a0) * p, b0 + (b1 - b0) * p
 
 
-def edge_cost(u, m, start, goal, cell_m, speeds, a0, b0, a1, b1, linear):
-    a, b = weights_at(u, start, goal, a0, b0, a1, b1, linear)
+def edge_cost(g, m, c0, cell_m, speeds, a0, b0, a1, b1, linear):
+    a, b = weights_at(g, c0, a0, b0, a1, b1, linear)
     length = cell_m * math.sqrt(m[0] ** 2 + m[1] ** 2 + m[2] ** 2)
     return a * length + b * move_time_s(m, cell_m, *speeds)
 
@@ -58,6 +62,7 @@ def dijkstra_ref(occ, start, goal, cell_m=1.0, speeds=(23.0, 6.0, 5.0), a0=1.0, 
     a1 = a0 if a1 is None else a1
     b1 = b0 if b1 is None else b1
     start, goal = tuple(start), tuple(goal)
+    c0 = least_cost(start, goal, cell_m, speeds, a0, b0, a1, b1)
     dist = {start: 0.0}
     heap = [(0.0, start)]
     while heap:
@@ -70,7 +75,7 @@ def dijkstra_ref(occ, start, goal, cell_m=1.0, speeds=(23.0, 6.0, 5.0), a0=1.0, 
             if not legal(occ, u, m):
                 continue
             v = (u[0] + m[0], u[1] + m[1], u[2] + m[2])
-            nd = d + edge_cost(u, m, start, goal, cell_m, speeds, a0, b0, a1, b1, linear)
+            nd = d + edge_cost(d, m, c0, cell_m, speeds, a0, b0, a1, b1, linear)
             if nd < dist.get(v, math.inf):
                 dist[v] = nd
                 heapq.heappush(heap, (nd, v))
@@ -135,7 +140,8 @@ def improved_astar_ref(occ, start, goal, cell_m=1.0, speeds=(23.0, 6.0, 5.0), a0
     start, goal = tuple(start), tuple(goal)
     a_h = min(a0, a1) if linear else a0
     b_h = min(b0, b1) if linear else b0
-    penalty = penalty_cells * h_weight * cell_m * (a_h + b_h / speeds[0])
+    c0 = least_cost(start, goal, cell_m, speeds, a0, b0, a1, b1)
+    penalty = penalty_cells * h_weight * cell_m * min(a0 + b0 / speeds[0], a1 + b1 / speeds[0])
     g = {start: 0.0}
     parent = {start: None}
     closed = {}  # voxel -> "half" | "full"
@@ -170,7 +176,7 @@ def improved_astar_ref(occ, start, goal, cell_m=1.0, speeds=(23.0, 6.0, 5.0), a0
             v = (u[0] + m[0], u[1] + m[1], u[2] + m[2])
             if v in closed:
                 continue
-            ng = g[u] + edge_cost(u, m, start, goal, cell_m, speeds, a0, b0, a1, b1, linear)
+            ng = g[u] + edge_cost(g[u], m, c0, cell_m, speeds, a0, b0, a1, b1, linear)
             if ng >= g.get(v, math.inf):
                 continue
             g[v] = ng

@@ -23,7 +23,7 @@ from uavfire.uav import UAVSpec
 
 DATA = "/work/shared/data/movingai/"
 SPEEDS = (23.0, 6.0, 5.0)
-EXACT = dict(a=1.0, b=0.0, neighbourhood="full", heuristic_weight=1.0)
+EXACT = dict(a=1.0, b=0.0, schedule="constant", neighbourhood="full", heuristic_weight=1.0)
 
 
 def _city_problem(seed, cell_m=5.0):
@@ -105,7 +105,7 @@ def test_kernel_agrees_with_heapq_reference(seed, w, b):
     problem = Problem(grid, s, g)
     opt = dijkstra_ref(grid.occ, s, g, 5.0, SPEEDS, 1.0, b)
     for reduced in (False, True):
-        cfg = dict(a=1.0, b=b, heuristic_weight=w, neighbourhood="reduced" if reduced else "full",
+        cfg = dict(a=1.0, b=b, schedule="constant", heuristic_weight=w, neighbourhood="reduced" if reduced else "full",
                    cone_deg=135.0, restore_penalty_cells=4.0)
         code, _e, _d, cost, _p = ImprovedAStar(**cfg).search(problem)
         ref_cost, ref_path = improved_astar_ref(grid.occ, s, g, 5.0, SPEEDS, 1.0, b, h_weight=w, reduced=reduced,
@@ -117,14 +117,14 @@ def test_kernel_agrees_with_heapq_reference(seed, w, b):
                 assert cost == pytest.approx(ref_cost, rel=1e-9)
 
 
-def test_weighting_and_reduced_neighbourhood_save_expansions_in_open_space():
+def test_heuristic_weight_saves_expansions_in_open_space_within_its_bound():
     grid = VoxelGrid(np.zeros((12, 40, 40), np.uint8), cell_m=5.0)
     p = Problem(grid, (1, 2, 1), (37, 30, 9))
     ref = AStar().plan(p)
-    r = ImprovedAStar().plan(p)
+    r = ImprovedAStar(a=1.0, b=0.0, schedule="constant", heuristic_weight=1.15).plan(p)
     assert r.ok and not path_violations(grid, r.path)
     assert r.iterations * 3 <= ref.iterations
-    assert r.length_m <= 1.03 * ref.length_m
+    assert r.length_m <= 1.15 * ref.length_m
 
 
 def test_time_weight_avoids_climbing():
@@ -134,8 +134,8 @@ def test_time_weight_avoids_climbing():
     occ[:, 8, 4] = 0  # with a gap at one end
     grid = VoxelGrid(occ, cell_m=5.0)
     p = Problem(grid, (0, 4, 0), (8, 4, 0))
-    dist = ImprovedAStar(a=1.0, b=0.0, neighbourhood="full", heuristic_weight=1.0).plan(p)
-    timed = ImprovedAStar(a=0.0, b=1.0, neighbourhood="full", heuristic_weight=1.0).plan(p)
+    dist = ImprovedAStar(a=1.0, b=0.0, schedule="constant", neighbourhood="full", heuristic_weight=1.0).plan(p)
+    timed = ImprovedAStar(a=0.0, b=1.0, schedule="constant", neighbourhood="full", heuristic_weight=1.0).plan(p)
     assert dist.ok and timed.ok
     assert dist.path[:, 2].max() >= 2  # over the wall
     assert timed.path[:, 2].max() == 0  # around it, level
@@ -147,7 +147,7 @@ def test_fast_climber_uses_a_consistent_time_heuristic():
     """With climb speeds above (sqrt 2 - 1) x cruise the split heuristic could overestimate."""
     grid, s, g = _city_problem(7)
     uav = UAVSpec(cruise_mps=10.0, ascent_mps=9.0, descent_mps=9.5)
-    code, _e, _d, cost, _p = ImprovedAStar(a=0.0, b=1.0, neighbourhood="full", heuristic_weight=1.0).search(
+    code, _e, _d, cost, _p = ImprovedAStar(a=0.0, b=1.0, schedule="constant", neighbourhood="full", heuristic_weight=1.0).search(
         Problem(grid, s, g, uav=uav))
     opt = dijkstra_ref(grid.occ, s, g, 5.0, (10.0, 9.0, 9.5), 0.0, 1.0)
     assert cost == pytest.approx(opt, rel=1e-9)

@@ -8,5 +8,5 @@ hydra:
   sweeper:
     params:
       city: small,dual,large
-      planner: astar,improved_astar,rrt_star,apf
+      planner: astar,improved_astar,weighted_astar,rrt_star,apf
       seed: range(0,20)

@@ -1,14 +1,23 @@
 # @package _global_
-# Improved A* over a grid of eq. 16 weights (a: distance, b: time), against
-# exact A* on the same fires (the report pairs them).
+# Where eq. 16's time term starts to change paths: improved A* with a constant
+# schedule, the full neighbourhood and w = 1 (so b = 0 is exact A*), b/a log-spaced
+# from 0 to 100 (b in m/s per metre of a: b/a = 23 prices a second like a cruise
+# second's metres). `make weights` also runs exact A* on the same cities and seeds
+# (experiment=weights_reference) so that the report pairs them.
 #   python -m uavfire.bench --multirun experiment=weights
+defaults:
+  - override /planner: improved_astar
 days: 7.0
 reps: 1
-planner: improved_astar
+out: results/weights
+planner:
+  schedule: constant
+  neighbourhood: full
+  heuristic_weight: 1.0
+  a: 1.0
 hydra:
   sweeper:
     params:
       city: small,dual,large
-      planner.a: 1.0,0.75,0.5,0.25
-      planner.b: 0.0,0.25,0.5,0.75
-      seed: range(0,5)
+      planner.b: 0.0,0.1,0.3,1.0,3.0,10.0,30.0,100.0
+      seed: range(0,3)

@@ -1,16 +1,21 @@
-# Improved A* (uavfire/planners/improved_astar.py): eq. 16, f = a [C1m + w C1n] + b [C2m + w C2n].
-# Distance terms in metres, time terms in seconds (eq. 8-9 speeds). docs/planners.md has the rules.
+# Improved A* (uavfire/planners/improved_astar.py), eq. 16 as the paper writes it:
+#   f = a [C1m + C1n] + b [C2m + C2n]
+# C1 distance (m), C2 time (s, eq. 8-9 speeds) measured against the fleet's last arrival
+# (eq. 10), a falling and b rising in proportion to flight progress, and a reduced
+# neighbourhood (heading toward the goal, altitude hold; the rest deferred, never dropped).
+# docs/planners.md justifies the defaults; weighted_astar is the heuristic-weight variant.
 defaults:
   - improved_astar_schema
 
 name: improved_astar
-a: 1.0                      # distance weight (per metre) at the start of the flight
-b: 0.0                      # time weight (per second) at the start of the flight
-schedule: constant          # constant | linear (a -> a_end, b -> b_end with flight progress)
-a_end: 1.0                  # linear schedule: distance weight at the goal
-b_end: 0.0                  # linear schedule: time weight at the goal
+a: 1.0                      # distance weight (per metre) at take-off
+b: 0.0                      # time weight (per second) at take-off
+schedule: linear            # constant | linear (a -> a_end, b -> b_end with flight progress)
+a_end: 0.5                  # distance weight at the goal: the weight passes from distance ...
+b_end: 11.5                 # ... to time; 11.5 = 0.5 x 23 m/s cruise keeps a level move at its length, so only slow climbs get dearer late
 neighbourhood: reduced      # reduced (heading cone + altitude hold, rest deferred) | full
 cone_deg: 135.0             # half-angle of the horizontal heading cone
-heuristic_weight: 1.15      # w >= 1 on C1n, C2n; 1 keeps the search optimal; 1.15: 3.5-6x fewer expansions at a 1.3-2.7 % length gap on city fires
+heuristic_weight: 1.0       # w on C1n, C2n: 1 as in eq. 16 (weighted_astar is the w > 1 planner)
 restore_penalty_cells: 50.0 # key increment of a deferred full-neighbourhood restore (level cells)
+fleet_coupled: true         # C2 against the fleet's last arrival (eq. 10): "the last drone" of eq. 16
 max_expansions: 200000000

@@ -11,9 +11,12 @@ from uavfire.planners.apf import APF, APFConfig
 from uavfire.planners.astar import AStar, AStarConfig
 from uavfire.planners.improved_astar import ImprovedAStar, ImprovedAStarConfig
 from uavfire.planners.rrt_star import RRTStar, RRTStarConfig
+from uavfire.planners.weighted_astar import WeightedAStar, WeightedAStarConfig
 
-PLANNERS = {"astar": AStar, "improved_astar": ImprovedAStar, "rrt_star": RRTStar, "apf": APF}
-PLANNER_CONFIGS = {"astar": AStarConfig, "improved_astar": ImprovedAStarConfig, "rrt_star": RRTStarConfig, "apf": APFConfig}
+PLANNERS = {"astar": AStar, "improved_astar": ImprovedAStar, "weighted_astar": WeightedAStar, "rrt_star": RRTStar,
+            "apf": APF}
+PLANNER_CONFIGS = {"astar": AStarConfig, "improved_astar": ImprovedAStarConfig, "weighted_astar": WeightedAStarConfig,
+                   "rrt_star": RRTStarConfig, "apf": APFConfig}
 
 
 def make_planner(cfg):

@@ -110,7 +110,7 @@ def _reduced_mask(hx, hy, hz, dxs, dys, dzs, cos_cone):
 @njit
 def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, max_exp, g, pmove, state, gen,
                      len_m, time_s, cell_m, v_cruise, v_asc, v_desc, split_time,
-                     a0, b0, a1, b1, linear, d0_cells, h_weight, reduced, cos_cone, penalty):
+                     a0, b0, a1, b1, linear, c0, h_weight, reduced, cos_cone, penalty):
     """Improved A* (eq. 16) from padded index ``s`` to ``t``.
 
     Parameters
@@ -132,8 +132,9 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
         Time heuristic mode (see :func:`_heuristic`).
     a0, b0, a1, b1 : float
         Weights at flight progress 0 and 1; ``linear`` interpolates between them.
-    d0_cells : float
-        Straight-line start-goal distance (cells); progress ``p = 1 - d(v, goal) / d0``.
+    c0 : float
+        The least total cost (the unweighted heuristic at the start); progress
+        ``p = g(v) / c0`` (:func:`uavfire.planners.lattice.lattice_kernel` says why).
     h_weight : float
         Heuristic weight ``w >= 1``.
     reduced : bool
@@ -228,10 +229,7 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
 
         # weights in force on the steps out of u (eq. 16 schedule)
         if linear:
-            ex = tx - ux
-            ey = ty - uy
-            ez = tz - uz
-            p = 1.0 - math.sqrt(ex * ex + ey * ey + ez * ez) / d0_cells if d0_cells > 0.0 else 1.0
+            p = gu / c0 if c0 > 0.0 else 1.0
             p = min(1.0, max(0.0, p))
             au = a0 + (a1 - a0) * p
             bu = b0 + (b1 - b0) * p
@@ -299,18 +297,21 @@ class ImprovedAStarConfig:
     a: float = 1.0
     #: time weight b (per second) at the start of the flight
     b: float = 0.0
-    #: ``constant`` (a, b throughout) or ``linear`` (a -> a_end, b -> b_end with progress)
-    schedule: str = "constant"
+    #: ``constant`` (a, b throughout) or ``linear`` (a -> a_end, b -> b_end with progress):
+    #: the paper's a falls and b rises in proportion to the flight's progress
+    schedule: str = "linear"
     #: distance weight at the goal (``linear`` schedule only)
-    a_end: float = 1.0
-    #: time weight at the goal (``linear`` schedule only)
-    b_end: float = 0.0
+    a_end: float = 0.5
+    #: time weight at the goal (``linear`` schedule only): with a_end = 0.5 and the M300's
+    #: cruise at 23 m/s, 11.5 keeps a level move's cost equal to its length all the way,
+    #: so the schedule shifts weight only onto slow climbs and descents late in the flight
+    b_end: float = 11.5
     #: ``reduced`` (heading + altitude hold, rest deferred) or ``full`` (all 26 moves)
     neighbourhood: str = "reduced"
     #: half-angle of the horizontal heading cone of the reduced neighbourhood, degrees
     cone_deg: float = 135.0
-    #: heuristic weight w >= 1 on C1n and C2n (1 keeps the search optimal)
-    heuristic_weight: float = 1.15
+    #: heuristic weight w >= 1 on C1n and C2n (1, as eq. 16 has none; ``weighted_astar`` is w > 1)
+    heuristic_weight: float = 1.0
     #: key increment of a deferred expansion, in level cells of cost at the heuristic weights
     restore_penalty_cells: float = 50.0
     #: expansion budget; exhausting it ends the query with status ``timeout``
@@ -393,16 +394,19 @@ class ImprovedAStar:
         split_time = max(uav.ascent_mps, uav.descent_mps) <= (SQRT2 - 1.0) * uav.cruise_mps
         linear = c.schedule == "linear"
         a1, b1 = (c.a_end, c.b_end) if linear else (c.a, c.b)
-        d0 = float(np.linalg.norm(np.subtract(problem.goal, problem.start)))
+        ds = np.subtract(problem.goal, problem.start)  # signed: the time bound climbs or descends
+        c0 = _heuristic(int(ds[0]), int(ds[1]), int(ds[2]), 1.0, float(uav.cruise_mps), float(uav.ascent_mps),
+                        float(uav.descent_mps), bool(split_time), min(c.a, a1), min(c.b, b1))
         a_h = min(c.a, a1)
         b_h = min(c.b, b1)
-        # one level cell of cost at the heuristic weights
-        penalty = c.restore_penalty_cells * c.heuristic_weight * (a_h + b_h / uav.cruise_mps)
+        # one level cell of cost at the cheaper end of the schedule (never 0: a, b never both are)
+        penalty = c.restore_penalty_cells * c.heuristic_weight * min(c.a + c.b / uav.cruise_mps,
+                                                                     a1 + b1 / uav.cruise_mps)
         code, exp, deferred, cost = _improved_kernel(
             pg.occ, pg.px, pg.py, pg.offsets_u, _DX, _DY, _DZ, MOVE_REQUIRED, pg.block_offsets_u,
             pg.index(problem.start), pg.index(problem.goal), c.max_expansions, buf.g, buf.pmove, buf.state, gen,
             len_u, time_u, 1.0, float(uav.cruise_mps), float(uav.ascent_mps), float(uav.descent_mps),
-            bool(split_time), float(c.a), float(c.b), float(a1), float(b1), linear, d0,
+            bool(split_time), float(c.a), float(c.b), float(a1), float(b1), linear, c0,
             float(c.heuristic_weight), c.neighbourhood == "reduced", math.cos(math.radians(c.cone_deg)), float(penalty),
         )
         path = _trace_back(pg.index(problem.goal), buf.pmove, pg.offsets) if code == _OK else None

@@ -61,7 +61,7 @@ def gauge_h(ddx, ddy, ddz, W, fold_z):
 @njit
 def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
                    offsets, req, block_off, len_c, time_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
-                   W, fold_z, a0, b0, a1, b1, linear, d0_cells, reduced, cos_cone, penalty,
+                   W, fold_z, a0, b0, a1, b1, linear, c0, reduced, cos_cone, penalty,
                    coupled, last_c, Wt, wb, gt):
     """Search from padded index ``s`` to ``t`` over a move set.
 
@@ -100,9 +100,13 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
         Folded vertices of the heuristic (:func:`gauge`), the heuristic weight included.
     fold_z : bool
         The costs are symmetric in z: fold ``dz`` too (:func:`gauge_h`).
-    a0, b0, a1, b1, linear, d0_cells : float, float, float, float, bool, float
-        eq. 16 weights at flight progress 0 and 1 (``linear`` interpolates by
-        progress ``p = 1 - d(v, goal) / d0``).
+    a0, b0, a1, b1, linear, c0 : float, float, float, float, bool, float
+        eq. 16 weights at flight progress 0 and 1; ``linear`` interpolates by the
+        progress ``p = g(v) / c0``, the cost paid so far over the least total cost
+        ``c0`` (the heuristic at the start, unweighted). A progress measured by the
+        distance still to go would let a search climb in spirals at the base, where
+        time is nearly free, and measured by cost it cannot: spiralling pays.
+        
     reduced : bool
         Reduced neighbourhood (heading cone, altitude hold; the rest deferred).
     cos_cone : float
@@ -226,10 +230,7 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
 
         # weights in force on the steps out of u (eq. 16 schedule)
         if linear:
-            ex = float(tx - ux)
-            ey = float(ty - uy)
-            ez = float(tz - uz)
-            p = 1.0 - math.sqrt(ex * ex + ey * ey + ez * ez) / d0_cells if d0_cells > 0.0 else 1.0
+            p = gu / c0 if c0 > 0.0 else 1.0
             p = min(1.0, max(0.0, p))
             au = a0 + (a1 - a0) * p
             bu = b0 + (b1 - b0) * p
@@ -396,7 +397,6 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
     vz = np.where(ms.moves[:, 2] > 0, uav.ascent_mps, np.where(ms.moves[:, 2] < 0, uav.descent_mps, uav.cruise_mps))
     len_c = ms.cells.copy()
     time_c = ms.cells / vz
-    d0 = float(np.linalg.norm(np.subtract(goal, start)))
     a_h, b_h = min(a0, a1), min(b0, b1)
     coupled = bool(np.isfinite(last_arrival_s)) and max(b0, b1) > 0.0
     # each step costs at least its cheaper end of the schedule (a, b are linear in progress)
@@ -406,6 +406,8 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
     # length-only costs are the same up and down: fold z (half the vertices to test)
     fold_z = coupled or max(b0, b1) == 0.0
     W = cached_gauge(ms, step_lo, fold_z) * float(h_weight) if step_lo.max() > 0 else np.zeros((1, 3))
+    dd = np.subtract(goal, start)
+    c0 = float(gauge_h(int(dd[0]), int(dd[1]), int(dd[2]), W, fold_z)) / float(h_weight)
     Wt = cached_gauge(ms, time_c, False)
     wb = float(h_weight) * b_h
     last_c = (float(last_arrival_s) - float(t0_s)) / cell if coupled else 0.0
@@ -415,13 +417,14 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
         gt = buf.gt
     else:
         gt = np.zeros(1)
-    penalty = penalty_cells * h_weight * (a_h + b_h / uav.cruise_mps)
+    # one level cell of cost at the cheaper end of the schedule
+    penalty = penalty_cells * h_weight * min(a0 + b0 / uav.cruise_mps, a1 + b1 / uav.cruise_mps)
     top = (pg.pz - 1) if takeoff_top_z is None else int(takeoff_top_z) + pg.pad
     gen = buf.next_gen()
     code, exp, deferred, cost = lattice_kernel(
         pg.occ, pg.px, pg.py, pg.index(start), pg.index(goal), int(max_expansions), buf.g, buf.pmove, buf.state, gen,
         tables.offsets_u, tables.req, tables.block_off_u, len_c, time_c, tables.mdx, tables.mdy, tables.mdz,
-        tables.vert, bool(ms.vertical_anywhere), top, W, fold_z, float(a0), float(b0), float(a1), float(b1), bool(linear), d0,
+        tables.vert, bool(ms.vertical_anywhere), top, W, fold_z, float(a0), float(b0), float(a1), float(b1), bool(linear), c0,
         bool(reduced), math.cos(math.radians(cone_deg)), float(penalty), coupled, last_c, Wt, wb, gt,
     )
     path = pg.unravel(trace_moves(pg.index(goal), buf.pmove, tables.offsets)) if code == OK else None
