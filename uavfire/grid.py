@@ -278,14 +278,18 @@ def move_allowed(occ: np.ndarray, v, d) -> bool:
 
 
 def clearance_offsets(radius_m: float, cell_m: float) -> np.ndarray:
-    """Voxel offsets ``(dx, dy, dz)`` whose box is nearer than ``radius_m`` to a voxel centre.
+    """Voxel offsets ``(dx, dy, dz)`` whose box is nearer than ``radius_m`` to the box of voxel 0.
 
-    The distance from the centre of voxel ``v`` to the box of voxel ``v + d`` is
-    ``cell_m * sqrt(sum(max(|d_i| - 0.5, 0)^2))``.
+    The gap between the boxes of voxels ``v`` and ``v + d`` is
+    ``cell_m * sqrt(sum(max(|d_i| - 1, 0)^2))``. Inflating by the box-to-box gap makes
+    *every point* of a free voxel at least ``radius_m`` from every building, so a
+    segment that sweeps only free voxels keeps the clearance along its whole length
+    (not only at voxel centres). With ``radius_m = cell_m`` (the default D_min of 5 m
+    on 5 m cells) it blocks the 26 neighbours, as the centre-based rule did.
     """
-    r = int(np.ceil(radius_m / cell_m + 0.5))
+    r = int(np.ceil(radius_m / cell_m)) + 1
     d = np.stack(np.meshgrid(*(np.arange(-r, r + 1),) * 3, indexing="ij"), axis=-1).reshape(-1, 3)
-    gap = np.maximum(np.abs(d) - 0.5, 0.0) * cell_m
+    gap = np.maximum(np.abs(d) - 1.0, 0.0) * cell_m
     near = np.sqrt((gap**2).sum(axis=1)) < radius_m - 1e-9
     return np.ascontiguousarray(d[near], dtype=np.int64)
 
@@ -310,10 +314,12 @@ def _inflate_kernel(occ, nx, ny, nz, buildings, offs):
 
 
 def inflate(grid: VoxelGrid, clearance_m: float, keep=()) -> VoxelGrid:
-    """A copy of ``grid`` in which every free voxel closer than ``clearance_m`` to a building is 2.
+    """A copy of ``grid`` in which every free voxel whose box comes closer than ``clearance_m``
+    to a building voxel's box is 2.
 
-    Planning on the inflated grid makes every waypoint of a grid path satisfy the
-    obstacle clearance of eq. 12 by construction. Building voxels stay 1, so
+    Planning on the inflated grid makes every point of a legal segment (one that
+    sweeps only free voxels, :mod:`uavfire.motion`) satisfy the obstacle clearance
+    of eq. 12 by construction. Building voxels stay 1, so
     validators still see the buildings. ``keep`` lists voxels left as they were
     (the take-off shaft: a vertical climb from the pad, see docs/model.md).
 
