@@ -93,13 +93,13 @@ def path_length_cells(path):
 
 
 def inflate_reference(occ, cell_m, clearance_m):
-    """Free voxels whose centre is nearer than ``clearance_m`` to a building box become 2 (brute force)."""
+    """Free voxels whose box is nearer than ``clearance_m`` to a building box become 2 (brute force)."""
     out = occ.copy()
     zz, yy, xx = np.nonzero(occ == 1)
     lo = np.stack([xx, yy, zz], 1) * cell_m
     for z, y, x in zip(*np.nonzero(occ == 0)):
-        c = (np.array([x, y, z]) + 0.5) * cell_m
-        gap = np.maximum(np.maximum(lo - c, c - (lo + cell_m)), 0.0)
+        c_lo = np.array([x, y, z]) * cell_m
+        gap = np.maximum(np.maximum(lo - (c_lo + cell_m), c_lo - (lo + cell_m)), 0.0)
         if len(lo) and np.sqrt((gap**2).sum(axis=1)).min() < clearance_m - 1e-9:
             out[z, y, x] = 2
     return out

@@ -145,10 +145,14 @@ def test_inflate_matches_brute_force_clearance(seed, clearance_m):
     occ[rng.random(occ.shape) < 0.05] = 2
     got = inflate(VoxelGrid(occ, cell_m=5.0), clearance_m).occ
     assert (got == inflate_reference(occ, 5.0, clearance_m)).all()
-    # and every free voxel left satisfies eq. 12 by the validator's own measure
+    # and every point of every free voxel left (its centre and its 8 corners) satisfies
+    # eq. 12 by the validator's own measure, so a segment through free voxels does too
     g = VoxelGrid(got, cell_m=5.0)
     free = np.argwhere(got == 0)[:, ::-1]
-    assert not metrics.clearance_violations(g, g.voxel_to_world(free), clearance_m)
+    corners = np.array([(i, j, k) for i in (-0.5, 0.5) for j in (-0.5, 0.5) for k in (-0.5, 0.5)])
+    pts = (free[:, None, :] + 0.5 + np.vstack([[0, 0, 0], corners])[None]).reshape(-1, 3) * 5.0
+    raw = VoxelGrid(occ, cell_m=5.0)
+    assert not metrics.clearance_violations(raw, pts, clearance_m - 1e-6)
 
 
 def test_inflate_keeps_listed_voxels_and_rejects_bad_radius():

@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from uavfire.errors import check_int, check_range
+from uavfire.planners.astar import MAX_EXPANSIONS
 from uavfire.planners.improved_astar import ImprovedAStar, ImprovedAStarConfig
 from uavfire.problem import PlanResult, Problem
 
@@ -36,7 +37,7 @@ class WeightedAStarConfig:
 
     def __post_init__(self):
         check_range("planner.w", self.w, 1.0, MAX_W)
-        check_int("planner.max_expansions", self.max_expansions, 1)
+        check_int("planner.max_expansions", self.max_expansions, 1, MAX_EXPANSIONS)
 
 
 class WeightedAStar:
