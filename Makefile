@@ -19,11 +19,11 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 help: ## list the targets
 	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-9s %s\n", $$1, $$2}'
 
-install: $(STAMP) ## create .venv and install uavfire (editable) with its test extras
+install: $(STAMP) ## create .venv and install uavfire (editable) with its test and osm extras
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -e '.[test,osm]'
 	touch $(STAMP)
 
 test: install ## run the test suite

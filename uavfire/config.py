@@ -20,7 +20,7 @@ from typing import Any, Optional
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
-from uavfire.city.config import CityConfig
+from uavfire.city.config import CityConfig, OSMCityConfig
 from uavfire.errors import ConfigError, check, check_int, check_range
 from uavfire.fire.config import FireConfig
 from uavfire.fleet.config import FleetConfig
@@ -90,7 +90,7 @@ def _group_schemas() -> dict[str, dict]:
     return {
         "uav": {"uav_schema": UAVSpec},
         "planner": {f"{name}_schema": cls for name, cls in PLANNER_CONFIGS.items()},
-        "city": {"city_schema": CityConfig},
+        "city": {"city_schema": CityConfig, "osm_schema": OSMCityConfig},
         "fire": {"fire_schema": FireConfig},
         "fleet": {"fleet_schema": FleetConfig},
     }

@@ -29,3 +29,8 @@ clusters:
 no_fly: []
 base_xy_m: null
 base_clearance_m: 15.0   # the pad column keeps this far from every building (eq. 12 on take-off)
+# geo-reference of grid point (0, 0, 0), the south-west ground corner (docs/export.md):
+# ArduPilot SITL's default home, so exported missions load in a stock simulator
+origin_lat_deg: -35.363261
+origin_lon_deg: 149.16523
+origin_alt_m: 584.0      # ground altitude AMSL

@@ -24,3 +24,8 @@ clusters:                # radius_m = sigma of the Gaussian density falloff
 no_fly: []               # e.g. [{x0_m: 0, x1_m: 100, y0_m: 0, y1_m: 100, z0_m: 0, z1_m: 250}]
 base_xy_m: null          # null: the free ground column nearest the city centre
 base_clearance_m: 15.0   # the pad column keeps this far from every building (eq. 12 on take-off)
+# geo-reference of grid point (0, 0, 0), the south-west ground corner (docs/export.md):
+# ArduPilot SITL's default home, so exported missions load in a stock simulator
+origin_lat_deg: -35.363261
+origin_lon_deg: 149.16523
+origin_alt_m: 584.0      # ground altitude AMSL

@@ -15,10 +15,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from uavfire.city.config import CityConfig
+from uavfire.city.config import CityConfig, OSMCityConfig
 from uavfire.city.layout import generate_buildings
+from uavfire.city.osm import read_osm_city
 from uavfire.city.table import COLUMNS, validate_buildings
-from uavfire.city.voxel import voxelise_full
+from uavfire.city.voxel import footprint_voxels, grid_from_tops, voxelise_full
 from uavfire.grid import VoxelGrid
 
 #: children of the scenario SeedSequence
@@ -95,11 +96,16 @@ class City:
 
     def obstacle_grid(self) -> VoxelGrid:
         """Buildings and no-fly boxes only, without the band (for an approach below H_min)."""
-        return voxelise_full(self.buildings, self.cfg, band=False, validate=False)[0]
+        return grid_from_tops(self.top_z, self.cfg, band=False)[0]
 
 
-def _assemble(buildings, cfg, city_type, seed, clusters, overlap) -> City:
-    grid, base, top, fp = voxelise_full(buildings, cfg, validate=False)
+def _assemble(buildings, cfg, city_type, seed, clusters, overlap, top=None) -> City:
+    """Voxelise and wrap; ``top`` (column tops from polygons) replaces the boxes' columns."""
+    if top is None:
+        grid, base, top, fp = voxelise_full(buildings, cfg, validate=False)
+    else:
+        fp = footprint_voxels(buildings, cfg)  # the footprints' bounding boxes, for the fire model
+        grid, base = grid_from_tops(top, cfg)
     return City(
         buildings=buildings,
         grid=grid,
@@ -122,16 +128,34 @@ def build_city(cfg: CityConfig, seed: int) -> City:
     -----
     Heights follow eq. 1 (corrected) and eq. 2 with Table 1; see
     :mod:`uavfire.city.layout`. The result depends only on ``(cfg, seed)`` and
-    the random draws only on ``(cfg.name, seed)``.
+    the random draws only on ``(cfg.name, seed)``. An :class:`OSMCityConfig`
+    builds the real city of its source instead (:func:`osm_city`).
     """
     if not isinstance(cfg, CityConfig):
         raise TypeError(f"cfg must be a CityConfig; got {type(cfg).__name__}")
+    if isinstance(cfg, OSMCityConfig):
+        return osm_city(cfg, seed)
     rng = scenario_rng(cfg.name, seed, CITY_STREAM)
     cols, params, overlap = generate_buildings(cfg, rng)
     buildings = pd.DataFrame({c: cols[c] for c in COLUMNS})
     clusters = pd.DataFrame(params)
     clusters["type"] = clusters["type"].astype(str)
     return _assemble(buildings, cfg, cfg.name, int(seed), clusters, overlap)
+
+
+def osm_city(cfg: OSMCityConfig, seed: int) -> City:
+    """The real city of an OpenStreetMap source (:mod:`uavfire.city.osm`; docs/cities.md).
+
+    The buildings do not depend on the seed; the fires drawn on them do, through
+    ``(city type, seed)`` as for any city. ``City.cfg`` is the derived config (extent
+    and origin filled in).
+    """
+    if int(seed) < 0:
+        raise ValueError(f"seed={seed!r} is not allowed; must be >= 0")
+    buildings, derived, top = read_osm_city(cfg)
+    clusters = clusters_from_table(buildings, derived)
+    overlap = np.zeros(len(buildings), dtype=bool)
+    return _assemble(buildings, derived, derived.name, int(seed), clusters, overlap, top=top)
 
 
 def clusters_from_table(buildings: pd.DataFrame, cfg: CityConfig) -> pd.DataFrame:

@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 import pandas as pd
+import shapely
 
 from uavfire._numba import njit
 from uavfire.city.config import CityConfig
@@ -158,6 +159,17 @@ def voxelise_full(buildings: pd.DataFrame, cfg: CityConfig, band: bool = True, v
         buildings = validate_buildings(buildings)
     fp = footprint_voxels(buildings, cfg)
     top = column_tops(buildings, cfg, fp)
+    grid, base = grid_from_tops(top, cfg, band)
+    return grid, base, top, fp
+
+
+def grid_from_tops(top: np.ndarray, cfg: CityConfig, band: bool = True):
+    """The planning grid and base from column tops (the one path after any footprint rule).
+
+    ``top`` (ny, nx) holds the building voxels per ground column, from boxes
+    (:func:`column_tops`) or polygons (:func:`polygon_tops`). Returns
+    ``(grid, base_voxel)``; see :func:`voxelise` for the rules.
+    """
     base = locate_base(top, cfg)
     nz, ny, nx = cfg.shape
     z_lo, z_hi = cfg.band_voxels()
@@ -170,7 +182,49 @@ def voxelise_full(buildings: pd.DataFrame, cfg: CityConfig, band: bool = True, v
     if band:
         bx, by, _ = base
         occ[:z_lo, by, bx] = FREE  # the take-off shaft (open ground, no no-fly: see locate_base)
-    return VoxelGrid(occ, cfg.cell_m, (0.0, 0.0, 0.0)), base, top, fp
+    return VoxelGrid(occ, cfg.cell_m, (0.0, 0.0, 0.0)), base
+
+
+def polygon_cells(polygon, cfg: CityConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Ground cells ``(ix, iy)`` a footprint polygon touches (world metres, shapely).
+
+    A cell is touched when its square shares interior with the polygon: the
+    rule of :func:`footprint_voxels` for boxes (every voxel a footprint reaches
+    is blocked), so a polygon that is a box gives the same cells, and an edge
+    lying exactly on a cell face does not spill into the next cell.
+    """
+    c = cfg.cell_m
+    _, ny, nx = cfg.shape
+    x0, y0, x1, y1 = polygon.bounds
+    ix0, iy0 = max(0, int(math.floor(x0 / c + _EPS))), max(0, int(math.floor(y0 / c + _EPS)))
+    ix1, iy1 = min(nx, int(math.ceil(x1 / c - _EPS))), min(ny, int(math.ceil(y1 / c - _EPS)))
+    if ix1 <= ix0 or iy1 <= iy0:
+        return np.empty(0, np.int64), np.empty(0, np.int64)
+    iy, ix = np.mgrid[iy0:iy1, ix0:ix1]
+    ix, iy = ix.ravel(), iy.ravel()
+    cells = shapely.box(ix * c, iy * c, (ix + 1) * c, (iy + 1) * c)
+    shapely.prepare(polygon)
+    # interiors meet: intersects, and not merely touching along an edge or at a corner
+    hit = shapely.intersects(polygon, cells) & ~shapely.touches(polygon, cells)
+    return ix[hit].astype(np.int64), iy[hit].astype(np.int64)
+
+
+def polygon_tops(polygons, heights_m: np.ndarray, cfg: CityConfig) -> np.ndarray:
+    """Building voxels per ground column, shape (ny, nx), from footprint polygons.
+
+    Each polygon (world metres) blocks every cell it touches (:func:`polygon_cells`)
+    up to ``ceil(height / cell_m)`` voxels, at least one; overlapping
+    footprints keep the taller column. The box path's counterpart
+    (:func:`column_tops`); :func:`grid_from_tops` takes either.
+    """
+    c = cfg.cell_m
+    nz, ny, nx = cfg.shape
+    top = np.zeros((ny, nx), dtype=np.int64)
+    iz1 = np.clip(np.ceil(np.asarray(heights_m, np.float64) / c - _EPS), 1, nz).astype(np.int64)
+    for poly, h in zip(polygons, iz1):
+        ix, iy = polygon_cells(poly, cfg)
+        np.maximum.at(top, (iy, ix), h)
+    return top
 
 
 def voxelise(buildings: pd.DataFrame, cfg: CityConfig, band: bool = True) -> VoxelGrid:

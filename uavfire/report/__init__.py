@@ -94,7 +94,8 @@ def _city_picture(root: Path, store: ResultStore, out: Path) -> list[Path]:
         return []
     traj = store.load("trajectories")
     traj = traj[~traj["smoothed"]] if "smoothed" in traj else traj
-    for city in ("large", "dual", "small"):
+    names = [d.name.split("=", 1)[1] for d in sorted(cities_dir.glob("city=*"))]
+    for city in figures.ordered(names, ("large", "dual", "small")):  # presets first, then real cities
         files = sorted((cities_dir / f"city={city}").glob("seed-*.parquet"))
         sub = traj[traj["city"] == city]
         if not files or sub.empty:

@@ -11,7 +11,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
+import shapely  # noqa: E402
+from matplotlib.patches import Polygon  # noqa: E402
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from uavfire.atomic import save_figure  # noqa: E402
 
@@ -75,12 +77,23 @@ def fig6_boxplots(rep: pd.DataFrame, path: Path) -> Path:
     return save(fig, path)
 
 
+def _footprints(b: pd.DataFrame) -> list[np.ndarray]:
+    """Closed outer rings (n, 2) of each building: its polygon (an OSM city) or its rectangle."""
+    if "footprint_wkt" in b.columns:
+        geoms = shapely.from_wkt(b["footprint_wkt"].to_numpy())
+        # a multipolygon is drawn by its largest part
+        polys = [max(getattr(g, "geoms", [g]), key=lambda p: p.area) for g in geoms]
+        return [np.asarray(p.exterior.coords)[:, :2] for p in polys]
+    return [np.array([(x - w / 2, y - d / 2), (x + w / 2, y - d / 2), (x + w / 2, y + d / 2), (x - w / 2, y + d / 2),
+                      (x - w / 2, y - d / 2)]) for x, y, w, d in zip(b.x_m, b.y_m, b.width_m, b.depth_m)]
+
+
 def city_paths(buildings: pd.DataFrame, traj: pd.DataFrame, title: str, path_top: Path, path_3d: Path):
     """A city with its UAV paths: top view (footprints by height) and a 3D view."""
     b = buildings
     fig, ax = plt.subplots(figsize=(7, 7))
-    rects = [Rectangle((x - w / 2, y - d / 2), w, d) for x, y, w, d in zip(b.x_m, b.y_m, b.width_m, b.depth_m)]
-    pc = PatchCollection(rects, cmap="viridis", linewidth=0)
+    rings = _footprints(b)
+    pc = PatchCollection([Polygon(r) for r in rings], cmap="viridis", linewidth=0)
     pc.set_array(b.height_m.to_numpy())
     ax.add_collection(pc)
     fig.colorbar(pc, ax=ax, shrink=0.7, label="building height (m)")
@@ -103,8 +116,18 @@ def city_paths(buildings: pd.DataFrame, traj: pd.DataFrame, title: str, path_top
     # the tallest buildings carry the picture; thousands of bars would hide the paths
     tall = b.nlargest(min(len(b), 600), "height_m")
     colors = plt.cm.viridis(tall.height_m / max(tall.height_m.max(), 1.0))
-    ax.bar3d(tall.x_m - tall.width_m / 2, tall.y_m - tall.depth_m / 2, 0, tall.width_m, tall.depth_m,
-             tall.height_m, color=colors, alpha=0.35, shade=True)
+    if "footprint_wkt" in tall.columns:  # a real city: extrude the polygons
+        faces, fc = [], []
+        for ring, h, col in zip(_footprints(tall), tall.height_m, colors):
+            faces.append([(x, y, h) for x, y in ring])
+            faces += [[(*ring[i], 0.0), (*ring[i + 1], 0.0), (*ring[i + 1], h), (*ring[i], h)] for i in range(len(ring) - 1)]
+            fc += [col] * len(ring)
+        ax.add_collection3d(Poly3DCollection(faces, facecolors=fc, alpha=0.35, linewidths=0))
+        ax.set(xlim=(b.x_m.min(), b.x_m.max()), ylim=(b.y_m.min(), b.y_m.max()),
+               zlim=(0, max(b.height_m.max(), traj.z_m.max() if len(traj) else 0.0, 1.0)))
+    else:
+        ax.bar3d(tall.x_m - tall.width_m / 2, tall.y_m - tall.depth_m / 2, 0, tall.width_m, tall.depth_m,
+                 tall.height_m, color=colors, alpha=0.35, shade=True)
     for (_fire, _uav), t in traj.groupby(["fire_id", "uav"]):
         ax.plot(t.x_m, t.y_m, t.z_m, color="tab:red", linewidth=1.0)
     ax.set_xlabel("x (m)")
