@@ -224,6 +224,15 @@ def test_bench_runs_on_helsinki_and_the_report_draws_it(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     assert (out / "report" / "city_osm-helsinki_top.png").stat().st_size > 10_000
     assert (out / "report" / "city_osm-helsinki_3d.png").stat().st_size > 10_000
+    # and its missions export, geo-referenced in Helsinki
+    from uavfire.export.__main__ import main as export_main
+
+    ok = m[m.status == "ok"].iloc[0]
+    assert export_main([str(out), "--city", "osm-helsinki", "--planner", "improved_astar", "--seed", str(ok.seed),
+                        "--fire", str(ok.fire_id), "--format", "plan", "--out", str(tmp_path / "plans")]) == 0
+    for f in (tmp_path / "plans").glob("*.plan"):
+        lat, lon, _ = json.loads(f.read_text())["mission"]["plannedHomePosition"]
+        assert 60.16 < lat < 60.18 and 24.93 < lon < 24.96
 
 
 # -- bad input ----------------------------------------------------------------------
