@@ -199,6 +199,17 @@ def test_helsinki_voxels_match_a_brute_force_raster(helsinki):
     assert int(helsinki.top_z.max()) == math.ceil(helsinki.buildings.height_m.max() / c - 1e-9)
 
 
+def test_a_bbox_crops_the_extract_and_sets_the_origin():
+    bbox = [24.94, 60.165, 24.95, 60.172]
+    b, cfg, top = read_osm_city(OSMCityConfig(bbox_deg=bbox))
+    assert (cfg.origin_lat_deg, cfg.origin_lon_deg) == (60.165, 24.94)
+    assert cfg.width_m == pytest.approx(555.2, abs=0.5) and cfg.depth_m == pytest.approx(779.9, abs=0.5)  # 0.01 deg
+    assert 0 < len(b) < 480 and top.shape == cfg.shape[1:]
+    polys = shapely.from_wkt(b.footprint_wkt.to_numpy())
+    x0, y0, x1, y1 = shapely.total_bounds(polys)
+    assert x0 >= 0 and y0 >= 0 and x1 <= cfg.width_m and y1 <= cfg.depth_m
+
+
 def test_helsinki_fires_and_planning_run_unchanged(helsinki):
     cfg = resolve(compose(["city=osm"]))
     fires = sample_fires(helsinki, cfg.fire, 0, 2.0)

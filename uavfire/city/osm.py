@@ -248,8 +248,7 @@ def read_osm_city(cfg: OSMCityConfig):
     if cfg.bbox_deg is not None:
         w, s, e, n = cfg.bbox_deg
         clip = shapely.box(w, s, e, n)
-        polys_ll = np.array([None if p is None else (shapely.intersection(p, clip) or None) for p in polys_ll], dtype=object)
-        polys_ll = _polygons(list(polys_ll))
+        polys_ll = _polygons(list(shapely.intersection(polys_ll, clip)))  # None stays None
     keep = np.flatnonzero([p is not None for p in polys_ll])
     check(keep.size > 0, "city.source", cfg.source, "holds no building footprints" +
           (f" inside city.bbox_deg={list(cfg.bbox_deg)}" if cfg.bbox_deg is not None else ""))
