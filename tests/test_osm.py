@@ -283,7 +283,7 @@ def test_no_buildings_and_a_grid_over_the_cap_exit_2_and_write_nothing(tmp_path,
     r, written = _bench(tmp_path, f"city.source={empty}")
     assert r.returncode == 2 and "holds no building footprints" in r.stderr and written == []
     w, s, _, _ = bbox_deg()
-    r, written = _bench(tmp_path, f"city.source={geojson}", f"city.bbox_deg=[{w},{s},{w + 4},{s + 3}]")
+    r, written = _bench(tmp_path, f"city.source={geojson}", f"city.bbox_deg=[{w},{s},{w + 0.5},{s + 0.5}]")
     assert r.returncode == 2 and "city.cell_m" in r.stderr and "the cap is" in r.stderr and written == []
     # a grid top below the tallest building
     with pytest.raises(ConfigError, match="city.height_m"):
