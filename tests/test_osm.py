@@ -298,3 +298,18 @@ def test_no_buildings_and_a_grid_over_the_cap_exit_2_and_write_nothing(tmp_path,
 def test_osm_config_checks_name_the_key(override, key):
     with pytest.raises(ConfigError, match=key):
         resolve(compose(["city=osm", override]))
+
+
+def test_a_stored_config_rebuilds_its_city_for_check_and_export(helsinki):
+    from omegaconf import OmegaConf
+
+    from uavfire.check import _grid_for
+    from uavfire.city.config import CityConfig, city_config
+
+    stored = OmegaConf.to_container(compose(["city=osm"]), resolve=True)
+    cfg = city_config(stored["city"])
+    assert isinstance(cfg, OSMCityConfig) and cfg.source == "helsinki"
+    grid, why = _grid_for(stored, 0)
+    assert why is None and grid.shape == helsinki.grid.shape
+    small = city_config({**OmegaConf.to_container(compose(["city=small"]), resolve=True)["city"], "retired_key": 1})
+    assert type(small) is CityConfig and small.name == "small"

@@ -35,13 +35,10 @@ def _grid_for(config: dict, seed: int):
             path = Path(config["map"])
             return (read_3dmap(path) if path.suffix == ".3dmap" else read_map(path)), None
         if config.get("city"):
-            from omegaconf import OmegaConf
-
             from uavfire.city import build_city
-            from uavfire.city.config import CityConfig
+            from uavfire.city.config import city_config
 
-            city_cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(CityConfig), config["city"]))
-            return build_city(city_cfg, int(seed)).grid, None
+            return build_city(city_config(config["city"]), int(seed)).grid, None
     except Exception as exc:  # the grid is a bonus; separation is checked regardless
         return None, f"{type(exc).__name__}: {exc}"
     return None, "no city or map in the run's config"

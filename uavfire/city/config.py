@@ -10,7 +10,7 @@ written, with a message naming the key and the value.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Dict, List, Optional
 
@@ -411,11 +411,9 @@ class OSMCityConfig(CityConfig):
               f"give an .osm.pbf file, a GeoJSON file or {HELSINKI!r}")
         if self.source != HELSINKI:
             check_source_file(self.source)
-        for key in ("storey_m", "default_height_m"):
-            v = getattr(self, key)
-            check(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, f"city.{key}", v,
-                  "must be a positive number of metres")
-        check(math.isfinite(self.margin_m) and self.margin_m >= 0, "city.margin_m", self.margin_m, "must be >= 0 metres")
+        check_range("city.storey_m", self.storey_m, 0.0, 100.0, lo_open=True)
+        check_range("city.default_height_m", self.default_height_m, 0.0, MAX_HEIGHT_M, lo_open=True)
+        check_range("city.margin_m", self.margin_m, 0.0, MAX_EXTENT_M)
         if self.bbox_deg is not None:
             b = list(self.bbox_deg)
             check(len(b) == 4 and all(isinstance(v, (int, float)) and math.isfinite(v) for v in b), "city.bbox_deg",
@@ -432,8 +430,19 @@ class OSMCityConfig(CityConfig):
             check(getattr(self, key) is None, f"city.{key}", getattr(self, key),
                   "is derived from city.source (the south-west corner of the extent) for an OSM city; leave it null")
         check_range("city.origin_alt_m", self.origin_alt_m, *ALT_RANGE_M)
-        for key in ("height_m", "cell_m"):
-            v = getattr(self, key)
-            check(math.isfinite(v) and v > 0, f"city.{key}", v, "must be a positive number of metres")
-        check(0 <= self.band_min_m < self.band_max_m <= self.height_m, "city.band_max_m", self.band_max_m,
-              f"must satisfy 0 <= band_min_m={self.band_min_m} < band_max_m <= height_m={self.height_m}")
+        check_range("city.height_m", self.height_m, 0.0, MAX_HEIGHT_M, lo_open=True)
+        check_range("city.cell_m", self.cell_m, 0.0, MAX_EXTENT_M, lo_open=True)
+        check_range("city.band_min_m", self.band_min_m, 0.0, MAX_HEIGHT_M)
+        check(self.band_min_m < self.band_max_m <= self.height_m, "city.band_max_m", self.band_max_m,
+              f"must satisfy band_min_m={self.band_min_m} < band_max_m <= height_m={self.height_m}")
+
+
+def city_config(city: dict) -> CityConfig:
+    """The city config of a stored run (its resolved ``config["city"]``): an
+    :class:`OSMCityConfig` when it names a ``source``, else a :class:`CityConfig`.
+
+    Keys the schema does not know (from an older or newer version) are ignored.
+    """
+    cls = OSMCityConfig if "source" in city else CityConfig
+    names = {f.name for f in fields(cls)}
+    return cls(**{k: v for k, v in city.items() if k in names})

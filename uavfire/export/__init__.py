@@ -12,13 +12,12 @@ The command line is ``python -m uavfire.export`` (:mod:`uavfire.export.__main__`
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 
-from uavfire.city.config import OSMCityConfig
+from uavfire.city.config import city_config as city_config_of
 from uavfire.city.osm import read_osm_city
 from uavfire.errors import ConfigError, check
 from uavfire.export.formats import plan_text, wpl_text
@@ -99,8 +98,7 @@ def city_frame(city_config: dict) -> GeoFrame:
     derived from its source, which is read again.
     """
     if "source" in city_config:
-        names = {f.name for f in dataclasses.fields(OSMCityConfig)}
-        _, derived, _ = read_osm_city(OSMCityConfig(**{k: v for k, v in city_config.items() if k in names}))
+        _, derived, _ = read_osm_city(city_config_of(city_config))
         return GeoFrame.of(derived)
     lat, lon, alt = (city_config.get(k, d) for k, d in zip(("origin_lat_deg", "origin_lon_deg", "origin_alt_m"),
                                                            DEFAULT_ORIGIN))
