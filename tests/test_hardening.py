@@ -33,8 +33,9 @@ def run_bench(*args) -> int:
     """``python -m uavfire.bench ARGS`` in this process; returns the exit status."""
     old = sys.argv
     sys.argv = ["uavfire.bench", *args]
+    bench._composed = False  # one process per command in real use
     try:
-        bench.main()
+        bench.cli()
         return 0
     except SystemExit as exc:
         return exc.code
@@ -49,13 +50,14 @@ def tree(path):
 
 @pytest.fixture
 def refused(tmp_path, monkeypatch, capsys):
-    """Run bench with ARGS in an empty directory; assert exit 2, nothing written; return stderr."""
+    """Run bench with ARGS in an empty directory; assert exit 2, nothing written; return its output."""
     monkeypatch.chdir(tmp_path)
 
     def go(*args, out="res"):
         before = tree(tmp_path)
         code = run_bench(*args, f"out={out}")
-        err = capsys.readouterr().err
+        cap = capsys.readouterr()
+        err = cap.err + cap.out  # Hydra prints its own errors on either
         assert code == 2, err
         assert tree(tmp_path) == before, "bad input left files or directories behind"
         return err
@@ -87,6 +89,17 @@ def test_out_of_range_value_is_refused(refused, override, allowed):
     key, value = override.split("=")
     assert f"{key}=" in err and "is not allowed" in err and allowed in err
     assert "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "override, needle",
+    [("days=abc", "Value 'abc' of type 'str' could not be converted to Float"),
+     ("seed=1.5", "could not be converted to Integer"), ("planner=nope", "Could not find 'planner/nope'"),
+     ("foo=1", "Could not override 'foo'"), ("fleet.size=two", "could not be converted to Integer")],
+)
+def test_config_hydra_cannot_compose_is_exit_2_too(refused, override, needle):
+    # Hydra reports these itself and would exit 1
+    assert needle in refused(override)
 
 
 def test_last_seed_must_fit_the_int64_column(refused):

@@ -25,6 +25,9 @@ from uavfire.errors import ConfigError
 
 register()
 
+#: set once Hydra has composed the config and handed it to us (see :func:`cli`)
+_composed = False
+
 
 def run(cfg: DictConfig) -> list[dict]:
     """Resolve, validate and run one experiment; raises ConfigError / ResultsError on bad input.
@@ -84,6 +87,8 @@ class SweepReport(Callback):
     """
 
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
+        global _composed
+        _composed = True
         # the swept keys are checked per job; everything else can fail before any job runs
         base = copy.deepcopy(config)
         with open_dict(base):
@@ -120,6 +125,9 @@ def _record_failure(exc: BaseException) -> None:
 def main(cfg: DictConfig) -> None:
     from uavfire.results import ResultsError
 
+    global _composed
+    _composed = True
+
     multirun = HydraConfig.get().mode == RunMode.MULTIRUN
     try:
         summaries = run(cfg)
@@ -137,5 +145,22 @@ def main(cfg: DictConfig) -> None:
     print(f"done: {len(summaries) - skipped} run(s) written, {skipped} already present, out={cfg.out}")
 
 
+def cli() -> None:
+    """``python -m uavfire.bench``: :func:`main`, with bad input exiting 2 wherever it is found.
+
+    Hydra reports a config it cannot compose (a wrong type such as ``days=abc``, an
+    unknown group option ``planner=nope``, an unknown key ``foo=1``) and exits 1,
+    before any of our code runs and before anything is written. That is bad input
+    too, so it exits 2 here like every other refusal; an exit 1 after composition
+    (a multirun with failed jobs) is left alone.
+    """
+    try:
+        main()
+    except SystemExit as exc:
+        if exc.code == 1 and not _composed:
+            sys.exit(2)
+        raise
+
+
 if __name__ == "__main__":
-    main()
+    cli()

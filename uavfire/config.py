@@ -28,7 +28,7 @@ from uavfire.motion import MotionConfig
 from uavfire.planners import PLANNER_CONFIGS
 from uavfire.uav import UAVSpec
 
-#: documented ranges of the top-level keys (README "Configuration"): ``seed`` is an
+#: documented ranges of the top-level keys (README "Config groups"): ``seed`` is an
 #: int64 column of every table; a run is at most a year of fires; a MovingAI run at most
 #: 100 000 queries
 MAX_SEED = 2**63 - 1
@@ -52,17 +52,20 @@ class Config:
     fire: Any = MISSING
     #: the fleet and its deconfliction (``conf/fleet/``), once that group exists
     fleet: Any = None
-    #: first Monte Carlo repetition; a run covers seeds ``seed .. seed + reps - 1``
+    #: first Monte Carlo repetition; a run covers seeds ``seed .. seed + reps - 1``;
+    #: an integer in [0, 2^63 - 1], and so is the last seed
     seed: int = 0
+    #: repetitions, in [1, 10 000]
     reps: int = 20
+    #: simulated days of fires per run, in (0, 365] (and rate x days <= 10 000 fires)
     days: float = 7.0
     #: results directory
     out: str = "results"
     #: a MovingAI map to plan on instead of a city (``.map`` or ``.3dmap``)
     map: Optional[str] = None
-    #: its scenario file (defaults to MAP + ``.scen`` / ``.3dscen``)
+    #: its scenario file (defaults to MAP + ``.scen`` / ``.3dscen``); only with ``map``
     scen: Optional[str] = None
-    #: missions per repetition on a MovingAI map (the first scenarios, spread evenly)
+    #: missions per repetition on a MovingAI map (the first scenarios, spread evenly), in [1, 100 000]
     missions: int = 20
 
     def __post_init__(self):

@@ -32,14 +32,15 @@ class UAVSpec:
     Parameters
     ----------
     cruise_mps, ascent_mps, descent_mps : float
-        Speeds on level, climbing and descending segments (eq. 9).
+        Speeds on level, climbing and descending segments (eq. 9), in (0, 150] m/s.
     max_pitch_deg, max_yaw_deg : float
-        Limits of eq. 13 and eq. 14. The paper gives 30 deg pitch and no yaw
-        limit; the yaw default (90 deg per waypoint) is ours (docs/model.md).
+        Limits of eq. 13 and eq. 14, in (0, 90] and (0, 180] deg. The paper gives
+        30 deg pitch and no yaw limit; the yaw default (90 deg per waypoint) is ours
+        (docs/model.md).
     range_m, endurance_s : float
-        15 km and 55 min for the M300 RTK.
+        15 km and 55 min for the M300 RTK; in (0, 1e6] m and (0, 86 400] s.
     size_m : tuple of float
-        Length, width, height in metres.
+        Length, width, height in metres, each in (0, 100].
     """
 
     name: str = "m300"

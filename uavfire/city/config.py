@@ -93,11 +93,12 @@ class CityConfig:
 
     #: city type; with the seed it determines every random draw of the scenario
     name: str = "small"
-    #: extent of the city along x (east), y (north) and z (up), metres
+    #: extent of the city along x (east), y (north) and z (up): (0, 100 000] m, z (0, 2000] m
     width_m: float = 2400.0
     depth_m: float = 2400.0
     height_m: float = 250.0
-    #: voxel edge (the paper uses 5 m)
+    #: voxel edge (the paper uses 5 m): at most lot_m / 4, and the grid within
+    #: uavfire.grid.MAX_VOXELS and the memory available (:meth:`check_size`)
     cell_m: float = 5.0
     #: block lattice: square blocks of block_m separated by streets of street_m
     block_m: float = 100.0
@@ -118,7 +119,7 @@ class CityConfig:
     #: requested take-off point [x, y]; null = the city centre. The base is the
     #: building-free, no-fly-free ground column nearest to it.
     base_xy_m: Optional[List[float]] = None
-    #: horizontal clearance of the base column from every building: a UAV climbing
+    #: horizontal clearance of the base column from every building, [0, 1000] m: a UAV climbing
     #: from the pad keeps D_min (eq. 12) and can leave the shaft in any direction
     base_clearance_m: float = 15.0
     #: geo-reference (:mod:`uavfire.geo`): WGS84 latitude and longitude of grid point

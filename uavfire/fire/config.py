@@ -39,22 +39,22 @@ class FireConfig:
     """Fire model parameters; see docs/model.md "Fire model" for the reasoning."""
 
     name: str = "default"
-    #: weights of building density B and population density N in P_base (eq. 4)
+    #: weights of building density B and population density N in P_base (eq. 4), in [0, 1000]
     alpha: float = 1.0
     beta: float = 1.0
-    #: radius of the moving window over which B (built fraction of ground) is measured
+    #: radius of the moving window over which B (built fraction of ground) is measured, (0, 10 000] m
     density_radius_m: float = 100.0
     #: per building type, the population weight of a cluster in N(x, y)
     population_weight: Dict[str, float] = field(default_factory=_population)
-    #: rescue-suitable: commercial buildings taller than this (ladder-truck reach)
+    #: rescue-suitable: commercial buildings taller than this (ladder-truck reach), [0, 10 000] m
     commercial_min_height_m: float = 80.0
-    #: rescue-suitable: residential buildings where B >= this ("dense residential")
+    #: rescue-suitable: residential buildings where B >= this ("dense residential"), in [0, 1]
     dense_min_b: float = 0.25
-    #: Poisson rate of rescue-relevant fires per day, per city type
+    #: Poisson rate of rescue-relevant fires per day, per city type, in (0, 1000]
     rate_per_day: Dict[str, float] = field(default_factory=_rates)
     #: rate for a city type not listed in rate_per_day
     default_rate_per_day: float = 3.0
-    #: stand-off D_min of the goal voxel from the facade (eq. 12), metres
+    #: stand-off D_min of the goal voxel from the facade (eq. 12), in (0, 100] m
     standoff_m: float = 10.0
 
     def __post_init__(self):

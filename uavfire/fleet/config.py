@@ -47,7 +47,8 @@ class FleetConfig:
     Attributes
     ----------
     size : int
-        UAVs per fire (the paper: 2, one suppression and one reconnaissance).
+        UAVs per fire (the paper: 2, one suppression and one reconnaissance), in [1, 100].
+        Every range is listed in docs/fleet.md "Allowed values".
     roles : list of str
         Role of each UAV in priority (planning) order; shorter than ``size`` is
         cycled, so ``size=8`` with the default gives 4 + 4.
@@ -74,7 +75,8 @@ class FleetConfig:
     smooth : bool
         Smooth the final trajectories (eq. 17) and re-check them.
     smooth_spacing_m : float
-        Sample spacing of the smoothed curves.
+        Sample spacing of the smoothed curves, in [0.01, 100] m, with
+        ``uav.range_m / smooth_spacing_m`` at most :data:`MAX_SAMPLES_PER_FLIGHT`.
     availability : str
         ``independent``: a fresh fleet per fire (the paper); ``shared``: a finite
         fleet busy until back and turned around (used by the experiment loop).
