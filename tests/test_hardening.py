@@ -107,6 +107,12 @@ def test_last_seed_must_fit_the_int64_column(refused):
     assert "reps=2 is not allowed" in err and "seed + reps - 1" in err
 
 
+def test_move_set_beyond_its_cap_is_refused_before_the_city_is_written(refused):
+    # found when the airspace was built, after the city's buildings file was written
+    err = refused("uav.max_pitch_deg=60", "motion.reach=3", "days=1", "reps=1")
+    assert "motion.reach=3 is not allowed; it gives 266 moves at uav.max_pitch_deg=60.0" in err
+
+
 def test_city_that_cannot_hold_its_clusters(refused):
     # 8 m lots cut into 2 x 2 house plots of 4 m leave nothing inside the 2.5 m setbacks
     err = refused("city.lot_m=8", "city.block_m=80", "city.cell_m=2")
@@ -140,6 +146,7 @@ def schema_instances():
     yield "fire.", cfg.fire
     yield "fleet.", cfg.fleet
     yield "city.", cfg.city
+    yield "motion.", cfg.motion
     for name, cls in PLANNER_CONFIGS.items():
         yield "planner.", cls()
 
@@ -228,6 +235,8 @@ def test_out_whose_run_directory_is_a_file_is_refused(refused, tmp_path, in_the_
 def test_unwritable_out_is_refused(refused):
     err = refused(out="/proc/uavfire-results")
     assert "out='/proc/uavfire-results' is not allowed: /proc is not writable" in err
+    err = refused(out="/dev/null")
+    assert "out='/dev/null' is not allowed: /dev/null is not a directory" in err
 
 
 def test_bad_map_or_scen_leaves_no_empty_output_directory(refused, tmp_path, movingai_dir):
@@ -239,6 +248,13 @@ def test_bad_map_or_scen_leaves_no_empty_output_directory(refused, tmp_path, mov
     assert "none.3dscen: no such file" in err
     err = refused(f"map={tmp_path}")
     assert "is not a file" in err
+
+
+def test_map_that_is_a_directory_is_named(tmp_path, movingai_dir):
+    d = tmp_path / "d.scen"
+    d.mkdir()
+    p = movingai(movingai_dir / "arena.map", d)
+    assert p.returncode == 2 and "d.scen: is a directory" in p.stderr
 
 
 def movingai(*args):

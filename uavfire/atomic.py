@@ -40,7 +40,8 @@ def check_dir_writable(key: str, value, path=None) -> Path:
             break
         p = p.parent
     if p.exists() and not p.is_dir():
-        raise ConfigError(f"{head}: {p} is a file; it must be a directory (created if missing)")
+        what = "a file" if p.is_file() else "not a directory"
+        raise ConfigError(f"{head}: {p} is {what}; it must be a directory (created if missing)")
     if not _can_create_in(p):
         raise ConfigError(f"{head}: {p} is not writable; it must be a directory this user can write")
     return path

@@ -86,6 +86,9 @@ class Config:
             self.fleet.check_flight(self.uav)
         if self.map is None and isinstance(self.city, CityConfig) and isinstance(self.fire, FireConfig):
             self.fire.check_period(self.city.name, self.days)
+        if isinstance(self.motion, MotionConfig) and isinstance(self.uav, UAVSpec):
+            # the move set the run will fly (refuses a pitch / reach pair beyond the move cap)
+            self.motion.move_set(self.uav.max_pitch_deg, on_city=self.map is None)
 
 
 def _group_schemas() -> dict[str, dict]:

@@ -61,12 +61,16 @@ def check_size(path, line: int, dims: tuple, limit_bytes: int | None = None) -> 
 
 def _lines(path) -> list[str]:
     p = Path(path)
+    if p.is_dir():
+        raise MapFormatError(f"{path}: is a directory; give a MovingAI map or scenario file")
     if not p.is_file():
         raise MapFormatError(f"{path}: no such file")
     try:
         return p.read_text().splitlines()
     except UnicodeDecodeError as exc:
         raise MapFormatError(f"{path}: not a text file ({exc})") from None
+    except OSError as exc:  # unreadable (permissions, I/O error): still bad input, named
+        raise MapFormatError(f"{path}: cannot be read ({exc.strerror})") from None
 
 
 def _ints(path, lineno: int, fields: list[str], what: str) -> list[int]:
