@@ -1,5 +1,8 @@
-"""Slow, obvious references for the fleet kernels (never import uavfire.fleet kernels).
+"""Slow, obvious references for the fleet kernels (layout: see reference.py; never
+import uavfire.fleet kernels).
 
+- :func:`min_flight_time_s`: SIPP's optimum without reservations, the eq. 9 flight
+  time minimised over the allowed moves (heapq Dijkstra of :mod:`reference`).
 - :class:`NaiveReservations`: a plain list of ``(voxel, lo, hi, owner)``; a flight
   reserves every voxel of the grid whose centre is within the radius of a segment.
 - :func:`naive_first_conflict`: loops over segments and the whole list.
@@ -9,6 +12,17 @@
 from __future__ import annotations
 
 import math
+
+from reference import GRID26, box_free, move_time_s, shortest_path
+
+
+def min_flight_time_s(occ, start, goal, cell_m, cruise_mps, ascent_mps, descent_mps, moves=GRID26,
+                      allowed=box_free) -> float:
+    """Minimum flight time (eq. 8-9, no waits) from ``start`` to ``goal``; inf if unreachable."""
+    def cost(v, m, g):
+        return move_time_s(m, cell_m, cruise_mps, ascent_mps, descent_mps)
+
+    return shortest_path(occ, start, goal, moves, allowed, cost)[0]
 
 
 def _point_segment_distance(c, a, b):

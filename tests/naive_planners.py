@@ -1,8 +1,9 @@
-"""Slow, obvious reference implementations for the planner kernels.
+"""Slow, obvious references for what is specific to one planner (layout: see reference.py).
 
-Nothing here imports a kernel or ``uavfire.planners``: these are independent
-re-statements of the rules (docs/planners.md) in plain Python, used as oracles on
-small grids.
+Improved A*'s eq. 16 search and its reduced neighbourhood, APF's distance field, and
+the random test cities. Nothing here imports a kernel or ``uavfire.planners``: these
+are independent re-statements of the rules (docs/planners.md) in plain Python, built
+on the move rule and the searches of :mod:`reference`, used as oracles on small grids.
 """
 
 from __future__ import annotations
@@ -13,28 +14,9 @@ import math
 
 import numpy as np
 
-MOVES = [m for m in itertools.product((-1, 0, 1), repeat=3) if m != (0, 0, 0)]
+from reference import GRID26, box_free, move_time_s, shortest_path
 
-
-def legal(occ, v, m) -> bool:
-    """No-corner-cutting rule: every voxel of the box spanned by the move is free."""
-    nz, ny, nx = occ.shape
-    for ex in {0, m[0]}:
-        for ey in {0, m[1]}:
-            for ez in {0, m[2]}:
-                if (ex, ey, ez) == (0, 0, 0):
-                    continue
-                x, y, z = v[0] + ex, v[1] + ey, v[2] + ez
-                if not (0 <= x < nx and 0 <= y < ny and 0 <= z < nz) or occ[z, y, x] != 0:
-                    return False
-    return True
-
-
-def move_time_s(m, cell_m, cruise, ascent, descent) -> float:
-    """Eq. 8-9: length over the speed chosen by the sign of dz."""
-    length = cell_m * math.sqrt(m[0] ** 2 + m[1] ** 2 + m[2] ** 2)
-    v = ascent if m[2] > 0 else descent if m[2] < 0 else cruise
-    return length / v
+MOVES = GRID26
 
 
 def least_cost(start, goal, cell_m, speeds, a0, b0, a1, b1):
@@ -63,23 +45,11 @@ def dijkstra_ref(occ, start, goal, cell_m=1.0, speeds=(23.0, 6.0, 5.0), a0=1.0, 
     b1 = b0 if b1 is None else b1
     start, goal = tuple(start), tuple(goal)
     c0 = least_cost(start, goal, cell_m, speeds, a0, b0, a1, b1)
-    dist = {start: 0.0}
-    heap = [(0.0, start)]
-    while heap:
-        d, u = heapq.heappop(heap)
-        if d > dist.get(u, math.inf):
-            continue
-        if u == goal:
-            return d
-        for m in MOVES:
-            if not legal(occ, u, m):
-                continue
-            v = (u[0] + m[0], u[1] + m[1], u[2] + m[2])
-            nd = d + edge_cost(d, m, c0, cell_m, speeds, a0, b0, a1, b1, linear)
-            if nd < dist.get(v, math.inf):
-                dist[v] = nd
-                heapq.heappush(heap, (nd, v))
-    return math.inf
+
+    def cost(u, m, g):
+        return edge_cost(g, m, c0, cell_m, speeds, a0, b0, a1, b1, linear)
+
+    return shortest_path(occ, start, goal, cost=cost)[0]
 
 
 def _octile(a):
@@ -163,7 +133,7 @@ def improved_astar_ref(occ, start, goal, cell_m=1.0, speeds=(23.0, 6.0, 5.0), a0
                     path.append(u)
                     u = parent[u]
                 return g[goal], path[::-1]
-        moves_legal = [m for m in MOVES if legal(occ, u, m)]
+        moves_legal = [m for m in MOVES if box_free(occ, u, m)]
         kept = reduced_moves(u, goal, cone_deg) if reduced and open_space(occ, u) else MOVES
         if rest:
             todo = [m for m in moves_legal if m not in kept]
@@ -187,40 +157,6 @@ def improved_astar_ref(occ, start, goal, cell_m=1.0, speeds=(23.0, 6.0, 5.0), a0
         if not rest and closed[u] == "half":
             heapq.heappush(heap, (f + (penalty if pushed else 0.0), -g[u], next(tie), u, True))
     return math.inf, None
-
-
-def segment_blocked_ref(occ, p0, p1, eps=1e-9) -> bool:
-    """Whether segment ``p0 -> p1`` (cell units) touches the closed box of a blocked voxel.
-
-    Voxels outside the grid count as blocked. Slab test against every blocked box.
-    """
-    nz, ny, nx = occ.shape
-    p0 = np.asarray(p0, float)
-    p1 = np.asarray(p1, float)
-    lo = np.floor(np.minimum(p0, p1)).astype(int) - 1
-    hi = np.floor(np.maximum(p0, p1)).astype(int) + 1
-    d = p1 - p0
-    for x in range(lo[0], hi[0] + 1):
-        for y in range(lo[1], hi[1] + 1):
-            for z in range(lo[2], hi[2] + 1):
-                inside = 0 <= x < nx and 0 <= y < ny and 0 <= z < nz
-                if inside and occ[z, y, x] == 0:
-                    continue
-                t0, t1 = 0.0, 1.0
-                hit = True
-                for k, c in enumerate((x, y, z)):
-                    if d[k] == 0:
-                        if not (c - eps <= p0[k] <= c + 1 + eps):
-                            hit = False
-                            break
-                        continue
-                    ta = (c - p0[k]) / d[k]
-                    tb = (c + 1 - p0[k]) / d[k]
-                    ta, tb = min(ta, tb), max(ta, tb)
-                    t0, t1 = max(t0, ta), min(t1, tb)
-                if hit and t0 <= t1 + eps:
-                    return True
-    return False
 
 
 def distance_field_ref(occ) -> np.ndarray:

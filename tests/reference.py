@@ -1,8 +1,25 @@
-"""Slow, obvious reference implementations for the foundation's kernels.
+"""Slow, obvious references: the grid's rules and the shortest-path oracles.
 
-Nothing here imports a kernel or ``uavfire.grid``'s move tables: the move rule
-and the step lengths are written out again from DESIGN.md ("Grid") so that a
-bug in the package cannot hide in its own reference.
+Where the references live (one layout, three files, nothing else):
+
+- ``reference.py`` (this file): the grid's rules and the generic oracles every
+  other reference builds on -- the move set and *the* allowed-move rule (no corner
+  cutting, written once), the segment sweep, path checks, D_min inflation, and
+  shortest paths by heapq Dijkstra and by scipy's csgraph Dijkstra.
+- ``naive_planners.py``: what is specific to one planner (improved A*'s eq. 16
+  search, APF's distance field) and the random test cities.
+- ``naive_fleet.py``: the fleet references (reservations, first conflict,
+  continuous-time separation, SIPP's minimum flight time).
+
+Nothing here imports a kernel or ``uavfire``'s move tables or validity code: the
+rules are written out again from the documentation (docs/planners.md, "Grid" in
+docs/model.md) so that a bug in the package cannot hide in its own reference.
+
+Every search takes the move set and the allowed-move rule as arguments
+(``moves``, ``allowed(occ, v, m) -> bool``), defaulting to ``grid26`` with the
+no-corner-cutting rule; a pitch-limited move set is another ``moves`` list with
+:func:`sweep_free` as its rule. Edge costs are a function ``cost(v, m, g)`` of the
+move ``m`` out of ``v`` reached at cost ``g`` (a schedule may depend on progress).
 """
 
 from __future__ import annotations
@@ -15,81 +32,157 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+#: the 26 unit moves (dx, dy, dz) of ``grid26``
+GRID26 = tuple(m for m in itertools.product((-1, 0, 1), repeat=3) if m != (0, 0, 0))
 
-def legal_moves(occ, v):
-    """Yield ``(target, length_cells)`` of every legal 26-move from free voxel ``v``.
 
-    Legal: the target lies in the grid and every voxel of the box between source
-    and target (other than the source) is free.
-    """
+def is_free(occ, v) -> bool:
+    """Whether voxel ``v = (x, y, z)`` lies in the grid and is free (occupancy 0)."""
     nz, ny, nx = occ.shape
     x, y, z = v
-    for dx, dy, dz in itertools.product((-1, 0, 1), repeat=3):
-        if (dx, dy, dz) == (0, 0, 0):
-            continue
-        ok = True
-        for ex in sorted({0, dx}):
-            for ey in sorted({0, dy}):
-                for ez in sorted({0, dz}):
-                    cx, cy, cz = x + ex, y + ey, z + ez
-                    if not (0 <= cx < nx and 0 <= cy < ny and 0 <= cz < nz) or occ[cz, cy, cx] != 0:
-                        ok = False
-        if ok:
-            yield (x + dx, y + dy, z + dz), math.sqrt(dx * dx + dy * dy + dz * dz)
+    return 0 <= x < nx and 0 <= y < ny and 0 <= z < nz and occ[z, y, x] == 0
 
 
-def dijkstra_python(occ, start, goal):
-    """Shortest path length in cells by plain Dijkstra with heapq; inf if unreachable."""
-    dist = {tuple(start): 0.0}
-    heap = [(0.0, tuple(start))]
+def box_free(occ, v, m) -> bool:
+    """The ``grid26`` rule (no corner cutting): every voxel of the box spanned by the
+    unit move ``m`` from ``v`` is in the grid and free (the source is not checked)."""
+    for e in itertools.product(*({0, c} for c in m)):
+        if e != (0, 0, 0) and not is_free(occ, (v[0] + e[0], v[1] + e[1], v[2] + e[2])):
+            return False
+    return True
+
+
+def sweep_free(occ, v, m) -> bool:
+    """A rule for moves of any length: the segment between the two voxel centres
+    touches no blocked voxel's closed box (:func:`segment_blocked_ref`).
+
+    On unit moves it is the same as :func:`box_free` (a diagonal passes through the
+    shared edge or corner of its box, so it touches every voxel of that box).
+    """
+    a = (v[0] + 0.5, v[1] + 0.5, v[2] + 0.5)
+    return not segment_blocked_ref(occ, a, (a[0] + m[0], a[1] + m[1], a[2] + m[2]))
+
+
+def length_cells(v, m, g=0.0) -> float:
+    """Edge cost: the move's length in cells (eq. 6 over cell_m)."""
+    return math.sqrt(m[0] ** 2 + m[1] ** 2 + m[2] ** 2)
+
+
+def move_time_s(m, cell_m, cruise, ascent, descent) -> float:
+    """Eq. 8-9: a move's length over the speed chosen by the sign of its dz
+    (ascent speed when z increases)."""
+    v = ascent if m[2] > 0 else descent if m[2] < 0 else cruise
+    return cell_m * length_cells(None, m) / v
+
+
+def legal_moves(occ, v, moves=GRID26, allowed=box_free):
+    """Yield ``(target, move)`` of every allowed move from free voxel ``v``."""
+    for m in moves:
+        if allowed(occ, v, m):
+            yield (v[0] + m[0], v[1] + m[1], v[2] + m[2]), m
+
+
+def shortest_path(occ, start, goal, moves=GRID26, allowed=box_free, cost=length_cells):
+    """Plain Dijkstra with heapq: ``(cost, path)`` from ``start`` to ``goal``, or ``(inf, None)``.
+
+    ``cost(v, m, g)`` prices the move ``m`` out of ``v``, reached at cost ``g`` (>= 0).
+    """
+    start, goal = tuple(start), tuple(goal)
+    if not (is_free(occ, start) and is_free(occ, goal)):
+        return math.inf, None
+    dist = {start: 0.0}
+    parent = {start: None}
+    heap = [(0.0, start)]
     done = set()
     while heap:
         d, v = heapq.heappop(heap)
         if v in done:
             continue
         done.add(v)
-        if v == tuple(goal):
-            return d
-        for w, c in legal_moves(occ, v):
-            nd = d + c
+        if v == goal:
+            path = [v]
+            while parent[path[-1]] is not None:
+                path.append(parent[path[-1]])
+            return d, path[::-1]
+        for w, m in legal_moves(occ, v, moves, allowed):
+            nd = d + cost(v, m, d)
             if nd < dist.get(w, math.inf):
                 dist[w] = nd
+                parent[w] = v
                 heapq.heappush(heap, (nd, w))
-    return math.inf
+    return math.inf, None
 
 
-def dijkstra_scipy(occ, start, goal):
-    """The same length by scipy's csgraph Dijkstra (an independent oracle; small grids)."""
+def dijkstra_python(occ, start, goal, moves=GRID26, allowed=box_free, cost=length_cells) -> float:
+    """The shortest path's cost (cells by default) by heapq Dijkstra; inf if unreachable."""
+    return shortest_path(occ, start, goal, moves, allowed, cost)[0]
+
+
+def dijkstra_scipy(occ, start, goal, moves=GRID26, allowed=box_free, cost=length_cells) -> float:
+    """The same cost by scipy's csgraph Dijkstra over the whole move graph (an
+    independent oracle; small grids only; ``cost`` must not depend on ``g``)."""
     nz, ny, nx = occ.shape
     idx = lambda v: v[0] + nx * (v[1] + ny * v[2])  # noqa: E731
     rows, cols, w = [], [], []
-    for z in range(nz):
-        for y in range(ny):
-            for x in range(nx):
-                if occ[z, y, x]:
-                    continue
-                for t, c in legal_moves(occ, (x, y, z)):
-                    rows.append(idx((x, y, z)))
-                    cols.append(idx(t))
-                    w.append(c)
+    for z, y, x in zip(*np.nonzero(occ == 0)):
+        v = (int(x), int(y), int(z))
+        for t, m in legal_moves(occ, v, moves, allowed):
+            rows.append(idx(v))
+            cols.append(idx(t))
+            w.append(cost(v, m, 0.0))
     n = nx * ny * nz
-    m = coo_matrix((w, (rows, cols)), shape=(n, n)).tocsr()
-    d = dijkstra(m, indices=idx(start))
-    return float(d[idx(goal)])
+    g = coo_matrix((w, (rows, cols)), shape=(n, n)).tocsr()
+    d = dijkstra(g, indices=idx(tuple(start)))
+    return float(d[idx(tuple(goal))])
 
 
-def path_is_legal(occ, path):
-    """Whether consecutive voxels of ``path`` are legal moves of each other."""
+def path_is_legal(occ, path, moves=GRID26, allowed=box_free) -> bool:
+    """Whether every voxel of ``path`` is free and each step is an allowed move."""
     path = [tuple(int(c) for c in p) for p in path]
+    moveset = set(moves)
     for a, b in zip(path, path[1:]):
-        if b not in {t for t, _ in legal_moves(occ, a)}:
+        m = (b[0] - a[0], b[1] - a[1], b[2] - a[2])
+        if m not in moveset or not allowed(occ, a, m):
             return False
-    return all(occ[p[2], p[1], p[0]] == 0 for p in path)
+    return len(path) > 0 and all(is_free(occ, p) for p in path)
 
 
-def path_length_cells(path):
+def path_length_cells(path) -> float:
     p = np.asarray(path, dtype=float)
     return float(np.sqrt((np.diff(p, axis=0) ** 2).sum(axis=1)).sum())
+
+
+def segment_blocked_ref(occ, p0, p1, eps=1e-9) -> bool:
+    """Whether segment ``p0 -> p1`` (cell units) touches the closed box of a blocked voxel.
+
+    Voxels outside the grid count as blocked. Slab test against every blocked box.
+    """
+    nz, ny, nx = occ.shape
+    p0 = np.asarray(p0, float)
+    p1 = np.asarray(p1, float)
+    lo = np.floor(np.minimum(p0, p1)).astype(int) - 1
+    hi = np.floor(np.maximum(p0, p1)).astype(int) + 1
+    d = p1 - p0
+    for x in range(lo[0], hi[0] + 1):
+        for y in range(lo[1], hi[1] + 1):
+            for z in range(lo[2], hi[2] + 1):
+                if is_free(occ, (x, y, z)):
+                    continue
+                t0, t1 = 0.0, 1.0
+                hit = True
+                for k, c in enumerate((x, y, z)):
+                    if d[k] == 0:
+                        if not (c - eps <= p0[k] <= c + 1 + eps):
+                            hit = False
+                            break
+                        continue
+                    ta = (c - p0[k]) / d[k]
+                    tb = (c + 1 - p0[k]) / d[k]
+                    ta, tb = min(ta, tb), max(ta, tb)
+                    t0, t1 = max(t0, ta), min(t1, tb)
+                if hit and t0 <= t1 + eps:
+                    return True
+    return False
 
 
 def inflate_reference(occ, cell_m, clearance_m):

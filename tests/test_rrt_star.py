@@ -9,7 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from omegaconf import OmegaConf
 
-from naive_planners import random_city, random_free_voxel, segment_blocked_ref
+from naive_planners import random_city, random_free_voxel
+from reference import segment_blocked_ref
 from uavfire.config import CONF_DIR
 from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid

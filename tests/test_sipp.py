@@ -1,45 +1,19 @@
-"""SIPP: optimal without reservations (vs a heapq Dijkstra over eq. 9 move times), waits
+"""SIPP: optimal without reservations (vs naive_fleet.min_flight_time_s, heapq Dijkstra over eq. 9 move times), waits
 when a window is reserved, conflict-free, statuses."""
 
 from __future__ import annotations
 
-import heapq
-import itertools
-
 import numpy as np
 import pytest
 
-from naive_fleet import naive_min_separation
+from naive_fleet import NaiveReservations, min_flight_time_s, naive_first_conflict, naive_min_separation
+from reference import path_is_legal
 from uavfire.fleet import Reservations, TimedPath, check_separation, required_radius_m, sipp_plan
-from uavfire.grid import VoxelGrid, move_allowed
+from uavfire.grid import VoxelGrid
 from uavfire.uav import UAVSpec
 
 UAV = UAVSpec()
 D_MIN = 5.0
-
-
-def _dijkstra_time_s(grid, start, goal, uav):
-    """Minimum flight time over legal 26-moves with eq. 9 speeds (plain heapq)."""
-    moves = [d for d in itertools.product((-1, 0, 1), repeat=3) if d != (0, 0, 0)]
-    dist = {start: 0.0}
-    pq = [(0.0, start)]
-    while pq:
-        d, v = heapq.heappop(pq)
-        if v == goal:
-            return d
-        if d > dist[v]:
-            continue
-        for m in moves:
-            if not move_allowed(grid.occ, v, m):
-                continue
-            w = (v[0] + m[0], v[1] + m[1], v[2] + m[2])
-            length = grid.cell_m * np.sqrt(sum(c * c for c in m))
-            speed = uav.ascent_mps if m[2] > 0 else uav.descent_mps if m[2] < 0 else uav.cruise_mps
-            nd = d + length / speed
-            if nd < dist.get(w, np.inf):
-                dist[w] = nd
-                heapq.heappush(pq, (nd, w))
-    return np.inf
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
@@ -52,7 +26,7 @@ def test_sipp_without_reservations_is_time_optimal(seed):
     grid = VoxelGrid(occ, 5.0)
     res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
     code, _, tp, _ = sipp_plan(grid, start, goal, UAV, res, 0, 3.0)
-    best = _dijkstra_time_s(grid, start, goal, UAV)
+    best = min_flight_time_s(occ, start, goal, grid.cell_m, UAV.cruise_mps, UAV.ascent_mps, UAV.descent_mps)
     if not np.isfinite(best):
         assert code == 1 and tp is None
         return
@@ -60,8 +34,7 @@ def test_sipp_without_reservations_is_time_optimal(seed):
     arr = tp.arrival_times_s(grid, UAV)
     assert arr[-1] - 3.0 == pytest.approx(best, abs=1e-6)
     assert tp.total_wait_s == 0.0
-    for a, b in zip(tp.vox[:-1], tp.vox[1:]):
-        assert move_allowed(grid.occ, a, b - a)
+    assert path_is_legal(occ, tp.vox)
 
 
 def test_sipp_waits_for_a_reserved_window_and_stays_separated():
@@ -74,14 +47,19 @@ def test_sipp_waits_for_a_reserved_window_and_stays_separated():
     a = TimedPath(np.array([(10, y, 0) for y in range(0, 11)]), np.zeros(11), 1.0)
     t_a, p_a = a.trajectory(grid, UAV)
     res.insert(p_a, t_a, 0, hold_end_s=t_a[-1] + 1.0)  # leaves the grid after a second on station
+    naive = NaiveReservations(grid.shape, grid.cell_m, res.radius_m)
+    naive.insert(p_a.tolist(), t_a.tolist(), 0, hold_end=t_a[-1] + 1.0)
     straight = TimedPath(np.array([(x, 5, 0) for x in range(21)]), np.zeros(21), 0.0)
-    pv, t, _ = straight.expanded(grid, UAV)
+    pv, t, wp = straight.expanded(grid, UAV)
     assert res.first_conflict(pv, t, ignore=(1, 1)) is not None  # flying straight on would collide
+    assert naive_first_conflict(naive, [tuple(v) for v in straight.vox[wp]], t.tolist(), ignore=(1,)) >= 0
     code, _, tp, _ = sipp_plan(grid, (0, 5, 0), (20, 5, 0), UAV, res, 1, 0.0)
     assert code == 0
     assert tp.total_wait_s > 0
-    pv, t, _ = tp.expanded(grid, UAV)
+    pv, t, wp = tp.expanded(grid, UAV)
     assert res.first_conflict(pv, t, ignore=(1, 1)) is None
+    assert naive_first_conflict(naive, [tuple(v) for v in tp.vox[wp]], t.tolist(), ignore=(1,)) == -1
+    assert path_is_legal(occ, tp.vox)
     trajs = [(t_a, p_a), tp.trajectory(grid, UAV)]
     # A vanishes after its hold: check only while both fly
     assert check_separation(trajs, D_MIN, grid, end_s=t_a[-1] + 1.0) == []
