@@ -187,6 +187,27 @@ def random_city(seed, nx=14, ny=14, nz=6, boxes=8, max_side=5) -> np.ndarray:
     return occ
 
 
+def random_blocks(seed, shape=(4, 6, 6), density=0.4):
+    """``(occ, start, goal)``: voxels blocked at random with ``density`` and two distinct
+    free voxels; at 40 % about one pair in fifteen is unreachable, often through free
+    pockets that touch only at an edge or a corner (joined in 26- but not 6-connectivity)."""
+    rng = np.random.default_rng(seed)
+    occ = (rng.random(shape) < density).astype(np.uint8)
+    free = np.argwhere(occ == 0)[:, ::-1]
+    i, j = rng.choice(len(free), 2, replace=False)
+    return occ, tuple(int(c) for c in free[i]), tuple(int(c) for c in free[j])
+
+
+def corner_touching_pockets():
+    """Grids whose two free voxels touch only along an edge (2D) or at a corner (3D):
+    no legal move joins them under the no-corner-cutting rule."""
+    edge = np.ones((1, 2, 2), np.uint8)
+    edge[0, 0, 0] = edge[0, 1, 1] = 0
+    corner = np.ones((2, 2, 2), np.uint8)
+    corner[0, 0, 0] = corner[1, 1, 1] = 0
+    return [(edge, (0, 0, 0), (1, 1, 0)), (corner, (0, 0, 0), (1, 1, 1))]
+
+
 def random_free_voxel(occ, rng):
     z, y, x = np.nonzero(occ == 0)
     k = rng.integers(len(x))

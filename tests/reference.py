@@ -1,6 +1,6 @@
 """Slow, obvious references: the grid's rules and the shortest-path oracles.
 
-Where the references live (one layout, three files, nothing else):
+Where the references live (one layout, one file per concern):
 
 - ``reference.py`` (this file): the grid's rules and the generic oracles every
   other reference builds on -- the move set and *the* allowed-move rule (no corner
@@ -10,6 +10,8 @@ Where the references live (one layout, three files, nothing else):
   search, APF's distance field) and the random test cities.
 - ``naive_fleet.py``: the fleet references (reservations, first conflict,
   continuous-time separation, SIPP's minimum flight time).
+- ``naive_motion.py``: the motion model's (pitch-limited move sets, the voxels a
+  move sweeps).
 
 Nothing here imports a kernel or ``uavfire``'s move tables or validity code: the
 rules are written out again from the documentation (docs/planners.md, "Grid" in

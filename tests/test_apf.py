@@ -1,5 +1,6 @@
 """APF: goal on a free grid, failure (not a hang) in a U-shaped trap, the basin-filling
-escape, the distance field against brute force, validators and config errors."""
+escape, the distance field against brute force, completeness and validity on random
+cities against the heapq Dijkstra of tests/reference.py, config errors."""
 
 import time
 
@@ -9,14 +10,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from omegaconf import OmegaConf
 
-from naive_planners import distance_field_ref, random_city, random_free_voxel
+from naive_planners import corner_touching_pockets, distance_field_ref, random_blocks, random_city, random_free_voxel
+from reference import path_is_legal, path_length_cells, shortest_path
 from uavfire.config import CONF_DIR
 from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid
-from uavfire.metrics import path_violations
 from uavfire.planners import make_planner
 from uavfire.planners.apf import APF, APFConfig, distance_field_cells, truncated_distance_cells
-from uavfire.planners.astar import AStar
 from uavfire.problem import Problem, Status
 
 
@@ -36,9 +36,11 @@ def test_reaches_goal_on_obstacle_free_grid():
     grid = VoxelGrid(np.zeros((8, 25, 25), np.uint8), cell_m=5.0)
     p = Problem(grid, (1, 2, 1), (23, 20, 6))
     r = APF().plan(p)
-    assert r.ok and not path_violations(grid, r.path)
+    assert r.ok and path_is_legal(grid.occ, r.path)
     assert tuple(r.path[0]) == p.start and tuple(r.path[-1]) == p.goal
-    assert r.length_m == pytest.approx(AStar().plan(p).length_m, rel=0.05)
+    opt_cells, _ = shortest_path(grid.occ, p.start, p.goal)
+    assert r.length_m == pytest.approx(grid.cell_m * path_length_cells(r.path), rel=1e-12)
+    assert grid.cell_m * opt_cells - 1e-9 <= r.length_m <= 1.05 * grid.cell_m * opt_cells
     assert r.iterations == len(r.trace) and r.converge_iter <= r.iterations
     assert "0 local-minimum escapes" in r.message
 
@@ -48,7 +50,7 @@ def test_reaches_goal_on_obstacle_free_grid():
                                      (dict(time_budget_s=1e-9), "time budget")])
 def test_u_trap_is_reported_as_failure_not_a_loop(kw, why):
     grid, s, g = u_trap()
-    assert AStar().plan(Problem(grid, s, g)).ok  # reachable: APF's failure is its own
+    assert shortest_path(grid.occ, s, g)[1] is not None  # reachable: APF's failure is its own
     planner = APF(**kw)
     planner.chunk = 128  # so the clock is read during the walk
     t0 = time.perf_counter()
@@ -62,8 +64,9 @@ def test_u_trap_is_reported_as_failure_not_a_loop(kw, why):
 def test_basin_filling_escapes_the_trap_given_budget():
     grid, s, g = u_trap(depth=10)
     r = APF().plan(Problem(grid, s, g))
-    assert r.ok and not path_violations(grid, r.path)
-    assert tuple(r.path[-1]) == g
+    assert r.ok and path_is_legal(grid.occ, r.path)
+    assert tuple(r.path[0]) == s and tuple(r.path[-1]) == g
+    assert r.length_m >= grid.cell_m * shortest_path(grid.occ, s, g)[0] - 1e-9
     assert "0 local-minimum escapes" not in r.message
     assert len({tuple(v) for v in r.path}) == len(r.path)  # loops were cut
 
@@ -93,23 +96,60 @@ def test_distance_field_matches_brute_force(seed):
     assert (distance_field_cells(grid) == -1).all()  # the planner's cache starts empty
 
 
+#: APF's step budget on the 16 x 16 x 6 random cities (seeds 0..1299, all measured): 13x
+#: the 1,536 voxels and 34x the most steps any seed needed (584, with the default 10^6
+#: budget); the clock is out of play
+CITY_STEPS = 20_000
+
+
 @settings(max_examples=25, deadline=None)
-@given(st.integers(0, 10_000))
-def test_paths_on_random_cities_pass_validators(seed):
+@given(st.integers(0, 1299))
+def test_reaches_every_reachable_goal_on_random_cities(seed):
+    """Completeness (docs/planners.md "apf": the basin filling is LRTA*'s learning rule,
+    so in a finite connected grid the walk reaches the goal): whenever the reference
+    finds a path, APF must deliver one, legal, from start to goal, no shorter than the
+    optimum and with the length it reports; ``timeout`` here is a failure."""
     occ = random_city(seed, nx=16, ny=16, nz=6, boxes=10)
     rng = np.random.default_rng(seed)
     grid = VoxelGrid(occ, cell_m=5.0)
     p = Problem(grid, random_free_voxel(occ, rng), random_free_voxel(occ, rng))
-    r = APF(max_iterations=20_000).plan(p)
-    ref = AStar().plan(p)
-    if not ref.ok:
-        assert r.status is Status.UNREACHABLE
-    elif r.ok:
-        assert not path_violations(grid, r.path)
-        assert tuple(r.path[0]) == p.start and tuple(r.path[-1]) == p.goal
-        assert r.length_m >= ref.length_m - 1e-9
-    else:
-        assert r.status is Status.TIMEOUT
+    opt_cells, _ = shortest_path(occ, p.start, p.goal)
+    r = APF(max_iterations=CITY_STEPS, time_budget_s=60.0).plan(p)
+    if not np.isfinite(opt_cells):
+        assert r.status is Status.UNREACHABLE and r.iterations == 0
+        return
+    assert r.ok, f"reachable goal not reached: {r.status} {r.message}"
+    assert path_is_legal(occ, r.path)
+    assert tuple(r.path[0]) == p.start and tuple(r.path[-1]) == p.goal
+    assert len({tuple(v) for v in r.path}) == len(r.path)  # loops cut
+    assert r.length_m == pytest.approx(grid.cell_m * path_length_cells(r.path), rel=1e-12, abs=1e-12)
+    assert r.length_m >= grid.cell_m * opt_cells - 1e-9
+    assert r.iterations == len(r.trace) <= CITY_STEPS
+
+
+@pytest.mark.parametrize("occ, s, g", corner_touching_pockets())
+def test_pockets_touching_at_an_edge_or_corner_are_unreachable(occ, s, g):
+    assert shortest_path(occ, s, g)[1] is None
+    r = APF().plan(Problem(VoxelGrid(occ), s, g))
+    assert r.status is Status.UNREACHABLE and r.iterations == 0 and len(r.path) == 0
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 999))
+def test_unreachable_exactly_when_the_reference_finds_no_path(seed):
+    """On dense random blocks (seeds 0..999 measured: 68 unreachable pairs, every
+    reachable one solved within 91 steps): ``unreachable`` iff the reference finds no
+    path, and every reachable goal is reached."""
+    occ, s, g = random_blocks(seed)
+    opt_cells, _ = shortest_path(occ, s, g)
+    grid = VoxelGrid(occ, cell_m=5.0)
+    r = APF(max_iterations=CITY_STEPS, time_budget_s=60.0).plan(Problem(grid, s, g))
+    if not np.isfinite(opt_cells):
+        assert r.status is Status.UNREACHABLE and r.iterations == 0
+        return
+    assert r.ok, f"reachable goal not reached: {r.status} {r.message}"
+    assert path_is_legal(occ, r.path) and tuple(r.path[0]) == s and tuple(r.path[-1]) == g
+    assert r.length_m >= grid.cell_m * opt_cells - 1e-9
 
 
 @pytest.mark.parametrize(

@@ -1,5 +1,6 @@
 """RRT*: segment checks against the closed-box reference, spatial-hash nearest queries,
-anytime trace, voxel delivery, determinism, budgets and config errors."""
+anytime trace, voxel delivery, solving and cost against the heapq Dijkstra of
+tests/reference.py, determinism, budgets and config errors."""
 
 import math
 
@@ -9,14 +10,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from omegaconf import OmegaConf
 
-from naive_planners import random_city, random_free_voxel
-from reference import segment_blocked_ref
+from naive_planners import corner_touching_pockets, random_blocks, random_city, random_free_voxel
+from reference import path_is_legal, path_length_cells, segment_blocked_ref, shortest_path
 from uavfire.config import CONF_DIR
 from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid
-from uavfire.metrics import path_violations
 from uavfire.planners import make_planner
-from uavfire.planners.astar import AStar
 from uavfire.planners.rrt_star import (
     RRTStar, RRTStarConfig, _nearest, _segment_free, converge_iteration, kf_gamma,
 )
@@ -83,43 +82,93 @@ def test_spatial_hash_nearest_matches_brute_force(seed, n, bs):
         assert d == pytest.approx(dd.min(), abs=1e-12)
 
 
-def test_best_cost_never_increases_and_approaches_astar_on_open_grid():
-    grid = VoxelGrid(np.zeros((8, 24, 24), np.uint8), cell_m=5.0)
-    p = Problem(grid, (1, 1, 1), (22, 19, 6))
-    r = RRTStar(max_iterations=6000, time_budget_s=60.0).plan(p)
-    ref = AStar().plan(p)
-    assert r.ok and r.iterations == 6000 and len(r.trace) == 6000
-    finite = r.trace[np.isfinite(r.trace)]
-    assert len(finite) > 0 and np.all(np.diff(finite) <= 0)
-    straight = 5.0 * math.dist(np.add(p.start, 0.5), np.add(p.goal, 0.5))
-    assert straight - 1e-9 <= r.trace[-1] <= 1.01 * ref.length_m
-    assert not path_violations(grid, r.path)
+def assert_delivered(grid, p, r, opt_cells):
+    """A solved query: a legal voxel path from start to goal whose reported length is its
+    own and no shorter than the reference optimum (every legal path is at least that)."""
+    assert r.ok, f"{r.status}: {r.message}"
+    assert path_is_legal(grid.occ, r.path)
     assert tuple(r.path[0]) == p.start and tuple(r.path[-1]) == p.goal
-    assert r.length_m <= 1.10 * ref.length_m
+    assert r.length_m == pytest.approx(grid.cell_m * path_length_cells(r.path), rel=1e-12, abs=1e-12)
+    assert r.length_m >= grid.cell_m * opt_cells - 1e-9
+    finite = r.trace[np.isfinite(r.trace)]
+    assert len(finite) > 0 and np.all(np.diff(finite) <= 0)  # the best cost never increases
+    # the continuous cost: no shorter than the straight line; the grid optimum's polyline
+    # through voxel centres is itself a collision-free continuous path
+    straight = grid.cell_m * math.dist(p.start, p.goal)
+    assert straight - 1e-9 <= r.trace[-1]
     assert r.converge_iter == converge_iteration(r.trace) <= r.iterations
 
 
+def test_best_cost_never_increases_and_approaches_the_optimum_on_open_grid():
+    grid = VoxelGrid(np.zeros((8, 24, 24), np.uint8), cell_m=5.0)
+    p = Problem(grid, (1, 1, 1), (22, 19, 6))
+    r = RRTStar(max_iterations=6000, time_budget_s=60.0).plan(p)
+    opt_cells, _ = shortest_path(grid.occ, p.start, p.goal)
+    assert r.iterations == 6000 and len(r.trace) == 6000
+    assert_delivered(grid, p, r, opt_cells)
+    # in open space the continuous optimum is the straight line, below the grid optimum
+    assert r.trace[-1] <= 1.01 * grid.cell_m * math.dist(p.start, p.goal)
+    assert r.length_m <= 1.10 * grid.cell_m * opt_cells
+
+
+#: the random cities' seeds: every one was measured (RRT* is deterministic per problem)
+CITY_SEEDS = st.integers(0, 1299)
+#: RRT*'s iteration budget there (the clock is out of play): the hardest seed's first
+#: solution came at iteration 1132 (99.9 % of them by 795), so this is 5x what any seed needs
+CITY_ITERATIONS = 6000
+#: bounds on the voxel length and the continuous cost over the reference grid optimum
+#: (measured worst 1.121 and 1.015; the continuous optimum is at most the grid optimum, whose
+#: polyline through voxel centres is collision-free, so RRT* converges below 1)
+CITY_LENGTH_RATIO = 1.15
+CITY_TRACE_RATIO = 1.05
+
+
 @settings(max_examples=15, deadline=None)
-@given(st.integers(0, 10_000))
-def test_paths_on_random_cities_are_valid_and_deterministic(seed):
+@given(CITY_SEEDS)
+def test_solves_reachable_random_cities_near_the_optimum(seed):
+    """Whenever the reference finds a path, RRT* must deliver one within the budget:
+    ``timeout`` is a failure here. RRT* is only probabilistically complete (no
+    finite-budget guarantee), so the seeds are those measured, each solved well inside
+    the budget: a timeout means the planner changed, not bad luck."""
     occ = random_city(seed, nx=16, ny=16, nz=6, boxes=10)
     rng = np.random.default_rng(seed)
     grid = VoxelGrid(occ, cell_m=5.0)
     p = Problem(grid, random_free_voxel(occ, rng), random_free_voxel(occ, rng))
-    planner = RRTStar(max_iterations=1500, step_cells=3.0, time_budget_s=60.0)
+    opt_cells, _ = shortest_path(occ, p.start, p.goal)
+    planner = RRTStar(max_iterations=CITY_ITERATIONS, step_cells=3.0, time_budget_s=60.0)
     r = planner.plan(p)
-    ref = AStar().plan(p)
-    if not ref.ok:
-        assert r.status is Status.UNREACHABLE
+    if not np.isfinite(opt_cells):
+        assert r.status is Status.UNREACHABLE and r.iterations == 0
         return
-    assert r.status in (Status.OK, Status.TIMEOUT)
-    if r.ok:
-        assert not path_violations(grid, r.path)
-        assert tuple(r.path[0]) == p.start and tuple(r.path[-1]) == p.goal
-        finite = r.trace[np.isfinite(r.trace)]
-        assert np.all(np.diff(finite) <= 0)
-        again = planner.plan(p)
-        assert np.array_equal(again.path, r.path) and np.array_equal(again.trace, r.trace)
+    assert_delivered(grid, p, r, opt_cells)
+    assert r.length_m <= CITY_LENGTH_RATIO * grid.cell_m * opt_cells + 1e-9
+    assert r.trace[-1] <= CITY_TRACE_RATIO * grid.cell_m * opt_cells + 1e-9
+    again = planner.plan(p)
+    assert np.array_equal(again.path, r.path) and np.array_equal(again.trace, r.trace)
+
+
+@pytest.mark.parametrize("occ, s, g", corner_touching_pockets())
+def test_pockets_touching_at_an_edge_or_corner_are_unreachable(occ, s, g):
+    assert shortest_path(occ, s, g)[1] is None
+    r = RRTStar().plan(Problem(VoxelGrid(occ), s, g))
+    assert r.status is Status.UNREACHABLE and r.iterations == 0 and len(r.path) == 0
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 999))
+def test_unreachable_exactly_when_the_reference_finds_no_path(seed):
+    """On dense random blocks (narrow passages everywhere; seeds 0..999 measured: 68
+    unreachable pairs, every reachable one's first solution by iteration 1548 of
+    CITY_ITERATIONS): ``unreachable`` iff the reference finds no path, and every
+    reachable goal is reached."""
+    occ, s, g = random_blocks(seed)
+    opt_cells, _ = shortest_path(occ, s, g)
+    p = Problem(VoxelGrid(occ, cell_m=5.0), s, g)
+    r = RRTStar(max_iterations=CITY_ITERATIONS, step_cells=3.0, time_budget_s=60.0).plan(p)
+    if not np.isfinite(opt_cells):
+        assert r.status is Status.UNREACHABLE and r.iterations == 0
+        return
+    assert_delivered(p.grid, p, r, opt_cells)
 
 
 def test_budgets_end_the_search():
