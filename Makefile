@@ -14,17 +14,22 @@ JOBS   ?= $(shell nproc)
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
 .DEFAULT_GOAL := help
-.PHONY: help install test sweep weights bench report check movingai clean
+.PHONY: help install lock test sweep weights bench report check movingai clean
 
 help: ## list the targets
 	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-9s %s\n", $$1, $$2}'
 
-install: $(STAMP) ## create .venv and install uavfire (editable) with its test and osm extras
-$(STAMP): pyproject.toml
+install: $(STAMP) ## create .venv and install uavfire (editable) with its test and osm extras, at the locked versions
+$(STAMP): pyproject.toml requirements.lock
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,osm]'
+	$(PY) -m pip install --quiet -c requirements.lock -e '.[test,osm]'
 	touch $(STAMP)
+
+lock: ## re-resolve requirements.lock from pyproject.toml (keeps locked versions where they still fit)
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet uv
+	$(VENV)/bin/uv pip compile pyproject.toml --extra test --extra osm --universal --python-version 3.11 -q -o requirements.lock
 
 test: install ## run the test suite
 	$(PY) -m pytest -q

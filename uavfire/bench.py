@@ -20,7 +20,7 @@ from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from uavfire.config import CONF_DIR, register, resolve
+from uavfire.config import CONF_PATH, register, resolve
 from uavfire.errors import ConfigError
 
 register()
@@ -121,7 +121,7 @@ def _record_failure(exc: BaseException) -> None:
     print(f"error (job {hc.job.num}): {err}", file=sys.stderr)
 
 
-@hydra.main(config_path=str(CONF_DIR), config_name="config", version_base="1.3")
+@hydra.main(config_path=CONF_PATH, config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     from uavfire.results import ResultsError
 

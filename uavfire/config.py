@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from importlib.resources import files
 from pathlib import Path
 from typing import Any, Optional
 
@@ -36,8 +37,13 @@ MAX_REPS = 10_000
 MAX_DAYS = 365.0
 MAX_MISSIONS = 100_000
 
-#: The ``conf/`` directory of the checkout (the package is installed editable).
-CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+#: The config tree: ``conf/`` of the checkout, shipped in the wheel as the package
+#: ``uavfire.conf`` (setup.py maps one onto the other), so it is found from any directory.
+CONF_MODULE = "uavfire.conf"
+#: Hydra's search path for it (``hydra.main``'s ``config_path``)
+CONF_PATH = f"pkg://{CONF_MODULE}"
+#: the same tree as a directory, for reading one YAML file
+CONF_DIR = Path(str(files(CONF_MODULE)))
 
 
 @dataclass
@@ -164,8 +170,8 @@ def check_known_keys(node, prefix: str = "") -> None:
 def compose(overrides: list[str] | None = None, config_name: str = "config") -> DictConfig:
     """Compose ``conf/config.yaml`` with overrides (for tests and library use)."""
     from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
+    from hydra import initialize_config_module
 
     register()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+    with initialize_config_module(config_module=CONF_MODULE, version_base="1.3"):
         return hydra_compose(config_name=config_name, overrides=list(overrides or []))

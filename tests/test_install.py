@@ -1,0 +1,97 @@
+"""uavfire as a library: the wheel carries its configs, the lock matches pyproject.toml,
+the console scripts exist, and an install outside the checkout runs from anywhere."""
+
+from __future__ import annotations
+
+import importlib
+import os
+import re
+import subprocess
+import sys
+import tomllib
+import venv
+from pathlib import Path
+
+import pytest
+from packaging.requirements import Requirement
+from packaging.utils import canonicalize_name
+
+ROOT = Path(__file__).resolve().parents[1]
+PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
+SCRIPTS = PYPROJECT["project"]["scripts"]
+
+
+def locked_versions() -> dict[str, str]:
+    """``name -> version`` from requirements.lock (``name==version [; marker]`` lines)."""
+    out = {}
+    for line in (ROOT / "requirements.lock").read_text().splitlines():
+        m = re.match(r"^([A-Za-z0-9_.\-]+)==([^\s;]+)", line)
+        if m:
+            out[canonicalize_name(m.group(1))] = m.group(2)
+    return out
+
+
+def test_lock_pins_every_dependency_inside_its_range():
+    locked = locked_versions()
+    reqs = [Requirement(r) for r in PYPROJECT["project"]["dependencies"]]
+    for extra in ("test", "osm"):  # the extras make install installs
+        reqs += [Requirement(r) for r in PYPROJECT["project"]["optional-dependencies"][extra]]
+    for r in reqs:
+        name = canonicalize_name(r.name)
+        assert name in locked, f"{r.name} is in pyproject.toml but not in requirements.lock: run `make lock`"
+        assert r.specifier.contains(locked[name], prereleases=True), \
+            f"requirements.lock pins {r.name}=={locked[name]}, outside pyproject.toml's {r.specifier}: run `make lock`"
+
+
+def test_hydra_stays_pinned_and_python_is_not_capped():
+    deps = {canonicalize_name(Requirement(r).name): Requirement(r) for r in PYPROJECT["project"]["dependencies"]}
+    assert str(deps["hydra-core"].specifier) == "==1.3.8"
+    assert "<" not in PYPROJECT["project"]["requires-python"]
+
+
+def test_console_scripts_point_at_callables():
+    expected = {"uavfire-bench", "uavfire-report", "uavfire-check", "uavfire-city", "uavfire-movingai"}
+    assert expected <= set(SCRIPTS)
+    for name, target in SCRIPTS.items():
+        module, func = target.split(":")
+        assert callable(getattr(importlib.import_module(module), func)), name
+
+
+def run(cmd, cwd, env, timeout=900):
+    p = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+    assert p.returncode == 0, f"{' '.join(map(str, cmd))} exited {p.returncode}:\n{p.stdout[-2000:]}\n{p.stderr[-4000:]}"
+    return p
+
+
+@pytest.mark.slow
+def test_wheel_installed_outside_the_checkout_runs_from_another_directory(tmp_path):
+    """Build the wheel, install it (locked versions) into a fresh venv that cannot see the
+    checkout, and run a one-day small-city experiment and its report from elsewhere."""
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV", "PYTHONHOME")}
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba_cache")
+    wheels = tmp_path / "wheels"
+    run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", wheels, ROOT], cwd=tmp_path, env=env)
+    (wheel,) = wheels.glob("uavfire-*.whl")
+
+    env_dir = tmp_path / "venv"
+    venv.create(env_dir, with_pip=True, system_site_packages=False)
+    bin_dir = env_dir / "bin"
+    py = bin_dir / "python"
+    run([py, "-m", "pip", "install", "--quiet", "-c", ROOT / "requirements.lock", wheel], cwd=tmp_path, env=env)
+
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    where = run([py, "-c", "import uavfire, uavfire.config as c; print(uavfire.__file__); print(c.CONF_DIR)"],
+                cwd=work, env=env).stdout.split()
+    for p in where:  # the installed copy, configs included, not the checkout
+        assert Path(p).resolve().is_relative_to(env_dir.resolve()), p
+    assert (Path(where[1]) / "config.yaml").is_file() and (Path(where[1]) / "planner" / "astar.yaml").is_file()
+
+    for name in SCRIPTS:
+        run([bin_dir / name, "--help"], cwd=work, env=env)
+    run([bin_dir / "uavfire-bench", "city=small", "planner=astar", "days=1", "reps=1", "out=res"], cwd=work, env=env)
+    run([bin_dir / "uavfire-report", "res"], cwd=work, env=env)
+    report = (work / "res" / "report" / "report.md").read_text()
+    assert "small" in report and "astar" in report
+    assert len(list((work / "res" / "_runs").glob("*.json"))) == 1
+    assert not (ROOT / "res").exists()
