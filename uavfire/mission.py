@@ -232,7 +232,7 @@ def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, plann
     row["runtime_s"] = time.perf_counter() - t_start
     traj = fr.trajectories_frame(air.plan_grid, air.uav)
     traj = traj[traj["uav"].isin([lg["uav"] for lg in ok])]
-    return row, [{"fire_id": fire_id, **lg} for lg in legs], traj.assign(fire_id=fire_id)
+    return row, [{**lg, "fire_id": fire_id} for lg in legs], traj.assign(fire_id=fire_id)
 
 
 def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray]:
