@@ -50,7 +50,7 @@ def test_hydra_stays_pinned_and_python_is_not_capped():
 
 
 def test_console_scripts_point_at_callables():
-    expected = {"uavfire-bench", "uavfire-report", "uavfire-check", "uavfire-city", "uavfire-movingai"}
+    expected = {"uavfire-bench", "uavfire-report", "uavfire-check", "uavfire-city", "uavfire-movingai", "uavfire-view"}
     assert expected <= set(SCRIPTS)
     for name, target in SCRIPTS.items():
         module, func = target.split(":")
