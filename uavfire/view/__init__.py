@@ -28,8 +28,10 @@ from omegaconf import OmegaConf
 from plotly.subplots import make_subplots
 
 from uavfire.atomic import write_text
+from uavfire.city import build_city
 from uavfire.city.config import CityConfig
 from uavfire.errors import ConfigError, check, check_int, check_range
+from uavfire.fire import sample_fires
 from uavfire.fire.config import FireConfig
 from uavfire.results import ResultStore
 
@@ -131,9 +133,6 @@ def _run_configs(store: ResultStore) -> dict[str, dict]:
 def _fire_voxel(config: dict, seed: int, fire_id: int, goal) -> tuple | None:
     """The burning voxel of fire ``fire_id`` of (city config, seed), or None if the stored
     config no longer yields the stored stand-off goal (results of other code)."""
-    from uavfire.city import build_city
-    from uavfire.fire import sample_fires
-
     city_cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(CityConfig), config["city"]))
     fire_cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(FireConfig), config["fire"]))
     fires = sample_fires(build_city(city_cfg, seed), fire_cfg, seed, float(config["days"]))
