@@ -50,7 +50,8 @@ def test_hydra_stays_pinned_and_python_is_not_capped():
 
 
 def test_console_scripts_point_at_callables():
-    expected = {"uavfire-bench", "uavfire-report", "uavfire-check", "uavfire-city", "uavfire-movingai", "uavfire-view"}
+    expected = {"uavfire-bench", "uavfire-report", "uavfire-check", "uavfire-city", "uavfire-movingai",
+                "uavfire-view", "uavfire-export"}
     assert expected <= set(SCRIPTS)
     for name, target in SCRIPTS.items():
         module, func = target.split(":")
