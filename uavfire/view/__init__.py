@@ -29,7 +29,7 @@ from plotly.subplots import make_subplots
 
 from uavfire.atomic import write_text
 from uavfire.city import build_city
-from uavfire.city.config import CityConfig
+from uavfire.city.config import city_config
 from uavfire.errors import ConfigError, check, check_int, check_range
 from uavfire.fire import sample_fires
 from uavfire.fire.config import FireConfig
@@ -130,12 +130,11 @@ def _run_configs(store: ResultStore) -> dict[str, dict]:
     return {r["run_id"]: r["config"] for r in store.runs()}
 
 
-def _fire_voxel(config: dict, seed: int, fire_id: int, goal) -> tuple | None:
-    """The burning voxel of fire ``fire_id`` of (city config, seed), or None if the stored
-    config no longer yields the stored stand-off goal (results of other code)."""
-    city_cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(CityConfig), config["city"]))
+def _fire_voxel(city, config: dict, seed: int, fire_id: int, goal) -> tuple | None:
+    """The burning voxel of fire ``fire_id`` of the rebuilt (city, seed), or None if the
+    stored config no longer yields the stored stand-off goal (results of other code)."""
     fire_cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(FireConfig), config["fire"]))
-    fires = sample_fires(build_city(city_cfg, seed), fire_cfg, seed, float(config["days"]))
+    fires = sample_fires(city, fire_cfg, seed, float(config["days"]))
     row = fires[fires["fire_id"] == fire_id]
     if row.empty or tuple(int(row[f"goal_{a}"].iloc[0]) for a in "xyz") != tuple(int(g) for g in goal):
         return None
@@ -173,10 +172,13 @@ def select(store: ResultStore, city: str, seed: int, fire_id: int, planners=None
     legs = store.load("legs")
     traj = store.load("trajectories")
     configs = _run_configs(store)
-    cell_m = float(configs[m["run_id"].iloc[0]]["city"]["cell_m"])
+    config = configs[m["run_id"].iloc[0]]
+    # the city of (stored city config, seed): its grid places voxels in the world, and its
+    # fire stream holds the burning voxel, which the results do not store
+    city_obj = build_city(city_config(config["city"]), seed)
 
-    def world(v) -> np.ndarray:  # voxel centre; city grids have their origin at (0, 0, 0)
-        return (np.asarray(v, dtype=np.float64) + 0.5) * cell_m
+    def world(v) -> np.ndarray:  # voxel centre
+        return city_obj.grid.voxel_to_world(v)
 
     several = m.groupby("planner")["run_id"].transform("nunique") > 1
     flights = []
@@ -196,7 +198,7 @@ def select(store: ResultStore, city: str, seed: int, fire_id: int, planners=None
             flights.append(f)
     first = m.iloc[0]
     goal = (first["goal_x"], first["goal_y"], first["goal_z"])
-    fire = _fire_voxel(configs[first["run_id"]], seed, fire_id, goal)
+    fire = _fire_voxel(city_obj, configs[first["run_id"]], seed, fire_id, goal)
     return MissionView(city=city, seed=seed, fire_id=fire_id, time_s=float(first["time_s"]),
                        launch_s=float(m["launch_s"].min()),
                        base_m=world([first["start_x"], first["start_y"], first["start_z"]]),
