@@ -262,7 +262,7 @@ def mission_figure(v: MissionView, frames: int = 120, margin_m: float = 100.0) -
     hover_pts = []
     for f in v.flights:
         c = colour[f.label]
-        name = f"{f.label}: {f.waits} wait(s) {f.wait_s:.0f} s, {f.altitude_shifts} altitude shift(s)"
+        name = f"{f.label}: {f.waits} wait(s) {f.wait_s:.1f} s, {f.altitude_shifts} altitude shift(s)"
         if f.status != "ok":
             name = f"{f.label}: {f.status}"
         if len(f.flown):
