@@ -166,7 +166,9 @@ def _need_pyrosm(cfg) -> None:
 
 def _read_pbf(path: Path, cfg: OSMCityConfig) -> list[tuple[str, dict, object]]:
     try:
-        osm = pyrosm.OSM(str(path), bounding_box=list(cfg.bbox_deg) if cfg.bbox_deg is not None else None)
+        # a relation that crosses the crop is read whole, then clipped like every footprint
+        osm = pyrosm.OSM(str(path), bounding_box=list(cfg.bbox_deg) if cfg.bbox_deg is not None else None,
+                         complete_relations=cfg.bbox_deg is not None)
         gdf = osm.get_buildings()
     except Exception as exc:  # pyrosm's errors for a file that is not OSM PBF vary by cause
         raise ConfigError(f"city.source={cfg.source!r} is not allowed; {path} is not a readable OSM PBF "
