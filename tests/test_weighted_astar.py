@@ -16,13 +16,14 @@ from uavfire.planners.astar import AStar
 from uavfire.planners.improved_astar import ImprovedAStar
 from uavfire.planners.weighted_astar import WeightedAStar
 from uavfire.problem import Problem, Status
+from uavfire.uav import UAVSpec
 
 
-def _problem(seed, motion=None):
+def _problem(seed, motion=None, max_yaw_deg=180.0):
     occ = random_city(seed)
     rng = np.random.default_rng(seed + 1000)
     return Problem(VoxelGrid(occ, cell_m=5.0), random_free_voxel(occ, rng), random_free_voxel(occ, rng),
-                   motion=motion)
+                   uav=UAVSpec(max_yaw_deg=max_yaw_deg), motion=motion)
 
 
 @pytest.mark.parametrize("seed", range(15))
@@ -82,3 +83,24 @@ def test_improved_astar_as_written_trades_length_for_time():
     assert short.ok and eq16.ok
     assert eq16.duration_s <= short.duration_s + 1e-9
     assert eq16.length_m >= short.length_m - 1e-9
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_the_yaw_limit_holds_on_every_turn_of_a_searched_path(seed):
+    """eq. 14 in the search: no two consecutive moves turn by more than the limit."""
+    ms = move_set("pitch_limited", 30.0, 2)
+    free = _problem(seed, ms)
+    for yaw in (90.0, 60.0):
+        p = _problem(seed, ms, max_yaw_deg=yaw)
+        for planner in (AStar(), ImprovedAStar()):
+            r, ref = planner.plan(p), AStar().plan(free)
+            if not r.ok:
+                assert r.status in (Status.UNREACHABLE, Status.TIMEOUT)
+                continue
+            h = np.diff(r.path, axis=0)[:, :2].astype(float)
+            h = h[np.hypot(h[:, 0], h[:, 1]) > 0]
+            u = h / np.hypot(h[:, 0], h[:, 1])[:, None]
+            turns = np.degrees(np.arccos(np.clip((u[1:] * u[:-1]).sum(axis=1), -1, 1)))
+            assert turns.max(initial=0.0) <= yaw + 1e-6
+            if planner.name == "astar":
+                assert r.length_m >= ref.length_m - 1e-9  # a restriction: never shorter than the free optimum

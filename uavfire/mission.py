@@ -121,23 +121,77 @@ def _takeoff_len(points_m: np.ndarray) -> int:
     return int(np.argmin(same)) if not same.all() else len(p)
 
 
+def densify_m(points_m: np.ndarray, step_m: float) -> np.ndarray:
+    """The polyline with points inserted so that no piece is longer than ``step_m``."""
+    p = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
+    if len(p) < 2:
+        return p.copy()
+    seg = np.sqrt((np.diff(p, axis=0) ** 2).sum(axis=1))
+    k = np.maximum(np.ceil(seg / step_m).astype(np.int64), 1)
+    out = [p[:1]]
+    for i in range(len(p) - 1):
+        t = (np.arange(1, k[i] + 1) / k[i])[:, None]
+        out.append(p[i] + t * (p[i + 1] - p[i]))
+    return np.vstack(out)
+
+
 def leg_checks(air: Airspace, points_m: np.ndarray) -> dict:
-    """Constraint violations of one flown trajectory (eq. 11-14) and its worst angles."""
+    """Constraint violations of one flown trajectory (eq. 11-14), its worst angles and the first one.
+
+    Clearance (eq. 12) is checked along every segment (points at most a tenth of a
+    cell apart), not only at waypoints: a pitch-limited move or an RRT* edge spans
+    several cells. ``first`` is the first violation found (altitude, clearance,
+    pitch, then yaw) or None.
+    """
     p = np.asarray(points_m, dtype=np.float64)
     out = {"altitude": 0, "clearance": 0, "pitch": 0, "yaw": 0}
+    found = []
     k = _takeoff_len(p)  # the vertical climb from the pad: exempt from the band and from clearance
     if air.band_m is not None:
-        out["altitude"] = len(metrics.altitude_violations(p[k:], air.band_m[0], air.band_m[1]))
-    out["clearance"] = len(metrics.clearance_violations(air.grid, p[k:], air.fleet.d_min_m))
-    out["pitch"] = len(metrics.pitch_violations(p, air.uav.max_pitch_deg))
-    out["yaw"] = len(metrics.yaw_violations(p, air.uav.max_yaw_deg))
+        v = metrics.altitude_violations(p[k:], air.band_m[0], air.band_m[1])
+        out["altitude"] = len(v)
+        found += [(x.index + k, x) for x in v[:1]]
+    dense = densify_m(p[max(k - 1, 0):], air.grid.cell_m / 10.0) if len(p) > k else p[:0]
+    v = metrics.clearance_violations(air.grid, dense, air.fleet.d_min_m) if len(dense) else []
+    out["clearance"] = len(v)
+    if v:  # the segment of the flown polyline that holds the dense point
+        seg = np.sqrt((np.diff(p[max(k - 1, 0):], axis=0) ** 2).sum(axis=1))
+        cum = np.concatenate([[0.0], np.cumsum(np.maximum(np.ceil(seg / (air.grid.cell_m / 10.0)), 1))])
+        found.append((int(np.searchsorted(cum, v[0].index, side="left")) - 1 + max(k - 1, 0), v[0]))
+    v = metrics.pitch_violations(p, air.uav.max_pitch_deg)
+    out["pitch"] = len(v)
+    found += [(x.index, x) for x in v[:1]]
+    v = metrics.yaw_violations(p, air.uav.max_yaw_deg)
+    out["yaw"] = len(v)
+    found += [(x.index, x) for x in v[:1]]
     pitch = metrics.pitch_deg(p)
     horiz = np.hypot(*np.diff(p, axis=0)[:, :2].T)
     steep = np.abs(pitch[horiz > 1e-9])
     out["max_pitch_deg"] = float(steep.max()) if steep.size else 0.0
     yaw = metrics.yaw_deg(p)
     out["max_yaw_deg"] = float(yaw.max()) if yaw.size else 0.0
+    out["first"] = found[0] if found else None
     return out
+
+
+def vertical_part(points_m: np.ndarray, times_s: np.ndarray) -> tuple[float, float]:
+    """Length and flight time of the vertical segments of a trajectory (exempt from eq. 13)."""
+    p = np.asarray(points_m, dtype=np.float64)
+    if len(p) < 2:
+        return 0.0, 0.0
+    d = np.diff(p, axis=0)
+    vert = (np.hypot(d[:, 0], d[:, 1]) < 1e-6) & (np.abs(d[:, 2]) > 0)
+    return float(np.abs(d[vert, 2]).sum()), float(np.diff(np.asarray(times_s, dtype=np.float64))[vert].sum())
+
+
+def violation_message(uav: int, first) -> str:
+    """``pitch (eq. 13) 35.26 deg > limit 30.00 deg at segment 12 of uav 1`` (a leg's first violation)."""
+    seg, v = first
+    unit = {"altitude": "m", "clearance": "m", "pitch": "deg", "yaw": "deg"}[v.kind]
+    rel = "<" if v.kind == "clearance" or (v.kind == "altitude" and v.value < v.limit) else ">"
+    what = {"altitude": "altitude (eq. 11)", "clearance": "clearance (eq. 12)", "pitch": "pitch (eq. 13)",
+            "yaw": "yaw (eq. 14)"}[v.kind]
+    return f"{what} {v.value:.2f} {unit} {rel} limit {v.limit:.2f} {unit} at segment {seg} of uav {uav}"
 
 
 NAN = float("nan")
@@ -167,7 +221,7 @@ def leg_template() -> dict:
         "deconflict_runtime_s": 0.0, "smoothed": False, "smoothed_length_m": NAN, "smoothed_arrival_s": NAN,
         "return_length_m": NAN, "return_s": NAN, "back_s": NAN, "n_waypoints": 0, "max_pitch_deg": NAN,
         "max_yaw_deg": NAN, "grid_max_pitch_deg": NAN, "grid_max_yaw_deg": NAN, "altitude_violations": 0,
-        "clearance_violations": 0, "pitch_violations": 0, "yaw_violations": 0,
+        "clearance_violations": 0, "pitch_violations": 0, "yaw_violations": 0, "vertical_m": NAN, "vertical_s": NAN,
     }
 
 
@@ -259,18 +313,29 @@ def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray]:
                 if lg.smoothed_used:
                     t_fly, p_fly = lg.smoothed.times_s, lg.smoothed.points_m
             checks = leg_checks(air, p_fly)
+            if checks["first"] is not None and p_fly is not p_grid:
+                # the smoothed curve breaks a limit the grid path may keep: fly the grid path
+                grid_checks = leg_checks(air, p_grid)
+                if grid_checks["first"] is None:
+                    t_fly, p_fly, checks = t_grid, p_grid, grid_checks
+                    r["smoothed"] = False
+                    lg.smoothed_used = False  # the trajectories table then holds the grid path too
             if lg.smoothed is None:
                 r["grid_max_pitch_deg"], r["grid_max_yaw_deg"] = checks["max_pitch_deg"], checks["max_yaw_deg"]
             r.update({f"{k}_violations": checks[k] for k in ("altitude", "clearance", "pitch", "yaw")})
             r["max_pitch_deg"], r["max_yaw_deg"] = checks["max_pitch_deg"], checks["max_yaw_deg"]
             r["smoothed_length_m"] = metrics.path_length_m(p_fly)
             r["smoothed_arrival_s"] = float(t_fly[-1])
+            # the exempt vertical segments (take-off column, final column), reported apart
+            r["vertical_m"], r["vertical_s"] = vertical_part(p_fly, t_fly)
             back_m, back_t = return_leg(p_grid, air.uav)
             r["return_length_m"], r["return_s"] = back_m, back_t
             r["back_s"] = float(t_fly[-1]) + air.fleet.on_station_s + back_t
             why = feasibility(lg.length_m, float(t_fly[-1]) - lg.takeoff_s, back_m, back_t,
                               air.fleet.on_station_s, air.uav)
-            if why:
+            if checks["first"] is not None:  # what is flown breaks eq. 11-14: a status, not a footnote
+                r["status"], r["message"] = str(Status.CONSTRAINT_VIOLATION), violation_message(lg.uav, checks["first"])
+            elif why:
                 r["status"], r["message"] = str(Status.INFEASIBLE), why
         back.append(r["back_s"] if np.isfinite(r["back_s"]) else lg.ready_s)
         rows.append(r)

@@ -28,6 +28,9 @@ class Status(str, enum.Enum):
     TIMEOUT = "timeout"
     INVALID_INPUT = "invalid_input"
     INFEASIBLE = "infeasible"
+    #: the flown trajectory breaks eq. 11, 12, 13 or the yaw limit (eq. 14); the message
+    #: names the UAV, the segment, the value and the limit
+    CONSTRAINT_VIOLATION = "constraint_violation"
     #: the planner raised; the message holds the exception (a bug, recorded, not a crash)
     ERROR = "error"
 

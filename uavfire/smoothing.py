@@ -15,10 +15,10 @@ Pipeline for one timed grid path:
    B-spline (eq. 17), each end tripled so the curve starts and ends on the
    anchors; sampled densely, then resampled at a fixed arc-length spacing.
 4. **Checks** on the sampled polyline: clearance (every point at least half a
-   cell from any non-free voxel box -- the clearance every legal grid path has,
-   so the curve is never less safe than the grid path and never enters an
-   occupied voxel), pitch (eq. 13, non-vertical segments) and yaw (eq. 14)
-   no worse than ``max(limit, the grid path's own value on that run)``.
+   cell from any non-free voxel box of the inflated planning grid, so the curve
+   never enters an occupied voxel and keeps D_min from the buildings), pitch
+   (eq. 13, non-vertical segments) and yaw (eq. 14) within the UAV's own limits
+   ``uav.max_pitch_deg`` and ``uav.max_yaw_deg``, never relaxed.
 5. **Refine** where a check fails: the grid waypoints around the failure become
    control points too (the curve hugs the polyline); after ``max_refine``
    attempts the failing key interval keeps the polyline and the two sides are
@@ -258,8 +258,11 @@ class _Smoother:
         """Smoothed samples of one run of grid points (no vertical segment inside)."""
         if len(pts) <= 2:
             return pts.copy()
-        pitch_lim = max(self.uav.max_pitch_deg, _max_pitch(pts))
-        yaw_lim = max(self.uav.max_yaw_deg, _max_yaw(pts))
+        # the UAV's own limits (eq. 13, 14), never relaxed to the grid path's: where the
+        # curve cannot keep them, the polyline is kept there, and a polyline that breaks
+        # one is a constraint violation of the mission, not a looser limit
+        pitch_lim = self.uav.max_pitch_deg
+        yaw_lim = self.uav.max_yaw_deg
         keys = self.keys(pts, pitch_lim)
         if len(keys) == 2:  # straight: the chord is the path
             self.n_keys += 2
@@ -345,10 +348,11 @@ def smooth_path(grid: VoxelGrid, path_vox, uav: UAVSpec, wait_s=None, t0_s: floa
     Notes
     -----
     The smoothed curve keeps at least half a cell of clearance from every
-    non-free voxel at every checked point (sub-steps of 0.1 cell), as every legal
-    grid path does; it therefore never enters an occupied voxel. Pitch and yaw
-    are never worse than the grid path's on the same run, and within the UAV's
-    limits wherever the grid path was.
+    non-free voxel at every checked point (sub-steps of 0.1 cell); it therefore
+    never enters an occupied voxel. Where it keeps pitch and yaw within the UAV's
+    limits it replaces the polyline; elsewhere the polyline stays (a legal path of
+    the motion model keeps pitch by construction; a turn sharper than the yaw limit
+    stays a violation, which the mission reports as ``constraint_violation``).
     """
     if not spacing_m > 0:
         raise ValueError(f"spacing_m must be > 0; got {spacing_m!r}")

@@ -62,7 +62,7 @@ def gauge_h(ddx, ddy, ddz, W, fold_z):
 def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
                    offsets, req, block_off, len_c, time_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
                    W, fold_z, a0, b0, a1, b1, linear, c0, reduced, cos_cone, penalty,
-                   coupled, last_c, Wt, wb, gt):
+                   coupled, last_c, Wt, wb, gt, turn_ok):
     """Search from padded index ``s`` to ``t`` over a move set.
 
     Parameters
@@ -123,6 +123,12 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
         Unweighted time gauge (for the coupled bound); ``wb`` its weight ``w min b``.
     gt : float64[:]
         Per-voxel flight time so far (used only when ``coupled``; size 1 otherwise).
+    turn_ok : bool[m, m]
+        Whether move ``m`` may follow move ``k`` (``turn_ok[k, m]``): the horizontal
+        turn between them is within the yaw limit (eq. 14). A voxel keeps one label
+        (the move that reached it first at its best cost), so with a yaw limit the
+        search is restricted, not exact in (voxel, heading) space; all-True tables
+        give the plain search.
 
     Returns
     -------
@@ -245,6 +251,9 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
             if use_reduced:
                 if is_rest == kept[m]:  # first round: kept moves only; rest round: the others
                     continue
+            pm = pmove[u]
+            if pm != 255 and not turn_ok[pm, m]:  # eq. 14: no sharper turn than the yaw limit
+                continue
             if vert[m] and not vert_anywhere:
                 if in_goal_col:
                     pass
@@ -305,6 +314,30 @@ class LatticeTables:
         self.block_off_u = ms.block_offsets(pg.px, pg.py).view(np.uint64)
         self.mdx, self.mdy, self.mdz = (np.ascontiguousarray(ms.moves[:, k]) for k in range(3))
         self.vert = np.ascontiguousarray(ms.vertical)
+        self._turns: dict = {}
+
+    def turn_table(self, max_yaw_deg) -> np.ndarray:
+        """``bool[m, m]``: move ``m`` may follow move ``k`` under a yaw limit (None: always).
+
+        The turn is the angle between the moves' horizontal parts; a vertical move has
+        no heading, so any move may follow it and it may follow any move.
+        """
+        key = None if max_yaw_deg is None or max_yaw_deg >= 180.0 else float(max_yaw_deg)
+        if key not in self._turns:
+            n = self.ms.n
+            if key is None:
+                self._turns[key] = np.ones((n, n), dtype=np.bool_)
+            else:
+                h = self.ms.moves[:, :2].astype(np.float64)
+                norm = np.hypot(h[:, 0], h[:, 1])
+                unit = np.divide(h, norm[:, None], out=np.zeros_like(h), where=norm[:, None] > 0)
+                cos = np.clip(unit @ unit.T, -1.0, 1.0)
+                ang = np.degrees(np.arccos(cos))
+                ok = ang <= key + 1e-9
+                ok[norm == 0, :] = True
+                ok[:, norm == 0] = True
+                self._turns[key] = np.ascontiguousarray(ok)
+        return self._turns[key]
 
 
 class LatticeBuffers:
@@ -376,7 +409,8 @@ def trace_moves(t, pmove, offsets):
 
 def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav, *, a0=1.0, b0=0.0,
                    a1=None, b1=None, h_weight=1.0, reduced=False, cone_deg=180.0, penalty_cells=0.0,
-                   max_expansions=200_000_000, takeoff_top_z=None, last_arrival_s=-np.inf, t0_s=0.0):
+                   max_expansions=200_000_000, takeoff_top_z=None, last_arrival_s=-np.inf, t0_s=0.0,
+                   max_yaw_deg=None):
     """Run :func:`lattice_kernel`; returns ``(code, expansions, deferred, cost, path_voxels)``.
 
     ``cost`` is ``sum a(p) len_m + b(p) time_s`` of the path (metres and seconds, eq. 16);
@@ -384,7 +418,8 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
     is the highest layer a vertical climb in the start's column may reach (None: the
     whole column). ``last_arrival_s`` (absolute, with the flight starting at ``t0_s``)
     couples the time term to the fleet's last arrival (eq. 10): finite and ``b > 0``
-    turn it on.
+    turn it on. ``max_yaw_deg`` keeps every turn between consecutive moves within the
+    yaw limit (eq. 14); None: no limit.
     """
     ms = tables.ms
     pg = tables.pg
@@ -426,6 +461,7 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
         tables.offsets_u, tables.req, tables.block_off_u, len_c, time_c, tables.mdx, tables.mdy, tables.mdz,
         tables.vert, bool(ms.vertical_anywhere), top, W, fold_z, float(a0), float(b0), float(a1), float(b1), bool(linear), c0,
         bool(reduced), math.cos(math.radians(cone_deg)), float(penalty), coupled, last_c, Wt, wb, gt,
+        tables.turn_table(max_yaw_deg),
     )
     path = pg.unravel(trace_moves(pg.index(goal), buf.pmove, tables.offsets)) if code == OK else None
     return code, exp, deferred, cost * cell, path
@@ -448,4 +484,5 @@ class LatticeSearcher:
             self._buf = None  # drop the old buffers before allocating new ones
             self._buf = LatticeBuffers(n)
         return lattice_search(self._tables, self._buf, problem.start, problem.goal, problem.uav,
-                              takeoff_top_z=problem.takeoff_top_z, t0_s=problem.t0_s, **kw)
+                              takeoff_top_z=problem.takeoff_top_z, t0_s=problem.t0_s,
+                              max_yaw_deg=problem.uav.max_yaw_deg, **kw)
