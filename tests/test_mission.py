@@ -9,6 +9,7 @@ import pytest
 
 from uavfire.fleet import FleetConfig, check_separation
 from uavfire.grid import VoxelGrid
+from uavfire.motion import move_set
 from uavfire.mission import Airspace, feasibility, frame, leg_template, mission_template, return_leg, run_mission
 from uavfire.planners.astar import AStar
 from uavfire.problem import Status
@@ -18,9 +19,11 @@ INFO = {"a": math.nan, "b": math.nan, "fleet_method": "resolve"}
 
 
 def open_air(uav=UAVSpec(), **fleet):
+    """An open airspace flown with the pitch-limited move set, as city missions are."""
     occ = np.zeros((8, 30, 30), np.uint8)
     grid = VoxelGrid(occ, cell_m=5.0)
-    return Airspace(grid, grid, (2, 2, 0), FleetConfig(**{"smooth": False, **fleet}), uav, band_m=None)
+    return Airspace(grid, grid, (2, 2, 0), FleetConfig(**{"smooth": False, **fleet}), uav, band_m=None,
+                    motion=move_set("pitch_limited", uav.max_pitch_deg, 2))
 
 
 def test_a_mission_row_sums_its_legs():

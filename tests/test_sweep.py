@@ -27,19 +27,26 @@ def test_smoke_sweep_runs_every_job_and_the_report(tmp_path):
     assert p.returncode == 0, p.stderr
     assert "sweep: every job completed" in p.stdout
     store = ResultStore(tmp_path)
-    assert len(store.runs()) == 8
+    assert len(store.runs()) == 10
     m = store.load("missions")
-    assert set(m["seed"]) == {0, 1} and set(m["planner"]) == {"astar", "improved_astar", "rrt_star", "apf"}
+    planners = {"astar", "improved_astar", "weighted_astar", "rrt_star", "apf"}
+    assert set(m["seed"]) == {0, 1} and set(m["planner"]) == planners
     # every planner saw the same fires (common random numbers)
     fires = m.groupby("planner").apply(lambda g: sorted(zip(g.seed, g.fire_id, g.time_s)), include_groups=False)
     assert all(f == fires.iloc[0] for f in fires)
-    assert (m[m.planner.isin(["astar", "improved_astar"])]["status"] == "ok").all()
+    assert (m[m.planner.isin(["astar", "improved_astar", "weighted_astar"])]["status"] == "ok").all()
+    # a mission that is not ok says why, with a status of its own (never a silent drop)
+    bad = m[m["status"] != "ok"]
+    assert bad["status"].isin(["constraint_violation", "timeout", "unreachable", "infeasible"]).all()
+    assert (bad["message"].str.len() > 0).all()
     # the cities are written once per (city, seed), whichever planners ran
     assert len(list((tmp_path / "cities" / "city=small").glob("seed-*.parquet"))) == 2
     r = subprocess.run([sys.executable, "-m", "uavfire.report", str(tmp_path)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     t2 = pd.read_csv(tmp_path / "report" / "table2_total_cost.csv").set_index("planner")
-    assert set(t2.index) == {"astar", "improved_astar", "rrt_star", "apf"} and t2["small"].notna().all()
+    # the cost table holds the planners with ok missions (a constraint violation is excluded)
+    assert {"astar", "improved_astar", "weighted_astar"} <= set(t2.index) <= planners
+    assert t2["small"].notna().all()
     c = subprocess.run([sys.executable, "-m", "uavfire.check", str(tmp_path)], capture_output=True, text=True)
     assert c.returncode == 0, c.stdout + c.stderr
 

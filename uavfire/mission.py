@@ -174,6 +174,13 @@ def leg_checks(air: Airspace, points_m: np.ndarray) -> dict:
     return out
 
 
+def flyable(air: Airspace) -> bool:
+    """Whether the airspace flies a flyable motion model (``pitch_limited``), so that a
+    broken constraint is a status. ``grid26`` is the MovingAI validation model: its
+    35-45 deg steps are not claimed flyable, and its violations are counted only."""
+    return air.motion is not None and air.motion.name == "pitch_limited"
+
+
 def vertical_part(points_m: np.ndarray, times_s: np.ndarray) -> tuple[float, float]:
     """Length and flight time of the vertical segments of a trajectory (exempt from eq. 13)."""
     p = np.asarray(points_m, dtype=np.float64)
@@ -333,7 +340,7 @@ def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray]:
             r["back_s"] = float(t_fly[-1]) + air.fleet.on_station_s + back_t
             why = feasibility(lg.length_m, float(t_fly[-1]) - lg.takeoff_s, back_m, back_t,
                               air.fleet.on_station_s, air.uav)
-            if checks["first"] is not None:  # what is flown breaks eq. 11-14: a status, not a footnote
+            if checks["first"] is not None and flyable(air):  # what is flown breaks eq. 11-14: a status
                 r["status"], r["message"] = str(Status.CONSTRAINT_VIOLATION), violation_message(lg.uav, checks["first"])
             elif why:
                 r["status"], r["message"] = str(Status.INFEASIBLE), why

@@ -7,5 +7,5 @@ hydra:
   sweeper:
     params:
       city: small
-      planner: astar,improved_astar,rrt_star,apf
+      planner: astar,improved_astar,weighted_astar,rrt_star,apf
       seed: 0,1
