@@ -56,7 +56,10 @@ def test_reservation_queries_match_naive(seed):
         naive.insert(pts.tolist(), t.tolist(), owner, hold)
     for _ in range(200):
         n = rng.integers(2, 6)
-        q = [rng.integers(0, [8, 7, 5]) for _ in range(n)]
+        # unit steps (or hovering): their ends are their whole cover, as in the naive rule
+        q = [rng.integers(0, [8, 7, 5])]
+        for _ in range(n - 1):
+            q.append(np.clip(q[-1] + rng.integers(-1, 2, 3), 0, [7, 6, 4]))
         qt = np.sort(rng.uniform(0.0, 25.0, n))
         ign = int(rng.integers(-1, 3))
         expect = naive_first_conflict(naive, [tuple(v) for v in q], qt.tolist(), ignore=(ign,))

@@ -10,8 +10,14 @@ of two moves, "whichever arrives earlier":
   there is itself reserved, at an earlier one, down to a ground hold at the base)
   just long enough that the conflicting segment starts after the reserved window;
 - **altitude shift**: move the conflicting stretch ``m = 1 .. max_shift_layers``
-  layers up or down, with vertical connectors at both ends, if the shifted
-  voxels are free, every move is legal and the stretch is then conflict-free.
+  layers up or down, if the shifted voxels are free, every move is a legal move of
+  the problem's move set (:mod:`uavfire.motion`) and the stretch is then
+  conflict-free. Where the move set allows vertical moves anywhere (``grid26``,
+  ``vertical: anywhere``) the ends are joined by vertical connectors; under
+  ``pitch_limited`` (vertical moves only in the take-off and goal columns) by
+  *ramps*: shortest lattice paths (climbs within ``theta_max``, eq. 13) from a
+  waypoint far enough before the stretch to its shifted start, and from its
+  shifted end to a waypoint far enough after it, searched in a small box.
 
 Each resolution makes the path conflict-free up to and past the old conflict, so
 the first conflict moves strictly later; ``max_rounds`` bounds the work. When
@@ -22,11 +28,16 @@ a status, never an exception.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from uavfire.grid import VoxelGrid, move_allowed
+from uavfire.grid import VoxelGrid
+from uavfire.motion import MoveSet, move_set
+from uavfire.planners.lattice import OK as LATTICE_OK
+from uavfire.planners.lattice import LatticeBuffers, LatticeTables, lattice_search
 from uavfire.uav import UAVSpec
 from uavfire.fleet.reservations import Reservations, _padded_index
 
@@ -186,37 +197,149 @@ def _try_wait(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: int,
     return None
 
 
-def _shifted(tp: TimedPath, a: int, b: int, m: int):
-    """The path with waypoints ``a..b`` moved ``m`` layers (sign = direction).
+@dataclass(frozen=True)
+class Motion:
+    """What makes a move of one flight legal: the move set and its exempt vertical columns.
 
-    Climb (or descend) vertically at ``a - 1``, fly the stretch shifted, return
-    vertically at ``b``. Returns (TimedPath, index of the waypoint after the return).
+    ``base`` / ``goal`` are the flight's first and last voxels; pure vertical moves are
+    legal in the base's column up to ``takeoff_top_z`` (None: the whole column) and
+    anywhere in the goal's column, unless the set allows them everywhere -- the rule
+    of :func:`uavfire.planners.lattice.lattice_kernel`.
+    """
+
+    ms: MoveSet
+    base: tuple
+    goal: tuple
+    takeoff_top_z: int | None = None
+
+    @classmethod
+    def of(cls, motion: MoveSet | None, path_vox, takeoff_top_z: int | None = None) -> "Motion":
+        """The motion of a flight along ``path_vox`` (None: the 26 unit moves)."""
+        v = np.asarray(path_vox, dtype=np.int64).reshape(-1, 3)
+        ms = motion if motion is not None else move_set("grid26")
+        return cls(ms, tuple(int(c) for c in v[0]), tuple(int(c) for c in v[-1]), takeoff_top_z)
+
+    def move_id(self, d) -> int:
+        """Index of move ``d`` in the set, -1 when it is not one of its moves."""
+        return _move_index(self.ms).get(tuple(int(c) for c in d), -1)
+
+    def legal(self, occ: np.ndarray, v, d) -> bool:
+        """Whether move ``d`` from voxel ``v`` is legal: in the set, exempt if vertical, its sweep free."""
+        m = self.move_id(d)
+        if m < 0:
+            return False
+        if self.ms.vertical[m] and not self.ms.vertical_anywhere:
+            x, y, z = (int(c) for c in v)
+            top = np.inf if self.takeoff_top_z is None else self.takeoff_top_z
+            in_goal = (x, y) == self.goal[:2]
+            in_start = (x, y) == self.base[:2] and max(z, z + int(d[2])) <= top
+            if not (in_goal or in_start):
+                return False
+        return self.ms.is_legal(occ, v, m)
+
+    def path_legal(self, grid: VoxelGrid, vox: np.ndarray, lo: int = 0, hi: int | None = None) -> bool:
+        """Waypoints ``lo..hi`` free and every move into, within and out of them legal."""
+        n = len(vox)
+        hi = n - 1 if hi is None else hi
+        for i in range(lo, hi + 1):
+            if not grid.is_free(vox[i]):
+                return False
+        for i in range(max(lo - 1, 0), min(hi, n - 2) + 1):
+            if not self.legal(grid.occ, vox[i], vox[i + 1] - vox[i]):
+                return False
+        return True
+
+
+# per move set (keyed by identity; the set is kept alive beside its entry)
+_MOVE_INDEX: dict = {}
+_NO_VERTICAL: dict = {}
+
+
+def _move_index(ms: MoveSet) -> dict:
+    key = id(ms)
+    if key not in _MOVE_INDEX:
+        _MOVE_INDEX[key] = (ms, {tuple(int(c) for c in d): m for m, d in enumerate(ms.moves)})
+    return _MOVE_INDEX[key][1]
+
+
+def _no_vertical(ms: MoveSet) -> MoveSet:
+    """The set without its pure vertical moves (a ramp must not climb vertically)."""
+    key = id(ms)
+    if key not in _NO_VERTICAL:
+        keep = ~ms.vertical
+        sub = dataclasses.replace(ms, moves=ms.moves[keep], cells=ms.cells[keep], vertical=ms.vertical[keep],
+                                  sweep=tuple(sw for sw, k in zip(ms.sweep, keep) if k))
+        _NO_VERTICAL[key] = (ms, sub)
+    return _NO_VERTICAL[key][1]
+
+
+def _ramp(grid: VoxelGrid, ms: MoveSet, uav: UAVSpec, a, b, margin: int):
+    """Shortest legal lattice path from voxel ``a`` to ``b`` without vertical moves, or None.
+
+    Searched on the box around both ends widened by ``margin`` cells (outside it
+    counts as blocked, so the result is legal on the whole grid), so it costs little
+    however large the city is.
+    """
+    a = np.asarray(a, np.int64)
+    b = np.asarray(b, np.int64)
+    shape = np.array([grid.nx, grid.ny, grid.nz])
+    lo = np.maximum(np.minimum(a, b) - margin, 0)
+    hi = np.minimum(np.maximum(a, b) + margin, shape - 1)
+    box = VoxelGrid(grid.occ[lo[2] : hi[2] + 1, lo[1] : hi[1] + 1, lo[0] : hi[0] + 1], grid.cell_m)
+    if not (box.is_free(tuple(a - lo)) and box.is_free(tuple(b - lo))):
+        return None
+    tables = LatticeTables(box, _no_vertical(ms))
+    buf = LatticeBuffers(tables.pg.occ.size)
+    code, _exp, _d, _cost, path = lattice_search(tables, buf, tuple(a - lo), tuple(b - lo), uav)
+    if code != LATTICE_OK:
+        return None
+    return path + lo
+
+
+def _shifted(tp: TimedPath, a: int, b: int, m: int, grid: VoxelGrid | None = None, motion: Motion | None = None,
+             uav: UAVSpec | None = None):
+    """The path with waypoints ``a..b`` moved ``m`` layers (sign = direction), or None.
+
+    With vertical moves allowed anywhere (or no ``motion``): climb (or descend)
+    vertically at ``a - 1``, fly the stretch shifted, return vertically at ``b``.
+    Otherwise ramp (module docstring) from the latest waypoint ``p < a`` at least
+    ``|m| / tan(steepest climb)`` cells from ``v[a]`` horizontally to the shifted
+    ``v[a]``, and from the shifted ``v[b]`` to the first such waypoint ``q > b``;
+    the waypoints strictly between ``p`` and ``a`` and between ``b`` and ``q`` are
+    replaced (with their waits; the caller re-checks the whole changed part).
+    Returns ``(TimedPath, index of the last changed waypoint)``, None when a ramp
+    cannot be found.
     """
     v = tp.vox
     up = np.array([0, 0, 1 if m > 0 else -1], np.int64)
     k = abs(m)
-    climb = v[a - 1] + np.arange(1, k + 1)[:, None] * up
     stretch = v[a : b + 1] + k * up
-    back = v[b] + np.arange(k - 1, -1, -1)[:, None] * up
-    vox = np.vstack([v[:a], climb, stretch, back, v[b + 1 :]])
-    w = np.concatenate([tp.wait_s[:a], np.zeros(k), tp.wait_s[a : b + 1], np.zeros(k), tp.wait_s[b + 1 :]])
-    # the returned waypoint v[b] (last of `back`) keeps no wait: the stretch's waits moved up
-    return TimedPath(vox, w, tp.ready_s), a + k + (b - a + 1) + k - 1
-
-
-def _path_legal(grid: VoxelGrid, vox: np.ndarray, lo: int, hi: int) -> bool:
-    """Waypoints ``lo..hi`` free and every move between them legal (no corner cutting)."""
-    for i in range(lo, hi + 1):
-        if not grid.is_free(vox[i]):
-            return False
-    for i in range(max(lo - 1, 0), min(hi, len(vox) - 2) + 1):
-        if not move_allowed(grid.occ, vox[i], vox[i + 1] - vox[i]):
-            return False
-    return True
+    if motion is None or motion.ms.vertical_anywhere:
+        climb = v[a - 1] + np.arange(1, k + 1)[:, None] * up
+        back = v[b] + np.arange(k - 1, -1, -1)[:, None] * up
+        vox = np.vstack([v[:a], climb, stretch, back, v[b + 1 :]])
+        w = np.concatenate([tp.wait_s[:a], np.zeros(k), tp.wait_s[a : b + 1], np.zeros(k), tp.wait_s[b + 1 :]])
+        # the returned waypoint v[b] (last of `back`) keeps no wait: the stretch's waits moved up
+        return TimedPath(vox, w, tp.ready_s), a + k + (b - a + 1) + k - 1
+    n = len(v)
+    run = k / math.tan(math.radians(max(motion.ms.steepest_deg, 1e-6)))  # horizontal cells a k-layer ramp needs
+    far = np.flatnonzero(np.hypot(*(v[:a, :2] - v[a, :2]).T) >= run - 1e-9)
+    p = int(far[-1]) if len(far) else 0
+    far = np.flatnonzero(np.hypot(*(v[b + 1 :, :2] - v[b, :2]).T) >= run - 1e-9)
+    q = b + 1 + int(far[0]) if len(far) else n - 1
+    margin = int(math.ceil(run)) + 2
+    r1 = _ramp(grid, motion.ms, uav, v[p], stretch[0], margin)
+    r2 = _ramp(grid, motion.ms, uav, stretch[-1], v[q], margin) if r1 is not None else None
+    if r2 is None:
+        return None
+    vox = np.vstack([v[: p + 1], r1[1:-1], stretch, r2[1:-1], v[q:]])
+    w = np.concatenate([tp.wait_s[: p + 1], np.zeros(len(r1) - 2), tp.wait_s[a : b + 1], np.zeros(len(r2) - 2),
+                        tp.wait_s[q:]])
+    return TimedPath(vox, w, tp.ready_s), p + (len(r1) - 2) + (b - a + 1) + (len(r2) - 2)
 
 
 def _try_shifts(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: int, wp: np.ndarray,
-                pv: np.ndarray, t: np.ndarray, max_layers: int, max_stretch: int = 64):
+                pv: np.ndarray, t: np.ndarray, max_layers: int, motion: "Motion", max_stretch: int = 64):
     """Altitude-shift candidates for a conflict on expanded segment ``seg``."""
     n = len(tp.vox)
     i = int(wp[seg])
@@ -237,11 +360,15 @@ def _try_shifts(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: in
     out = []
     for k in range(1, max_layers + 1):
         for sign in (1, -1):
-            cand, after = _shifted(tp, a, b, sign * k)
-            if not _path_legal(grid, cand.vox, a, after):
+            shifted = _shifted(tp, a, b, sign * k, grid, motion, uav)
+            if shifted is None:
+                continue
+            cand, after = shifted
+            first = _first_changed(tp.vox, cand.vox)
+            if not motion.path_legal(grid, cand.vox, first, after):
                 continue
             pv2, t2, wp2 = cand.expanded(grid, uav)
-            k0 = _first_index(wp2, a - 1)
+            k0 = _first_index(wp2, max(first - 1, 0))
             k1 = min(_first_index(wp2, after + 1), len(pv2) - 1)
             if res.first_conflict(pv2, t2, k0, k1, ignore=(owner, owner)) is None:
                 out.append((cand, sign * k))
@@ -250,8 +377,16 @@ def _try_shifts(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: in
     return out
 
 
+def _first_changed(old: np.ndarray, new: np.ndarray) -> int:
+    """First waypoint index where two paths differ."""
+    n = min(len(old), len(new))
+    diff = np.flatnonzero(np.any(old[:n] != new[:n], axis=1))
+    return int(diff[0]) if len(diff) else n
+
+
 def resolve_conflicts(grid: VoxelGrid, uav: UAVSpec, res: Reservations, owner: int, path_vox, ready_s: float,
-                      max_rounds: int = 200, max_shift_layers: int = 3, max_wait_s: float = 600.0):
+                      max_rounds: int = 200, max_shift_layers: int = 3, max_wait_s: float = 600.0,
+                      motion: MoveSet | None = None, takeoff_top_z: int | None = None):
     """Make one flight conflict-free against ``res`` (the paper's section 4.3).
 
     Parameters
@@ -266,6 +401,11 @@ def resolve_conflicts(grid: VoxelGrid, uav: UAVSpec, res: Reservations, owner: i
         Launch time.
     max_rounds, max_shift_layers, max_wait_s
         Limits (:class:`~uavfire.fleet.config.FleetConfig`).
+    motion : MoveSet, optional
+        The legal moves (None: the 26 unit moves); every move of the result is one
+        of them (altitude shifts ramp within the pitch limit, eq. 13).
+    takeoff_top_z : int, optional
+        Top layer of the take-off column (vertical moves above the base end there).
 
     Returns
     -------
@@ -277,6 +417,7 @@ def resolve_conflicts(grid: VoxelGrid, uav: UAVSpec, res: Reservations, owner: i
         Why not, when ``ok`` is False.
     """
     tp = TimedPath(path_vox, np.zeros(len(path_vox)), float(ready_s))
+    mo = Motion.of(motion, tp.vox, takeoff_top_z)
     st = ResolveStats()
     for rnd in range(max_rounds):
         st.rounds = rnd + 1
@@ -286,7 +427,7 @@ def resolve_conflicts(grid: VoxelGrid, uav: UAVSpec, res: Reservations, owner: i
             st.wait_s = tp.total_wait_s
             return tp, st, True, ""
         wait = _try_wait(tp, grid, uav, res, owner, c.segment, wp, c, max_wait_s)
-        shifts = _try_shifts(tp, grid, uav, res, owner, c.segment, wp, pv, t, max_shift_layers)
+        shifts = _try_shifts(tp, grid, uav, res, owner, c.segment, wp, pv, t, max_shift_layers, mo)
         cands = []
         if wait is not None:
             cands.append((wait[0].arrival_times_s(grid, uav)[-1], 0, "wait", wait))

@@ -314,7 +314,8 @@ def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg:
             leg.initial_arrival_s = float(pr.times_s[-1])
             t1 = time.perf_counter()
             tp, st, ok, why = resolve_conflicts(grid, uav, res, owner, pr.path, leg.ready_s, fleet_cfg.max_rounds,
-                                                fleet_cfg.max_shift_layers, fleet_cfg.max_wait_s)
+                                                fleet_cfg.max_shift_layers, fleet_cfg.max_wait_s, motion=motion,
+                                                takeoff_top_z=takeoff_top_z)
             leg.deconflict_runtime_s = time.perf_counter() - t1
             if not ok:
                 leg.status = Status.INFEASIBLE

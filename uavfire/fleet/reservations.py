@@ -15,22 +15,28 @@ intervals of one owner on one voxel are merged on insertion, so a tube costs one
 node per voxel in the common case.
 
 Conflict rule: a timed segment ``(v_a, t_a) -> (v_b, t_b)`` of a new flight
-conflicts when ``v_a`` or ``v_b`` holds an interval ``[lo, hi]`` of another owner
-with ``lo < t_b`` and ``t_a < hi`` (touching ends do not conflict).
+conflicts when a voxel of its *cover* holds an interval ``[lo, hi]`` of another
+owner with ``lo < t_b`` and ``t_a < hi`` (touching ends do not conflict). The cover
+is ``v_a`` and ``v_b`` and, for a segment longer than one cell in some axis (a
+pitch-limited lattice move spans up to 3 cells), the fewest further voxels whose
+centres are, together with the ends, within ``sqrt(3)/2`` cells of every point of the
+segment (:func:`segment_cover`); each is checked for the segment's whole time span.
 
 Why this is sound: let the new UAV be at ``q`` on its segment at time ``t`` and
-an earlier one at ``p`` with ``|p - q| < D_min``. The nearer segment end lies
-within ``l / 2`` of ``q`` (``l`` the segment length) and inside a voxel whose
-centre ``c`` is at most ``sqrt(3)/2`` cells from that end; so
-``|p - c| < D_min + l/2 + sqrt(3)/2 * cell`` (for grid segments, whose ends *are*
-centres: ``D_min + sqrt(3)/2 * cell``). A radius at least that large reserves
-``c`` at time ``t``, and the conflict is seen. :func:`required_radius_m` gives it.
+an earlier one at ``p`` with ``|p - q| < D_min``. Some voxel ``c`` of the cover has
+its centre within ``sqrt(3)/2`` cells of ``q`` (for a segment of unit moves the
+nearer end does: it lies within ``l / 2 <= sqrt(3)/2`` cells); so
+``|p - c| < D_min + sqrt(3)/2 * cell``. A radius at least that large reserves
+``c`` at time ``t``, and the conflict is seen. Points that are not voxel centres
+(a smoothed curve sampled every ``l`` metres) add ``l / 2``.
+:func:`required_radius_m` gives the radius.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -162,11 +168,13 @@ def _insert_kernel(keys, heads, nxt, lo_s, hi_s, own, meta, shift, pts, t_s, hol
 
 
 @njit
-def _first_conflict_kernel(keys, heads, nxt, lo_s, hi_s, own, shift, vox, t_s, k0, k1, ign_lo, ign_hi):
+def _first_conflict_kernel(keys, heads, nxt, lo_s, hi_s, own, shift, vox, t_s, cptr, cvox, k0, k1, ign_lo,
+                           ign_hi):
     """First segment ``k`` in ``[k0, k1)`` of a timed voxel sequence that conflicts.
 
     Segment ``k`` joins ``(vox[k], t_s[k])`` and ``(vox[k + 1], t_s[k + 1])`` (padded
-    indices; equal voxels = hovering). Owners in ``[ign_lo, ign_hi]`` are ignored.
+    indices; equal voxels = hovering); the further voxels of its cover are
+    ``cvox[cptr[k]:cptr[k + 1]]``. Owners in ``[ign_lo, ign_hi]`` are ignored.
 
     Returns
     -------
@@ -182,10 +190,14 @@ def _first_conflict_kernel(keys, heads, nxt, lo_s, hi_s, own, shift, vox, t_s, k
         first_owner = -1
         lo_min = np.inf
         hi_max = -np.inf
-        for e in range(2):
-            v = vox[k + e]
-            if e == 1 and v == vox[k]:
-                break
+        ne = 2 + cptr[k + 1] - cptr[k]
+        for e in range(ne):
+            if e < 2:
+                v = vox[k + e]
+                if e == 1 and v == vox[k]:
+                    continue
+            else:
+                v = cvox[cptr[k] + e - 2]
             h = _hash_slot(keys, v, shift)
             if keys[h] == -1:
                 continue
@@ -323,6 +335,9 @@ class Reservations:
                        ignore: tuple = (-1, -1)) -> Conflict | None:
         """First conflicting segment of a timed sequence of padded voxel indices.
 
+        Each segment is checked on its cover (module docstring), so a lattice move
+        spanning several cells is checked along its whole length.
+
         Parameters
         ----------
         vox_padded : array of int64, shape (m,)
@@ -337,11 +352,42 @@ class Reservations:
         t = np.ascontiguousarray(times_s, dtype=np.float64)
         if k1 is None:
             k1 = len(v) - 1
+        cptr, cvox = self.covers(v)
         k, o, lo, hi = _first_conflict_kernel(self.keys, self.heads, self.nxt, self.lo_s, self.hi_s, self.owner,
-                                              self.shift, v, t, int(k0), int(k1), int(ignore[0]), int(ignore[1]))
+                                              self.shift, v, t, cptr, cvox, int(k0), int(k1), int(ignore[0]),
+                                              int(ignore[1]))
         if k < 0:
             return None
         return Conflict(int(k), int(o), float(lo), float(hi))
+
+    def covers(self, vox_padded) -> tuple[np.ndarray, np.ndarray]:
+        """The cover voxels of each segment beyond its ends, as ``(ptr, padded voxels)``.
+
+        Segment ``k`` of the sequence owns ``vox[ptr[k]:ptr[k + 1]]``; ``ptr`` has one
+        entry per point (the last closes the last segment).
+        """
+        v = np.asarray(vox_padded, dtype=np.int64).reshape(-1)
+        ptr = np.zeros(len(v), np.int64)
+        if len(v) < 2:
+            return ptr, np.zeros(0, np.int64)
+        g = self.grid
+        px, py = g.nx + 2, g.ny + 2
+        r = v // px
+        xyz = np.stack([v % px, r % py, r // py], axis=1)
+        d = np.diff(xyz, axis=0)
+        long = np.flatnonzero(np.abs(d).max(axis=1) > 1)
+        if not len(long):
+            return ptr, np.zeros(0, np.int64)
+        parts = []
+        counts = np.zeros(len(v) - 1, np.int64)
+        for k in long:
+            c = segment_cover(tuple(int(e) for e in d[k]))
+            if len(c):
+                w = xyz[k] + c
+                parts.append(w[:, 0] + px * (w[:, 1] + py * w[:, 2]))
+                counts[k] = len(c)
+        ptr[1:] = np.cumsum(counts)
+        return ptr, (np.concatenate(parts) if parts else np.zeros(0, np.int64))
 
     def intervals(self, voxel) -> list[tuple[float, float, int]]:
         """``(lo_s, hi_s, owner)`` reserved at an (unpadded) voxel, oldest first (plain Python)."""
@@ -364,6 +410,64 @@ class Reservations:
         v = g.world_to_voxel(np.asarray(points_m, dtype=np.float64).reshape(-1, 3))
         v = np.clip(v, -1, np.array([g.nx, g.ny, g.nz]))
         return _padded_index(g, v)
+
+
+@lru_cache(maxsize=4096)
+def segment_cover(d: tuple) -> np.ndarray:
+    """Fewest voxel offsets that, with the two ends, cover the segment ``0 -> d`` (module docstring).
+
+    Parameters
+    ----------
+    d : tuple of 3 int
+        The segment between two voxel centres (cells).
+
+    Returns
+    -------
+    ndarray of int64, shape (k, 3)
+        Offsets from the segment's start, the ends excluded; every point of the
+        segment is within ``sqrt(3)/2`` cells of the centre of an end or of one of
+        them. Empty for unit moves (each point is within half their length of an end).
+
+    Notes
+    -----
+    The points of the segment ``s d`` within ``rho`` of a centre ``c`` are one
+    parameter interval (a line meets a ball in a chord); a greedy sweep over those
+    intervals gives a smallest cover of ``[0, 1]``. Candidates lie in the segment's
+    bounding box, so a cover voxel is inside the grid whenever both ends are.
+    """
+    dv = np.asarray(d, dtype=np.float64)
+    ll = float(dv @ dv)
+    if ll == 0.0:
+        return np.zeros((0, 3), np.int64)
+    rho2 = 0.75  # (sqrt(3)/2)^2: a voxel corner is exactly that far from the centres around it
+    lo = np.minimum(d, 0)
+    hi = np.maximum(d, 0)
+    cands = []
+    for cx in range(lo[0], hi[0] + 1):
+        for cy in range(lo[1], hi[1] + 1):
+            for cz in range(lo[2], hi[2] + 1):
+                c = np.array([cx, cy, cz], dtype=np.float64)
+                # |s d - c|^2 <= rho^2  <=>  ll s^2 - 2 (d.c) s + |c|^2 - rho^2 <= 0
+                b = float(dv @ c)
+                disc = b * b - ll * (float(c @ c) - rho2)
+                if disc < 0:
+                    continue
+                r = math.sqrt(disc)
+                s0, s1 = max(0.0, (b - r) / ll), min(1.0, (b + r) / ll)
+                if s0 <= s1:
+                    cands.append((s0, s1, (cx, cy, cz)))
+    ends = {(0, 0, 0), tuple(int(e) for e in d)}
+    reach = math.sqrt(rho2 / ll)
+    cur, goal = reach, 1.0 - reach  # covered by the start up to cur; the end covers from goal on
+    out = []
+    while cur < goal:
+        best = max((c for c in cands if c[0] <= cur and c[2] not in ends), key=lambda c: c[1], default=None)
+        if best is None or best[1] <= cur:
+            raise AssertionError(f"segment {d} cannot be covered")  # cannot happen: voxels tile space
+        out.append(best[2])
+        ends.add(best[2])
+        cur = best[1]
+    return np.asarray(sorted(out), dtype=np.int64).reshape(-1, 3)
 
 
 def _padded_index(grid: VoxelGrid, vox: np.ndarray) -> np.ndarray:

@@ -1,0 +1,157 @@
+"""The fleet layer under the pitch-limited motion model (issue 10): legal moves, separation.
+
+Legality is checked against the slow reference of the move set (``naive_motion``:
+the primitive offsets within the pitch limit, their sampled sweeps, the exempt
+vertical columns), separation against the brute-force distance of ``naive_fleet``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from naive_fleet import naive_min_separation
+from naive_motion import legal, pitch_moves, swept_voxels
+from uavfire.fleet import FleetConfig, Reservations, check_separation, plan_fleet, required_radius_m, resolve_conflicts
+from uavfire.fleet.reservations import segment_cover
+from uavfire.grid import VoxelGrid
+from uavfire.motion import move_set
+from uavfire.planners.astar import AStar
+from uavfire.problem import Status
+from uavfire.uav import UAVSpec
+
+UAV = UAVSpec()
+D_MIN = 5.0
+PITCH = 30.0
+MS = move_set("pitch_limited", PITCH, 2)
+MOVES = pitch_moves(PITCH, 2)
+SWEEPS = {d: swept_voxels(d) for d in MOVES}
+
+
+def assert_legal(occ, vox, top_z=None):
+    """Every move of ``vox`` is a pitch-limited move with a free sweep; vertical ones only
+    in the take-off column (up to ``top_z``) or in the goal's column."""
+    vox = np.asarray(vox)
+    base, goal = tuple(vox[0]), tuple(vox[-1])
+    top = math.inf if top_z is None else top_z
+    for a, b in zip(vox[:-1], vox[1:]):
+        d = tuple(int(c) for c in b - a)
+        assert d in MOVES, f"move {d} from {tuple(a)} is not in the pitch-limited set"
+        if d[:2] == (0, 0):
+            in_start = tuple(a[:2]) == base[:2] and max(a[2], b[2]) <= top
+            assert in_start or tuple(a[:2]) == goal[:2], f"vertical move at {tuple(a)} outside the exempt columns"
+        else:
+            assert math.degrees(math.atan2(abs(d[2]), math.hypot(d[0], d[1]))) <= PITCH + 1e-9
+        assert legal(occ, tuple(a), d, SWEEPS[d]), f"move {d} from {tuple(a)} sweeps a blocked voxel"
+
+
+# -- the conflict rule on long segments -----------------------------------------------------------
+
+
+@pytest.mark.parametrize("d", sorted({tuple(int(c) for c in m) for m in MS.moves}
+                                     | set(itertools.product((-3, 0, 3), (-1, 2), (0, 1)))))
+def test_segment_cover_reaches_every_point_of_the_segment(d):
+    """Ends plus cover: every point of a centre-to-centre segment is within sqrt(3)/2 cells of a
+    checked centre (the soundness condition of the conflict rule)."""
+    if d == (0, 0, 0):
+        return
+    cover = segment_cover(d)
+    centres = np.vstack([[0, 0, 0], d, cover.reshape(-1, 3)]).astype(float)
+    pts = np.linspace(0.0, 1.0, 3001)[:, None] * np.asarray(d, float)
+    gap = np.sqrt(((pts[:, None, :] - centres[None]) ** 2).sum(-1)).min(axis=1).max()
+    assert gap <= math.sqrt(3) / 2 + 1e-12
+    lo, hi = np.minimum(d, 0), np.maximum(d, 0)
+    assert ((cover >= lo) & (cover <= hi)).all()  # inside the segment's box, so inside the grid
+    if max(abs(c) for c in d) <= 1:
+        assert len(cover) == 0  # unit moves: the ends suffice (the grid26 rule is unchanged)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_lattice_segment_near_a_flight_is_always_a_conflict(seed):
+    """Whenever a timed lattice move comes closer than D_min to a reserved flight, the
+    table reports a conflict -- also where both of its end voxels are free (a move of
+    2 cells passing a hovering UAV)."""
+    rng = np.random.default_rng(seed)
+    grid = VoxelGrid(np.zeros((6, 10, 10), np.uint8), 5.0)
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    hover = rng.integers(2, [8, 8, 4])
+    res.insert(grid.voxel_to_world(hover[None]), [0.0], owner=0)  # hovers there for ever
+    moves = [tuple(int(c) for c in m) for m in MS.moves]
+    n_close = 0
+    for _ in range(300):
+        d = np.array(moves[rng.integers(len(moves))])
+        a = rng.integers(0, [10, 10, 6])
+        b = a + d
+        if not ((b >= 0) & (b < [10, 10, 6])).all():
+            continue
+        pts = grid.voxel_to_world(np.array([a, b]))
+        p = grid.voxel_to_world(hover)
+        s = np.clip(((p - pts[0]) @ (pts[1] - pts[0])) / ((pts[1] - pts[0]) @ (pts[1] - pts[0])), 0, 1)
+        close = np.linalg.norm(pts[0] + s * (pts[1] - pts[0]) - p) < D_MIN
+        c = res.first_conflict(res.padded_of_points(pts), np.array([1.0, 2.0]), ignore=(1, 1))
+        if close:
+            n_close += 1
+            assert c is not None, f"move {tuple(d)} from {tuple(a)} passes {tuple(hover)} unseen"
+    assert n_close > 0
+
+
+# -- resolve-after under pitch_limited ----------------------------------------------------------
+
+
+def test_altitude_shift_ramps_within_the_pitch_limit():
+    """A UAV on station for ever sits on a level route: no wait can end that, so the
+    route must change altitude -- by ramps of lattice climbs, not vertical connectors."""
+    grid = VoxelGrid(np.zeros((9, 9, 30), np.uint8), 5.0)
+    path = np.array([(x, 4, 3) for x in range(1, 29)])
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    station = grid.voxel_to_world(np.array([[14, 4, 3]]))
+    res.insert(station, [0.0], owner=0)
+    tp, st, ok, msg = resolve_conflicts(grid, UAV, res, 1, path, 0.0, motion=MS)
+    assert ok, msg
+    assert st.n_shifts >= 1 and st.n_waits == 0
+    assert_legal(grid.occ, tp.vox)
+    assert not np.array_equal(tp.vox[:, 2], path[:, 2])  # the route did change altitude
+    t, p = tp.trajectory(grid, UAV)
+    assert check_separation([(np.array([0.0]), station), (t, p)], D_MIN, grid) == []
+    assert naive_min_separation([(np.array([0.0, t[-1]]), np.vstack([station, station])), (t, p)],
+                                dt=0.05) >= D_MIN - 1e-6
+    # the same conflict under grid26 keeps today's vertical connectors
+    tp26, st26, ok26, _ = resolve_conflicts(grid, UAV, res, 1, path, 0.0)
+    assert ok26 and st26.n_shifts >= 1
+    assert any(d[0] == d[1] == 0 for d in np.diff(tp26.vox, axis=0))
+
+
+def _city(rng, shape=(6, 18, 18), n_boxes=6):
+    occ = np.zeros(shape, np.uint8)
+    nz, ny, nx = shape
+    for _ in range(n_boxes):
+        x, y = rng.integers(3, nx - 4), rng.integers(3, ny - 4)
+        w, h = rng.integers(1, 4, 2)
+        occ[: rng.integers(2, nz), y : y + h, x : x + w] = 1
+    occ[:, :3, :3] = 0  # the base corner
+    return occ
+
+
+@pytest.mark.parametrize("method", ["resolve"])
+@pytest.mark.parametrize("seed", [0, 1, 4])  # 1 and 4 resolve a conflict by an altitude shift
+def test_fleet_paths_use_only_legal_moves_and_stay_separated(method, seed):
+    rng = np.random.default_rng(seed)
+    occ = _city(rng)
+    free = np.argwhere(occ[2:5, 6:, 6:] == 0)
+    z, y, x = free[rng.integers(len(free))] + [2, 6, 6]
+    grid = VoxelGrid(occ, 5.0)
+    cfg = FleetConfig(size=3, method=method, launch_interval_s=0.0, smooth=False)
+    r = plan_fleet(grid, (1, 1, 0), (int(x), int(y), int(z)), UAV, cfg, AStar(), motion=MS, takeoff_top_z=2)
+    ok = [lg for lg in r.legs if lg.ok]
+    assert ok, r.message
+    for lg in r.legs:
+        assert lg.ok or lg.status in (Status.INFEASIBLE, Status.UNREACHABLE, Status.TIMEOUT)
+    for lg in ok:
+        assert_legal(occ, lg.path, top_z=2)
+    assert r.violations == []
+    trajs = [lg.trajectory(grid, UAV) for lg in ok]
+    if len(trajs) > 1:
+        assert naive_min_separation(trajs, dt=0.05) >= D_MIN - 1e-6
