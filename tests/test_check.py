@@ -59,9 +59,9 @@ def test_obstacle_contact_is_caught():
     assert check_separation([around], 5.0, grid) == []
 
 
-def _store(tmp_path, trajectories: pd.DataFrame, d_min=5.0):
+def _store(tmp_path, trajectories: pd.DataFrame, d_min=5.0, returns=False):
     store = ResultStore(tmp_path)
-    config = {"seed": 0, "fleet": {"d_min_m": d_min}}
+    config = {"seed": 0, "fleet": {"d_min_m": d_min, **({"on_station_s": 600.0, "reserve_returns": True} if returns else {})}}
     store.write_run("abc", config, "small", "astar", {
         "missions": pd.DataFrame({"fire_id": [0]}),
         "legs": pd.DataFrame({"fire_id": [0]}),
@@ -104,7 +104,7 @@ def test_cli_on_a_planned_fleet(tmp_path):
     assert r.ok, r.message
     df = r.trajectories_frame(grid, uav).assign(run_id="abc", seed=0, fire_id=0)
     assert df["smoothed"].any() and (~df["smoothed"]).any()
-    root = _store(tmp_path, df)
+    root = _store(tmp_path, df, returns=True)  # the trajectories end with the reserved return flights
     proc = subprocess.run([sys.executable, "-m", "uavfire.check", str(root), "--no-obstacles"],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr

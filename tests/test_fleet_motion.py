@@ -155,3 +155,76 @@ def test_fleet_paths_use_only_legal_moves_and_stay_separated(method, seed):
     trajs = [lg.trajectory(grid, UAV) for lg in ok]
     if len(trajs) > 1:
         assert naive_min_separation(trajs, dt=0.05) >= D_MIN - 1e-6
+
+
+# -- return flights -------------------------------------------------------------------------------
+
+
+def _sortie_min_separation(trajs, dt=0.05):
+    """Brute force: smallest distance between two UAVs both between take-off and landing."""
+    t0 = min(t[0] for t, _ in trajs)
+    t1 = max(t[-1] for t, _ in trajs)
+    best = math.inf
+    for ts in np.arange(t0, t1 + dt, dt):
+        pos = [np.array([np.interp(ts, t, p[:, k]) for k in range(3)]) for t, p in trajs if t[0] <= ts <= t[-1]]
+        for a, b in itertools.combinations(pos, 2):
+            best = min(best, float(np.linalg.norm(a - b)))
+    return best
+
+
+@pytest.mark.parametrize("motion", [None, MS], ids=["grid26", "pitch_limited"])
+def test_return_flights_are_reserved_deconflicted_and_separated(motion):
+    from uavfire.fleet.returns import sortie
+
+    occ = np.zeros((10, 40, 40), np.uint8)
+    occ[:8, 26:34, 26:34] = 1
+    grid = VoxelGrid(occ, 5.0)
+    # a short time on station: the first UAVs fly home while the last still fly out
+    cfg = FleetConfig(size=4, launch_interval_s=2.0, on_station_s=5.0, smooth=False)
+    r = plan_fleet(grid, (2, 2, 0), (24, 24, 5), UAV, cfg, AStar(), motion=motion, takeoff_top_z=2)
+    assert r.ok, r.message
+    for lg in r.legs:
+        back = lg.back
+        assert back is not None
+        assert tuple(back.vox[0]) == tuple(back.vox[1]) == lg.goal and tuple(back.vox[-1]) == (2, 2, 0)
+        assert lg.depart_s == pytest.approx(lg.arrival_s + cfg.on_station_s)
+        assert back.takeoff_s() == pytest.approx(lg.depart_s) and back.wait_s[0] == 0.0  # no ground hold aloft
+        if motion is not None:
+            assert_legal(occ, back.vox[1:])
+        # the return is in the table: a later flight hovering on its route meets it
+        t_b, p_b = back.trajectory(grid, UAV)
+        k = len(t_b) // 2
+        probe = r.reservations.padded_of_points(np.vstack([p_b[k], p_b[k]]))
+        other = r.reservations.new_owner("probe")
+        assert r.reservations.first_conflict(probe, np.array([t_b[k] - 0.5, t_b[k] + 0.5]),
+                                             ignore=(other, other)) is not None
+    assert sum(lg.back_stats.n_conflicts for lg in r.legs) > 0  # returns did meet traffic
+    sorties = [sortie(lg, grid, UAV) for lg in r.legs]
+    assert r.violations == [] and check_separation(sorties, D_MIN, grid, hold_s=0.0) == []
+    assert _sortie_min_separation(sorties) >= D_MIN - 1e-6
+    df = r.trajectories_frame(grid, UAV)
+    last = df.sort_values("t_s").groupby("uav").tail(1)
+    assert np.allclose(last[["x_m", "y_m", "z_m"]].to_numpy(), grid.voxel_to_world((2, 2, 0)))  # they land
+
+
+def test_check_cli_lets_a_landed_uav_leave_the_airspace(tmp_path):
+    """With reserved returns a trajectory ends on the pad: the UAV has landed, and the next
+    one may take off there; without them the last point is the station, held."""
+    import pandas as pd
+
+    from uavfire.check import main
+    from uavfire.results import ResultStore
+
+    pad = np.array([12.5, 12.5, 2.5])
+    out = np.array([40.0, 12.5, 20.0])
+    a = (np.array([0.0, 5.0, 15.0, 20.0]), np.vstack([pad, out, out, pad]))  # out, on station 10 s, home
+    b = (np.array([30.0, 35.0]), np.vstack([pad, out]))  # takes off from the pad after a landed
+    rows = [pd.DataFrame({"run_id": "r", "seed": 0, "fire_id": f, "uav": 0, "smoothed": False, "t_s": t,
+                          "x_m": p[:, 0], "y_m": p[:, 1], "z_m": p[:, 2]}) for f, (t, p) in enumerate((a, b))]
+    empty = pd.DataFrame({"run_id": ["r"], "fire_id": [0]})
+    for returns, expect in ((True, 0), (False, 1)):
+        root = tmp_path / str(returns)
+        cfg = {"fleet": {"d_min_m": 5.0, "on_station_s": 10.0, "reserve_returns": returns}}
+        ResultStore(root).write_run("r", cfg, "small", "astar", {"missions": empty, "legs": empty,
+                                                                   "trajectories": pd.concat(rows)})
+        assert main([str(root), "--no-obstacles"]) == expect

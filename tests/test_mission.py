@@ -83,7 +83,9 @@ def test_overlapping_missions_share_the_airspace():
     assert r2["conflicts"] >= 1 and (r2["wait_s"] > 0 or r2["altitude_shifts"] > 0)
     trajs = [(g.t_s.to_numpy(), g[["x_m", "y_m", "z_m"]].to_numpy())
              for _, g in pd_concat(t1, t2).groupby(["fire_id", "uav"])]
-    assert check_separation(trajs, air.fleet.d_min_m, air.grid) == []
+    # each trajectory ends with its reserved return flight: the UAV leaves the airspace on landing
+    assert check_separation(trajs, air.fleet.d_min_m, air.grid, hold_s=0.0) == []
+    assert all(np.allclose(p[-1], air.grid.voxel_to_world(air.base)) for _, p in trajs)
 
 
 def pd_concat(*frames):

@@ -4,7 +4,9 @@ Reads the ``trajectories`` table of every complete run (docs/results.md), groups
 it by run and by ``smoothed``, joins missions whose time windows overlap (from the
 first take-off to the last arrival plus the run's ``fleet.on_station_s``: they
 share the airspace), and runs :func:`uavfire.fleet.check_separation` on each such
-set, each UAV live until its time on station ends: pairwise distance >= D_min
+set, each UAV live until its time on station ends -- or, for runs with
+``fleet.reserve_returns`` (the trajectories then end with the return flight),
+until it has landed: pairwise distance >= D_min
 at time steps <= 0.1 s, and -- when the run's grid can be rebuilt from its
 manifest config (a city preset and seed, or a MovingAI map) -- no contact with a
 non-free voxel. D_min is the run's ``fleet.d_min_m`` (5 m when absent) unless
@@ -86,6 +88,8 @@ def check_results(root, d_min_m: float | None = None, dt_s: float = 0.1, obstacl
         fleet = config.get("fleet") or {}
         d_min = d_min_m if d_min_m is not None else float(fleet.get("d_min_m", DEFAULT_D_MIN_M))
         hold_s = float(fleet.get("on_station_s", float("inf")))
+        if fleet.get("reserve_returns", False) and hold_s != float("inf"):
+            hold_s = 0.0  # each trajectory ends with its return flight: out of the airspace once landed
         grid = None
         if obstacles:
             key = scenario_key(item)[:2]

@@ -12,8 +12,10 @@ Model choices (docs/model.md "Mission"):
   and endurance (section 5.2.2): ``2 L <= range_m`` and ``T_out + on_station_s +
   T_back <= endurance_s``, where the return flies the outbound path reversed
   (eq. 8-9 with climbs and descents swapped) and ``T_out`` includes waits. A leg
-  that fails is ``infeasible`` with the reason. The return flight is not
-  reserved in the airspace (only the outbound flight and the station are).
+  that fails is ``infeasible`` with the reason. With ``fleet.reserve_returns``
+  (the default) the return is reserved in the airspace like the outbound flight,
+  deconflicted against every flight planned before it
+  (:mod:`uavfire.fleet.returns`); ``back_s`` is then its landing time.
 - **Fleet availability.** ``independent``: a fresh fleet for every fire (the
   paper). ``shared``: ``shared_fleet_size`` UAVs at the base; a UAV is busy until
   it is back and ``turnaround_s`` has passed; a fire waits for ``size`` free UAVs
@@ -336,8 +338,12 @@ def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray]:
             # the exempt vertical segments (take-off column, final column), reported apart
             r["vertical_m"], r["vertical_s"] = vertical_part(p_fly, t_fly)
             back_m, back_t = return_leg(p_grid, air.uav)
-            r["return_length_m"], r["return_s"] = back_m, back_t
             r["back_s"] = float(t_fly[-1]) + air.fleet.on_station_s + back_t
+            if lg.back is not None:  # the reserved return: its waits and shifts included
+                t_back, p_back = lg.back.trajectory(air.plan_grid, air.uav)
+                back_m, back_t = metrics.path_length_m(p_back), float(t_back[-1] - lg.depart_s)
+                r["back_s"] = float(t_back[-1])
+            r["return_length_m"], r["return_s"] = back_m, back_t
             why = feasibility(lg.length_m, float(t_fly[-1]) - lg.takeoff_s, back_m, back_t,
                               air.fleet.on_station_s, air.uav)
             if checks["first"] is not None and flyable(air):  # what is flown breaks eq. 11-14: a status

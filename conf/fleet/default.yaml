@@ -19,4 +19,5 @@ availability: independent     # independent (fresh fleet per fire, the paper) | 
 turnaround_s: 300.0           # shared: ground time between two missions of one UAV
 shared_fleet_size: null       # shared: UAVs at the base (null: size)
 on_station_s: 600.0           # time at the fire after arrival: station reserved, counts for endurance
+reserve_returns: true         # fly home after on_station_s (outbound path reversed), reserved like outbound
 inflate: true                 # plan on the grid inflated by d_min_m (eq. 12 clearance by construction)

@@ -86,6 +86,11 @@ class FleetConfig:
         Time each UAV works at the fire after arriving (suppression, monitoring).
         Its station stays reserved that long; it counts against endurance, and in
         ``shared`` mode the UAV is busy until it is back and turned around.
+    reserve_returns : bool
+        Fly each UAV home after ``on_station_s`` (its outbound grid path reversed) and
+        reserve that return like an outbound flight (:mod:`uavfire.fleet.returns`);
+        off, or with ``on_station_s = inf``, only the outbound flight and the station
+        are reserved.
     inflate : bool
         Plan on the grid inflated by ``d_min_m`` (:func:`uavfire.grid.inflate`), so
         every grid waypoint keeps the obstacle clearance of eq. 12 by construction.
@@ -108,6 +113,7 @@ class FleetConfig:
     #: fleet size for ``availability=shared`` (None: ``size``)
     shared_fleet_size: Optional[int] = None
     on_station_s: float = 600.0
+    reserve_returns: bool = True
     inflate: bool = True
 
     def __post_init__(self):

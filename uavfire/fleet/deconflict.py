@@ -101,12 +101,13 @@ class TimedPath:
                 p.append(pts[i])
         return np.asarray(t), np.asarray(p)
 
-    def expanded(self, grid: VoxelGrid, uav: UAVSpec, hold: bool = True):
+    def expanded(self, grid: VoxelGrid, uav: UAVSpec, hold_s: float = np.inf):
         """The timed voxel sequence the conflict kernel reads.
 
         Returns ``(padded_vox, t_s, wp)``: one entry at take-off, one per arrival,
-        one more at the end of each hover wait, and (``hold``) a final entry at
-        ``t = inf`` for the hold on station. ``wp[e]`` is the waypoint of entry ``e``.
+        one more at the end of each hover wait, and (``hold_s > 0``) a final entry
+        ``hold_s`` after the arrival (``inf``: for good) for the time on station.
+        ``wp[e]`` is the waypoint of entry ``e``.
         """
         n = len(self.vox)
         arr = self._arrivals(uav.segment_times_s(self.points_m(grid)))
@@ -120,9 +121,9 @@ class TimedPath:
         starts = np.cumsum(reps) - reps
         second[starts[hover] + 1] = True
         t[second] += self.wait_s[wp[second]]
-        if hold:
+        if hold_s > 0:
             wp = np.append(wp, n - 1)
-            t = np.append(t, np.inf)
+            t = np.append(t, arr[-1] + hold_s)
         pv = _padded_index(grid, self.vox[wp])
         return pv, t, wp
 
@@ -150,7 +151,7 @@ def _first_index(wp: np.ndarray, w: int) -> int:
 
 
 def _try_wait(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: int, wp: np.ndarray,
-              conflict, max_wait_s: float, max_iter: int = 64):
+              conflict, max_wait_s: float, max_iter: int = 64, j_min: int = 0, hold: float = np.inf):
     """Hover-wait candidate for a conflict on expanded segment ``seg``.
 
     Returns ``(TimedPath, j, d)`` or None. ``j`` is where the wait goes (the
@@ -168,8 +169,8 @@ def _try_wait(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: int,
     if i == n - 1:  # the hold on station conflicts: arrive later
         j = n - 2
     budget = max_wait_s - tp.total_wait_s
-    _, t_old, _ = tp.expanded(grid, uav)
-    while j >= 0:
+    _, t_old, _ = tp.expanded(grid, uav, hold)
+    while j >= j_min:
         # the conflicting segment started at t_old[seg]: shift it past the window
         d = conflict.hi_s - t_old[seg] + EPS_S
         ok_j = False
@@ -179,7 +180,7 @@ def _try_wait(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: int,
             w = tp.wait_s.copy()
             w[j] += d
             cand = TimedPath(tp.vox, w, tp.ready_s)
-            pv, t, wp2 = cand.expanded(grid, uav)
+            pv, t, wp2 = cand.expanded(grid, uav, hold)
             k0 = _first_index(wp2, j)
             k1 = len(pv) - 1 if end_wp == n - 1 else _first_index(wp2, end_wp)
             c = res.first_conflict(pv, t, k0, k1, ignore=(owner, owner))
@@ -225,6 +226,8 @@ class Motion:
 
     def legal(self, occ: np.ndarray, v, d) -> bool:
         """Whether move ``d`` from voxel ``v`` is legal: in the set, exempt if vertical, its sweep free."""
+        if not any(d):  # hovering in place (a return's first waypoint repeats the station)
+            return bool(occ[int(v[2]), int(v[1]), int(v[0])] == 0)
         m = self.move_id(d)
         if m < 0:
             return False
@@ -330,8 +333,8 @@ def _shifted(tp: TimedPath, a: int, b: int, m: int, grid: VoxelGrid | None = Non
     margin = int(math.ceil(run)) + 2
     r1 = _ramp(grid, motion.ms, uav, v[p], stretch[0], margin)
     r2 = _ramp(grid, motion.ms, uav, stretch[-1], v[q], margin) if r1 is not None else None
-    if r2 is None:
-        return None
+    if r2 is None or len(r1) < 2 or len(r2) < 2:
+        return None  # no ramp, or the shifted stretch would touch the route it leaves (no shift at all)
     vox = np.vstack([v[: p + 1], r1[1:-1], stretch, r2[1:-1], v[q:]])
     w = np.concatenate([tp.wait_s[: p + 1], np.zeros(len(r1) - 2), tp.wait_s[a : b + 1], np.zeros(len(r2) - 2),
                         tp.wait_s[q:]])
@@ -339,7 +342,8 @@ def _shifted(tp: TimedPath, a: int, b: int, m: int, grid: VoxelGrid | None = Non
 
 
 def _try_shifts(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: int, wp: np.ndarray,
-                pv: np.ndarray, t: np.ndarray, max_layers: int, motion: "Motion", max_stretch: int = 64):
+                pv: np.ndarray, t: np.ndarray, max_layers: int, motion: "Motion", max_stretch: int = 64,
+                hold: float = np.inf):
     """Altitude-shift candidates for a conflict on expanded segment ``seg``."""
     n = len(tp.vox)
     i = int(wp[seg])
@@ -367,7 +371,7 @@ def _try_shifts(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: in
             first = _first_changed(tp.vox, cand.vox)
             if not motion.path_legal(grid, cand.vox, first, after):
                 continue
-            pv2, t2, wp2 = cand.expanded(grid, uav)
+            pv2, t2, wp2 = cand.expanded(grid, uav, hold)
             k0 = _first_index(wp2, max(first - 1, 0))
             k1 = min(_first_index(wp2, after + 1), len(pv2) - 1)
             if res.first_conflict(pv2, t2, k0, k1, ignore=(owner, owner)) is None:
@@ -386,7 +390,8 @@ def _first_changed(old: np.ndarray, new: np.ndarray) -> int:
 
 def resolve_conflicts(grid: VoxelGrid, uav: UAVSpec, res: Reservations, owner: int, path_vox, ready_s: float,
                       max_rounds: int = 200, max_shift_layers: int = 3, max_wait_s: float = 600.0,
-                      motion: MoveSet | None = None, takeoff_top_z: int | None = None):
+                      motion: MoveSet | None = None, takeoff_top_z: int | None = None, hold_s: float = np.inf,
+                      airborne: bool = False):
     """Make one flight conflict-free against ``res`` (the paper's section 4.3).
 
     Parameters
@@ -406,6 +411,13 @@ def resolve_conflicts(grid: VoxelGrid, uav: UAVSpec, res: Reservations, owner: i
         of them (altitude shifts ramp within the pitch limit, eq. 13).
     takeoff_top_z : int, optional
         Top layer of the take-off column (vertical moves above the base end there).
+    hold_s : float
+        How long the flight stays at its last waypoint (on station) and must be
+        conflict-free there: ``inf`` for good, ``fleet.on_station_s`` when its return
+        is planned next, 0 for a return (it lands).
+    airborne : bool
+        A return flight (:mod:`uavfire.fleet.returns`): it starts in the air, so no
+        wait goes on its first waypoint (that would be a ground hold, unreserved).
 
     Returns
     -------
@@ -418,16 +430,17 @@ def resolve_conflicts(grid: VoxelGrid, uav: UAVSpec, res: Reservations, owner: i
     """
     tp = TimedPath(path_vox, np.zeros(len(path_vox)), float(ready_s))
     mo = Motion.of(motion, tp.vox, takeoff_top_z)
+    hold = float(hold_s)
     st = ResolveStats()
     for rnd in range(max_rounds):
         st.rounds = rnd + 1
-        pv, t, wp = tp.expanded(grid, uav)
+        pv, t, wp = tp.expanded(grid, uav, hold)
         c = res.first_conflict(pv, t, ignore=(owner, owner))
         if c is None:
             st.wait_s = tp.total_wait_s
             return tp, st, True, ""
-        wait = _try_wait(tp, grid, uav, res, owner, c.segment, wp, c, max_wait_s)
-        shifts = _try_shifts(tp, grid, uav, res, owner, c.segment, wp, pv, t, max_shift_layers, mo)
+        wait = _try_wait(tp, grid, uav, res, owner, c.segment, wp, c, max_wait_s, j_min=int(airborne), hold=hold)
+        shifts = _try_shifts(tp, grid, uav, res, owner, c.segment, wp, pv, t, max_shift_layers, mo, hold=hold)
         cands = []
         if wait is not None:
             cands.append((wait[0].arrival_times_s(grid, uav)[-1], 0, "wait", wait))

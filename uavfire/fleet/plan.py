@@ -19,6 +19,7 @@ from uavfire.fleet.config import FleetConfig
 from uavfire.fleet.deconflict import ResolveStats, TimedPath, resolve_conflicts
 from uavfire.fleet.goals import assign_goals, check_goals
 from uavfire.fleet.reservations import Reservations, required_radius_m
+from uavfire.fleet.returns import exit_s, plan_returns, returns_reserved, sortie
 from uavfire.fleet.sipp import _BUDGET, _OK, sipp_plan
 
 
@@ -65,6 +66,13 @@ class LegResult:
         separation and the grid path was kept).
     timed : TimedPath or None
         The final grid flight (waypoints + waits), unless the leg failed.
+    back : TimedPath or None
+        The reserved return flight (:mod:`uavfire.fleet.returns`), None when returns
+        are not reserved (``fleet.reserve_returns`` off, or held on station for good).
+    back_stats : ResolveStats or None
+        Its conflict resolution.
+    depart_s : float
+        When the return leaves the station.
     """
 
     uav: int
@@ -96,6 +104,9 @@ class LegResult:
     smoothed: SmoothResult | None = None
     smoothed_used: bool = False
     timed: TimedPath | None = None
+    back: TimedPath | None = None
+    back_stats: ResolveStats | None = None
+    depart_s: float = float("nan")
 
     @property
     def ok(self) -> bool:
@@ -158,15 +169,16 @@ class FleetResult:
         """Rows ``uav, smoothed, t_s, x_m, y_m, z_m`` (docs/results.md "trajectories").
 
         ``smoothed=True`` rows are the *flown* trajectory after smoothing (the grid
-        path where smoothing was rejected), so checking them checks what flies.
+        path where smoothing was rejected), so checking them checks what flies. Both
+        end with the reserved return flight when there is one (it lands at the base).
         """
         rows = []
         for leg in self.legs:
             if not leg.ok:
                 continue
-            flown = [(False, leg.trajectory(grid, uav))]
+            flown = [(False, sortie(leg, grid, uav))]
             if leg.smoothed is not None:
-                flown.append((True, leg.trajectory(grid, uav, smoothed=leg.smoothed_used)))
+                flown.append((True, sortie(leg, grid, uav, smoothed=leg.smoothed_used)))
             for sm, (t, p) in flown:
                 rows.append(pd.DataFrame({"uav": leg.uav, "smoothed": sm, "t_s": t, "x_m": p[:, 0],
                                           "y_m": p[:, 1], "z_m": p[:, 2]}))
@@ -273,6 +285,7 @@ def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg:
             return FleetResult(Status.INFEASIBLE, str(exc), fleet_cfg.method, [], np.zeros((0, 3), np.int64), res,
                                runtime_s=time.perf_counter() - t_start)
     offsets = fleet_cfg.launch_offsets_s()
+    returns = returns_reserved(fleet_cfg)
     legs: list[LegResult] = []
     for k in range(n):
         owner = res.new_owner(f"{label} uav {k}".strip())
@@ -326,8 +339,12 @@ def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg:
         _fill_leg(leg, tp, st, grid, uav)
         t_res = time.perf_counter()
         t_traj, p_traj = tp.trajectory(grid, uav)
-        # the station stays reserved while the UAV works there (fleet.on_station_s)
-        res.insert(p_traj, t_traj, owner, hold_end_s=leg.arrival_s + fleet_cfg.on_station_s)
+        # the station stays reserved while the UAV works there (fleet.on_station_s), and
+        # with returns until the return has left it (uavfire.fleet.returns.exit_s)
+        hold_end = leg.arrival_s + fleet_cfg.on_station_s
+        if returns:
+            hold_end += exit_s(tp.vox, grid, uav, res.radius_m)
+        res.insert(p_traj, t_traj, owner, hold_end_s=hold_end)
         leg.deconflict_runtime_s += time.perf_counter() - t_res
         legs.append(leg)
 
@@ -337,6 +354,9 @@ def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg:
     smoothed_violations = list(violations)
     if fleet_cfg.smooth and ok_legs:
         smoothed_violations = _smooth_fleet(ok_legs, grid, uav, fleet_cfg, res)
+    if returns and ok_legs:
+        violations, smoothed_violations = _fly_returns(ok_legs, grid, uav, fleet_cfg, res, motion)
+        ok_legs = [lg for lg in legs if lg.ok]
     bad = [lg for lg in legs if not lg.ok]
     status = Status.OK if not bad else bad[0].status
     if bad:
@@ -365,6 +385,28 @@ def _fill_leg(leg: LegResult, tp: TimedPath, st: ResolveStats, grid, uav) -> Non
     leg.n_conflicts, leg.rounds = st.n_conflicts, st.rounds
 
 
+def _fly_returns(legs: list, grid, uav, cfg: FleetConfig, res: Reservations, motion) -> tuple[list, list]:
+    """Reserve the ok legs' returns (:func:`~uavfire.fleet.returns.plan_returns`) and check whole sorties.
+
+    A leg whose return cannot be deconflicted becomes ``infeasible``. Returns the
+    independent check of the grid and of the flown sorties (each UAV out of the
+    airspace once landed).
+    """
+    t1 = time.perf_counter()
+    failed = plan_returns(legs, grid, uav, cfg, res, motion)
+    share = (time.perf_counter() - t1) / len(legs)  # the fleet's return planning, split over its legs
+    for lg in legs:
+        lg.deconflict_runtime_s += share
+        if lg.uav in failed:
+            lg.status, lg.message = Status.INFEASIBLE, failed[lg.uav]
+    ok_legs = [lg for lg in legs if lg.ok]
+    out = []
+    for smoothed in (False, True):
+        trajs = [sortie(lg, grid, uav, smoothed=smoothed and lg.smoothed_used) for lg in ok_legs]
+        out.append(_renumber(check_separation(trajs, cfg.d_min_m, grid, hold_s=0.0), ok_legs))
+    return out[0], out[1]
+
+
 def _renumber(viol: list, legs: list) -> list:
     """Map checker indices (position among ok legs) back to UAV numbers."""
     out = []
@@ -384,7 +426,8 @@ def _smooth_fleet(legs: list, grid, uav, cfg: FleetConfig, res: Reservations) ->
     slack of :func:`fleet_radius_m`) and (b) the fleet's flown trajectories pass
     the independent check; otherwise the lowest-priority offender flies its grid
     path, until the check passes (all-grid always does). Kept curves are then
-    reserved too. Returns the final check of the flown trajectories.
+    reserved too (with returns, on station until the return has left, as the
+    grid path). Returns the final check of the flown trajectories.
     """
     owners = [lg.owner for lg in legs]
     lo, hi = min(owners), max(owners)
@@ -404,6 +447,9 @@ def _smooth_fleet(legs: list, grid, uav, cfg: FleetConfig, res: Reservations) ->
         legs[offenders[-1]].smoothed_used = False
     for lg in legs:
         if lg.smoothed_used:
-            res.insert(lg.smoothed.points_m, lg.smoothed.times_s, lg.owner,
-                       hold_end_s=float(lg.smoothed.times_s[-1]) + cfg.on_station_s)
+            end = float(lg.smoothed.times_s[-1]) + cfg.on_station_s
+            if returns_reserved(cfg):
+                end = max(lg.arrival_s, float(lg.smoothed.times_s[-1])) + cfg.on_station_s + \
+                    exit_s(lg.path, grid, uav, res.radius_m)
+            res.insert(lg.smoothed.points_m, lg.smoothed.times_s, lg.owner, hold_end_s=end)
     return _renumber(viol, legs)

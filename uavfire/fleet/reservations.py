@@ -262,6 +262,10 @@ class Reservations:
         self.labels: dict[int, str] = {}
 
     # -- bookkeeping -------------------------------------------------------------
+    def restore(self, snapshot: "Reservations") -> None:
+        """Make this table (in place: callers hold it) equal to an earlier :meth:`copy`."""
+        self.__dict__.update(snapshot.copy().__dict__)
+
     @property
     def shift(self) -> int:
         return 64 - (self.keys.size.bit_length() - 1)
