@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 from naive_fleet import naive_min_separation
-from naive_motion import legal, pitch_moves, swept_voxels
-from uavfire.fleet import FleetConfig, Reservations, check_separation, plan_fleet, required_radius_m, resolve_conflicts
+from naive_motion import dijkstra_cost, legal, pitch_moves, swept_voxels
+from uavfire.fleet import (FleetConfig, Reservations, TimedPath, check_separation, plan_fleet, required_radius_m,
+                           resolve_conflicts, sipp_plan)
 from uavfire.fleet.reservations import segment_cover
 from uavfire.grid import VoxelGrid
 from uavfire.motion import move_set
@@ -135,8 +136,8 @@ def _city(rng, shape=(6, 18, 18), n_boxes=6):
     return occ
 
 
-@pytest.mark.parametrize("method", ["resolve"])
-@pytest.mark.parametrize("seed", [0, 1, 4])  # 1 and 4 resolve a conflict by an altitude shift
+@pytest.mark.parametrize("method", ["resolve", "sipp"])
+@pytest.mark.parametrize("seed", [0, 1, 4])  # resolve: 1 and 4 resolve a conflict by an altitude shift
 def test_fleet_paths_use_only_legal_moves_and_stay_separated(method, seed):
     rng = np.random.default_rng(seed)
     occ = _city(rng)
@@ -228,3 +229,50 @@ def test_check_cli_lets_a_landed_uav_leave_the_airspace(tmp_path):
         ResultStore(root).write_run("r", cfg, "small", "astar", {"missions": empty, "legs": empty,
                                                                    "trajectories": pd.concat(rows)})
         assert main([str(root), "--no-obstacles"]) == expect
+
+
+# -- SIPP over the pitch-limited move set ------------------------------------------------------
+
+
+def _move_time_s(d, cell_m=5.0):
+    """eq. 9: the move's length over the climb, level or descent speed."""
+    speed = UAV.ascent_mps if d[2] > 0 else UAV.descent_mps if d[2] < 0 else UAV.cruise_mps
+    return cell_m * math.sqrt(sum(c * c for c in d)) / speed
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_sipp_on_the_lattice_without_reservations_is_time_optimal(seed):
+    """Against a Dijkstra over the same move graph (eq. 9 times, the exempt vertical columns)."""
+    rng = np.random.default_rng(seed)
+    occ = (rng.random((5, 11, 11)) < 0.2).astype(np.uint8)
+    start, goal = (0, 0, 0), (10, 10, 4)
+    occ[:, 0, 0] = 0  # the take-off column
+    occ[goal[2], goal[1], goal[0]] = 0
+    grid = VoxelGrid(occ, 5.0)
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    code, _, tp, _ = sipp_plan(grid, start, goal, UAV, res, 0, 3.0, motion=MS, takeoff_top_z=2)
+    best = dijkstra_cost(occ, start, goal, sorted(MOVES), takeoff_top_z=2, cost=_move_time_s)
+    if not np.isfinite(best):
+        assert code == 1 and tp is None
+        return
+    assert code == 0
+    assert tp.arrival_times_s(grid, UAV)[-1] - 3.0 == pytest.approx(best, abs=1e-6)
+    assert tp.total_wait_s == 0.0
+    assert_legal(occ, tp.vox, top_z=2)
+
+
+def test_sipp_on_the_lattice_waits_for_a_uav_hovering_in_its_corridor():
+    """A corridor 3 cells wide, a UAV hovering in its middle for 20 s: every route passes
+    within D_min of it, so SIPP gives way (waits) and stays separated."""
+    grid = VoxelGrid(np.zeros((1, 3, 30), np.uint8), 5.0)
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    hover = grid.voxel_to_world(np.array([[15, 1, 0]]))
+    res.insert(hover, [0.0], owner=0, hold_end_s=20.0)
+    code, _, tp, _ = sipp_plan(grid, (0, 0, 0), (29, 2, 0), UAV, res, 1, 0.0, motion=MS)
+    assert code == 0
+    assert_legal(grid.occ, tp.vox)
+    assert tp.total_wait_s > 0 and tp.arrival_times_s(grid, UAV)[-1] > 20.0
+    pv, t, _ = tp.expanded(grid, UAV)
+    assert res.first_conflict(pv, t, ignore=(1, 1)) is None
+    a = (np.array([0.0, 20.0]), np.vstack([hover, hover]))
+    assert check_separation([a, tp.trajectory(grid, UAV)], D_MIN, grid, end_s=20.0) == []

@@ -293,7 +293,7 @@ def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg:
                         goal=tuple(int(c) for c in goals[k]), ready_s=float(t0_s) + offsets[k])
         if fleet_cfg.method == "sipp":
             code, exp, tp, rt = sipp_plan(grid, base, leg.goal, uav, res, owner, leg.ready_s,
-                                          fleet_cfg.sipp_max_expansions)
+                                          fleet_cfg.sipp_max_expansions, motion=motion, takeoff_top_z=takeoff_top_z)
             leg.iterations = leg.converge_iter = exp
             leg.deconflict_runtime_s = rt
             if code != _OK:
