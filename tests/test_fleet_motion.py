@@ -175,7 +175,7 @@ def _sortie_min_separation(trajs, dt=0.05):
 
 @pytest.mark.parametrize("motion", [None, MS], ids=["grid26", "pitch_limited"])
 def test_return_flights_are_reserved_deconflicted_and_separated(motion):
-    from uavfire.fleet.returns import sortie
+    from uavfire.fleet.returns import outbound_part, sortie
 
     occ = np.zeros((10, 40, 40), np.uint8)
     occ[:8, 26:34, 26:34] = 1
@@ -203,6 +203,11 @@ def test_return_flights_are_reserved_deconflicted_and_separated(motion):
     sorties = [sortie(lg, grid, UAV) for lg in r.legs]
     assert r.violations == [] and check_separation(sorties, D_MIN, grid, hold_s=0.0) == []
     assert _sortie_min_separation(sorties) >= D_MIN - 1e-6
+    for lg, (t, p) in zip(r.legs, sorties):  # a saved sortie splits back into outbound and return
+        k = outbound_part(t, p)
+        t_out, p_out = lg.trajectory(grid, UAV)
+        assert k == len(t_out) and np.allclose(p[:k], p_out)
+        assert outbound_part(t_out, p_out) == len(t_out)
     df = r.trajectories_frame(grid, UAV)
     last = df.sort_values("t_s").groupby("uav").tail(1)
     assert np.allclose(last[["x_m", "y_m", "z_m"]].to_numpy(), grid.voxel_to_world((2, 2, 0)))  # they land

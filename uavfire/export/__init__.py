@@ -23,6 +23,7 @@ from uavfire.errors import ConfigError, check
 from uavfire.export.formats import plan_text, wpl_text
 from uavfire.export.mission import LegMission, leg_mission
 from uavfire.export.thin import TOLERANCE_M, douglas_peucker
+from uavfire.fleet.returns import outbound_part
 from uavfire.geo import DEFAULT_ORIGIN, GeoFrame
 from uavfire.results import ResultStore
 
@@ -83,6 +84,10 @@ def load_fire(results, city: str, planner: str, seed: int, fire: int, run_id: st
     m = missions[missions["fire_id"] == int(fire)].iloc[0]
     traj = pd.read_parquet(root / run["files"]["trajectories"])
     traj = traj[(traj["fire_id"] == int(fire)) & traj["smoothed"].astype(bool)]
+    # a sortie saved with its reserved return flight: keep the way out (the way home is rebuilt)
+    traj = pd.concat([g.iloc[: outbound_part(g["t_s"], g[["x_m", "y_m", "z_m"]].to_numpy())]
+                      for _, g in traj.sort_values(["uav", "t_s"], kind="stable").groupby("uav")]
+                     or [traj])
     check(len(traj) > 0, "--fire", fire, f"the fire ended {m['status']!r} with no flown trajectory "
           f"({m['message'] or 'no message'}); nothing to fly")
     legs = pd.read_parquet(root / run["files"]["legs"])

@@ -121,6 +121,10 @@ def sortie(leg, grid, uav, smoothed: bool = False):
     """``(t_s, points_m)`` of the whole flight: outbound (grid or flown), on station, return.
 
     Without a return (not reserved, or not planned) the outbound trajectory alone.
+    The return starts with the station twice at its departure time (its first
+    waypoint and the repeated hover waypoint, 0 s apart): the only zero-duration
+    repeat in a sortie (a hover wait repeats a point with a later time), which
+    :func:`outbound_part` uses to split a saved sortie.
     """
     t, p = leg.trajectory(grid, uav, smoothed=smoothed)
     if leg.back is None:
@@ -128,3 +132,17 @@ def sortie(leg, grid, uav, smoothed: bool = False):
     tb, pb = leg.back.trajectory(grid, uav)
     # on station from arrival until the return leaves (its first point, at depart_s)
     return np.concatenate([t, tb]), np.vstack([p, pb])
+
+
+def outbound_part(t_s, points_m) -> int:
+    """Number of points of a saved sortie (a ``trajectories`` group) before its return.
+
+    The whole trajectory when it has no return (:func:`sortie`).
+    """
+    t = np.asarray(t_s, dtype=np.float64).reshape(-1)
+    p = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
+    if len(t) < 3:
+        return len(t)
+    same = np.all(np.abs(np.diff(p, axis=0)) < 1e-9, axis=1) & (np.diff(t) == 0.0)
+    k = np.flatnonzero(same[1:] & np.all(np.abs(p[1:-1] - p[:-2]) < 1e-9, axis=1))
+    return int(k[0]) + 1 if len(k) else len(t)
