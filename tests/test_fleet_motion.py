@@ -15,7 +15,7 @@ import pytest
 
 from naive_fleet import naive_min_separation
 from naive_motion import dijkstra_cost, legal, pitch_moves, swept_voxels
-from uavfire.fleet import (FleetConfig, Reservations, TimedPath, check_separation, plan_fleet, required_radius_m,
+from uavfire.fleet import (FleetConfig, Reservations, check_separation, plan_fleet, required_radius_m,
                            resolve_conflicts, sipp_plan)
 from uavfire.fleet.reservations import segment_cover
 from uavfire.grid import VoxelGrid

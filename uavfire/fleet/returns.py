@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavfire.fleet.deconflict import TimedPath, resolve_conflicts
+from uavfire.fleet.deconflict import resolve_conflicts
 
 
 def returns_reserved(cfg) -> bool:
