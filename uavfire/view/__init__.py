@@ -33,6 +33,7 @@ from uavfire.city.config import city_config
 from uavfire.errors import ConfigError, check, check_int, check_range
 from uavfire.fire import sample_fires
 from uavfire.fire.config import FireConfig
+from uavfire.fleet.returns import outbound_part
 from uavfire.results import ResultStore
 
 #: the plot's HTML element id (the browser test looks for it)
@@ -189,6 +190,8 @@ def select(store: ResultStore, city: str, seed: int, fire_id: int, planners=None
         for _, leg in lg.iterrows():
             t = tr[tr["uav"] == leg["uav"]].sort_values("t_s", kind="stable")
             pts = {s: t[t["smoothed"] == s][["t_s", "x_m", "y_m", "z_m"]].to_numpy(np.float64) for s in (True, False)}
+            # a sortie saved with its reserved return: show the way out (it ends on station)
+            pts = {s: a[: outbound_part(a[:, 0], a[:, 1:])] for s, a in pts.items()}
             f = Flight(label=f"{name} · UAV {leg['uav']} ({leg['role']})", planner=name, uav=int(leg["uav"]),
                        role=str(leg["role"]), status=str(leg["status"]),
                        goal_m=world([leg["goal_x"], leg["goal_y"], leg["goal_z"]]), ready_s=float(leg["ready_s"]),
