@@ -232,6 +232,15 @@ def test_out_whose_run_directory_is_a_file_is_refused(refused, tmp_path, in_the_
     assert "must be a directory" in err
 
 
+def test_multirun_into_an_out_that_is_a_file_is_refused_before_any_job(tmp_path):
+    (tmp_path / "res").write_text("x")
+    p = subprocess.run([sys.executable, "-m", "uavfire.bench", "--multirun", "out=res", "seed=0,1", "days=1"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert p.returncode == 2, p.stderr
+    assert "out='res' is not allowed: res is a file" in p.stderr
+    assert tree(tmp_path) == [tmp_path.joinpath("res").relative_to(tmp_path)]
+
+
 def test_unwritable_out_is_refused(refused):
     err = refused(out="/proc/uavfire-results")
     assert "out='/proc/uavfire-results' is not allowed: /proc is not writable" in err

@@ -20,6 +20,7 @@ from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict
 
+from uavfire.atomic import check_dir_writable
 from uavfire.config import CONF_PATH, register, resolve
 from uavfire.errors import ConfigError
 
@@ -58,7 +59,6 @@ def check_outputs(c) -> None:
     ``cities/city=<city>/``: each must be a directory or creatable (nothing is
     created here).
     """
-    from uavfire.atomic import check_dir_writable
     from uavfire.experiment import map_label
     from uavfire.results import RUN_TABLES, ResultStore
 
@@ -94,7 +94,9 @@ class SweepReport(Callback):
         with open_dict(base):
             del base["hydra"]
         try:
-            resolve(base)
+            c = resolve(base)
+            # the results directory and its manifests; the partitions depend on swept keys (checked per job)
+            check_dir_writable("out", c.out, Path(c.out) / "_runs")
         except ConfigError as exc:
             print(f"error: {exc}", file=sys.stderr)
             sys.exit(2)
