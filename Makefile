@@ -14,10 +14,10 @@ JOBS   ?= $(shell nproc)
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
 .DEFAULT_GOAL := help
-.PHONY: help install lock test sweep weights bench report check movingai clean
+.PHONY: help install lock test sweep weights bench bench-check bench-baseline report check movingai clean
 
 help: ## list the targets
-	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-9s %s\n", $$1, $$2}'
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-15s %s\n", $$1, $$2}'
 
 install: $(STAMP) ## create .venv and install uavfire (editable) with its test and osm extras, at the locked versions
 $(STAMP): pyproject.toml requirements.lock
@@ -46,6 +46,12 @@ weights: install ## eq. 16's time term: improved A* over b/a = 0..100 and exact 
 
 bench: install ## speed benchmarks (pytest-benchmark), compile time reported apart
 	$(PY) -m pytest benchmarks --benchmark-only --benchmark-columns=min,median,mean,rounds -q
+
+bench-check: install ## the CI performance gate: the gate benchmarks against benchmarks/baseline.json
+	$(PY) benchmarks/gate.py check
+
+bench-baseline: install ## re-record benchmarks/baseline.json on purpose (docs/benchmarks.md says when)
+	$(PY) benchmarks/gate.py baseline
 
 movingai: install ## exact A* on every shipped MovingAI scenario
 	$(PY) -m uavfire.movingai ../shared/data/movingai/arena.map ../shared/data/movingai/arena.map.scen

@@ -1,0 +1,136 @@
+"""Exact A* on grids of >= 50 M voxels, where memory traffic per expansion decides the speed.
+
+- the ``large`` city of seed 0 (101 M voxels at 5 m), on its planning grid
+  (inflated by D_min), from the base to its fires farthest from the base;
+- a MovingAI-format voxel map of 50.3 M voxels (512 x 512 x 192) written at
+  benchmark time into a temporary directory (never committed): random pillars and
+  floating slabs, the layout of the MovingAI 3D game maps (mostly open volume with
+  solid structures), with a ``.3dscen`` of long queries whose optimal lengths are
+  this planner's own (the file is a speed input, not a correctness oracle; the
+  correctness of exact A* against MovingAI's published optima is
+  ``tests/test_movingai.py`` and ``bench_astar.py``).
+
+Both are read the way users read them (``build_city``, ``read_benchmark``), so the
+loaders are exercised too; their time is outside the timed rounds. The kernel is
+compiled / loaded and its per-voxel buffers are faulted in by a warm-up query.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from uavfire.config import compose, resolve
+from uavfire.experiment import airspace, city_scenario
+from uavfire.grid import VoxelGrid
+from uavfire.io.movingai import read_benchmark
+from uavfire.planners.astar import AStar
+from uavfire.problem import Problem
+
+#: Extent of the generated map (x, y, z): 50.3 M voxels.
+MAP_SHAPE_XYZ = (512, 512, 192)
+MAP_SEED = 20
+MAP_QUERIES = 6
+CITY_FIRES = 4
+
+
+def pillar_map(shape_xyz=MAP_SHAPE_XYZ, seed: int = MAP_SEED) -> np.ndarray:
+    """Occupancy (nz, ny, nx) of random pillars from the floor and floating slabs (about 2 % blocked)."""
+    nx, ny, nz = shape_xyz
+    rng = np.random.default_rng(seed)
+    occ = np.zeros((nz, ny, nx), np.uint8)
+    for _ in range(700):  # pillars
+        x, y = rng.integers(0, [nx - 12, ny - 12])
+        w, d = rng.integers(3, 12, 2)
+        h = int(rng.integers(nz // 8, nz))
+        occ[:h, y:y + d, x:x + w] = 1
+    for _ in range(250):  # slabs: force climbs and descents
+        x, y, z = rng.integers(0, [nx - 40, ny - 40, nz - 3])
+        w, d = rng.integers(10, 40, 2)
+        occ[z:z + 2, y:y + d, x:x + w] = 1
+    return occ
+
+
+def write_3dmap(path, occ: np.ndarray) -> None:
+    """``voxel X Y Z`` then one blocked voxel ``x y z`` per line (the MovingAI 3D format)."""
+    nz, ny, nx = occ.shape
+    z, y, x = np.nonzero(occ)
+    with open(path, "w") as f:
+        f.write(f"voxel {nx} {ny} {nz}\n")
+        np.savetxt(f, np.column_stack([x, y, z]), fmt="%d")
+
+
+def write_3dscen(path, map_name: str, queries) -> None:
+    """``version 1``, the map name, then ``sx sy sz gx gy gz optimal ratio`` per query."""
+    with open(path, "w") as f:
+        f.write(f"version 1\n{map_name}\n")
+        for (s, g, cost) in queries:
+            octile = np.linalg.norm(np.subtract(g, s))
+            f.write(f"{s[0]} {s[1]} {s[2]} {g[0]} {g[1]} {g[2]} {cost:.6f} {cost / octile:.6f}\n")
+
+
+def long_queries(grid: VoxelGrid, planner: AStar, n: int, seed: int):
+    """``n`` reachable (start, goal, cost) at least 0.6 x the map's horizontal diagonal apart."""
+    rng = np.random.default_rng(seed)
+    z, y, x = np.nonzero(grid.occ == 0)
+    diag = np.hypot(grid.nx, grid.ny)
+    out = []
+    while len(out) < n:
+        i, j = rng.integers(len(x), size=2)
+        a, b = (int(x[i]), int(y[i]), int(z[i])), (int(x[j]), int(y[j]), int(z[j]))
+        if np.hypot(a[0] - b[0], a[1] - b[1]) < 0.6 * diag:
+            continue
+        r = planner.plan(Problem(grid, a, b))
+        if r.ok:
+            out.append((a, b, r.length_m / grid.cell_m))
+    return out
+
+
+@pytest.fixture(scope="module")
+def generated_map(tmp_path_factory):
+    d = tmp_path_factory.mktemp("movingai_large")
+    occ = pillar_map()
+    planner = AStar()
+    queries = long_queries(VoxelGrid(occ, cell_m=1.0), planner, MAP_QUERIES, MAP_SEED + 1)
+    write_3dmap(d / "pillars.3dmap", occ)
+    write_3dscen(d / "pillars.3dmap.3dscen", "pillars.3dmap", queries)
+    grid, scen = read_benchmark(d / "pillars.3dmap", d / "pillars.3dmap.3dscen")
+    assert np.array_equal(grid.occ != 0, occ != 0), "the .3dmap round trip changed the map"
+    return grid, scen, planner
+
+
+def test_astar_generated_movingai_50m_voxels(benchmark, generated_map):
+    grid, scen, planner = generated_map
+    assert grid.occ.size >= 50_000_000
+    problems = [Problem(grid, s.start, s.goal) for s in scen]
+    rs = benchmark.pedantic(lambda: [planner.plan(p) for p in problems], rounds=3, iterations=1, warmup_rounds=1)
+    assert all(r.ok for r in rs)
+    assert max(abs(r.length_m - s.optimal) for r, s in zip(rs, scen)) <= 1e-3
+    exp = int(sum(r.iterations for r in rs))
+    benchmark.extra_info.update(voxels=int(grid.occ.size), blocked=int(np.count_nonzero(grid.occ)), queries=len(rs),
+                                expansions=exp, expansions_per_s=exp / benchmark.stats.stats.median)
+
+
+@pytest.fixture(scope="module")
+def large_city():
+    cfg = resolve(compose(["city=large", "seed=0", "days=7"]))
+    sc = city_scenario(cfg, 0)
+    air = airspace(cfg, sc)
+    # the fires farthest from the base (ties by id): long flights across the city
+    bx, by, _ = sc.base
+    missions = sorted(sc.missions, key=lambda m: (-np.hypot(m.goal[0] - bx, m.goal[1] - by), m.fire_id))[:CITY_FIRES]
+    planner = AStar()
+    planner.plan(Problem(air.plan_grid, sc.base, missions[0].goal))  # compile / load, fault in the buffers
+    return air.plan_grid, sc.base, missions, planner
+
+
+@pytest.mark.gate
+def test_astar_large_city(benchmark, large_city):
+    grid, base, missions, planner = large_city
+    assert grid.occ.size >= 50_000_000
+    problems = [Problem(grid, base, m.goal) for m in missions]
+    rs = benchmark.pedantic(lambda: [planner.plan(p) for p in problems], rounds=3, iterations=1, warmup_rounds=0)
+    assert all(r.ok for r in rs)
+    exp = int(sum(r.iterations for r in rs))
+    benchmark.extra_info.update(voxels=int(grid.occ.size), queries=len(rs), expansions=exp,
+                                expansions_per_s=exp / benchmark.stats.stats.median)

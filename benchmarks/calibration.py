@@ -1,0 +1,87 @@
+"""The calibration workloads of the benchmark gate: fixed work whose time tracks the machine.
+
+The gate (``benchmarks/gate.py``) divides every benchmark's median by the time of
+these workloads measured in the same run, right before and right after that
+benchmark, so a slower or busier machine slows both sides of the ratio alike.
+Two workloads, because the hot paths are of two kinds:
+
+- :func:`numba_loop`: a jitted pointer chase through a 16 MiB permutation with a
+  little integer and float arithmetic per step: dependent, cache-missing loads,
+  the access pattern of a grid search's per-voxel arrays;
+- :func:`numpy_reduction`: ``sum`` and ``max`` over a 32 MiB float64 array:
+  streaming memory bandwidth, the access pattern of voxelisation and the
+  vectorised array code.
+
+Both do exactly the same work on every machine and never change: editing them
+invalidates every baseline (``make bench-baseline``).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from uavfire._numba import njit
+
+#: Permutation length of the pointer chase (int64: 16 MiB, larger than the L2 and L3 caches of these machines).
+CHASE_N = 1 << 21
+#: Steps of the chase per call.
+CHASE_STEPS = 1 << 19
+#: float64 elements of the reduction (32 MiB) and passes over them per call.
+REDUCE_N = 1 << 22
+REDUCE_PASSES = 4
+#: The workloads, in the order the gate reports them.
+WORKLOADS = ("numba_loop", "numpy_reduction")
+#: Timed repeats of each workload before and after each gated benchmark.
+REPEATS = 3
+
+
+def _cycle(n: int, seed: int) -> np.ndarray:
+    """A single n-cycle: ``nxt[order[k]] = order[k + 1]``, so the chase visits every slot."""
+    order = np.random.default_rng(seed).permutation(n)
+    nxt = np.empty(n, np.int64)
+    nxt[order] = np.roll(order, -1)
+    return nxt
+
+
+@njit
+def _chase(nxt, steps):
+    """Follow ``nxt`` for ``steps`` steps; returns a checksum so the loop is not removed."""
+    i = 0
+    acc = 0.0
+    for k in range(steps):
+        i = nxt[i]
+        acc += (i & 1023) * 0.5 + k % 7
+    return acc
+
+
+class Calibration:
+    """The two workloads with their inputs built once (fixed seed)."""
+
+    def __init__(self):
+        self._nxt = _cycle(CHASE_N, 12)
+        self._x = np.random.default_rng(13).random(REDUCE_N)
+        _chase(self._nxt, 1000)  # compile or load from the numba cache outside any timing
+
+    def numba_loop(self, timer=time.perf_counter) -> float:
+        """Seconds (of ``timer``) of one pointer chase."""
+        t = timer()
+        _chase(self._nxt, CHASE_STEPS)
+        return timer() - t
+
+    def numpy_reduction(self, timer=time.perf_counter) -> float:
+        """Seconds (of ``timer``) of ``REDUCE_PASSES`` passes of sum and max over the array."""
+        t = timer()
+        for _ in range(REDUCE_PASSES):
+            self._x.sum()
+            self._x.max()
+        return timer() - t
+
+    def sample(self, timer=time.perf_counter, repeats: int = REPEATS) -> dict[str, list[float]]:
+        """``repeats`` timings of each workload, interleaved, with the benchmarks' own timer."""
+        out: dict[str, list[float]] = {name: [] for name in WORKLOADS}
+        for _ in range(repeats):
+            out["numba_loop"].append(self.numba_loop(timer))
+            out["numpy_reduction"].append(self.numpy_reduction(timer))
+        return out

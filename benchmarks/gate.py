@@ -1,0 +1,354 @@
+"""The CI performance gate: benchmark medians over a calibration, against a committed baseline.
+
+Usage (the Makefile's ``bench-check`` and ``bench-baseline`` call these)::
+
+    python benchmarks/gate.py check               # run the gate suite, compare with the baseline
+    python benchmarks/gate.py baseline [--runs 3] # run it --runs times, write the baseline
+    python benchmarks/gate.py compare RUN.json    # compare a saved pytest-benchmark JSON
+
+The gate suite is every benchmark marked ``gate`` (``bench_hot_paths.py`` and the
+``large`` city in ``bench_large_grids.py``), run with ``--benchmark-timer
+time.process_time`` (CPU time: a process that waits for a core while other jobs
+run is not charged for the wait). ``benchmarks/conftest.py`` brackets each
+benchmark with the calibration workloads (``calibration.py``), timed the same way.
+
+For each benchmark, ``ratio = median / calibration``, where ``calibration`` is the
+geometric mean over the workloads of the median of that benchmark's bracket. The
+verdict:
+
+- **unstable machine** (exit 3), checked first and never reported as a
+  regression: a workload's samples over the whole run scatter by more than
+  ``--max-spread`` (interquartile range over median), or one bracket's before
+  and after medians differ by more than ``--max-drift`` (the load changed
+  while that benchmark ran);
+- **bad input** (exit 2): no baseline (the message says how to record one), a
+  baseline of a different benchmark set (the missing and extra benchmarks are
+  named), a different timer, a run without calibration samples;
+- **regression** (exit 1): a ratio grew by more than ``--tolerance`` (25 %)
+  over the baseline's;
+- **suite failed** (exit 4): a benchmark errored or its own assertion failed;
+- **pass** (exit 0), with improvements over the tolerance listed (a hint to
+  re-record the baseline).
+
+docs/benchmarks.md says when and how to re-record the baseline.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+BASELINE = HERE / "baseline.json"
+#: Where the last gate run's pytest-benchmark JSON is kept for inspection (git-ignored, ``make clean``).
+LAST_RUN_DIR = ROOT / ".benchmarks" / "gate"
+FORMAT = "uavfire-bench-gate 1"
+TIMER = "time.process_time"
+#: A ratio may grow by this fraction before the gate fails.
+TOLERANCE = 0.25
+#: Largest interquartile range / median of one calibration workload over a run.
+MAX_SPREAD = 0.25
+#: Largest relative difference between the medians before and after one benchmark.
+MAX_DRIFT = 0.5
+BASELINE_RUNS = 3
+#: Exit codes.
+PASS, REGRESSION, BAD_INPUT, UNSTABLE, SUITE_FAILED = 0, 1, 2, 3, 4
+RECORD_HINT = "record one on purpose with `make bench-baseline` and commit benchmarks/baseline.json"
+
+
+class GateInputError(Exception):
+    """A run or baseline the gate cannot compare (exit 2)."""
+
+
+@dataclass
+class Verdict:
+    code: int
+    lines: list = field(default_factory=list)
+
+    @property
+    def text(self) -> str:
+        return "\n".join(self.lines)
+
+
+# -- reading a pytest-benchmark JSON ------------------------------------------
+
+
+def _median(xs) -> float:
+    return float(statistics.median(xs))
+
+
+def _iqr_over_median(xs) -> float:
+    q = statistics.quantiles(xs, n=4, method="inclusive")
+    return (q[2] - q[0]) / statistics.median(xs)
+
+
+def run_timer(run: dict) -> str:
+    """The timer a run used (pytest-benchmark writes ``process_time`` or ``time.process_time``)."""
+    timers = {str(b.get("options", {}).get("timer", "")).split(".")[-1] for b in run.get("benchmarks", [])}
+    if len(timers) != 1:
+        raise GateInputError(f"the run mixes timers {sorted(timers)}; run the gate suite through benchmarks/gate.py")
+    return timers.pop()
+
+
+def ratios(run: dict) -> dict[str, dict]:
+    """Per benchmark (pytest-benchmark ``fullname``): its median, its calibration and their ratio."""
+    benches = run.get("benchmarks")
+    if not isinstance(benches, list) or not benches:
+        raise GateInputError("the run holds no benchmarks (is it a pytest-benchmark --benchmark-json file?)")
+    out = {}
+    for b in benches:
+        name = b["fullname"]
+        cal = b.get("extra_info", {}).get("calibration_s")
+        if not cal:
+            raise GateInputError(f"{name} has no calibration samples (extra_info.calibration_s); "
+                                 "run the benchmarks with benchmarks/conftest.py")
+        per = {k: _median(v) for k, v in sorted(cal.items())}
+        ref = math.exp(sum(math.log(v) for v in per.values()) / len(per))
+        med = float(b["stats"]["median"])
+        out[name] = {"median_s": med, "calibration_s": ref, "ratio": med / ref}
+    return out
+
+
+def instability(run: dict, max_spread: float = MAX_SPREAD, max_drift: float = MAX_DRIFT) -> list[str]:
+    """Why the run's calibration cannot support a verdict (empty when it can)."""
+    pooled: dict[str, list] = {}
+    problems = []
+    for b in run["benchmarks"]:
+        for k, xs in sorted(b["extra_info"]["calibration_s"].items()):
+            pooled.setdefault(k, []).extend(xs)
+            half = len(xs) // 2
+            if half >= 1:
+                before, after = _median(xs[:half]), _median(xs[half:])
+                drift = abs(after - before) / min(before, after)
+                if drift > max_drift:
+                    problems.append(f"calibration {k} changed by {100 * drift:.0f} % while {b['fullname']} ran "
+                                    f"({1e3 * before:.1f} ms before, {1e3 * after:.1f} ms after; bound "
+                                    f"{100 * max_drift:.0f} %)")
+    for k, xs in pooled.items():
+        if len(xs) >= 4:
+            s = _iqr_over_median(xs)
+            if s > max_spread:
+                problems.append(f"calibration {k} scatters by {100 * s:.0f} % between its repeats (interquartile "
+                                f"range over median of {len(xs)} samples; bound {100 * max_spread:.0f} %)")
+    return problems
+
+
+# -- the verdict ------------------------------------------------------------------
+
+
+def compare(run: dict, baseline: dict | None, tolerance: float = TOLERANCE, max_spread: float = MAX_SPREAD,
+            max_drift: float = MAX_DRIFT) -> Verdict:
+    """The gate's verdict on one run (pytest-benchmark JSON) against a baseline (see the module docstring)."""
+    if baseline is None:
+        return Verdict(BAD_INPUT, [f"no baseline: {RECORD_HINT}"])
+    try:
+        if baseline.get("format") != FORMAT:
+            raise GateInputError(f"the baseline's format is {baseline.get('format')!r}, expected {FORMAT!r}; "
+                                 "re-record it with `make bench-baseline`")
+        timer = run_timer(run)
+        if timer != str(baseline["timer"]).split(".")[-1]:
+            raise GateInputError(f"the run was timed with {timer}, the baseline with {baseline['timer']}; "
+                                 "run the gate through benchmarks/gate.py")
+        now = ratios(run)
+    except (GateInputError, KeyError, TypeError, ValueError) as exc:
+        msg = str(exc) if isinstance(exc, GateInputError) else f"malformed run or baseline: {type(exc).__name__}: {exc}"
+        return Verdict(BAD_INPUT, [msg])
+    base = baseline["benchmarks"]
+    missing = sorted(set(base) - set(now))
+    extra = sorted(set(now) - set(base))
+    if missing or extra:
+        lines = ["the baseline is of a different benchmark set:"]
+        lines += [f"  missing from this run (in the baseline): {n}" for n in missing]
+        lines += [f"  extra in this run (not in the baseline): {n}" for n in extra]
+        lines.append(f"if the set changed on purpose, {RECORD_HINT}")
+        return Verdict(BAD_INPUT, lines)
+    unstable = instability(run, max_spread, max_drift)
+    if unstable:
+        return Verdict(UNSTABLE, ["unstable machine: the calibration varies too much for a verdict "
+                                  "(not a regression; rerun on a quieter machine):", *[f"  {p}" for p in unstable]])
+    lines = [f"{'benchmark (ratio = median / calibration)':70s} {'baseline':>9s} {'now':>9s} {'change':>8s}"]
+    slower, faster = [], []
+    for name in sorted(now):
+        b, r = float(base[name]["ratio"]), now[name]["ratio"]
+        change = r / b - 1.0
+        mark = ""
+        if change > tolerance:
+            slower.append(name)
+            mark = "  SLOWER"
+        elif change < -tolerance:
+            faster.append(name)
+            mark = "  faster"
+        shown = name.removeprefix("benchmarks/")
+        lines.append(f"{shown:70s} {b:9.4g} {r:9.4g} {100 * change:+7.1f}%{mark}")
+    if slower:
+        lines.append(f"REGRESSION: {len(slower)} benchmark(s) grew by more than {100 * tolerance:.0f} % over the "
+                     f"baseline (ratio = median / calibration): {', '.join(slower)}")
+        return Verdict(REGRESSION, lines)
+    lines.append(f"pass: {len(now)} benchmarks within +{100 * tolerance:.0f} % of the baseline")
+    if faster:
+        lines.append(f"{len(faster)} benchmark(s) got faster by more than {100 * tolerance:.0f} %: "
+                     f"{', '.join(faster)}; if that is a kept improvement, {RECORD_HINT}")
+    return Verdict(PASS, lines)
+
+
+def make_baseline(runs: list[dict], max_spread: float = MAX_SPREAD, max_drift: float = MAX_DRIFT,
+                  meta: dict | None = None) -> dict:
+    """A baseline from one or more runs of the same set: the median ratio of each benchmark.
+
+    Raises :class:`GateInputError` when a run is unstable or the runs differ in set or timer.
+    """
+    if not runs:
+        raise GateInputError("no runs to record a baseline from")
+    per_run = []
+    timers = set()
+    for i, run in enumerate(runs, start=1):
+        timers.add(run_timer(run))
+        r = ratios(run)
+        unstable = instability(run, max_spread, max_drift)
+        if unstable:
+            raise GateInputError(f"run {i} of {len(runs)} was unstable, no baseline written:\n  "
+                                 + "\n  ".join(unstable))
+        per_run.append(r)
+    if len(timers) != 1:
+        raise GateInputError(f"the runs used different timers: {sorted(timers)}")
+    names = set(per_run[0])
+    for i, r in enumerate(per_run[1:], start=2):
+        if set(r) != names:
+            raise GateInputError(f"run {i} has a different benchmark set: "
+                                 f"missing {sorted(names - set(r))}, extra {sorted(set(r) - names)}")
+    benches = {}
+    for n in sorted(names):
+        rs = [r[n]["ratio"] for r in per_run]
+        benches[n] = {"ratio": _median(rs), "median_s": _median([r[n]["median_s"] for r in per_run]),
+                      "ratio_runs": rs}
+    cal = {}
+    for run in runs:
+        for b in run["benchmarks"]:
+            for k, xs in b["extra_info"]["calibration_s"].items():
+                cal.setdefault(k, []).extend(xs)
+    return {"format": FORMAT, "timer": TIMER, "runs": len(runs), **(meta or {}),
+            "calibration_s": {k: _median(v) for k, v in sorted(cal.items())}, "benchmarks": benches}
+
+
+# -- running the suite ------------------------------------------------------------
+
+
+def run_suite(json_path: Path, extra_args=()) -> int:
+    """Run the gate suite once; the pytest-benchmark JSON goes to ``json_path``. Returns pytest's exit code."""
+    json_path.parent.mkdir(parents=True, exist_ok=True)
+    json_path.unlink(missing_ok=True)
+    cmd = [sys.executable, "-m", "pytest", str(HERE), "-m", "gate", "--benchmark-only", f"--benchmark-timer={TIMER}",
+           f"--benchmark-json={json_path}", "--benchmark-columns=min,median,max,rounds", "-q", "-p", "no:cacheprovider",
+           *extra_args]
+    print("+", " ".join(cmd), flush=True)
+    return subprocess.run(cmd, cwd=ROOT).returncode
+
+
+def _load(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise GateInputError(f"{path}: no such file") from None
+    except json.JSONDecodeError as exc:
+        raise GateInputError(f"{path}: not JSON ({exc})") from None
+
+
+def _meta() -> dict:
+    try:
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
+                             check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        rev = "unknown"
+    return {"recorded_utc": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"), "git_revision": rev,
+            "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
+                        "python": platform.python_version()}}
+
+
+def _write_json_atomic(obj: dict, path: Path) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        json.dump(obj, f, indent=1, sort_keys=True)
+        f.write("\n")
+    os.replace(tmp, path)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="benchmarks/gate.py", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    for name in ("check", "baseline", "compare"):
+        p = sub.add_parser(name)
+        p.add_argument("--baseline", type=Path, default=BASELINE)
+        p.add_argument("--max-spread", type=float, default=MAX_SPREAD)
+        p.add_argument("--max-drift", type=float, default=MAX_DRIFT)
+        if name != "baseline":
+            p.add_argument("--tolerance", type=float, default=TOLERANCE)
+        if name == "compare":
+            p.add_argument("run", type=Path, help="a pytest-benchmark --benchmark-json file of the gate suite")
+        if name == "baseline":
+            p.add_argument("--runs", type=int, default=BASELINE_RUNS, help="suite runs; the median ratio is kept")
+    a = ap.parse_args(argv)
+    for key in ("max_spread", "max_drift", "tolerance"):
+        v = getattr(a, key, None)
+        if v is not None and not (math.isfinite(v) and v > 0):
+            print(f"gate: --{key.replace('_', '-')} must be a number > 0; got {v}", file=sys.stderr)
+            return BAD_INPUT
+    if a.cmd == "baseline" and a.runs < 1:
+        print(f"gate: --runs must be >= 1; got {a.runs}", file=sys.stderr)
+        return BAD_INPUT
+
+    if a.cmd == "baseline":
+        runs = []
+        for i in range(1, a.runs + 1):
+            path = LAST_RUN_DIR / f"baseline-run{i}.json"
+            rc = run_suite(path)
+            if rc != 0:
+                print(f"gate: the benchmark suite failed (pytest exit {rc}) in run {i}; no baseline written",
+                      file=sys.stderr)
+                return SUITE_FAILED
+            runs.append(_load(path))
+        try:
+            base = make_baseline(runs, a.max_spread, a.max_drift, _meta())
+        except GateInputError as exc:
+            print(f"gate: {exc}", file=sys.stderr)
+            return UNSTABLE if "unstable" in str(exc) else BAD_INPUT
+        _write_json_atomic(base, a.baseline)
+        print(f"gate: wrote {a.baseline} ({len(base['benchmarks'])} benchmarks, median ratio of {a.runs} runs); "
+              "commit it")
+        return PASS
+
+    # check / compare: a missing baseline is reported before any benchmark runs
+    if not a.baseline.is_file():
+        print(f"gate: no baseline at {a.baseline}: {RECORD_HINT}", file=sys.stderr)
+        return BAD_INPUT
+    try:
+        baseline = _load(a.baseline)
+        if a.cmd == "compare":
+            run = _load(a.run)
+        else:
+            path = LAST_RUN_DIR / "last.json"
+            rc = run_suite(path)
+            if rc != 0:
+                print(f"gate: the benchmark suite failed (pytest exit {rc}); no verdict", file=sys.stderr)
+                return SUITE_FAILED
+            run = _load(path)
+    except GateInputError as exc:
+        print(f"gate: {exc}", file=sys.stderr)
+        return BAD_INPUT
+    v = compare(run, baseline, a.tolerance, a.max_spread, a.max_drift)
+    print(v.text, file=sys.stdout if v.code == PASS else sys.stderr)
+    return v.code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
