@@ -22,14 +22,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uavfire.city import voxelise
+from uavfire.city import build_city, voxelise
 from uavfire.config import compose, resolve
 from uavfire.experiment import airspace, city_scenario, planner_info, run_rows
 from uavfire.fire import sample_fires
 from uavfire.fleet import FleetConfig, plan_fleet
 from uavfire.fleet.check import check_separation
 from uavfire.fleet.reservations import Reservations
-from uavfire.grid import VoxelGrid
 from uavfire.io.movingai import read_benchmark
 from uavfire.mission import run_mission
 from uavfire.planners import PLANNERS, make_planner
@@ -96,8 +95,6 @@ def test_voxelise_small_city(benchmark, small):
 
 
 def test_fire_sampling_small_city_7_days(benchmark, small):
-    from uavfire.city import build_city
-
     cfg = small[0]
     city = build_city(cfg.city, 0)
     fires = pedantic(benchmark, lambda: sample_fires(city, cfg.fire, 0, 7.0), rounds=9)
@@ -270,6 +267,6 @@ def test_whole_run_small_city_1_day(benchmark):
         sc = city_scenario(cfg, 0)
         return run_rows(cfg, sc, p, 0, "bench")
 
-    missions, _legs, _traj = pedantic(benchmark, run, rounds=3)
+    missions, _legs, _traj = pedantic(benchmark, run, rounds=5)
     assert len(missions) > 0 and (missions["status"] == "ok").all()
     benchmark.extra_info.update(missions=len(missions))

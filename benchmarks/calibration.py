@@ -3,14 +3,17 @@
 The gate (``benchmarks/gate.py``) divides every benchmark's median by the time of
 these workloads measured in the same run, right before and right after that
 benchmark, so a slower or busier machine slows both sides of the ratio alike.
-Two workloads, because the hot paths are of two kinds:
+Three workloads, because the hot paths are of three kinds:
 
 - :func:`numba_loop`: a jitted pointer chase through a 16 MiB permutation with a
   little integer and float arithmetic per step: dependent, cache-missing loads,
   the access pattern of a grid search's per-voxel arrays;
 - :func:`numpy_reduction`: ``sum`` and ``max`` over a 32 MiB float64 array:
   streaming memory bandwidth, the access pattern of voxelisation and the
-  vectorised array code.
+  vectorised array code;
+- :func:`python_loop`: dict, list and string work in the interpreter: the
+  per-query wrappers, the fleet logic and pandas' Python layers, whose large code
+  footprint (instruction cache, branch predictors) other processes evict.
 
 Both do exactly the same work on every machine and never change: editing them
 invalidates every baseline (``make bench-baseline``).
@@ -31,8 +34,10 @@ CHASE_STEPS = 1 << 19
 #: float64 elements of the reduction (32 MiB) and passes over them per call.
 REDUCE_N = 1 << 22
 REDUCE_PASSES = 4
+#: Iterations of the interpreter loop per call.
+PY_STEPS = 120_000
 #: The workloads, in the order the gate reports them.
-WORKLOADS = ("numba_loop", "numpy_reduction")
+WORKLOADS = ("numba_loop", "numpy_reduction", "python_loop")
 #: Timed repeats of each workload before and after each gated benchmark.
 REPEATS = 3
 
@@ -78,10 +83,24 @@ class Calibration:
             self._x.max()
         return timer() - t
 
+    def python_loop(self, timer=time.perf_counter) -> float:
+        """Seconds (of ``timer``) of a fixed amount of dict, list and string work."""
+        t = timer()
+        counts: dict[int, int] = {}
+        names = []
+        for i in range(PY_STEPS):
+            k = (i * 7919) % 1021
+            counts[k] = counts.get(k, 0) + i
+            if i % 8 == 0:
+                names.append(f"leg {k}")
+        names.sort()
+        return timer() - t
+
     def sample(self, timer=time.perf_counter, repeats: int = REPEATS) -> dict[str, list[float]]:
         """``repeats`` timings of each workload, interleaved, with the benchmarks' own timer."""
         out: dict[str, list[float]] = {name: [] for name in WORKLOADS}
         for _ in range(repeats):
             out["numba_loop"].append(self.numba_loop(timer))
             out["numpy_reduction"].append(self.numpy_reduction(timer))
+            out["python_loop"].append(self.python_loop(timer))
         return out

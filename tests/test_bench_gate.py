@@ -1,0 +1,189 @@
+"""The performance gate's verdicts (benchmarks/gate.py): fabricated pytest-benchmark JSON in, verdict out.
+
+No benchmark runs here: each run is a dict shaped like pytest-benchmark's
+``--benchmark-json`` output with the calibration samples that benchmarks/conftest.py
+adds, so every branch of the verdict is exercised with known numbers.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+GATE_PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "gate.py"
+_spec = importlib.util.spec_from_file_location("bench_gate", GATE_PATH)
+gate = importlib.util.module_from_spec(_spec)
+sys.modules["bench_gate"] = gate  # dataclasses look their module up while the class is built
+_spec.loader.exec_module(gate)
+
+LOOP_S = 0.080
+REDUCE_S = 0.016
+CAL_REF_S = (LOOP_S * REDUCE_S) ** 0.5  # the geometric mean the gate divides by
+
+
+def bench(name: str, median_s: float, loop_s=None, reduce_s=None, timer: str = "process_time") -> dict:
+    """One benchmark entry; calibration repeats: 3 before, 3 after, each list as given or steady."""
+    loop_s = loop_s if loop_s is not None else [LOOP_S] * 6
+    reduce_s = reduce_s if reduce_s is not None else [REDUCE_S] * 6
+    return {
+        "group": None, "name": name.split("::")[-1], "fullname": name, "params": None, "param": None,
+        "extra_info": {"calibration_s": {"numba_loop": list(loop_s), "numpy_reduction": list(reduce_s)}},
+        "options": {"disable_gc": False, "timer": timer, "min_rounds": 5, "max_time": 1.0, "min_time": 5e-06,
+                    "precision": None, "confidence": None, "warmup": False},
+        "stats": {"min": median_s * 0.95, "max": median_s * 1.1, "mean": median_s, "stddev": 0.0, "rounds": 5,
+                  "median": median_s, "iqr": 0.0, "q1": median_s, "q3": median_s, "iqr_outliers": 0,
+                  "stddev_outliers": 0, "outliers": "0;0", "ld15iqr": median_s, "hd15iqr": median_s,
+                  "ops": 1 / median_s, "total": 5 * median_s, "iterations": 1,
+                  "data": [median_s] * 5},
+    }
+
+
+def run(*benches) -> dict:
+    return {"machine_info": {}, "commit_info": {}, "benchmarks": list(benches),
+            "datetime": "2026-12-15T21:00:00", "version": "5.3.1"}
+
+
+NAMES = ["benchmarks/bench_hot_paths.py::test_a", "benchmarks/bench_hot_paths.py::test_b[x]"]
+
+
+@pytest.fixture
+def baseline():
+    return gate.make_baseline([run(bench(NAMES[0], 0.10), bench(NAMES[1], 0.50))])
+
+
+def test_baseline_holds_ratio_over_the_calibration_geometric_mean(baseline):
+    assert baseline["format"] == gate.FORMAT
+    assert set(baseline["benchmarks"]) == set(NAMES)
+    assert baseline["benchmarks"][NAMES[0]]["ratio"] == pytest.approx(0.10 / CAL_REF_S)
+    assert baseline["benchmarks"][NAMES[1]]["ratio"] == pytest.approx(0.50 / CAL_REF_S)
+
+
+def test_baseline_of_several_runs_keeps_the_median_ratio():
+    runs = [run(bench(NAMES[0], m)) for m in (0.10, 0.30, 0.11)]
+    b = gate.make_baseline(runs)
+    assert b["runs"] == 3
+    assert b["benchmarks"][NAMES[0]]["ratio"] == pytest.approx(0.11 / CAL_REF_S)
+
+
+def test_unchanged_run_passes(baseline):
+    v = gate.compare(run(bench(NAMES[0], 0.10), bench(NAMES[1], 0.50)), baseline)
+    assert v.code == gate.PASS, v.text
+    assert "pass: 2 benchmarks" in v.text
+
+
+def test_growth_within_tolerance_passes_and_beyond_fails(baseline):
+    ok = gate.compare(run(bench(NAMES[0], 0.10 * 1.24), bench(NAMES[1], 0.50)), baseline)
+    assert ok.code == gate.PASS, ok.text
+    bad = gate.compare(run(bench(NAMES[0], 0.10 * 1.26), bench(NAMES[1], 0.50)), baseline)
+    assert bad.code == gate.REGRESSION
+    assert "REGRESSION" in bad.text and NAMES[0] in bad.text and NAMES[1] not in bad.text.split("REGRESSION")[1]
+
+
+def test_a_uniformly_slower_machine_is_not_a_regression(baseline):
+    """Everything (benchmarks and calibration) 2x slower: the ratios, hence the verdict, are unchanged."""
+    slow = run(bench(NAMES[0], 0.20, [2 * LOOP_S] * 6, [2 * REDUCE_S] * 6),
+               bench(NAMES[1], 1.00, [2 * LOOP_S] * 6, [2 * REDUCE_S] * 6))
+    v = gate.compare(slow, baseline)
+    assert v.code == gate.PASS, v.text
+
+
+def test_a_slower_benchmark_on_a_faster_machine_is_still_caught(baseline):
+    """Calibration 2x faster, benchmark unchanged in seconds: its ratio doubled."""
+    v = gate.compare(run(bench(NAMES[0], 0.10, [LOOP_S / 2] * 6, [REDUCE_S / 2] * 6),
+                         bench(NAMES[1], 0.25, [LOOP_S / 2] * 6, [REDUCE_S / 2] * 6)), baseline)
+    assert v.code == gate.REGRESSION
+    assert NAMES[0].removeprefix("benchmarks/") in v.text
+
+
+def test_faster_beyond_tolerance_passes_with_a_hint(baseline):
+    v = gate.compare(run(bench(NAMES[0], 0.05), bench(NAMES[1], 0.50)), baseline)
+    assert v.code == gate.PASS
+    assert "got faster" in v.text and "make bench-baseline" in v.text
+
+
+def test_no_baseline_says_how_to_create_one():
+    v = gate.compare(run(bench(NAMES[0], 0.10)), None)
+    assert v.code == gate.BAD_INPUT
+    assert "make bench-baseline" in v.text
+
+
+def test_different_benchmark_set_names_missing_and_extra(baseline):
+    other = "benchmarks/bench_hot_paths.py::test_weighted_astar"
+    v = gate.compare(run(bench(NAMES[0], 0.10), bench(other, 0.2)), baseline)
+    assert v.code == gate.BAD_INPUT
+    missing = [ln for ln in v.lines if "missing" in ln]
+    extra = [ln for ln in v.lines if "extra" in ln]
+    assert len(missing) == 1 and NAMES[1] in missing[0]
+    assert len(extra) == 1 and other in extra[0]
+    assert "make bench-baseline" in v.text
+
+
+def test_scattered_calibration_is_an_unstable_machine_not_a_regression(baseline):
+    """Calibration repeats that scatter beyond the bound: exit 3 with that message, even
+    though the benchmark itself also looks 3x slower."""
+    noisy = [LOOP_S * f for f in (1.0, 1.6, 0.7, 1.3, 0.6, 1.9)]
+    v = gate.compare(run(bench(NAMES[0], 0.30, loop_s=noisy), bench(NAMES[1], 0.50, loop_s=noisy)), baseline)
+    assert v.code == gate.UNSTABLE
+    assert "unstable machine" in v.text and "numba_loop" in v.text
+    assert "REGRESSION" not in v.text
+
+
+def test_load_change_during_one_benchmark_is_an_unstable_machine(baseline):
+    """Steady repeats, but the load changed between the before and after brackets of one benchmark."""
+    shifted = [LOOP_S] * 3 + [LOOP_S * 1.8] * 3
+    v = gate.compare(run(bench(NAMES[0], 0.10), bench(NAMES[1], 0.50, loop_s=shifted)), baseline)
+    assert v.code == gate.UNSTABLE
+    assert NAMES[1] in v.text and "while" in v.text
+
+
+def test_calibration_noise_within_bounds_is_stable(baseline):
+    jitter = [LOOP_S * f for f in (1.0, 1.05, 0.97, 1.02, 0.99, 1.08)]
+    v = gate.compare(run(bench(NAMES[0], 0.10, loop_s=jitter), bench(NAMES[1], 0.50, loop_s=jitter)), baseline)
+    assert v.code == gate.PASS, v.text
+
+
+def test_unstable_runs_do_not_become_a_baseline():
+    noisy = [LOOP_S * f for f in (1.0, 1.6, 0.7, 1.3, 0.6, 1.9)]
+    with pytest.raises(gate.GateInputError, match="unstable"):
+        gate.make_baseline([run(bench(NAMES[0], 0.1, loop_s=noisy))])
+
+
+def test_runs_of_different_sets_do_not_become_a_baseline():
+    with pytest.raises(gate.GateInputError, match="different benchmark set"):
+        gate.make_baseline([run(bench(NAMES[0], 0.1)), run(bench(NAMES[1], 0.1))])
+
+
+def test_run_without_calibration_or_with_another_timer_is_bad_input(baseline):
+    b = bench(NAMES[0], 0.10)
+    del b["extra_info"]["calibration_s"]
+    v = gate.compare(run(b, bench(NAMES[1], 0.5)), baseline)
+    assert v.code == gate.BAD_INPUT and "calibration" in v.text
+    v = gate.compare(run(bench(NAMES[0], 0.1, timer="perf_counter"), bench(NAMES[1], 0.5, timer="perf_counter")),
+                     baseline)
+    assert v.code == gate.BAD_INPUT and "perf_counter" in v.text
+    assert gate.compare({"benchmarks": []}, baseline).code == gate.BAD_INPUT
+
+
+def test_cli_compare_exit_codes(tmp_path, baseline):
+    """The command line: a missing baseline exits non-zero before anything runs, saying how to
+    record one; ``compare`` exits with the verdict's code."""
+    run_path = tmp_path / "run.json"
+    run_path.write_text(json.dumps(run(bench(NAMES[0], 0.10), bench(NAMES[1], 0.50))))
+    missing = subprocess.run([sys.executable, str(GATE_PATH), "compare", str(run_path), "--baseline",
+                              str(tmp_path / "none.json")], capture_output=True, text=True)
+    assert missing.returncode == gate.BAD_INPUT
+    assert "no baseline" in missing.stderr and "make bench-baseline" in missing.stderr
+    base_path = tmp_path / "baseline.json"
+    base_path.write_text(json.dumps(baseline))
+    ok = subprocess.run([sys.executable, str(GATE_PATH), "compare", str(run_path), "--baseline", str(base_path)],
+                        capture_output=True, text=True)
+    assert ok.returncode == gate.PASS, ok.stderr
+    run_path.write_text(json.dumps(run(bench(NAMES[0], 0.20), bench(NAMES[1], 0.50))))
+    slow = subprocess.run([sys.executable, str(GATE_PATH), "compare", str(run_path), "--baseline", str(base_path)],
+                          capture_output=True, text=True)
+    assert slow.returncode == gate.REGRESSION and "REGRESSION" in slow.stderr
