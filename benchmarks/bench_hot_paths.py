@@ -80,8 +80,11 @@ def simple(movingai_dir):
 
 
 def city_problems(small, n=CITY_FIRES):
+    """Base-to-fire queries as the missions fly them: the planning grid, the city's move set
+    (pitch-limited by default) and the take-off shaft."""
     _cfg, sc, air, missions = small
-    return [Problem(air.plan_grid, sc.base, m.goal) for m in missions[:n]]
+    return [Problem(air.plan_grid, sc.base, m.goal, air.uav, motion=air.motion, takeoff_top_z=air.takeoff_top_z)
+            for m in missions[:n]]
 
 
 # -- city and fires -----------------------------------------------------------
@@ -171,7 +174,8 @@ def fleet(small):
     uav = air.uav
     cfg = FleetConfig(size=4, smooth=False, launch_interval_s=0.0)
     a = planner("astar")
-    fr = plan_fleet(air.plan_grid, sc.base, missions[0].goal, uav, cfg, a)
+    fr = plan_fleet(air.plan_grid, sc.base, missions[0].goal, uav, cfg, a, motion=air.motion,
+                    takeoff_top_z=air.takeoff_top_z)
     assert fr.ok, fr.message
     return air, uav, cfg, a, missions[0].goal, fr
 
@@ -221,7 +225,8 @@ def test_fleet_deconfliction(benchmark, fleet, method):
     cfg = FleetConfig(size=4, smooth=False, launch_interval_s=0.0, method=method)
 
     def run():
-        return plan_fleet(air.plan_grid, air.base, goal, uav, cfg, a)
+        return plan_fleet(air.plan_grid, air.base, goal, uav, cfg, a, motion=air.motion,
+                          takeoff_top_z=air.takeoff_top_z)
 
     r = pedantic(benchmark, run, rounds=5)
     assert r.ok, r.message

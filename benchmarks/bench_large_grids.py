@@ -1,7 +1,8 @@
 """Exact A* on grids of >= 50 M voxels, where memory traffic per expansion decides the speed.
 
 - the ``large`` city of seed 0 (101 M voxels at 5 m), on its planning grid
-  (inflated by D_min), from the base to its fires farthest from the base;
+  (inflated by D_min), from the base to its fires farthest from the base, with the
+  move set the missions fly (pitch-limited by default);
 - a MovingAI-format voxel map of 50.3 M voxels (512 x 512 x 192) written at
   benchmark time into a temporary directory (never committed): random pillars and
   floating slabs, the layout of the MovingAI 3D game maps (mostly open volume with
@@ -119,16 +120,17 @@ def large_city():
     # the fires farthest from the base (ties by id): long flights across the city
     bx, by, _ = sc.base
     missions = sorted(sc.missions, key=lambda m: (-np.hypot(m.goal[0] - bx, m.goal[1] - by), m.fire_id))[:CITY_FIRES]
+    problems = [Problem(air.plan_grid, sc.base, m.goal, air.uav, motion=air.motion, takeoff_top_z=air.takeoff_top_z)
+                for m in missions]
     planner = AStar()
-    planner.plan(Problem(air.plan_grid, sc.base, missions[0].goal))  # compile / load, fault in the buffers
-    return air.plan_grid, sc.base, missions, planner
+    planner.plan(problems[0])  # compile / load, fault in the buffers
+    return air.plan_grid, problems, planner
 
 
 @pytest.mark.gate
 def test_astar_large_city(benchmark, large_city):
-    grid, base, missions, planner = large_city
+    grid, problems, planner = large_city
     assert grid.occ.size >= 50_000_000
-    problems = [Problem(grid, base, m.goal) for m in missions]
     rs = benchmark.pedantic(lambda: [planner.plan(p) for p in problems], rounds=3, iterations=1, warmup_rounds=0)
     assert all(r.ok for r in rs)
     exp = int(sum(r.iterations for r in rs))
