@@ -4,6 +4,7 @@ Usage (the Makefile's ``bench-check`` and ``bench-baseline`` call these)::
 
     python benchmarks/gate.py check               # run the gate suite, compare with the baseline
     python benchmarks/gate.py baseline [--runs 3] # run it --runs times, write the baseline
+    python benchmarks/gate.py baseline --from RUN.json ...  # the baseline of saved gate runs
     python benchmarks/gate.py compare RUN.json    # compare a saved pytest-benchmark JSON
 
 The gate suite is every benchmark marked ``gate`` (``bench_hot_paths.py`` and the
@@ -297,6 +298,8 @@ def main(argv=None) -> int:
             p.add_argument("run", type=Path, help="a pytest-benchmark --benchmark-json file of the gate suite")
         if name == "baseline":
             p.add_argument("--runs", type=int, default=BASELINE_RUNS, help="suite runs; the median ratio is kept")
+            p.add_argument("--from", dest="from_runs", nargs="+", type=Path, metavar="RUN.json",
+                           help="record from saved gate runs (pytest-benchmark JSON) instead of running the suite")
     a = ap.parse_args(argv)
     for key in ("max_spread", "max_drift", "tolerance"):
         v = getattr(a, key, None)
@@ -309,7 +312,13 @@ def main(argv=None) -> int:
 
     if a.cmd == "baseline":
         runs = []
-        for i in range(1, a.runs + 1):
+        if a.from_runs:
+            try:
+                runs = [_load(p) for p in a.from_runs]
+            except GateInputError as exc:
+                print(f"gate: {exc}", file=sys.stderr)
+                return BAD_INPUT
+        for i in range(1, 0 if a.from_runs else a.runs + 1):
             path = LAST_RUN_DIR / f"baseline-run{i}.json"
             rc = run_suite(path)
             if rc != 0:
@@ -323,7 +332,7 @@ def main(argv=None) -> int:
             print(f"gate: {exc}", file=sys.stderr)
             return UNSTABLE if "unstable" in str(exc) else BAD_INPUT
         _write_json_atomic(base, a.baseline)
-        print(f"gate: wrote {a.baseline} ({len(base['benchmarks'])} benchmarks, median ratio of {a.runs} runs); "
+        print(f"gate: wrote {a.baseline} ({len(base['benchmarks'])} benchmarks, median ratio of {len(runs)} runs); "
               "commit it")
         return PASS
 

@@ -187,3 +187,21 @@ def test_cli_compare_exit_codes(tmp_path, baseline):
     slow = subprocess.run([sys.executable, str(GATE_PATH), "compare", str(run_path), "--baseline", str(base_path)],
                           capture_output=True, text=True)
     assert slow.returncode == gate.REGRESSION and "REGRESSION" in slow.stderr
+
+
+def test_cli_baseline_from_saved_runs(tmp_path):
+    """``baseline --from`` records from saved runs; an unstable run writes nothing and exits 3."""
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps(run(bench(NAMES[0], 0.10))))
+    out = tmp_path / "baseline.json"
+    ok = subprocess.run([sys.executable, str(GATE_PATH), "baseline", "--from", str(good), "--baseline", str(out)],
+                        capture_output=True, text=True)
+    assert ok.returncode == gate.PASS, ok.stderr
+    assert json.loads(out.read_text())["benchmarks"][NAMES[0]]["ratio"] == pytest.approx(0.10 / CAL_REF_S)
+    noisy = tmp_path / "noisy.json"
+    noisy.write_text(json.dumps(run(bench(NAMES[0], 0.1, loop_s=[LOOP_S * f for f in (1.0, 1.6, 0.7, 1.3, 0.6, 1.9)]))))
+    out2 = tmp_path / "baseline2.json"
+    bad = subprocess.run([sys.executable, str(GATE_PATH), "baseline", "--from", str(noisy), "--baseline", str(out2)],
+                         capture_output=True, text=True)
+    assert bad.returncode == gate.UNSTABLE and "unstable" in bad.stderr
+    assert not out2.exists()
