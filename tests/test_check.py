@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from naive_fleet import naive_min_separation
+from uavfire import schema
 from uavfire.check import main
 from uavfire.fleet import FleetConfig, check_separation, plan_fleet
 from uavfire.grid import VoxelGrid
@@ -63,9 +64,9 @@ def _store(tmp_path, trajectories: pd.DataFrame, d_min=5.0, returns=False):
     store = ResultStore(tmp_path)
     config = {"seed": 0, "fleet": {"d_min_m": d_min, **({"on_station_s": 600.0, "reserve_returns": True} if returns else {})}}
     store.write_run("abc", config, "small", "astar", {
-        "missions": pd.DataFrame({"fire_id": [0]}),
-        "legs": pd.DataFrame({"fire_id": [0]}),
-        "trajectories": trajectories,
+        "missions": schema.frame("missions", {"fire_id": [0]}, fill=True),
+        "legs": schema.frame("legs", {"fire_id": [0]}, fill=True),
+        "trajectories": schema.frame("trajectories", trajectories, fill=True),
     })
     return tmp_path
 
@@ -126,8 +127,9 @@ def test_cli_rebuilds_the_grid_for_obstacle_contact(tmp_path, movingai_dir):
         root = tmp_path / f"run{expect}"
         store = ResultStore(root)
         store.write_run("abc", {"seed": 0, "map": str(path)}, "map-arena", "astar", {
-            "missions": pd.DataFrame({"fire_id": [0]}), "legs": pd.DataFrame({"fire_id": [0]}),
-            "trajectories": _frame([(t, pts)]),
+            "missions": schema.frame("missions", {"fire_id": [0]}, fill=True),
+            "legs": schema.frame("legs", {"fire_id": [0]}, fill=True),
+            "trajectories": schema.frame("trajectories", _frame([(t, pts)]), fill=True),
         })
         assert main([str(root)]) == expect
 
@@ -147,9 +149,11 @@ def test_cli_checks_missions_that_overlap_in_time_together(tmp_path, capsys):
 
     store = ResultStore(tmp_path)
     traj = pd.concat([rows(0, 0.0, [0.0, 10.0]), rows(1, 50.0, [30.0, 12.0]), rows(2, 5000.0, [30.0, 11.0])])
-    empty = pd.DataFrame({"run_id": ["r"], "fire_id": [0]})
     cfg = {"fleet": {"d_min_m": 5.0, "on_station_s": 100.0}}
-    store.write_run("r", cfg, "small", "astar", {"missions": empty, "legs": empty, "trajectories": traj})
+    store.write_run("r", cfg, "small", "astar", {
+        "missions": schema.frame("missions", {"run_id": ["r"], "fire_id": [0]}, fill=True),
+        "legs": schema.frame("legs", {"run_id": ["r"], "fire_id": [0]}, fill=True),
+        "trajectories": schema.frame("trajectories", traj, fill=True)})
     assert main([str(tmp_path), "--no-obstacles"]) == 1
     out = capsys.readouterr().out
     # fire 1 arrives while fire 0's UAV is still on station; fire 2 comes long after it left

@@ -9,8 +9,9 @@ import pytest
 
 from uavfire.fleet import FleetConfig, check_separation
 from uavfire.grid import VoxelGrid
+from uavfire import schema
 from uavfire.motion import move_set
-from uavfire.mission import Airspace, feasibility, frame, leg_template, mission_template, return_leg, run_mission
+from uavfire.mission import Airspace, feasibility, return_leg, run_mission
 from uavfire.planners.astar import AStar
 from uavfire.problem import Status
 from uavfire.uav import UAVSpec
@@ -111,10 +112,18 @@ def test_failures_are_rows():
     assert row["status"] == str(Status.ERROR) and "kernel fell over" in row["message"]
 
 
-def test_frames_keep_their_schema_when_empty():
-    m = frame([], mission_template(INFO))
+def test_rows_follow_the_schema():
+    m = schema.frame("missions", [])
     assert len(m) == 0 and m.dtypes["length_m"] == "float64" and m.dtypes["status"] == "string"
-    assert frame([], leg_template()).dtypes["smoothed"] == "bool"
+    assert schema.frame("legs", []).dtypes["smoothed"] == "bool"
+    row, legs, traj = run_mission(open_air(), AStar(), 5, 0.0, (25, 25, 4), INFO)
+    # a mission gives every column of its tables but the run's keys, with the schema's dtypes
+    run_keys = {"run_id", "config_hash", "seed"}
+    assert set(schema.columns("missions")) - set(row) == set() and set(row) == set(schema.columns("missions"))
+    assert all(set(lg) == set(schema.columns("legs")) for lg in legs)
+    assert set(traj.columns) == set(schema.columns("trajectories")) - run_keys
+    with pytest.raises(ValueError, match="unknown column"):
+        schema.frame("legs", [{**legs[0], "bogus": 1}])
 
 
 def test_city_base_keeps_its_clearance_and_every_fire_gets_rows():
@@ -130,7 +139,15 @@ def test_city_base_keeps_its_clearance_and_every_fire_gets_rows():
     assert np.hypot(gap_x, gap_y).min() >= cfg.city.base_clearance_m
     from uavfire.planners import make_planner
 
-    m, legs, traj = run_rows(cfg, sc, make_planner(cfg.planner), 1, "r")
+    m, legs, traj = run_rows(cfg, sc, make_planner(cfg.planner), 1, "r", "h")
     assert len(m) == len(sc.missions) > 0 and len(legs) == 2 * len(m)
+    # legs join their missions on (run, fire): each fire's legs carry its id, not a default
+    j = legs.merge(m, on=["run_id", "seed", "fire_id"], suffixes=("_leg", ""), validate="many_to_one")
+    assert len(j) == len(legs) and set(legs["fire_id"]) == set(m["fire_id"]) and m["fire_id"].nunique() > 1
+    for fire, g in j.groupby("fire_id"):
+        assert len(g) == int(g["n_uav"].iloc[0])
+        assert (g[["goal_x_leg", "goal_y_leg", "goal_z_leg"]].iloc[0].to_numpy()
+                == g[["goal_x", "goal_y", "goal_z"]].iloc[0].to_numpy()).all()  # UAV 0 flies to the fire's goal
+    assert (m["config_hash"] == "h").all() and (legs["config_hash"] == "h").all() and (traj["config_hash"] == "h").all()
     assert (m["status"] == "ok").all(), m["message"].tolist()
     assert (m["separation_violations"] == 0).all() and (m["clearance_violations"] == 0).all()

@@ -9,6 +9,7 @@ import pyarrow.parquet as pq
 import pytest
 
 import uavfire.results as results
+from uavfire import schema
 from uavfire.results import ResultsError, ResultStore, check_out_dir, config_hash
 
 
@@ -16,7 +17,8 @@ def tables(n=3, seed=0):
     m = pd.DataFrame({"run_id": ["r"] * n, "seed": [seed] * n, "fire_id": range(n), "length_m": [1.0, 2.0, 3.0][:n]})
     legs = m.assign(uav=0)
     traj = pd.DataFrame({"run_id": ["r"] * 2, "fire_id": [0, 0], "t_s": [0.0, 1.0]})
-    return {"missions": m, "legs": legs, "trajectories": traj}
+    return {"missions": schema.frame("missions", m, fill=True), "legs": schema.frame("legs", legs, fill=True),
+            "trajectories": schema.frame("trajectories", traj, fill=True)}
 
 
 def test_write_and_load_a_run(tmp_path):

@@ -33,10 +33,11 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+from uavfire import schema
 from uavfire.config import Config
 from uavfire.errors import ConfigError, check
-from uavfire.mission import Airspace, frame, leg_template, mission_template, run_mission
-from uavfire.results import ResultStore, config_hash
+from uavfire.mission import Airspace, run_mission
+from uavfire.results import ResultStore, config_hash, experiment_hash
 
 
 @dataclass(frozen=True)
@@ -127,8 +128,16 @@ def planner_info(cfg: Config) -> dict:
             "fleet_method": str(cfg.fleet.method)}
 
 
-def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str):
-    """Every mission of a scenario, in time order; returns the three run tables (without partitions)."""
+#: the trajectories columns a mission provides (the run adds run_id, config_hash and seed)
+TRAJ_ROW = ["fire_id", "uav", "smoothed", "t_s", "x_m", "y_m", "z_m"]
+
+
+def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_hash: str = ""):
+    """Every mission of a scenario, in time order; returns the three run tables (without partitions).
+
+    ``cfg_hash`` is the experiment's :func:`~uavfire.results.experiment_hash` (the
+    config without its seed), the same for every seed of one planner config.
+    """
     air = airspace(cfg, sc)
     info = planner_info(cfg)
     if sc.missions:  # compile / load kernels and fault in buffers outside the timed missions
@@ -144,15 +153,12 @@ def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str):
         missions.append(row)
         legs.extend(leg_rows)
         trajs.append(traj)
-    ids = {"run_id": run_id, "seed": seed}
-    m_df = frame(missions, mission_template(info))
-    l_df = frame(legs, leg_template())
-    t_df = pd.concat([t for t in trajs if len(t)], ignore_index=True) if any(len(t) for t in trajs) else \
-        pd.DataFrame({"uav": [], "smoothed": [], "t_s": [], "x_m": [], "y_m": [], "z_m": [], "fire_id": []})
-    t_df = t_df.astype({"uav": "int64", "smoothed": "bool", "fire_id": "int64", "t_s": "float64", "x_m": "float64",
-                        "y_m": "float64", "z_m": "float64"})
-    t_df = t_df[["fire_id", "uav", "smoothed", "t_s", "x_m", "y_m", "z_m"]]
-    return tuple(df.assign(**ids)[["run_id", "seed", *df.columns]] for df in (m_df, l_df, t_df))
+    keys = {"run_id": run_id, "config_hash": cfg_hash, "seed": seed}
+    trajs = [t for t in trajs if len(t)]
+    t_df = pd.concat(trajs, ignore_index=True) if trajs else None
+    return (schema.assign_run("missions", schema.frame("missions", missions), **keys),
+            schema.assign_run("legs", schema.frame("legs", legs), **keys),
+            schema.assign_run("trajectories", schema.frame("trajectories", t_df, only=TRAJ_ROW), **keys))
 
 
 def seed_config(config: dict, seed: int) -> dict:
@@ -183,7 +189,7 @@ def run_experiment(cfg: Config, config: dict, store: ResultStore, progress=None)
         sc = map_scenario(cfg, seed) if cfg.map else city_scenario(cfg, seed)
         if sc.buildings is not None:
             store.write_city(sc.label, seed, sc.city_id, sc.buildings, sconf)
-        missions, legs, traj = run_rows(cfg, sc, planner, seed, run_id)
+        missions, legs, traj = run_rows(cfg, sc, planner, seed, run_id, experiment_hash(sconf))
         store.write_run(run_id, sconf, sc.label, planner.name,
                         {"missions": missions, "legs": legs, "trajectories": traj})
         ok = int((missions["status"] == "ok").sum())

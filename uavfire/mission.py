@@ -29,6 +29,7 @@ Model choices (docs/model.md "Mission"):
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -36,7 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from uavfire import metrics
+from uavfire import metrics, schema
 from uavfire.fleet import FleetConfig, FleetResult, Reservations, fleet_radius_m, plan_fleet
 from uavfire.grid import VoxelGrid
 from uavfire.problem import Status
@@ -205,42 +206,23 @@ def violation_message(uav: int, first) -> str:
 
 NAN = float("nan")
 
-
-def mission_template(planner_info: dict) -> dict:
-    """A mission row with every column at its default (docs/results.md "missions")."""
-    return {
-        "fire_id": 0, "time_s": NAN, "launch_s": NAN, "dispatch_wait_s": NAN, "status": "", "message": "",
-        "start_x": 0, "start_y": 0, "start_z": 0, "goal_x": 0, "goal_y": 0, "goal_z": 0, "n_uav": 0, "n_ok": 0,
-        "length_m": NAN, "arrival_s": NAN, "smoothed_length_m": NAN, "smoothed_arrival_s": NAN,
-        "iterations": 0, "converge_iter": 0, "runtime_s": NAN, "plan_runtime_s": 0.0, "deconflict_runtime_s": 0.0,
-        "conflicts": 0, "waits": 0, "wait_s": 0.0, "altitude_shifts": 0, "max_pitch_deg": NAN, "max_yaw_deg": NAN,
-        "grid_max_pitch_deg": NAN, "grid_max_yaw_deg": NAN, "altitude_violations": 0, "clearance_violations": 0,
-        "pitch_violations": 0, "yaw_violations": 0, "separation_violations": 0, "optimal_m": NAN,
-        **planner_info,
-    }
+#: LegResult attributes whose legs column has another name (docs/results.md "legs");
+#: None: not a column (``smoothed`` is the SmoothResult; the column is ``smoothed_used``)
+LEG_COLUMN_OF = {"delay_s": "wait_s", "n_waits": "waits", "n_shifts": "altitude_shifts",
+                 "n_conflicts": "conflicts", "smoothed_used": "smoothed", "smoothed": None}
 
 
-def leg_template() -> dict:
-    """A leg row with every column at its default (docs/results.md "legs")."""
-    return {
-        "fire_id": 0, "uav": 0, "role": "", "status": "", "message": "", "goal_x": 0, "goal_y": 0, "goal_z": 0,
-        "ready_s": NAN, "takeoff_s": NAN, "arrival_s": NAN, "length_m": NAN, "duration_s": NAN, "wait_s": 0.0,
-        "waits": 0, "altitude_shifts": 0, "shift_layers": 0, "conflicts": 0, "initial_length_m": NAN,
-        "initial_arrival_s": NAN, "iterations": 0, "converge_iter": 0, "plan_runtime_s": 0.0,
-        "deconflict_runtime_s": 0.0, "smoothed": False, "smoothed_length_m": NAN, "smoothed_arrival_s": NAN,
-        "return_length_m": NAN, "return_s": NAN, "back_s": NAN, "n_waypoints": 0, "max_pitch_deg": NAN,
-        "max_yaw_deg": NAN, "grid_max_pitch_deg": NAN, "grid_max_yaw_deg": NAN, "altitude_violations": 0,
-        "clearance_violations": 0, "pitch_violations": 0, "yaw_violations": 0, "vertical_m": NAN, "vertical_s": NAN,
-    }
-
-
-def frame(rows: list[dict], template: dict) -> pd.DataFrame:
-    """Rows as a DataFrame with the template's columns and dtypes (also when empty)."""
-    def dtype(v):
-        return "bool" if isinstance(v, bool) else "int64" if isinstance(v, int) else \
-            "float64" if isinstance(v, float) else "string"
-    df = pd.DataFrame(rows, columns=list(template)) if rows else pd.DataFrame(columns=list(template))
-    return df.astype({k: dtype(v) for k, v in template.items()})
+def leg_row(lg) -> dict:
+    """The legs columns a :class:`~uavfire.fleet.plan.LegResult` holds, taken from its fields."""
+    cols = set(schema.columns("legs"))
+    values = {}
+    for f in dataclasses.fields(lg):
+        col = LEG_COLUMN_OF.get(f.name, f.name)
+        if col in cols:
+            values[col] = getattr(lg, f.name)
+    values["goal_x"], values["goal_y"], values["goal_z"] = (int(c) for c in lg.goal)
+    values["n_waypoints"] = int(len(lg.path))
+    return schema.row("legs", **schema.coerce("legs", values))
 
 
 def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, planner_info: dict,
@@ -255,7 +237,7 @@ def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, plann
     launch_s, pick = air.dispatch(fire_s)
     goal = tuple(int(c) for c in goal)
     start = air.base if start is None else tuple(int(c) for c in start)
-    row = {**mission_template(planner_info), "fire_id": fire_id, "time_s": fire_s, "launch_s": launch_s,
+    row = {**schema.row("missions", **planner_info), "fire_id": fire_id, "time_s": fire_s, "launch_s": launch_s,
            "dispatch_wait_s": launch_s - fire_s, "start_x": start[0], "start_y": start[1], "start_z": start[2],
            "goal_x": goal[0], "goal_y": goal[1], "goal_z": goal[2], "n_uav": air.fleet.size, "optimal_m": optimal_m}
     try:
@@ -295,6 +277,7 @@ def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, plann
     row["runtime_s"] = time.perf_counter() - t_start
     traj = fr.trajectories_frame(air.plan_grid, air.uav)
     traj = traj[traj["uav"].isin([lg["uav"] for lg in ok])]
+    # the fire's id last: a leg row's own default (0) must not override it
     return row, [{**lg, "fire_id": fire_id} for lg in legs], traj.assign(fire_id=fire_id)
 
 
@@ -302,16 +285,7 @@ def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray]:
     """Rows of the legs (with feasibility and checks) and when each UAV is back at the base."""
     rows, back = [], []
     for lg in fr.legs:
-        r = {
-            **leg_template(), "uav": lg.uav, "role": lg.role, "status": str(lg.status), "message": lg.message,
-            "goal_x": lg.goal[0], "goal_y": lg.goal[1], "goal_z": lg.goal[2], "ready_s": lg.ready_s,
-            "takeoff_s": lg.takeoff_s, "arrival_s": lg.arrival_s, "length_m": lg.length_m,
-            "duration_s": lg.duration_s, "wait_s": lg.delay_s, "waits": lg.n_waits, "altitude_shifts": lg.n_shifts,
-            "shift_layers": lg.shift_layers, "conflicts": lg.n_conflicts, "initial_length_m": lg.initial_length_m,
-            "initial_arrival_s": lg.initial_arrival_s, "iterations": lg.iterations, "converge_iter": lg.converge_iter,
-            "plan_runtime_s": lg.plan_runtime_s, "deconflict_runtime_s": lg.deconflict_runtime_s,
-            "n_waypoints": int(len(lg.path)),
-        }
+        r = leg_row(lg)
         if lg.ok:
             t_grid, p_grid = lg.trajectory(air.plan_grid, air.uav)
             t_fly, p_fly = t_grid, p_grid
@@ -356,6 +330,4 @@ def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray]:
 
 
 def _empty_traj() -> pd.DataFrame:
-    return pd.DataFrame({"uav": pd.Series([], dtype="int64"), "smoothed": pd.Series([], dtype=bool),
-                         **{c: pd.Series([], dtype="float64") for c in ("t_s", "x_m", "y_m", "z_m")},
-                         "fire_id": pd.Series([], dtype="int64")})
+    return schema.frame("trajectories", only=["fire_id", "uav", "smoothed", "t_s", "x_m", "y_m", "z_m"])

@@ -13,7 +13,10 @@ itself excluded). Each file is written to a hidden temporary name and renamed, s
 crash never leaves a half file; the manifest is written last, so a run without a
 manifest is incomplete: :meth:`ResultStore.has_run` says no, a resumed sweep runs it
 again and overwrites its (same-named) files, and :meth:`ResultStore.load` ignores
-it. The partition columns ``city`` and ``planner`` live in the directory names
+it. The manifest records each file's size and SHA-256, so a run whose manifest is
+empty or truncated, or whose file is missing or corrupt, is *damaged*: it is named
+by :meth:`ResultStore.damaged`, skipped by readers and rerun by the next sweep.
+The columns of every table are :mod:`uavfire.schema`'s. The partition columns ``city`` and ``planner`` live in the directory names
 (hive style), which pyarrow, pandas, DuckDB and Polars read as columns.
 
 Every file's schema metadata carries the resolved config, the package version, the
@@ -26,6 +29,7 @@ import hashlib
 import json
 import os
 import subprocess
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -34,10 +38,11 @@ import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
 import uavfire
+from uavfire import schema
 from uavfire.atomic import atomic_path, write_text
 
-RUN_TABLES = ("missions", "legs", "trajectories")
-PARTITIONS = ("city", "planner")
+RUN_TABLES = schema.RUN_TABLES
+PARTITIONS = schema.PARTITIONS["missions"]
 
 
 class ResultsError(ValueError):
@@ -49,6 +54,36 @@ def config_hash(config: dict) -> str:
     c = {k: v for k, v in config.items() if k != "out"}
     blob = json.dumps(c, sort_keys=True, default=str, separators=(",", ":"))
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def experiment_hash(config: dict) -> str:
+    """The ``config_hash`` column: the hash of a run's config without its seed.
+
+    Every seed of one experiment (one planner config on one scenario source and
+    setup) shares it, so the report groups rows by it; ``run_id`` also hashes the seed.
+    """
+    return config_hash({k: v for k, v in config.items() if k not in ("seed", "reps")})
+
+
+def file_digest(path: Path) -> dict:
+    """Size and SHA-256 of a file, as a manifest records them."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return {"bytes": path.stat().st_size, "sha256": h.hexdigest()}
+
+
+@dataclass(frozen=True)
+class Damage:
+    """A run (or city file) that cannot be read: which run, which file, and why."""
+
+    run_id: str
+    path: str
+    reason: str
+
+    def __str__(self) -> str:
+        return f"run {self.run_id}: {self.path}: {self.reason}"
 
 
 def git_revision() -> str:
@@ -107,72 +142,187 @@ def check_out_dir(out) -> Path:
 
 
 class ResultStore:
-    """One results directory."""
+    """One results directory: every writer and every reader of it goes through here.
+
+    A run is *intact* when its manifest parses, names a file for every table of
+    :data:`RUN_TABLES`, and each file exists with the size and SHA-256 the manifest
+    recorded and a Parquet footer with the schema's columns. A run that is not
+    intact is *damaged* (:meth:`damaged` says which file and why): readers skip it,
+    and :meth:`has_run` says no, so the next ``bench`` over the directory reruns it
+    and overwrites its files and manifest (the directory heals).
+    """
 
     def __init__(self, root):
         self.root = Path(root)
+        self._inspected: tuple[list[dict], list[Damage]] | None = None
 
     # -- writing -------------------------------------------------------------
     def manifest_path(self, run_id: str) -> Path:
         return self.root / "_runs" / f"{run_id}.json"
 
     def has_run(self, run_id: str) -> bool:
-        """Whether a complete run with this id exists (so a sweep may skip it)."""
-        return self.manifest_path(run_id).is_file()
+        """Whether an intact run with this id exists (so a sweep may skip it)."""
+        path = self.manifest_path(run_id)
+        if not path.is_file():
+            return False
+        manifest, damage = self._inspect_manifest(path)
+        return damage is None
 
     def run_path(self, table: str, run_id: str, city: str, planner: str) -> Path:
         return self.root / table / f"city={city}" / f"planner={planner}" / f"run-{run_id}.parquet"
 
-    def write_run(self, run_id: str, config: dict, city: str, planner: str, tables: dict[str, pd.DataFrame]) -> None:
-        """Write one run's tables, then its manifest.
+    def city_path(self, city: str, seed: int, city_id: str) -> Path:
+        return self.root / "cities" / f"city={city}" / f"seed-{seed}-{city_id}.parquet"
 
-        ``tables`` maps each of :data:`RUN_TABLES` to a DataFrame without the
-        partition columns (they are taken from ``city`` and ``planner``).
+    def write_run(self, run_id: str, config: dict, city: str, planner: str, tables: dict[str, pd.DataFrame]) -> None:
+        """Write one run's tables, then its manifest (with each file's size and SHA-256).
+
+        ``tables`` maps each of :data:`RUN_TABLES` to a DataFrame with exactly the
+        columns of its :mod:`uavfire.schema` schema (partition columns, if present,
+        are dropped: they are taken from ``city`` and ``planner``).
         """
         missing = set(RUN_TABLES) - set(tables)
         if missing:
             raise ValueError(f"write_run needs every table of {RUN_TABLES}; missing {sorted(missing)}")
-        meta = provenance(config)
-        files = {}
+        prov = provenance(config)
+        meta = {k.encode(): v.encode() for k, v in prov.items()}
+        arrow = {name: schema.to_arrow(name, tables[name]) for name in RUN_TABLES}  # refuse bad rows before writing
+        files, digests = {}, {}
         for name in RUN_TABLES:
-            df = tables[name].drop(columns=[c for c in PARTITIONS if c in tables[name].columns])
-            t = pa.Table.from_pandas(df, preserve_index=False)
-            t = t.replace_schema_metadata({**(t.schema.metadata or {}), **{k.encode(): v.encode() for k, v in meta.items()}})
             path = self.run_path(name, run_id, city, planner)
-            _atomic_parquet(t, path)
+            _atomic_parquet(arrow[name].replace_schema_metadata({**(arrow[name].schema.metadata or {}), **meta}), path)
             files[name] = str(path.relative_to(self.root))
-        manifest = {"run_id": run_id, "city": city, "planner": planner, "files": files, "config": config,
-                    **{k: meta[k] for k in ("uavfire.version", "uavfire.git_revision")}}
+            digests[name] = file_digest(path)
+        manifest = {"run_id": run_id, "config_hash": experiment_hash(config), "city": city, "planner": planner,
+                    "files": files, "digests": digests, "config": config,
+                    **{k: prov[k] for k in ("uavfire.version", "uavfire.git_revision")}}
         write_text(json.dumps(manifest, indent=1, sort_keys=True, default=str), self.manifest_path(run_id))
+        self._inspected = None
 
     def write_city(self, city: str, seed: int, city_id: str, buildings: pd.DataFrame, config: dict) -> Path:
-        """Write a city's buildings table once per (city, seed, city config)."""
-        path = self.root / "cities" / f"city={city}" / f"seed-{seed}-{city_id}.parquet"
-        if not path.exists():
-            t = pa.Table.from_pandas(buildings.drop(columns=["city"], errors="ignore"), preserve_index=False)
+        """Write a city's buildings table once per (city, seed, city config).
+
+        ``city_id`` (the hash of the city config) is the rows' ``config_hash``. An
+        existing file that cannot be read is rewritten.
+        """
+        path = self.city_path(city, seed, city_id)
+        if not path.exists() or _parquet_damage(path, "cities") is not None:
+            cols = [c for c in schema.columns("cities") if c not in ("seed", "config_hash")]
+            df = buildings[cols].assign(seed=int(seed), config_hash=city_id)
+            t = schema.to_arrow("cities", df)
             meta = {**provenance(config), "uavfire.seed": str(seed)}
             t = t.replace_schema_metadata({**(t.schema.metadata or {}), **{k.encode(): v.encode() for k, v in meta.items()}})
             _atomic_parquet(t, path)
         return path
 
+    # -- checking ------------------------------------------------------------
+    def _inspect_manifest(self, path: Path) -> tuple[dict | None, Damage | None]:
+        run_id = path.stem
+        rel = str(path.relative_to(self.root))
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            return None, Damage(run_id, rel, f"manifest cannot be read ({exc.strerror})")
+        if not text.strip():
+            return None, Damage(run_id, rel, "manifest is empty")
+        try:
+            manifest = json.loads(text)
+        except json.JSONDecodeError as exc:
+            return None, Damage(run_id, rel, f"manifest is truncated or not JSON ({exc.msg} at char {exc.pos})")
+        files = manifest.get("files") if isinstance(manifest, dict) else None
+        if not isinstance(files, dict) or set(RUN_TABLES) - set(files) or "config" not in manifest:
+            return None, Damage(run_id, rel, f"manifest lacks 'config' or a file of each table {RUN_TABLES}")
+        digests = manifest.get("digests") or {}
+        for table in RUN_TABLES:
+            f = self.root / files[table]
+            frel = str(files[table])
+            if not f.is_file():
+                return None, Damage(run_id, frel, "data file named by the manifest is missing")
+            want = digests.get(table)
+            if want is not None:
+                if f.stat().st_size != want.get("bytes"):
+                    return None, Damage(run_id, frel, f"{f.stat().st_size} bytes, the manifest recorded "
+                                                      f"{want.get('bytes')} (truncated or overwritten)")
+                if file_digest(f)["sha256"] != want.get("sha256"):
+                    return None, Damage(run_id, frel, "SHA-256 differs from the manifest's (corrupt)")
+            why = _parquet_damage(f, table)
+            if why is not None:
+                return None, Damage(run_id, frel, why)
+        return manifest, None
+
+    def inspect(self) -> tuple[list[dict], list[Damage]]:
+        """``(intact manifests, damaged runs)`` of the directory (cached until the next write)."""
+        if self._inspected is None:
+            good, bad = [], []
+            d = self.root / "_runs"
+            for p in sorted(d.glob("*.json")) if d.is_dir() else []:
+                manifest, damage = self._inspect_manifest(p)
+                (good.append(manifest) if damage is None else bad.append(damage))
+            self._inspected = (good, bad)
+        return self._inspected
+
+    def damaged(self) -> list[Damage]:
+        """The runs that cannot be read (the next ``bench`` with their config reruns them)."""
+        return list(self.inspect()[1])
+
     # -- reading -------------------------------------------------------------
     def runs(self) -> list[dict]:
-        """Manifests of the complete runs."""
-        d = self.root / "_runs"
-        if not d.is_dir():
-            return []
-        return [json.loads(p.read_text()) for p in sorted(d.glob("*.json"))]
+        """Manifests of the intact runs."""
+        return list(self.inspect()[0])
 
     def load(self, table: str) -> pd.DataFrame:
-        """One table of every complete run, with ``city`` and ``planner`` as string columns."""
-        if table not in RUN_TABLES:
-            raise ValueError(f"unknown table {table!r}; allowed {RUN_TABLES}")
-        runs = self.runs()
-        if not runs:
-            raise ResultsError(f"{self.root}: no complete runs found (no {self.root / '_runs'}/*.json)")
-        files = [str(self.root / r["files"][table]) for r in runs]
-        dataset = ds.dataset(files, format="parquet", partitioning="hive", partition_base_dir=str(self.root / table))
+        """One table of every intact run, with its partition columns as strings.
+
+        ``cities`` gives the buildings tables of every (city, seed) written (the
+        files that cannot be read are left out; :meth:`city_damage` names them).
+        """
+        if table not in schema.SCHEMAS:
+            raise ValueError(f"unknown table {table!r}; allowed {tuple(schema.SCHEMAS)}")
+        if table == "cities":
+            files = [str(p) for p in self._city_files()[0]]
+        else:
+            runs = self.runs()
+            if not runs:
+                hint = f"; {len(self.damaged())} damaged run(s): {self.damaged()[0]}" if self.damaged() else ""
+                raise ResultsError(f"{self.root}: no complete runs found (no intact {self.root / '_runs'}/*.json)"
+                                   + hint)
+            files = [str(self.root / r["files"][table]) for r in runs]
+        if not files:
+            return schema.frame(table).assign(**{p: pd.Series([], dtype="string") for p in schema.PARTITIONS[table]})
+        dataset = ds.dataset(files, format="parquet", partitioning="hive", partition_base_dir=str(self.root / table),
+                             schema=schema.dataset_schema(table))
         df = dataset.to_table().to_pandas()
-        for c in PARTITIONS:
+        for c in schema.PARTITIONS[table]:
             df[c] = df[c].astype(str)
         return df
+
+    def _city_files(self) -> tuple[list[Path], list[Damage]]:
+        good, bad = [], []
+        for p in sorted((self.root / "cities").glob("city=*/seed-*.parquet")):
+            why = _parquet_damage(p, "cities")
+            (good.append(p) if why is None else bad.append(Damage("-", str(p.relative_to(self.root)), why)))
+        return good, bad
+
+    def city_damage(self) -> list[Damage]:
+        """City files that cannot be read (rewritten by the next run of that city and seed)."""
+        return self._city_files()[1]
+
+    def city(self, city: str, seed: int) -> pd.DataFrame | None:
+        """The buildings table of ``(city, seed)`` (the first city config written), or None."""
+        b = self.load("cities")
+        b = b[(b["city"] == city) & (b["seed"] == int(seed))]
+        if b.empty:
+            return None
+        return b[b["config_hash"] == b["config_hash"].iloc[0]].reset_index(drop=True)
+
+
+def _parquet_damage(path: Path, table: str) -> str | None:
+    """Why a Parquet file of ``table`` cannot be read (None when it can)."""
+    try:
+        names = pq.read_schema(path).names
+    except (OSError, pa.ArrowException) as exc:
+        return f"not a readable Parquet file ({type(exc).__name__}: {exc})"
+    missing = [c for c in schema.columns(table) if c not in names]
+    if missing:
+        return f"columns {missing} of uavfire.schema are missing (written by another version of uavfire)"
+    return None

@@ -10,6 +10,7 @@ import pandas as pd
 
 from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid
+from uavfire import schema
 from uavfire.metrics import path_length_m
 from uavfire.problem import Problem, Status
 from uavfire.smoothing import SmoothResult, smooth_path
@@ -182,10 +183,8 @@ class FleetResult:
             for sm, (t, p) in flown:
                 rows.append(pd.DataFrame({"uav": leg.uav, "smoothed": sm, "t_s": t, "x_m": p[:, 0],
                                           "y_m": p[:, 1], "z_m": p[:, 2]}))
-        if not rows:
-            return pd.DataFrame({"uav": pd.Series([], dtype="int64"), "smoothed": pd.Series([], dtype=bool),
-                                 **{c: pd.Series([], dtype="float64") for c in ("t_s", "x_m", "y_m", "z_m")}})
-        return pd.concat(rows, ignore_index=True)
+        cols = ["uav", "smoothed", "t_s", "x_m", "y_m", "z_m"]  # dtypes from uavfire.schema.TRAJECTORIES
+        return schema.frame("trajectories", pd.concat(rows, ignore_index=True) if rows else None, only=cols)
 
 
 def _validate(grid, base, uav, cfg, t0_s, reservations, radius_m):

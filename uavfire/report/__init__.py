@@ -71,7 +71,7 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
         figures.fig4_fires(fires, tmp / "fig4_fires.png")
         figures.fig5_convergence(missions, tmp / "fig5_convergence.png")
         figures.fig6_boxplots(rep, tmp / "fig6_total_cost.png")
-        pictures = _city_picture(root, store, tmp)
+        pictures = _city_picture(store, tmp)
         header = (f"# uavfire report\n\nResults: `{root}`; runs: {len(store.runs())}; missions: {len(missions)}.\n"
                   f"Total cost = {norm.w_length} * C1/scale1 + {norm.w_time} * C2/scale2 per city "
                   "(see uavfire/report/tables.py).\n\n"
@@ -87,26 +87,23 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
     return final
 
 
-def _city_picture(root: Path, store: ResultStore, out: Path) -> list[Path]:
+def _city_picture(store: ResultStore, out: Path) -> list[Path]:
     """Top and 3D views of the first city with trajectories (largest city type first)."""
-    cities_dir = root / "cities"
-    if not cities_dir.is_dir():
+    cities = store.load("cities")
+    if cities.empty:
         return []
     traj = store.load("trajectories")
-    traj = traj[~traj["smoothed"]] if "smoothed" in traj else traj
-    names = [d.name.split("=", 1)[1] for d in sorted(cities_dir.glob("city=*"))]
-    for city in figures.ordered(names, ("large", "dual", "small")):  # presets first, then real cities
-        files = sorted((cities_dir / f"city={city}").glob("seed-*.parquet"))
+    traj = traj[~traj["smoothed"]]
+    for city in figures.ordered(set(cities["city"]), ("large", "dual", "small")):  # presets first, then real cities
         sub = traj[traj["city"] == city]
-        if not files or sub.empty:
+        seeds = sorted(set(cities.loc[cities["city"] == city, "seed"]) & set(sub["seed"]))
+        if not seeds:
             continue
-        seed = int(files[0].name.split("-")[1])
+        seed = int(seeds[0])
         t = sub[sub["seed"] == seed]
-        if t.empty:
-            continue
         prefer = [p for p in (tables.REFERENCE_PLANNER, "astar") if p in set(t["planner"])]
         t = t[t["planner"] == (prefer[0] if prefer else sorted(t["planner"].unique())[0])]
-        buildings = pd.read_parquet(files[0])
+        buildings = store.city(city, seed)
         return list(figures.city_paths(buildings, t, f"{city} city, seed {seed}, {t['planner'].iloc[0]}",
                                        out / f"city_{city}_top.png", out / f"city_{city}_3d.png"))
     return []
