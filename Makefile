@@ -5,9 +5,10 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
-OUT    ?= results
 # The main job's sweep (conf/experiment/): paper = 3 cities x 4 planners x 20 seeds x 7 days
 EXPERIMENT ?= paper
+# each experiment has its own results directory (its conf/experiment/*.yaml `out`), never shared
+OUT    ?= results/$(EXPERIMENT)
 JOBS   ?= $(shell nproc)
 
 # numba's on-disk cache stays inside the checkout (git-ignored)

@@ -86,3 +86,77 @@ def test_out_dir_checks(tmp_path):
         ResultStore(tmp_path / "new").load("missions")
     with pytest.raises(ValueError, match="unknown table"):
         ResultStore(tmp_path).load("nope")
+
+
+def _damage(root, run_id, how):
+    man = root / "_runs" / f"{run_id}.json"
+    files = json.loads(man.read_text())["files"]
+    if how == "empty manifest":
+        man.write_text("")
+        return str(man.relative_to(root)), "empty"
+    if how == "truncated manifest":
+        man.write_text(man.read_text()[:40])
+        return str(man.relative_to(root)), "truncated"
+    if how == "missing file":
+        (root / files["legs"]).unlink()
+        return files["legs"], "missing"
+    if how == "truncated parquet":
+        f = root / files["trajectories"]
+        f.write_bytes(f.read_bytes()[:-30])
+        return files["trajectories"], "truncated"
+    if how == "corrupt parquet":  # same size, bytes flipped in the middle: only the checksum sees it
+        f = root / files["missions"]
+        b = bytearray(f.read_bytes())
+        b[len(b) // 2] ^= 0xFF
+        f.write_bytes(bytes(b))
+        return files["missions"], "corrupt"
+    raise AssertionError(how)
+
+
+@pytest.mark.parametrize("how", ["empty manifest", "truncated manifest", "missing file", "truncated parquet",
+                                 "corrupt parquet"])
+def test_a_damaged_run_is_named_skipped_and_rerun(tmp_path, how):
+    store = ResultStore(tmp_path)
+    store.write_run("a" * 16, {"seed": 0}, "small", "astar", tables())
+    store.write_run("b" * 16, {"seed": 1}, "small", "astar", tables(seed=1))
+    path, word = _damage(tmp_path, "b" * 16, how)
+    store = ResultStore(tmp_path)
+    assert store.has_run("a" * 16) and not store.has_run("b" * 16)  # a sweep reruns b
+    [d] = store.damaged()
+    assert d.run_id == "b" * 16 and d.path == path and word in d.reason
+    assert set(store.load("missions")["seed"]) == {0}  # readers skip it
+    store.write_run("b" * 16, {"seed": 1}, "small", "astar", tables(seed=1))  # the rerun heals it
+    assert store.damaged() == [] and set(store.load("missions")["seed"]) == {0, 1}
+
+
+def test_a_damaged_city_file_is_rewritten(tmp_path):
+    b = pd.DataFrame({"id": [1, 2], "x_m": [0.0, 50.0], "y_m": [0.0, 0.0], "width_m": [10.0, 10.0],
+                      "depth_m": [10.0, 10.0], "height_m": [30.0, 90.0], "type": ["villa", "commercial"],
+                      "cluster": [0, 1]})
+    store = ResultStore(tmp_path)
+    p = store.write_city("small", 3, "cid", b, {"seed": 3})
+    assert store.city("small", 3)[["seed", "config_hash"]].drop_duplicates().values.tolist() == [[3, "cid"]]
+    p.write_bytes(b"PAR1 garbage")
+    assert [d.path for d in store.city_damage()] == [str(p.relative_to(tmp_path))] and store.city("small", 3) is None
+    store.write_city("small", 3, "cid", b, {"seed": 3})
+    assert store.city_damage() == [] and len(store.city("small", 3)) == 2
+
+
+def test_bench_heals_a_damaged_directory(tmp_path, movingai_dir):
+    import subprocess
+    import sys
+
+    args = [sys.executable, "-m", "uavfire.bench", f"map={movingai_dir / 'arena.map'}", "fleet.size=1", "reps=2",
+            "missions=3", f"out={tmp_path}"]
+    assert subprocess.run(args, capture_output=True, text=True, cwd=tmp_path).returncode == 0
+    store = ResultStore(tmp_path)
+    victim = store.runs()[1]["run_id"]
+    _damage(tmp_path, victim, "truncated manifest")
+    c = subprocess.run([sys.executable, "-m", "uavfire.check", str(tmp_path)], capture_output=True, text=True)
+    assert c.returncode == 1 and f"damaged: run {victim}: _runs/{victim}.json" in c.stdout
+    p = subprocess.run(args, capture_output=True, text=True, cwd=tmp_path)
+    assert p.returncode == 0 and "1 run(s) written, 1 already present" in p.stdout, p.stdout + p.stderr
+    store = ResultStore(tmp_path)
+    assert store.damaged() == [] and len(store.runs()) == 2
+    c = subprocess.run([sys.executable, "-m", "uavfire.check", str(tmp_path)], capture_output=True, text=True)
+    assert "damaged" not in c.stdout  # (map queries fly alone, so their overlaps are not checked here)

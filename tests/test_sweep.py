@@ -43,10 +43,12 @@ def test_smoke_sweep_runs_every_job_and_the_report(tmp_path):
     assert len(list((tmp_path / "cities" / "city=small").glob("seed-*.parquet"))) == 2
     r = subprocess.run([sys.executable, "-m", "uavfire.report", str(tmp_path)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    t2 = pd.read_csv(tmp_path / "report" / "table2_total_cost.csv").set_index("planner")
-    # the cost table holds the planners with ok missions (a constraint violation is excluded)
-    assert {"astar", "improved_astar", "weighted_astar"} <= set(t2.index) <= planners
-    assert t2["small"].notna().all()
+    t2 = pd.read_csv(tmp_path / "report" / "table2_total_cost.csv").set_index("label")
+    # every planner config has a row; only ok missions enter its costs (a constraint violation is excluded)
+    assert set(t2.index) == planners and set(t2["group"]) == {"small"}
+    assert t2.loc["astar", "length_ratio"] == 1.0
+    assert t2.loc[["improved_astar", "weighted_astar"], "length_ratio"].notna().all()
+    assert (t2["fires_without_exact"] == 0).all()  # exact A* solved every fire
     c = subprocess.run([sys.executable, "-m", "uavfire.check", str(tmp_path)], capture_output=True, text=True)
     assert c.returncode == 0, c.stdout + c.stderr
 

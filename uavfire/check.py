@@ -12,8 +12,10 @@ manifest config (a city preset and seed, or a MovingAI map) -- no contact with a
 non-free voxel. D_min is the run's ``fleet.d_min_m`` (5 m when absent) unless
 ``--d-min-m`` overrides it.
 
-Prints one line per violation and a summary. Exit status: 0 no violation, 1 at
-least one, 2 bad input (not a directory, no complete runs, missing columns).
+Prints one line per violation and per damaged run (its file and why) and a
+summary. Exit status: 0 no violation, 1 at least one violation or damaged run
+(which could not be checked), 2 bad input (not a directory, no intact run,
+missing columns).
 """
 
 from __future__ import annotations
@@ -47,7 +49,10 @@ def _grid_for(config: dict, seed: int):
 
 
 def check_results(root, d_min_m: float | None = None, dt_s: float = 0.1, obstacles: bool = True, out=None):
-    """Check every mission of a results directory; returns the number of violations.
+    """Check every mission of a results directory; returns violations + damaged runs.
+
+    A damaged run (docs/results.md: empty or truncated manifest, missing or corrupt
+    file) is named with its file and counted, since it could not be checked.
 
     Raises
     ------
@@ -70,6 +75,9 @@ def check_results(root, d_min_m: float | None = None, dt_s: float = 0.1, obstacl
     if missing:
         raise ValueError(f"{root}: the trajectories table lacks columns {missing} (docs/results.md)")
     manifests = {m["run_id"]: m for m in store.runs()}
+    damaged = store.damaged()
+    for d in damaged:
+        print(f"damaged: {d} (not checked; the next bench with this run's config reruns it)", file=out)
 
     def scenario_key(item):
         (run_id, seed, smoothed), _ = item
@@ -115,8 +123,9 @@ def check_results(root, d_min_m: float | None = None, dt_s: float = 0.1, obstacl
                 print(f"run {run_id} seed {seed} smoothed={bool(smoothed)}: {v.kind}: fire {fa} uav {ua}{other} "
                       f"at t={v.t_s:.2f} s ({v.x_m:.1f}, {v.y_m:.1f}, {v.z_m:.1f}) m: {what}"
                       f" [{v.n_samples} samples]", file=out)
-    print(f"checked {n_groups} trajectory sets: {n_viol} violation(s)", file=out)
-    return n_viol
+    print(f"checked {n_groups} trajectory sets: {n_viol} violation(s)"
+          + (f"; {len(damaged)} damaged run(s) not checked" if damaged else ""), file=out)
+    return n_viol + len(damaged)
 
 
 def _airspace_sets(run, hold_s: float):

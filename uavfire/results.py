@@ -154,7 +154,9 @@ class ResultStore:
 
     def __init__(self, root):
         self.root = Path(root)
-        self._inspected: tuple[list[dict], list[Damage]] | None = None
+        #: manifest path -> (stat of it and of its files, manifest, damage): a file is hashed
+        #: again only when its size or mtime changed (other processes may write meanwhile)
+        self._seen: dict[Path, tuple] = {}
 
     # -- writing -------------------------------------------------------------
     def manifest_path(self, run_id: str) -> Path:
@@ -197,7 +199,6 @@ class ResultStore:
                     "files": files, "digests": digests, "config": config,
                     **{k: prov[k] for k in ("uavfire.version", "uavfire.git_revision")}}
         write_text(json.dumps(manifest, indent=1, sort_keys=True, default=str), self.manifest_path(run_id))
-        self._inspected = None
 
     def write_city(self, city: str, seed: int, city_id: str, buildings: pd.DataFrame, config: dict) -> Path:
         """Write a city's buildings table once per (city, seed, city config).
@@ -250,16 +251,33 @@ class ResultStore:
                 return None, Damage(run_id, frel, why)
         return manifest, None
 
+    def _stat_key(self, path: Path) -> tuple:
+        """Size and mtime of a manifest and of the files it names (changes when anything is rewritten)."""
+        def st(p):
+            try:
+                s = p.stat()
+                return (str(p), s.st_size, s.st_mtime_ns)
+            except OSError:
+                return (str(p), None, None)
+        key = [st(path)]
+        try:
+            files = json.loads(path.read_text()).get("files", {})
+            key += [st(self.root / f) for f in sorted(files.values())] if isinstance(files, dict) else []
+        except (OSError, ValueError, AttributeError):
+            pass
+        return tuple(key)
+
     def inspect(self) -> tuple[list[dict], list[Damage]]:
-        """``(intact manifests, damaged runs)`` of the directory (cached until the next write)."""
-        if self._inspected is None:
-            good, bad = [], []
-            d = self.root / "_runs"
-            for p in sorted(d.glob("*.json")) if d.is_dir() else []:
-                manifest, damage = self._inspect_manifest(p)
-                (good.append(manifest) if damage is None else bad.append(damage))
-            self._inspected = (good, bad)
-        return self._inspected
+        """``(intact manifests, damaged runs)`` of the directory, as it is now."""
+        good, bad = [], []
+        d = self.root / "_runs"
+        for p in sorted(d.glob("*.json")) if d.is_dir() else []:
+            key = self._stat_key(p)
+            if p not in self._seen or self._seen[p][0] != key:
+                self._seen[p] = (key, *self._inspect_manifest(p))
+            _, manifest, damage = self._seen[p]
+            (good.append(manifest) if damage is None else bad.append(damage))
+        return good, bad
 
     def damaged(self) -> list[Damage]:
         """The runs that cannot be read (the next ``bench`` with their config reruns them)."""

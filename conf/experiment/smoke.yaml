@@ -1,6 +1,7 @@
 # @package _global_
 # A quick end-to-end sweep of every planner (well under 2 minutes on 2 cores); the tests use it.
 #   python -m uavfire.bench --multirun experiment=smoke
+out: results/smoke        # its own directory (docs/report.md): never mixed with another experiment's runs
 days: 1.0
 reps: 1
 hydra:

@@ -14,6 +14,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from uavfire.report import figures, tables
@@ -29,52 +30,84 @@ def _markdown(df: pd.DataFrame, floatfmt: str = ".4g") -> str:
     return "\n".join(lines) + "\n"
 
 
-def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()) -> Path:
+def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation(), warn=None) -> Path:
     """Write ``results_dir/report/``; returns its path.
+
+    ``warn(message)`` is called for every damaged run (docs/results.md): the report
+    covers the intact runs and lists the damaged ones.
 
     Raises
     ------
     ResultsError
-        If ``results_dir`` is not a directory or holds no complete run.
+        If ``results_dir`` is not a directory, holds no intact run, or its runs hold
+        no mission at all (nothing to report: the CLI exits 2).
     """
     root = Path(results_dir)
     if not root.is_dir():
         raise ResultsError(f"{results_dir}: not a directory; give a results directory written by uavfire.bench")
     store = ResultStore(root)
-    missions = tables.with_total_cost(store.load("missions"), norm)
+    damaged = store.damaged() + store.city_damage()
+    for d in damaged:
+        if warn is not None:
+            warn(f"damaged: {d} (left out; the next bench with this run's config reruns it)")
+    raw = store.load("missions")
+    runs = store.runs()
+    if raw.empty:
+        raise ResultsError(f"{root}: {len(runs)} intact run(s) hold 0 missions (no fire in the simulated period?); "
+                           "nothing to report")
+    groups = tables.config_groups(runs)
+    missions = tables.annotate(raw, groups, norm)
     final = root / "report"
     tmp = Path(tempfile.mkdtemp(prefix=".report-", dir=root))
     try:
         rep = tables.per_repetition(missions)
         sections = []
 
-        def emit(name: str, title: str, df: pd.DataFrame, index: bool = False, markdown: bool = True):
+        def emit(name: str, title: str, df: pd.DataFrame, index: bool = False, markdown: bool = True,
+                 note: str = "", view: pd.DataFrame | None = None):
             df = df.reset_index() if index else df
             df.to_csv(tmp / f"{name}.csv", index=False)
-            body = _markdown(df) if markdown else f"{len(df)} rows in `{name}.csv`.\n"
-            sections.append(f"## {title}\n\n{body}")
+            body = _markdown(df if view is None else view) if markdown else f"{len(df)} rows in `{name}.csv`.\n"
+            sections.append(f"## {title}\n\n{note}{body}")
 
-        emit("table2_total_cost", "Table 2: mean normalised total cost (planner x city)",
-             tables.table2(missions), index=True)
-        emit("success_rate", "Share of missions solved", tables.success_table(missions), index=True)
-        emit("status_counts", "Missions per status", tables.status_counts(missions))
+        gt = tables.groups_table(groups, missions)
+        emit("groups", "Experiment groups (never pooled; each reported apart)", gt,
+             note="A group is one city or map with one fire model, fleet, UAV and `days`; its rows are "
+                  "planner configs (`config_hash`), paired fire by fire. " +
+                  (f"**This directory mixes {len(gt)} groups.**\n\n" if len(gt) > 1 else "\n\n"))
+        t2 = tables.table2(missions)
+        lacking = int(t2["fires_without_exact"].sum())
+        no_exact = gt[~gt["exact_astar"]]["group"].tolist()
+        emit("table2_total_cost", "Table 2: cost relative to exact A* on the same fire, and raw C1 / C2",
+             t2, view=_table2_view(t2), note=(
+                 f"Per fire: C1 (eq. 7) and C2 (eq. 10, from the fire's report) of the flown paths divided by "
+                 f"exact A*'s on the same fire; total = {norm.w_length:g} x length ratio + {norm.w_time:g} x time "
+                 "ratio (A* = 1). Mean over the ok fires [95 % bootstrap CI]. Only `ok` missions count "
+                 "(the status table has the rest); the full table with every bound is `table2_total_cost.csv`. "
+                 "docs/report.md explains why the paper's absolute numbers cannot be reproduced.\n\n"
+                 + (f"**{lacking} ok mission(s) had no ok exact A* mission on the same fire: their ratios are "
+                    "NaN.**\n\n" if lacking else "")
+                 + (f"**No exact A* in group(s) {', '.join(no_exact)}: ratios there are NaN.**\n\n"
+                    if no_exact else "")))
+        emit("status_counts", "Missions per status (non-ok missions are excluded from the cost tables)",
+             tables.status_counts(missions))
+        emit("paired", "Paired comparison with exact A* (same fires; Wilcoxon signed-rank, bootstrap 95 % CI of "
+             "the mean difference; positive = costs more than exact A*)", tables.paired_comparison(missions))
         fires = tables.fires_per_city(missions)
         emit("fig4_fires", "Fires per repetition (Fig. 4)", fires, index=True)
         emit("fig5_convergence", "Iterations to converge (Fig. 5)", tables.convergence_table(missions))
         emit("repetitions", "Total cost per repetition (Fig. 6)", rep, markdown=False)
-        planners = set(missions["planner"])
-        ref = tables.REFERENCE_PLANNER if tables.REFERENCE_PLANNER in planners else "astar"
-        emit("paired", f"Paired comparison with {ref} (Wilcoxon signed-rank, bootstrap 95 % CI of the mean "
-             "difference; positive = costs more than the reference)", tables.paired_comparison(missions, ref))
-        emit("optimality_gap", "Improved A* against exact A* on the same fires", tables.optimality_gap(missions))
-        emit("violations", "Share of missions with constraint violations", tables.violation_rates(missions))
+        emit("violations", "Share of ok missions with constraint violations", tables.violation_rates(missions))
+        if damaged:
+            emit("damaged", "Damaged runs (left out; the next bench over this directory reruns them)",
+                 pd.DataFrame([vars(d) for d in damaged]))
         figures.fig4_fires(fires, tmp / "fig4_fires.png")
         figures.fig5_convergence(missions, tmp / "fig5_convergence.png")
         figures.fig6_boxplots(rep, tmp / "fig6_total_cost.png")
         pictures = _city_picture(store, tmp)
-        header = (f"# uavfire report\n\nResults: `{root}`; runs: {len(store.runs())}; missions: {len(missions)}.\n"
-                  f"Total cost = {norm.w_length} * C1/scale1 + {norm.w_time} * C2/scale2 per city "
-                  "(see uavfire/report/tables.py).\n\n"
+        header = (f"# uavfire report\n\nResults: `{root}`; intact runs: {len(runs)}; missions: {len(missions)}; "
+                  f"groups: {len(gt)}"
+                  + (f"; **damaged runs: {len(damaged)}** (see the last section)" if damaged else "") + ".\n\n"
                   "![Fig. 4](fig4_fires.png) ![Fig. 5](fig5_convergence.png) ![Fig. 6](fig6_total_cost.png)\n"
                   + "".join(f"![{p.stem}]({p.name})\n" for p in pictures) + "\n")
         (tmp / "report.md").write_text(header + "\n".join(sections))
@@ -85,6 +118,23 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
         if tmp.exists():
             shutil.rmtree(tmp)
     return final
+
+
+def _table2_view(t2: pd.DataFrame) -> pd.DataFrame:
+    """Table 2 for reading: one cell per quantity, ``mean [lo, hi]``."""
+    def cell(r, c, fmt):
+        if not np.isfinite(r[c]):
+            return "NaN"
+        ci = f" [{r[c + '_lo']:{fmt}}, {r[c + '_hi']:{fmt}}]" if np.isfinite(r[c + "_lo"]) else ""
+        return f"{r[c]:{fmt}}{ci}"
+
+    rows = []
+    for _, r in t2.iterrows():
+        rows.append({"group": r["group"], "planner": r["label"], "ok / fires": f"{r['ok']} / {r['fires']}",
+                     "no exact A*": r["fires_without_exact"], "total / A*": cell(r, "total_cost", ".3f"),
+                     "length / A*": cell(r, "length_ratio", ".3f"), "time / A*": cell(r, "time_ratio", ".3f"),
+                     "C1 (m)": cell(r, "c1_m", ".0f"), "C2 (s)": cell(r, "c2_s", ".1f")})
+    return pd.DataFrame(rows)
 
 
 def _city_picture(store: ResultStore, out: Path) -> list[Path]:
@@ -101,7 +151,7 @@ def _city_picture(store: ResultStore, out: Path) -> list[Path]:
             continue
         seed = int(seeds[0])
         t = sub[sub["seed"] == seed]
-        prefer = [p for p in (tables.REFERENCE_PLANNER, "astar") if p in set(t["planner"])]
+        prefer = [p for p in ("improved_astar", tables.EXACT) if p in set(t["planner"])]
         t = t[t["planner"] == (prefer[0] if prefer else sorted(t["planner"].unique())[0])]
         buildings = store.city(city, seed)
         return list(figures.city_paths(buildings, t, f"{city} city, seed {seed}, {t['planner'].iloc[0]}",

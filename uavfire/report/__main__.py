@@ -18,7 +18,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     try:
         norm = Normalisation(a.w_length, a.w_time)
-        out = make_report(a.results_dir, norm)
+        out = make_report(a.results_dir, norm, warn=lambda msg: print(f"warning: {msg}", file=sys.stderr))
     except (ResultsError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

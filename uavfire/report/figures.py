@@ -32,28 +32,28 @@ def save(fig, path: Path) -> Path:
 
 
 def fig4_fires(fires: pd.DataFrame, path: Path) -> Path:
-    """Fig. 4: fires per repetition of each city type (mean, with min-max)."""
-    cities = ordered(fires.index, CITY_ORDER)
-    f = fires.loc[cities]
+    """Fig. 4: fires per repetition of each group (city; mean, with min-max)."""
+    groups = ordered(fires.index, CITY_ORDER)
+    f = fires.loc[groups]
     fig, ax = plt.subplots(figsize=(5, 3.5))
     err = np.vstack([f["mean"] - f["min"], f["max"] - f["mean"]])
-    ax.bar(cities, f["mean"], yerr=err, capsize=4, color="tab:orange")
-    ax.set_ylabel("fires per 7-day repetition")
+    ax.bar(groups, f["mean"], yerr=err, capsize=4, color="tab:orange")
+    ax.set_ylabel("fires per repetition")
     ax.set_title("Fig. 4: fires studied (mean, min-max over repetitions)")
     return save(fig, path)
 
 
 def fig5_convergence(m: pd.DataFrame, path: Path) -> Path:
-    """Fig. 5: iterations to converge (expansions for A* variants) per planner and city."""
+    """Fig. 5: iterations to converge (expansions for A* variants) per planner config and group."""
     ok = m[m["status"] == "ok"]
-    cities = ordered(ok["city"], CITY_ORDER)
-    planners = ordered(ok["planner"], PLANNER_ORDER)
+    groups = ordered(ok["group_label"], CITY_ORDER)
+    labels = ordered(ok["label"], PLANNER_ORDER)
     fig, ax = plt.subplots(figsize=(7, 4))
-    width = 0.8 / max(len(planners), 1)
-    for k, p in enumerate(planners):
-        vals = [ok[(ok.city == c) & (ok.planner == p)]["converge_iter"].mean() for c in cities]
-        ax.bar(np.arange(len(cities)) + k * width, vals, width, label=p)
-    ax.set_xticks(np.arange(len(cities)) + width * (len(planners) - 1) / 2, cities)
+    width = 0.8 / max(len(labels), 1)
+    for k, p in enumerate(labels):
+        vals = [ok[(ok.group_label == g) & (ok.label == p)]["converge_iter"].mean() for g in groups]
+        ax.bar(np.arange(len(groups)) + k * width, vals, width, label=p)
+    ax.set_xticks(np.arange(len(groups)) + width * (len(labels) - 1) / 2, groups)
     ax.set_yscale("log")
     ax.set_ylabel("mean iterations to converge")
     ax.set_title("Fig. 5: iterations to converge")
@@ -62,18 +62,19 @@ def fig5_convergence(m: pd.DataFrame, path: Path) -> Path:
 
 
 def fig6_boxplots(rep: pd.DataFrame, path: Path) -> Path:
-    """Fig. 6: box plots of the total cost over repetitions, one panel per city."""
-    cities = ordered(rep["city"], CITY_ORDER)
-    fig, axes = plt.subplots(1, len(cities), figsize=(4 * len(cities), 3.8), squeeze=False)
-    for ax, c in zip(axes[0], cities):
-        sub = rep[rep.city == c]
-        planners = ordered(sub["planner"], PLANNER_ORDER)
-        data = [sub[sub.planner == p]["total_cost"].dropna().to_numpy() for p in planners]
-        ax.boxplot(data, tick_labels=planners)
-        ax.set_title(c)
+    """Fig. 6: box plots of the total cost (relative to exact A*) over repetitions, one panel per group."""
+    groups = ordered(rep["group_label"], CITY_ORDER)
+    fig, axes = plt.subplots(1, len(groups), figsize=(4 * len(groups), 3.8), squeeze=False)
+    for ax, g in zip(axes[0], groups):
+        sub = rep[rep.group_label == g]
+        labels = ordered(sub["label"], PLANNER_ORDER)
+        data = [sub[sub.label == p]["total_cost"].dropna().to_numpy() for p in labels]
+        ax.boxplot(data, tick_labels=labels)
+        ax.axhline(1.0, color="grey", linewidth=0.8, linestyle=":")
+        ax.set_title(g)
         ax.tick_params(axis="x", rotation=30)
-    axes[0][0].set_ylabel("normalised total cost per repetition")
-    fig.suptitle("Fig. 6: total cost over repetitions")
+    axes[0][0].set_ylabel("total cost / exact A* (per repetition)")
+    fig.suptitle("Fig. 6: total cost over repetitions, relative to exact A* on the same fires")
     return save(fig, path)
 
 

@@ -1,20 +1,28 @@
-"""Tables of the report, computed from the ``missions`` table only.
+"""Tables of the report, computed from the ``missions`` table and the run manifests.
 
-Total cost (the paper's Table 2 and Fig. 6; docs/model.md "Report")
--------------------------------------------------------------------
-The paper combines a distance cost and a time cost "normalized across experiments"
-without saying how. We keep raw C1 (``length_m``, eq. 7) and C2 in every row and
-normalise here, so the choice can change without re-running:
+Groups: never pool unlike runs (docs/report.md)
+------------------------------------------------
+Every row carries ``config_hash``, the hash of its run's config without the seed.
+A *planner config* is one hash. Configs that agree on everything but the
+``planner.*`` keys form an *experiment group* (one city or map, one fire model,
+fleet, UAV and ``days``): planners are compared only inside a group, and fires are
+paired by ``(city, seed, fire_id)`` only inside it. A group is labelled by its
+city and by the non-planner keys that differ between the groups of the directory;
+a planner config by its name and by the ``planner.*`` keys that differ between
+configs of that planner (``improved_astar b=0.5``).
 
-- C2 of a mission is its response time ``arrival_s - time_s`` (eq. 10 measured from
-  the fire's report, so fires at different times of the week are comparable).
-- Within each city type, C1 and C2 are divided by their mean over the ``ok``
-  missions of *all* planners of that city: one common scale per city, so planners
-  are compared on the same yardstick.
-- ``total = w_length * C1 / scale1 + w_time * C2 / scale2`` (defaults 0.5, 0.5).
-- A repetition's cost is the mean total over its ``ok`` missions; Table 2 is the
-  mean of that over repetitions. Success rates are reported beside it, because a
-  planner that fails hard missions would otherwise look cheap.
+Table 2: cost relative to exact A* on the same fire
+---------------------------------------------------
+The paper's "normalised total cost" cannot be rebuilt (docs/report.md says why).
+What is faithful and stable: for each fire, a planner's C1 (eq. 7, summed flown
+length, ``smoothed_length_m``) and C2 (eq. 10, the last flown arrival, measured
+from the fire's report: ``smoothed_arrival_s - time_s``) divided by exact A*'s on
+the same fire in the same group. The ratio of one planner never depends on which
+other planners are in the directory. ``total = w_length * length ratio + w_time *
+time ratio`` (defaults 0.5, 0.5; A* scores 1). Only ``ok`` missions enter the
+cost tables (the status table counts the rest); a fire on which exact A* is not
+``ok`` (or did not run) has NaN ratios, and Table 2 counts such fires.
+Confidence intervals are 95 % percentile bootstraps of the mean over fires.
 """
 
 from __future__ import annotations
@@ -24,12 +32,17 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-REFERENCE_PLANNER = "improved_astar"
+from uavfire.results import experiment_hash
+
+EXACT = "astar"
+KEY = ["city", "seed", "fire_id"]
+#: config keys that never separate experiments (the seed is the repetition)
+NOT_CONFIG = {"seed", "reps", "out"}
 
 
 @dataclass(frozen=True)
 class Normalisation:
-    """Weights of the normalised total cost."""
+    """Weights of the total cost: ``w_length * C1 / C1(A*) + w_time * C2 / C2(A*)``."""
 
     w_length: float = 0.5
     w_time: float = 0.5
@@ -43,25 +56,144 @@ class Normalisation:
             raise ValueError("--w-length and --w-time are both 0; at least one must be > 0")
 
 
-def with_total_cost(missions: pd.DataFrame, norm: Normalisation = Normalisation()) -> pd.DataFrame:
-    """Add ``response_s``, ``c1_norm``, ``c2_norm`` and ``total_cost`` columns (NaN unless ok)."""
-    m = missions.copy()
+def flatten(d: dict, prefix: str = "") -> dict:
+    """Nested config as dotted keys (lists as their JSON-ish string, so they compare)."""
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(flatten(v, key + "."))
+        else:
+            out[key] = repr(v) if isinstance(v, list) else v
+    return out
+
+
+def _fmt(v) -> str:
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def _varying(flats: list[dict]) -> list[str]:
+    keys = sorted(set().union(*flats)) if flats else []
+    return [k for k in keys if len({repr(f.get(k, "<unset>")) for f in flats}) > 1]
+
+
+def config_groups(manifests: list[dict]) -> pd.DataFrame:
+    """One row per planner config: its group, labels and swept settings.
+
+    Columns ``config_hash, group, group_label, city, planner, label, swept, runs``;
+    ``swept`` is the ``key=value`` list that tells this config from the others.
+    """
+    by_hash: dict[str, dict] = {}
+    runs: dict[str, int] = {}
+    city_of: dict[str, str] = {}
+    for m in manifests:
+        h = m.get("config_hash") or experiment_hash(m["config"])
+        by_hash.setdefault(h, {k: v for k, v in flatten(m["config"]).items() if k.split(".")[0] not in NOT_CONFIG})
+        runs[h] = runs.get(h, 0) + 1
+        city_of[h] = m["city"]
+    cols = ["config_hash", "group", "group_label", "city", "planner", "label", "swept", "runs"]
+    if not by_hash:
+        return pd.DataFrame(columns=cols)
+    scen = {h: {k: v for k, v in f.items() if not k.startswith("planner.")} for h, f in by_hash.items()}
+    scen_keys = {h: repr(sorted((k, repr(v)) for k, v in s.items())) for h, s in scen.items()}
+    # a group's label: its city and the settings that differ between the groups of that city
+    group_sweep = {}
+    for city in set(city_of.values()):
+        of_city = {scen_keys[h]: scen[h] for h in scen if city_of[h] == city}
+        group_sweep[city] = _varying(list(of_city.values()))
+    order = sorted(set(scen_keys.values()), key=lambda k: (next(city_of[h] for h in scen if scen_keys[h] == k), k))
+    gid = {k: i for i, k in enumerate(order)}
+    names = {h: str(f.get("planner.name", "?")) for h, f in by_hash.items()}
+    rows = []
+    for h, f in by_hash.items():
+        same_planner = [by_hash[o] for o in by_hash if names[o] == names[h]]
+        p_sweep = [k for k in _varying([{k: v for k, v in x.items() if k.startswith("planner.")}
+                                        for x in same_planner]) if k != "planner.name"]
+        g_set = [f"{k}={_fmt(scen[h].get(k, 'unset'))}" for k in group_sweep[city_of[h]]]
+        p_set = [f"{k.removeprefix('planner.')}={_fmt(f.get(k, 'unset'))}" for k in p_sweep]
+        rows.append({"config_hash": h, "group": gid[scen_keys[h]],
+                     "group_label": " ".join([city_of[h], *g_set]), "city": city_of[h], "planner": names[h],
+                     "label": " ".join([names[h], *p_set]), "swept": " ".join(g_set + p_set), "runs": runs[h]})
+    df = pd.DataFrame(rows, columns=cols)
+    return df.sort_values(["group", "planner", "label"]).reset_index(drop=True)
+
+
+def annotate(missions: pd.DataFrame, groups: pd.DataFrame, norm: Normalisation = Normalisation()) -> pd.DataFrame:
+    """Missions with their group and label, C1 / C2 of the flown paths and the ratios to exact A*.
+
+    Adds ``group, group_label, label, c1_m, c2_s, exact_ok, length_ratio, time_ratio,
+    total_cost`` (the costs NaN unless ``ok``; the ratios NaN also where exact A*
+    has no ``ok`` mission on that fire of that group).
+    """
+    m = missions.merge(groups[["config_hash", "group", "group_label", "label"]], on="config_hash", how="left",
+                       validate="many_to_one")
     ok = m["status"] == "ok"
-    m["response_s"] = np.where(ok, m["arrival_s"] - m["time_s"], np.nan)
-    m["c1_norm"] = np.nan
-    m["c2_norm"] = np.nan
-    for _city, idx in m[ok].groupby("city").groups.items():
-        s1 = m.loc[idx, "length_m"].mean()
-        s2 = m.loc[idx, "response_s"].mean()
-        m.loc[idx, "c1_norm"] = m.loc[idx, "length_m"] / s1 if s1 > 0 else 0.0
-        m.loc[idx, "c2_norm"] = m.loc[idx, "response_s"] / s2 if s2 > 0 else 0.0
-    m["total_cost"] = norm.w_length * m["c1_norm"] + norm.w_time * m["c2_norm"]
-    return m
+    m["c1_m"] = np.where(ok, m["smoothed_length_m"], np.nan)  # eq. 7 on the flown paths
+    m["c2_s"] = np.where(ok, m["smoothed_arrival_s"] - m["time_s"], np.nan)  # eq. 10, from the fire's report
+    ref = m[(m["planner"] == EXACT) & ok]
+    ref = ref.sort_values("config_hash").drop_duplicates(["group", *KEY])  # one exact reference per group
+    ref = ref[["group", *KEY, "c1_m", "c2_s"]].rename(columns={"c1_m": "c1_exact", "c2_s": "c2_exact"})
+    m = m.merge(ref, on=["group", *KEY], how="left", validate="many_to_one")
+    m["exact_ok"] = m["c1_exact"].notna()
+    m["length_ratio"] = m["c1_m"] / m["c1_exact"]
+    m["time_ratio"] = m["c2_s"] / m["c2_exact"]
+    m["total_cost"] = norm.w_length * m["length_ratio"] + norm.w_time * m["time_ratio"]
+    return m.drop(columns=["c1_exact", "c2_exact"])
+
+
+def _mean_ci(x: np.ndarray, n_resamples: int = 2000, seed: int = 0) -> tuple[float, float, float]:
+    """Mean and 95 % percentile-bootstrap CI (NaN when fewer than 2 values)."""
+    x = np.asarray(x, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    if len(x) == 0:
+        return np.nan, np.nan, np.nan
+    mean = float(x.mean())
+    if len(x) < 2 or np.ptp(x) == 0:
+        return mean, (mean if len(x) >= 2 else np.nan), (mean if len(x) >= 2 else np.nan)
+    rng = np.random.default_rng(seed)
+    means = x[rng.integers(0, len(x), size=(n_resamples, len(x)))].mean(axis=1)
+    lo, hi = np.percentile(means, [2.5, 97.5])
+    return mean, float(lo), float(hi)
+
+
+TABLE2_COLUMNS = ["group", "city", "label", "planner", "config_hash", "fires", "ok", "fires_without_exact",
+                  "length_ratio", "length_ratio_lo", "length_ratio_hi", "time_ratio", "time_ratio_lo",
+                  "time_ratio_hi", "total_cost", "total_cost_lo", "total_cost_hi", "c1_m", "c1_m_lo", "c1_m_hi",
+                  "c2_s", "c2_s_lo", "c2_s_hi"]
+
+
+def table2(m: pd.DataFrame) -> pd.DataFrame:
+    """Table 2: per planner config, the mean ratios to exact A* and raw C1 / C2, with 95 % CIs.
+
+    ``fires`` are the config's missions, ``ok`` those that entered the costs,
+    ``fires_without_exact`` the ok ones whose fire has no ok exact A* mission (NaN ratio).
+    """
+    rows = []
+    for (g, h), d in m.groupby(["group", "config_hash"], sort=True):
+        ok = d[d["status"] == "ok"]
+        row = {"group": d["group_label"].iloc[0], "city": d["city"].iloc[0], "label": d["label"].iloc[0],
+               "planner": d["planner"].iloc[0], "config_hash": h, "fires": len(d), "ok": len(ok),
+               "fires_without_exact": int((~ok["exact_ok"]).sum())}
+        for c in ("length_ratio", "time_ratio", "total_cost", "c1_m", "c2_s"):
+            row[c], row[f"{c}_lo"], row[f"{c}_hi"] = _mean_ci(ok[c].to_numpy())
+        rows.append(row)
+    return pd.DataFrame(rows, columns=TABLE2_COLUMNS)
+
+
+def groups_table(groups: pd.DataFrame, m: pd.DataFrame) -> pd.DataFrame:
+    """The experiment groups found: city, swept settings, planner configs, runs and missions."""
+    n = m.groupby("group").size()
+    rows = []
+    for g, d in groups.groupby("group", sort=True):
+        rows.append({"group": d["group_label"].iloc[0], "city": d["city"].iloc[0],
+                     "planner_configs": ", ".join(d["label"]), "runs": int(d["runs"].sum()),
+                     "missions": int(n.get(g, 0)), "exact_astar": bool((d["planner"] == EXACT).any())})
+    return pd.DataFrame(rows, columns=["group", "city", "planner_configs", "runs", "missions", "exact_astar"])
 
 
 def per_repetition(m: pd.DataFrame) -> pd.DataFrame:
-    """Mean total cost and success rate of each (city, planner, seed)."""
-    g = m.groupby(["city", "planner", "seed"])
+    """Mean total cost (ratio to exact A*) and success rate of each (group, config, seed)."""
+    g = m.groupby(["group", "group_label", "city", "label", "planner", "config_hash", "seed"])
     return pd.DataFrame({
         "total_cost": g["total_cost"].mean(),
         "success_rate": g["status"].apply(lambda s: float((s == "ok").mean())),
@@ -69,86 +201,69 @@ def per_repetition(m: pd.DataFrame) -> pd.DataFrame:
     }).reset_index()
 
 
-def table2(m: pd.DataFrame) -> pd.DataFrame:
-    """Mean normalised total cost per planner (rows) and city (columns), as the paper's Table 2."""
-    rep = per_repetition(m)
-    return rep.pivot_table(index="planner", columns="city", values="total_cost", aggfunc="mean")
-
-
-def success_table(m: pd.DataFrame) -> pd.DataFrame:
-    """Share of ok missions per planner and city."""
-    return m.assign(ok=m["status"] == "ok").pivot_table(index="planner", columns="city", values="ok", aggfunc="mean")
+def status_counts(m: pd.DataFrame) -> pd.DataFrame:
+    """Missions per status and planner config (failures and violations counted, never dropped)."""
+    t = m.pivot_table(index=["group_label", "label"], columns="status", values="fire_id", aggfunc="count",
+                      fill_value=0)
+    t.columns.name = None
+    t = t.reset_index().rename(columns={"group_label": "group"})
+    statuses = [c for c in t.columns if c not in ("group", "label")]
+    t.insert(2, "missions", t[statuses].sum(axis=1))
+    t.insert(3, "ok_share", t["ok"] / t["missions"] if "ok" in t else 0.0)
+    return t
 
 
 def fires_per_city(m: pd.DataFrame) -> pd.DataFrame:
-    """Fires per repetition of each city (Fig. 4); fires are the same for every planner."""
-    fires = m.drop_duplicates(["city", "seed", "fire_id"]).groupby(["city", "seed"]).size().rename("fires")
-    return fires.reset_index().groupby("city")["fires"].agg(["mean", "std", "min", "max", "count"])
+    """Fires per repetition of each group (Fig. 4); fires are the same for every planner of a group."""
+    fires = m.drop_duplicates(["group", *KEY]).groupby(["group_label", "seed"]).size().rename("fires")
+    out = fires.reset_index().groupby("group_label")["fires"].agg(["mean", "std", "min", "max", "count"])
+    out.index.name = "group"
+    return out
 
 
 def convergence_table(m: pd.DataFrame) -> pd.DataFrame:
-    """Mean and median iterations to converge per planner and city (Fig. 5)."""
+    """Iterations to converge per planner config (Fig. 5), ok missions only."""
     ok = m[m["status"] == "ok"]
-    return ok.groupby(["city", "planner"])["converge_iter"].agg(["mean", "median", "max"]).reset_index()
+    t = ok.groupby(["group_label", "label"])["converge_iter"].agg(["mean", "median", "max"]).reset_index()
+    return t.rename(columns={"group_label": "group"})
 
 
-def paired_comparison(m: pd.DataFrame, reference: str = REFERENCE_PLANNER, n_resamples: int = 2000,
-                      seed: int = 0) -> pd.DataFrame:
-    """Every planner against ``reference`` on the same fires.
+PAIRED_COLUMNS = ["group", "label", "reference", "pairs", "c1_diff_m", "c1_diff_lo", "c1_diff_hi", "c1_wilcoxon_p",
+                  "c2_diff_s", "c2_diff_lo", "c2_diff_hi", "c2_wilcoxon_p"]
 
-    For each city and planner, the per-mission difference ``total(P) - total(ref)``
-    over the missions both solved; the Wilcoxon signed-rank p-value and a bootstrap
-    95 % confidence interval of the mean difference (scipy.stats). Positive means
-    P costs more than the reference.
+
+def paired_comparison(m: pd.DataFrame, n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
+    """Every planner config against exact A* of its group, fire by fire.
+
+    Per-fire differences ``C1(P) - C1(A*)`` (m) and ``C2(P) - C2(A*)`` (s) over the
+    fires both solved (paired by ``(city, seed, fire_id)`` within the group): the
+    mean with a 95 % bootstrap CI and the Wilcoxon signed-rank p-value (scipy).
+    Positive means P costs more than exact A*.
     """
     from scipy import stats
 
-    key = ["city", "seed", "fire_id"]
-    ref = m[(m["planner"] == reference) & (m["status"] == "ok")].set_index(key)["total_cost"]
+    ok = m[m["status"] == "ok"]
     rows = []
-    for (city, planner), grp in m[m["planner"] != reference].groupby(["city", "planner"]):
-        other = grp[grp["status"] == "ok"].set_index(key)["total_cost"]
-        d = (other - ref).dropna()
-        row = {"city": city, "planner": planner, "reference": reference, "pairs": len(d),
-               "mean_diff": np.nan, "ci_low": np.nan, "ci_high": np.nan, "wilcoxon_p": np.nan}
-        if len(d) >= 1:
-            row["mean_diff"] = float(d.mean())
-        if len(d) >= 2 and np.ptp(d.to_numpy()) > 0:
-            ci = stats.bootstrap((d.to_numpy(),), np.mean, n_resamples=n_resamples, confidence_level=0.95,
-                                 random_state=np.random.default_rng(seed), method="percentile")
-            row["ci_low"], row["ci_high"] = float(ci.confidence_interval.low), float(ci.confidence_interval.high)
-        if len(d) >= 1 and (d != 0).any():
-            row["wilcoxon_p"] = float(stats.wilcoxon(d.to_numpy(), zero_method="wilcox").pvalue)
-        elif len(d) >= 1:
-            row["wilcoxon_p"] = 1.0  # identical on every pair
-        rows.append(row)
-    return pd.DataFrame(rows, columns=["city", "planner", "reference", "pairs", "mean_diff", "ci_low", "ci_high",
-                                       "wilcoxon_p"])
-
-
-def optimality_gap(m: pd.DataFrame, planner: str = REFERENCE_PLANNER, exact: str = "astar") -> pd.DataFrame:
-    """Length and response-time gap of ``planner`` to exact A* on the same fires, per city.
-
-    The paper calls improved A* globally optimal; it is not in general: this measures it.
-    """
-    key = ["city", "seed", "fire_id"]
-    a = m[(m["planner"] == planner) & (m["status"] == "ok")].set_index(key)
-    b = m[(m["planner"] == exact) & (m["status"] == "ok")].set_index(key)
-    cols = ["length_m", "response_s", "iterations"]
-    j = a[cols].join(b[cols].add_suffix("_exact"), how="inner")
-    if j.empty:
-        return pd.DataFrame(columns=["city", "pairs", "length_gap_mean", "length_gap_max", "time_gap_mean",
-                                     "expansion_ratio"])
-    j["length_gap"] = j["length_m"] / j["length_m_exact"] - 1.0
-    j["time_gap"] = j["response_s"] / j["response_s_exact"] - 1.0
-    g = j.reset_index().groupby("city")
-    return pd.DataFrame({
-        "pairs": g.size(),
-        "length_gap_mean": g["length_gap"].mean(),
-        "length_gap_max": g["length_gap"].max(),
-        "time_gap_mean": g["time_gap"].mean(),
-        "expansion_ratio": g["iterations_exact"].sum() / g["iterations"].sum(),
-    }).reset_index()
+    for g, d in ok.groupby("group", sort=True):
+        exact = d[d["planner"] == EXACT].sort_values("config_hash")
+        if exact.empty:
+            continue
+        ref_hash = exact["config_hash"].iloc[0]
+        ref = exact[exact["config_hash"] == ref_hash].set_index(KEY)[["c1_m", "c2_s"]]
+        for h, p in d[d["config_hash"] != ref_hash].groupby("config_hash", sort=True):
+            j = p.set_index(KEY)[["c1_m", "c2_s"]].join(ref.add_suffix("_ref"), how="inner").dropna()
+            row = {"group": p["group_label"].iloc[0], "label": p["label"].iloc[0],
+                   "reference": exact["label"].iloc[0], "pairs": len(j)}
+            for c, col in (("c1", "c1_m"), ("c2", "c2_s")):
+                diff = (j[col] - j[f"{col}_ref"]).to_numpy()
+                unit = "m" if c == "c1" else "s"
+                row[f"{c}_diff_{unit}"], row[f"{c}_diff_lo"], row[f"{c}_diff_hi"] = _mean_ci(diff, n_resamples, seed)
+                if len(diff) and (diff != 0).any():
+                    row[f"{c}_wilcoxon_p"] = float(stats.wilcoxon(diff, zero_method="wilcox").pvalue)
+                else:
+                    row[f"{c}_wilcoxon_p"] = 1.0 if len(diff) else np.nan  # identical on every pair
+            rows.append(row)
+    return pd.DataFrame(rows, columns=PAIRED_COLUMNS)
 
 
 VIOLATION_COLUMNS = ("altitude_violations", "clearance_violations", "pitch_violations", "yaw_violations",
@@ -156,15 +271,10 @@ VIOLATION_COLUMNS = ("altitude_violations", "clearance_violations", "pitch_viola
 
 
 def violation_rates(m: pd.DataFrame) -> pd.DataFrame:
-    """Share of ok missions with at least one violation of each kind (columns present in the data)."""
+    """Share of ok missions with at least one violation of each kind, per planner config."""
     cols = [c for c in VIOLATION_COLUMNS if c in m.columns]
     ok = m[m["status"] == "ok"]
     if not cols or ok.empty:
-        return pd.DataFrame(columns=["city", "planner", *cols])
-    return ok.groupby(["city", "planner"])[cols].agg(lambda s: float((s > 0).mean())).reset_index()
-
-
-def status_counts(m: pd.DataFrame) -> pd.DataFrame:
-    """Missions per status, planner and city (failures are counted, never dropped)."""
-    return m.pivot_table(index=["city", "planner"], columns="status", values="fire_id", aggfunc="count",
-                         fill_value=0).reset_index()
+        return pd.DataFrame(columns=["group", "label", *cols])
+    t = ok.groupby(["group_label", "label"])[cols].agg(lambda s: float((s > 0).mean())).reset_index()
+    return t.rename(columns={"group_label": "group"})
