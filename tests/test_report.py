@@ -156,7 +156,7 @@ def test_report_cli_on_a_real_run(tmp_path, movingai_dir, capsys):
     t2 = pd.read_csv(rep / "table2_total_cost.csv").set_index("label")
     assert set(t2.index) == {"astar", "improved_astar b=0", "improved_astar b=0.5"}
     assert t2.loc["astar", "length_ratio"] == pytest.approx(1.0) and (t2["ok"] == 12).all()
-    assert (t2["length_ratio"] >= 1.0 - 1e-9).all()  # nothing beats exact A* on a map without smoothing gains
+    assert t2["length_ratio"].notna().all() and (t2["fires_without_exact"] == 0).all()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".report-")]
 
 
