@@ -35,6 +35,8 @@ import pandas as pd
 from uavfire.results import experiment_hash
 
 EXACT = "astar"
+#: the order planners are listed in (others follow, by name): the reference first
+PLANNER_ORDER = ("astar", "improved_astar", "weighted_astar", "rrt_star", "apf", "sipp")
 KEY = ["city", "seed", "fire_id"]
 #: config keys that never separate experiments (the seed is the repetition)
 NOT_CONFIG = {"seed", "reps", "out"}
@@ -115,7 +117,9 @@ def config_groups(manifests: list[dict]) -> pd.DataFrame:
                      "group_label": " ".join([city_of[h], *g_set]), "city": city_of[h], "planner": names[h],
                      "label": " ".join([names[h], *p_set]), "swept": " ".join(g_set + p_set), "runs": runs[h]})
     df = pd.DataFrame(rows, columns=cols)
-    return df.sort_values(["group", "planner", "label"]).reset_index(drop=True)
+    rank = df["planner"].map(lambda p: PLANNER_ORDER.index(p) if p in PLANNER_ORDER else len(PLANNER_ORDER))
+    return df.assign(_rank=rank).sort_values(["group", "_rank", "planner", "label"]).drop(columns="_rank") \
+        .reset_index(drop=True)
 
 
 def annotate(missions: pd.DataFrame, groups: pd.DataFrame, norm: Normalisation = Normalisation()) -> pd.DataFrame:
@@ -125,13 +129,13 @@ def annotate(missions: pd.DataFrame, groups: pd.DataFrame, norm: Normalisation =
     total_cost`` (the costs NaN unless ``ok``; the ratios NaN also where exact A*
     has no ``ok`` mission on that fire of that group).
     """
-    m = missions.merge(groups[["config_hash", "group", "group_label", "label"]], on="config_hash", how="left",
+    g = groups.assign(order=np.arange(len(groups)))  # config_groups' order: the reference first
+    m = missions.merge(g[["config_hash", "group", "group_label", "label", "order"]], on="config_hash", how="left",
                        validate="many_to_one")
     ok = m["status"] == "ok"
     m["c1_m"] = np.where(ok, m["smoothed_length_m"], np.nan)  # eq. 7 on the flown paths
     m["c2_s"] = np.where(ok, m["smoothed_arrival_s"] - m["time_s"], np.nan)  # eq. 10, from the fire's report
-    ref = m[(m["planner"] == EXACT) & ok]
-    ref = ref.sort_values("config_hash").drop_duplicates(["group", *KEY])  # one exact reference per group
+    ref = m[ok & m["config_hash"].isin(reference_hashes(m).values)]
     ref = ref[["group", *KEY, "c1_m", "c2_s"]].rename(columns={"c1_m": "c1_exact", "c2_s": "c2_exact"})
     m = m.merge(ref, on=["group", *KEY], how="left", validate="many_to_one")
     m["exact_ok"] = m["c1_exact"].notna()
@@ -139,6 +143,11 @@ def annotate(missions: pd.DataFrame, groups: pd.DataFrame, norm: Normalisation =
     m["time_ratio"] = m["c2_s"] / m["c2_exact"]
     m["total_cost"] = norm.w_length * m["length_ratio"] + norm.w_time * m["time_ratio"]
     return m.drop(columns=["c1_exact", "c2_exact"])
+
+
+def reference_hashes(m: pd.DataFrame) -> pd.Series:
+    """The exact A* config each group is measured against (the first by hash if it has several)."""
+    return m[m["planner"] == EXACT].groupby("group")["config_hash"].min()
 
 
 def _mean_ci(x: np.ndarray, n_resamples: int = 2000, seed: int = 0) -> tuple[float, float, float]:
@@ -169,7 +178,7 @@ def table2(m: pd.DataFrame) -> pd.DataFrame:
     ``fires_without_exact`` the ok ones whose fire has no ok exact A* mission (NaN ratio).
     """
     rows = []
-    for (g, h), d in m.groupby(["group", "config_hash"], sort=True):
+    for (_g, _order, h), d in m.groupby(["group", "order", "config_hash"], sort=True):  # the reference first
         ok = d[d["status"] == "ok"]
         row = {"group": d["group_label"].iloc[0], "city": d["city"].iloc[0], "label": d["label"].iloc[0],
                "planner": d["planner"].iloc[0], "config_hash": h, "fires": len(d), "ok": len(ok),
@@ -243,17 +252,18 @@ def paired_comparison(m: pd.DataFrame, n_resamples: int = 2000, seed: int = 0) -
     from scipy import stats
 
     ok = m[m["status"] == "ok"]
+    refs = reference_hashes(m)
     rows = []
     for g, d in ok.groupby("group", sort=True):
-        exact = d[d["planner"] == EXACT].sort_values("config_hash")
-        if exact.empty:
+        if g not in refs.index:
             continue
-        ref_hash = exact["config_hash"].iloc[0]
-        ref = exact[exact["config_hash"] == ref_hash].set_index(KEY)[["c1_m", "c2_s"]]
-        for h, p in d[d["config_hash"] != ref_hash].groupby("config_hash", sort=True):
+        ref_hash = refs[g]
+        exact = d[d["config_hash"] == ref_hash]
+        ref = exact.set_index(KEY)[["c1_m", "c2_s"]]
+        for (_order, h), p in d[d["config_hash"] != ref_hash].groupby(["order", "config_hash"], sort=True):
             j = p.set_index(KEY)[["c1_m", "c2_s"]].join(ref.add_suffix("_ref"), how="inner").dropna()
             row = {"group": p["group_label"].iloc[0], "label": p["label"].iloc[0],
-                   "reference": exact["label"].iloc[0], "pairs": len(j)}
+                   "reference": m.loc[m["config_hash"] == ref_hash, "label"].iloc[0], "pairs": len(j)}
             for c, col in (("c1", "c1_m"), ("c2", "c2_s")):
                 diff = (j[col] - j[f"{col}_ref"]).to_numpy()
                 unit = "m" if c == "c1" else "s"
