@@ -89,6 +89,8 @@ def test_failures_are_counted_and_fires_without_exact_astar_have_nan_ratios():
     t2 = tables.table2(a).set_index("label")
     assert t2.loc["improved_astar", "ok"] == 9 and t2.loc["improved_astar", "fires_without_exact"] == 2
     assert t2.loc["improved_astar", "length_ratio"] == pytest.approx(1.02)  # the NaN ratios are left out
+    fires = tables.fires_per_city(a, pd.DataFrame({"group_label": ["small"] * 4, "seed": [0, 1, 2, 3]}))
+    assert fires.loc["small", "mean"] == 3.0 and fires.loc["small", "min"] == 0  # seed 3 saw no fire
     s = tables.status_counts(a).set_index("label")
     assert s.loc["improved_astar", "constraint_violation"] == 3 and s.loc["astar", "timeout"] == 2
     assert s.loc["astar", "missions"] == 12

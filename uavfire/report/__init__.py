@@ -93,7 +93,7 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
              tables.status_counts(missions))
         emit("paired", "Paired comparison with exact A* (same fires; Wilcoxon signed-rank, bootstrap 95 % CI of "
              "the mean difference; positive = costs more than exact A*)", tables.paired_comparison(missions))
-        fires = tables.fires_per_city(missions)
+        fires = tables.fires_per_city(missions, tables.run_seeds(runs, groups))
         emit("fig4_fires", "Fires per repetition (Fig. 4)", fires, index=True)
         emit("fig5_convergence", "Iterations to converge (Fig. 5)", tables.convergence_table(missions))
         emit("repetitions", "Total cost per repetition (Fig. 6)", rep, markdown=False)

@@ -222,10 +222,23 @@ def status_counts(m: pd.DataFrame) -> pd.DataFrame:
     return t
 
 
-def fires_per_city(m: pd.DataFrame) -> pd.DataFrame:
-    """Fires per repetition of each group (Fig. 4); fires are the same for every planner of a group."""
-    fires = m.drop_duplicates(["group", *KEY]).groupby(["group_label", "seed"]).size().rename("fires")
-    out = fires.reset_index().groupby("group_label")["fires"].agg(["mean", "std", "min", "max", "count"])
+def run_seeds(manifests: list[dict], groups: pd.DataFrame) -> pd.DataFrame:
+    """``(group_label, seed)`` of every intact run: the repetitions, also those without a fire."""
+    label = dict(zip(groups["config_hash"], groups["group_label"]))
+    rows = [(label[m.get("config_hash") or experiment_hash(m["config"])], int(m["config"].get("seed", 0)))
+            for m in manifests]
+    return pd.DataFrame(rows, columns=["group_label", "seed"]).drop_duplicates()
+
+
+def fires_per_city(m: pd.DataFrame, seeds: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Fires per repetition of each group (Fig. 4); fires are the same for every planner of a group.
+
+    ``seeds`` (:func:`run_seeds`) adds the repetitions that saw no fire, as zeros.
+    """
+    fires = m.drop_duplicates(["group", *KEY]).groupby(["group_label", "seed"]).size().rename("fires").reset_index()
+    if seeds is not None:
+        fires = seeds.merge(fires, on=["group_label", "seed"], how="left").fillna({"fires": 0})
+    out = fires.groupby("group_label")["fires"].agg(["mean", "std", "min", "max", "count"])
     out.index.name = "group"
     return out
 
