@@ -39,8 +39,9 @@ def test_docs_mirror_the_schema_column_by_column(table):
 
 
 def test_cities_schema_holds_the_buildings_table():
-    assert schema.columns("cities")[: len(BUILDING_COLUMNS)] == BUILDING_COLUMNS
-    assert schema.columns("cities")[len(BUILDING_COLUMNS):] == ["seed", "config_hash"]
+    from uavfire.city.osm import EXTRA_COLUMNS
+
+    assert schema.columns("cities") == [*BUILDING_COLUMNS, *EXTRA_COLUMNS, "seed", "config_hash"]
 
 
 def test_rows_and_files_follow_the_schema():

@@ -208,8 +208,8 @@ class ResultStore:
         """
         path = self.city_path(city, seed, city_id)
         if not path.exists() or _parquet_damage(path, "cities") is not None:
-            cols = [c for c in schema.columns("cities") if c not in ("seed", "config_hash")]
-            df = buildings[cols].assign(seed=int(seed), config_hash=city_id)
+            cols = [c for c in schema.columns("cities") if c in buildings.columns]
+            df = schema.frame("cities", buildings[cols].assign(seed=int(seed), config_hash=city_id), fill=True)
             t = schema.to_arrow("cities", df)
             meta = {**provenance(config), "uavfire.seed": str(seed)}
             t = t.replace_schema_metadata({**(t.schema.metadata or {}), **{k.encode(): v.encode() for k, v in meta.items()}})

@@ -55,10 +55,11 @@ TRAJECTORIES = pa.schema(RUN_KEYS + [
     ("fire_id", I), ("uav", I), ("smoothed", B), ("t_s", F), ("x_m", F), ("y_m", F), ("z_m", F),
 ])
 
-#: the buildings table of one (city, seed) (uavfire.city.table) plus where it came from
+#: the buildings table of one (city, seed) (uavfire.city.table), the extra columns of a real
+#: city (uavfire.city.osm; empty for a Monte Carlo city), then where it came from
 CITIES = pa.schema([
     ("id", I), ("x_m", F), ("y_m", F), ("width_m", F), ("depth_m", F), ("height_m", F), ("type", S),
-    ("cluster", I), ("seed", I), ("config_hash", S),
+    ("cluster", I), ("osm_id", S), ("height_source", S), ("footprint_wkt", S), ("seed", I), ("config_hash", S),
 ])
 
 SCHEMAS: dict[str, pa.Schema] = {"missions": MISSIONS, "legs": LEGS, "trajectories": TRAJECTORIES, "cities": CITIES}

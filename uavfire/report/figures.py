@@ -78,9 +78,14 @@ def fig6_boxplots(rep: pd.DataFrame, path: Path) -> Path:
     return save(fig, path)
 
 
+def _has_polygons(b: pd.DataFrame) -> bool:
+    """A real city's table: every building has its footprint polygon (Monte Carlo cities: empty)."""
+    return "footprint_wkt" in b.columns and len(b) > 0 and bool((b["footprint_wkt"].astype(str) != "").all())
+
+
 def _footprints(b: pd.DataFrame) -> list[np.ndarray]:
     """Closed outer rings (n, 2) of each building: its polygon (an OSM city) or its rectangle."""
-    if "footprint_wkt" in b.columns:
+    if _has_polygons(b):
         geoms = shapely.from_wkt(b["footprint_wkt"].to_numpy())
         # a multipolygon is drawn by its largest part
         polys = [max(getattr(g, "geoms", [g]), key=lambda p: p.area) for g in geoms]
@@ -117,7 +122,7 @@ def city_paths(buildings: pd.DataFrame, traj: pd.DataFrame, title: str, path_top
     # the tallest buildings carry the picture; thousands of bars would hide the paths
     tall = b.nlargest(min(len(b), 600), "height_m")
     colors = plt.cm.viridis(tall.height_m / max(tall.height_m.max(), 1.0))
-    if "footprint_wkt" in tall.columns:  # a real city: extrude the polygons
+    if _has_polygons(tall):  # a real city: extrude the polygons
         faces, fc = [], []
         for ring, h, col in zip(_footprints(tall), tall.height_m, colors):
             faces.append([(x, y, h) for x, y in ring])
