@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
 import pytest
 from omegaconf import OmegaConf
 from pymavlink import mavwp
@@ -248,8 +250,15 @@ def test_unflown_fire_is_refused_naming_its_status(results, tmp_path, capsys):
     shutil.copytree(results, bad)
     run = json.loads(next((bad / "_runs").glob("*.json")).read_text())
     tpath = bad / run["files"]["trajectories"]
-    t = pd.read_parquet(tpath)
-    t[t.fire_id != 0].to_parquet(tpath)
+    t = pq.read_table(tpath)
+    pq.write_table(t.filter(pc.not_equal(t["fire_id"], 0)), tpath)  # same schema, fire 0's rows gone
+    # an intact run whose fire has no flown trajectory: the manifest records the new file
+    from uavfire.results import file_digest
+
+    man = next((bad / "_runs").glob("*.json"))
+    rec = json.loads(man.read_text())
+    rec["digests"]["trajectories"] = file_digest(tpath)
+    man.write_text(json.dumps(rec))
     assert export_main(_args(bad, tmp_path / "o")) == 2
     assert "no flown trajectory" in capsys.readouterr().err
 
