@@ -20,8 +20,9 @@ from uavfire.io.movingai import read_benchmark
 from uavfire.metrics import path_violations
 from uavfire.planners.apf import APF, distance_field_cells
 from uavfire.planners.astar import AStar
+from uavfire.planners.common import free_components
 from uavfire.planners.improved_astar import ImprovedAStar
-from uavfire.planners.rrt_star import RRTStar, free_components
+from uavfire.planners.rrt_star import RRTStar
 from uavfire.problem import Problem
 
 

@@ -34,10 +34,9 @@ import numpy as np
 from uavfire._numba import njit
 from uavfire.errors import check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, VoxelGrid
-from uavfire.planners.rrt_star import connected, converge_iteration
+from uavfire.planners.common import (KernelCode, StampedBuffers, buffers_for, config_or_kwargs, connected,
+                                     converge_iteration)
 from uavfire.problem import PlanResult, Problem, Status, finish_path
-
-_GOAL, _RUNNING, _ESCAPES = 0, 1, 2
 
 _FIELDS: "weakref.WeakKeyDictionary[VoxelGrid, np.ndarray]" = weakref.WeakKeyDictionary()
 
@@ -133,8 +132,9 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, t, gx, gy, gz, c
 
     Returns
     -------
-    int
-        0 goal reached, 1 iteration limit of this chunk, 2 escape budget exhausted.
+    KernelCode
+        OK (goal reached), RUNNING (iteration limit of this chunk) or BUDGET
+        (escape budget exhausted, or boxed in).
     """
     it = meta[0]
     n = meta[1]
@@ -162,7 +162,7 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, t, gx, gy, gz, c
         if best < 0:  # boxed in: no legal move at all
             meta[0] = it
             meta[2] = max_escapes + 1
-            return _ESCAPES
+            return KernelCode.BUDGET
         here = _potential(np.int64(u), occ, px, py, pz, reach, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, dist, learned,
                           stamp, gen)
         if bu >= here:
@@ -173,7 +173,7 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, t, gx, gy, gz, c
                 meta[1] = n
                 meta[2] = esc
                 meta[3] = osc
-                return _ESCAPES
+                return KernelCode.BUDGET
             learned[u] += bu + raise_u - here  # u is visited, so its entry is live
         u = u + offsets[best]
         if stamp[u] == gen:
@@ -193,7 +193,7 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, t, gx, gy, gz, c
     meta[1] = n
     meta[2] = esc
     meta[3] = osc
-    return _GOAL if u == tu else _RUNNING
+    return KernelCode.OK if u == tu else KernelCode.RUNNING
 
 
 @njit
@@ -216,26 +216,10 @@ def _cut_loops(walk):
     return out[:n]
 
 
-class APFBuffers:
-    """Per-voxel buffers for one grid, reused across queries (8 bytes per voxel).
-
-    ``stamp[v] == gen`` marks ``v`` visited in this query; ``learned[v]`` (its raise,
-    float32) is valid only then and is zeroed on the first visit.
-    """
-
-    def __init__(self, grid: VoxelGrid):
-        self.grid = grid
-        n = grid.padded.occ.size
-        self.learned = np.empty(n, np.float32)
-        self.stamp = np.zeros(n, np.uint32)
-        self.gen = 0
-
-    def next_gen(self) -> int:
-        self.gen += 1
-        if self.gen >= 2**32 - 1:
-            self.stamp[:] = 0
-            self.gen = 1
-        return self.gen
+def apf_buffers(grid: VoxelGrid) -> StampedBuffers:
+    """APF buffers (8 bytes per voxel): ``state == gen`` marks a voxel visited in this
+    query; ``learned`` (its raise, float32) is valid only then and is zeroed on the first visit."""
+    return StampedBuffers(grid, 1, learned=(np.float32, 0.0))
 
 
 @dataclass
@@ -282,18 +266,15 @@ class APF:
     chunk = 65536
 
     def __init__(self, cfg: APFConfig | None = None, **kw):
-        if cfg is not None and kw:
-            raise TypeError("pass either a config or keyword arguments, not both")
-        self.cfg = cfg if cfg is not None else APFConfig(**kw)
-        self._buf: APFBuffers | None = None
+        self.cfg = config_or_kwargs(APFConfig, cfg, kw)
+        self._buf: StampedBuffers | None = None
 
     @classmethod
     def from_config(cls, cfg: APFConfig) -> "APF":
         return cls(cfg)
 
-    def buffers(self, grid: VoxelGrid) -> APFBuffers:
-        if self._buf is None or self._buf.grid is not grid:
-            self._buf = APFBuffers(grid)
+    def buffers(self, grid: VoxelGrid) -> StampedBuffers:
+        self._buf = buffers_for(self._buf, grid, apf_buffers)
         return self._buf
 
     def prepare(self, grid: VoxelGrid) -> None:
@@ -322,34 +303,34 @@ class APF:
         gx, gy, gz = (float(v + 1) for v in problem.goal)  # padded coordinates
         walk = np.empty(c.max_iterations + 1, np.int64)
         walk[0] = s
-        buf.stamp[s] = gen
+        buf.state[s] = gen
         buf.learned[s] = 0.0
         trace = np.empty(c.max_iterations)
         meta = np.array([0, 1, 0, 0], np.int64)
         walk_m = np.zeros(1)
         step_m = MOVE_CELLS * grid.cell_m
-        code = _RUNNING
+        code = KernelCode.RUNNING
         timed_out = False
-        while code == _RUNNING and meta[0] < c.max_iterations:
+        while code == KernelCode.RUNNING and meta[0] < c.max_iterations:
             end = min(int(meta[0]) + self.chunk, c.max_iterations)
             code = _apf_chunk(pg.occ, pg.px, pg.py, pg.pz, reach, pg.offsets_u, MOVE_REQUIRED, pg.block_offsets_u, t, gx, gy, gz,
                               float(grid.cell_m), float(c.attract_gain), float(c.repulse_gain), float(c.influence_m),
-                              float(c.raise_cells * c.attract_gain * grid.cell_m), dist, buf.learned, buf.stamp,
+                              float(c.raise_cells * c.attract_gain * grid.cell_m), dist, buf.learned, buf.state,
                               gen, walk, trace, meta, walk_m, step_m, end, c.max_escapes)
-            if code == _RUNNING and time.perf_counter() - t0 >= c.time_budget_s:
+            if code == KernelCode.RUNNING and time.perf_counter() - t0 >= c.time_budget_s:
                 timed_out = True
                 break
         it, n, esc, osc = (int(v) for v in meta)
         trace = trace[:it].copy()
         detail = f"{it} steps, {esc} local-minimum escapes, {osc} oscillations (revisits)"
-        if code != _GOAL:
+        if code != KernelCode.OK:
             if timed_out:
                 why = f"time budget {c.time_budget_s} s"
-            elif code == _ESCAPES:
+            elif code == KernelCode.BUDGET:
                 why = f"escape budget {c.max_escapes}"
             else:
                 why = f"iteration budget {c.max_iterations}"
-            return PlanResult(Status.TIMEOUT, iterations=it, converge_iter=converge_iteration(trace), trace=trace,
+            return PlanResult(code.status, iterations=it, converge_iter=converge_iteration(trace), trace=trace,
                               runtime_s=time.perf_counter() - t0,
                               message=f"goal not reached within the {why} (APF is incomplete); {detail}")
         path = pg.unravel(_cut_loops(walk[:n]))

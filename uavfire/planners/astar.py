@@ -3,8 +3,8 @@
 The kernel :func:`_astar_kernel` sees only flat arrays and scalars (a padded
 occupancy with a blocked border, move offsets, step lengths and the required-free
 block mask of each move). :class:`AStar` validates the problem, keeps search
-buffers alive across queries on the same grid (generation stamps, so a query
-never clears O(grid) memory), calls the kernel and wraps the path.
+buffers alive across queries on the same grid (:class:`~uavfire.planners.common.StampedBuffers`,
+so a query never clears O(grid) memory), calls the kernel and wraps the path.
 
 Cost is path length (eq. 6) and the heuristic is the 3D octile distance, which is
 consistent for 26-connected moves of length 1, sqrt 2, sqrt 3: every closed node
@@ -19,29 +19,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.errors import check, check_int
-from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, SQRT3, VoxelGrid
+from uavfire.errors import check_int
+from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
+from uavfire.planners.common import KernelCode, StampedBuffers, buffers_for, config_or_kwargs, octile_cells, trace_back
 from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
 from uavfire.planners.lattice import LatticeSearcher
 from uavfire.problem import PlanResult, Problem, Status, finish_path, is_lattice
 
-# kernel status codes
-_OK, _UNREACHABLE, _BUDGET = 0, 1, 2
 _DX, _DY, _DZ = (np.ascontiguousarray(MOVES[:, k]) for k in range(3))
-
-
-@njit
-def octile_cells(ax, ay, az):
-    """3D octile distance in cells between voxels ``|dx|, |dy|, |dz|`` apart."""
-    if ax < ay:
-        ax, ay = ay, ax
-    if ay < az:
-        ay, az = az, ay
-    if ax < ay:
-        ax, ay = ay, ax
-    # ax >= ay >= az: az sqrt3-steps, (ay-az) sqrt2-steps, (ax-ay) axis steps
-    return ax + (SQRT2 - 1.0) * ay + (SQRT3 - SQRT2) * az
-
 
 # Move tables as globals: numba freezes them into the kernel as constants.
 _REQ = MOVE_REQUIRED.copy()
@@ -98,7 +83,10 @@ def _astar_kernel(occ, px, py, offsets, block_off, s, t, max_exp, g, pmove, stat
 
     Returns
     -------
-    status, expansions, cost_cells
+    code : KernelCode
+        OK, UNREACHABLE or BUDGET.
+    expansions : int
+    cost_cells : float
     """
     # Unsigned indices: numba then emits no negative-index wraparound branch on
     # every array read. Offsets are passed as uint64 (two's complement), so
@@ -132,9 +120,9 @@ def _astar_kernel(occ, px, py, offsets, block_off, s, t, max_exp, g, pmove, stat
         state[u] = closed
         expansions += 1
         if u == t:
-            return _OK, expansions, gu
+            return KernelCode.OK, expansions, gu
         if expansions >= max_exp:
-            return _BUDGET, expansions, np.inf
+            return KernelCode.BUDGET, expansions, np.inf
 
         blocked = 0
         for b in range(27):
@@ -176,48 +164,12 @@ def _astar_kernel(occ, px, py, offsets, block_off, s, t, max_exp, g, pmove, stat
         size = _try_move(23, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hk, size)
         size = _try_move(24, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hk, size)
         size = _try_move(25, blocked, u, gu, ux, uy, uz, tx, ty, tz, offsets, state, g, pmove, seen, closed, hn, hk, size)
-    return _UNREACHABLE, expansions, np.inf
+    return KernelCode.UNREACHABLE, expansions, np.inf
 
 
-@njit
-def _trace_back(t, pmove, offsets):
-    """Padded indices from start to ``t`` by following the stored moves."""
-    n = 1
-    v = t
-    while pmove[v] != 255:
-        v -= offsets[pmove[v]]
-        n += 1
-    out = np.empty(n, np.int64)
-    v = t
-    for k in range(n - 1, -1, -1):
-        out[k] = v
-        if k:
-            v -= offsets[pmove[v]]
-    return out
-
-
-class SearchBuffers:
-    """Per-voxel search buffers for one grid, reused across queries.
-
-    A query bumps the generation instead of clearing: O(1) set-up per query.
-    """
-
-    def __init__(self, grid: VoxelGrid):
-        self.grid = grid
-        n = grid.padded.occ.size
-        # filled, not just allocated: every page is faulted in here, so that a
-        # query's runtime never pays for first-touch page faults
-        self.g = np.full(n, np.inf)
-        self.pmove = np.full(n, 255, np.uint8)
-        self.state = np.full(n, 0, np.uint32)
-        self.gen = 0
-
-    def next_gen(self) -> int:
-        self.gen += 1
-        if 2 * self.gen + 1 >= 2**32:  # stamps would wrap: start over
-            self.state[:] = 0
-            self.gen = 1
-        return self.gen
+def search_buffers(grid: VoxelGrid) -> StampedBuffers:
+    """A* buffers: ``g`` (cost), ``pmove`` (move that reached the voxel), two states per query."""
+    return StampedBuffers(grid, 2, g=(np.float64, np.inf), pmove=(np.uint8, 255))
 
 
 #: the largest expansion budget (docs/planners.md "Allowed values"): beyond every voxel
@@ -242,37 +194,36 @@ class AStar:
 
     Parameters
     ----------
-    max_expansions : int
-        Expansion budget; a query that exhausts it ends with status ``timeout``.
+    cfg : AStarConfig, optional
+        The expansion budget; keyword arguments build one. A query that exhausts
+        the budget ends with status ``timeout``.
     """
 
     name = "astar"
 
-    def __init__(self, max_expansions: int = 200_000_000):
-        AStarConfig(max_expansions=int(max_expansions))  # range check
-        self.max_expansions = int(max_expansions)
-        self._buf: SearchBuffers | None = None
+    def __init__(self, cfg: AStarConfig | None = None, **kw):
+        self.cfg = config_or_kwargs(AStarConfig, cfg, kw)
+        self._buf: StampedBuffers | None = None
         self._lattice = LatticeSearcher()
 
     @classmethod
     def from_config(cls, cfg: AStarConfig) -> "AStar":
-        return cls(max_expansions=cfg.max_expansions)
+        return cls(cfg)
 
-    def buffers(self, grid: VoxelGrid) -> SearchBuffers:
-        if self._buf is None or self._buf.grid is not grid:
-            self._buf = SearchBuffers(grid)
+    def buffers(self, grid: VoxelGrid) -> StampedBuffers:
+        self._buf = buffers_for(self._buf, grid, search_buffers)
         return self._buf
 
     def search(self, grid: VoxelGrid, start, goal):
-        """Run the kernel; returns ``(status_code, expansions, cost_cells, padded_path)``."""
+        """Run the kernel; returns ``(code, expansions, cost_cells, padded_path)``."""
         pg = grid.padded
         buf = self.buffers(grid)
         gen = buf.next_gen()
         code, exp, cost = _astar_kernel(
             pg.occ, pg.px, pg.py, pg.offsets_u, pg.block_offsets_u, pg.index(start), pg.index(goal),
-            self.max_expansions, buf.g, buf.pmove, buf.state, gen,
+            int(self.cfg.max_expansions), buf.g, buf.pmove, buf.state, gen,
         )
-        path = _trace_back(pg.index(goal), buf.pmove, pg.offsets) if code == _OK else None
+        path = trace_back(pg.index(goal), buf.pmove, pg.offsets) if code == KernelCode.OK else None
         return code, exp, cost, path
 
     def plan(self, problem: Problem) -> PlanResult:
@@ -281,16 +232,15 @@ class AStar:
         if err:
             return PlanResult(Status.INVALID_INPUT, message=err)
         if is_lattice(problem):  # a generated move set (pitch_limited): the lattice kernel
-            code, exp, _d, _cost, path = self._lattice.run(problem, max_expansions=self.max_expansions)
+            code, exp, _d, _cost, path = self._lattice.run(problem, max_expansions=self.cfg.max_expansions)
         else:
             code, exp, _cost, ppath = self.search(problem.grid, problem.start, problem.goal)
         runtime = time.perf_counter() - t0
-        if code == _UNREACHABLE:
-            return PlanResult(Status.UNREACHABLE, iterations=exp, converge_iter=exp, runtime_s=runtime,
-                              message=f"goal {problem.goal} is not reachable from {problem.start}")
-        if code == _BUDGET:
-            return PlanResult(Status.TIMEOUT, iterations=exp, converge_iter=exp, runtime_s=runtime,
-                              message=f"expansion budget {self.max_expansions} exhausted")
+        code = KernelCode(code)
+        if code != KernelCode.OK:
+            why = (f"goal {problem.goal} is not reachable from {problem.start}" if code == KernelCode.UNREACHABLE
+                   else f"expansion budget {self.cfg.max_expansions} exhausted")
+            return PlanResult(code.status, iterations=exp, converge_iter=exp, runtime_s=runtime, message=why)
         if not is_lattice(problem):
             path = problem.grid.padded.unravel(ppath)
         return finish_path(problem, path, iterations=exp, converge_iter=exp, runtime_s=runtime)

@@ -32,12 +32,12 @@ import numpy as np
 from uavfire._numba import njit
 from uavfire.errors import check, check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, VoxelGrid
-from uavfire.planners.astar import MAX_EXPANSIONS, _trace_back, octile_cells
+from uavfire.planners.astar import MAX_EXPANSIONS
+from uavfire.planners.common import KernelCode, StampedBuffers, buffers_for, config_or_kwargs, octile_cells, trace_back
 from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
 from uavfire.planners.lattice import LatticeSearcher
 from uavfire.problem import PlanResult, Problem, Status, finish_path, is_lattice
 
-_OK, _UNREACHABLE, _BUDGET = 0, 1, 2
 _DX, _DY, _DZ = (np.ascontiguousarray(MOVES[:, k]) for k in range(3))
 #: heap entries with this bit set are deferred (rest-of-neighbourhood) expansions
 _DEFER = np.uint64(1) << np.uint64(63)
@@ -146,7 +146,10 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
 
     Returns
     -------
-    status, expansions, deferred_expansions, cost
+    code : KernelCode
+        OK, UNREACHABLE or BUDGET.
+    expansions, deferred_expansions : int
+    cost : float
 
     Notes
     -----
@@ -196,10 +199,10 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
             if su == half or su == full:
                 continue
             if u == t:
-                return _OK, expansions + 1, deferred, gu
+                return KernelCode.OK, expansions + 1, deferred, gu
         expansions += 1
         if expansions >= max_exp:
-            return _BUDGET, expansions, deferred, np.inf
+            return KernelCode.BUDGET, expansions, deferred, np.inf
 
         blocked = 0
         for b in range(27):
@@ -262,26 +265,12 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
             # defer the rest of the neighbourhood; a dead end restores it at once
             nf = fu + penalty if pushed > 0 else fu
             size = heap_push(hn, hk, size, u | _DEFER, nf, gu)
-    return _UNREACHABLE, expansions, deferred, np.inf
+    return KernelCode.UNREACHABLE, expansions, deferred, np.inf
 
 
-class ImprovedBuffers:
-    """Per-voxel buffers for one grid (three states per generation, see the kernel)."""
-
-    def __init__(self, grid: VoxelGrid):
-        self.grid = grid
-        n = grid.padded.occ.size
-        self.g = np.empty(n, np.float64)
-        self.pmove = np.empty(n, np.uint8)
-        self.state = np.zeros(n, np.uint32)
-        self.gen = 0
-
-    def next_gen(self) -> int:
-        self.gen += 1
-        if 4 * self.gen + 3 >= 2**32:  # stamps would wrap: start over
-            self.state[:] = 0
-            self.gen = 1
-        return self.gen
+def improved_buffers(grid: VoxelGrid) -> StampedBuffers:
+    """Improved A* buffers: ``g``, ``pmove`` and three states per query (see the kernel)."""
+    return StampedBuffers(grid, 4, g=(np.float64, np.inf), pmove=(np.uint8, 255))
 
 
 #: upper end of the eq. 16 weights (docs/planners.md "Allowed values")
@@ -352,19 +341,16 @@ class ImprovedAStar:
     name = "improved_astar"
 
     def __init__(self, cfg: ImprovedAStarConfig | None = None, **kw):
-        if cfg is not None and kw:
-            raise TypeError("pass either a config or keyword arguments, not both")
-        self.cfg = cfg if cfg is not None else ImprovedAStarConfig(**kw)
-        self._buf: ImprovedBuffers | None = None
+        self.cfg = config_or_kwargs(ImprovedAStarConfig, cfg, kw)
+        self._buf: StampedBuffers | None = None
         self._lattice = LatticeSearcher()
 
     @classmethod
     def from_config(cls, cfg: ImprovedAStarConfig) -> "ImprovedAStar":
         return cls(cfg)
 
-    def buffers(self, grid: VoxelGrid) -> ImprovedBuffers:
-        if self._buf is None or self._buf.grid is not grid:
-            self._buf = ImprovedBuffers(grid)
+    def buffers(self, grid: VoxelGrid) -> StampedBuffers:
+        self._buf = buffers_for(self._buf, grid, improved_buffers)
         return self._buf
 
     def search(self, problem: Problem):
@@ -409,7 +395,7 @@ class ImprovedAStar:
             bool(split_time), float(c.a), float(c.b), float(a1), float(b1), linear, c0,
             float(c.heuristic_weight), c.neighbourhood == "reduced", math.cos(math.radians(c.cone_deg)), float(penalty),
         )
-        path = _trace_back(pg.index(problem.goal), buf.pmove, pg.offsets) if code == _OK else None
+        path = trace_back(pg.index(problem.goal), buf.pmove, pg.offsets) if code == KernelCode.OK else None
         return code, exp, deferred, cost * grid.cell_m, path
 
     def plan(self, problem: Problem) -> PlanResult:
@@ -420,12 +406,12 @@ class ImprovedAStar:
         code, exp, deferred, cost, ppath = self.search(problem)
         runtime = time.perf_counter() - t0
         detail = f"{exp} expansions ({deferred} deferred full-neighbourhood restores)"
-        if code == _UNREACHABLE:
-            return PlanResult(Status.UNREACHABLE, iterations=exp, converge_iter=exp, runtime_s=runtime,
-                              message=f"goal {problem.goal} is not reachable from {problem.start}; {detail}")
-        if code == _BUDGET:
-            return PlanResult(Status.TIMEOUT, iterations=exp, converge_iter=exp, runtime_s=runtime,
-                              message=f"expansion budget {self.cfg.max_expansions} exhausted; {detail}")
+        code = KernelCode(code)
+        if code != KernelCode.OK:
+            why = (f"goal {problem.goal} is not reachable from {problem.start}" if code == KernelCode.UNREACHABLE
+                   else f"expansion budget {self.cfg.max_expansions} exhausted")
+            return PlanResult(code.status, iterations=exp, converge_iter=exp, runtime_s=runtime,
+                              message=f"{why}; {detail}")
         path = ppath if is_lattice(problem) else problem.grid.padded.unravel(ppath)
         return finish_path(problem, path, iterations=exp, converge_iter=exp, runtime_s=runtime,
                            message=f"eq. 16 cost {cost:.6g}; {detail}")

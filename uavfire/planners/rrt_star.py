@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 import time
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,52 +29,13 @@ import numpy as np
 from uavfire._numba import njit
 from uavfire.errors import check, check_int, check_range
 from uavfire.grid import MOVE_REQUIRED, VoxelGrid
+from uavfire.planners.astar import AStar
+from uavfire.planners.common import config_or_kwargs, connected, converge_iteration
 from uavfire.problem import PlanResult, Problem, Status, finish_path
 
 _EPS = 1e-9
 _NOCHAIN = np.empty(0, np.int64)
 _BIG = 1e300
-
-
-# -- shared helpers (also used by apf) --------------------------------------------
-
-_COMPONENTS: "weakref.WeakKeyDictionary[VoxelGrid, np.ndarray]" = weakref.WeakKeyDictionary()
-
-
-def free_components(grid: VoxelGrid) -> np.ndarray:
-    """Labels of the face-connected components of free voxels, cached per grid.
-
-    Under the no-corner-cutting rule a diagonal move needs its whole box free, so
-    two voxels are joined by legal 26-moves exactly when they are face-connected:
-    different labels prove a goal unreachable for every planner.
-    """
-    lab = _COMPONENTS.get(grid)
-    if lab is None:
-        from scipy import ndimage
-
-        lab, _ = ndimage.label(grid.occ == 0)
-        _COMPONENTS[grid] = lab
-    return lab
-
-
-def connected(grid: VoxelGrid, a, b) -> bool:
-    """Whether free voxels ``a`` and ``b`` are joined by legal moves."""
-    lab = free_components(grid)
-    return lab[a[2], a[1], a[0]] == lab[b[2], b[1], b[0]]
-
-
-def converge_iteration(trace: np.ndarray, rel: float = 1e-3) -> int:
-    """First iteration after which the trace stays within ``rel`` of its final value.
-
-    Returns ``len(trace)`` when the final value is not finite (no solution).
-    """
-    trace = np.asarray(trace, dtype=np.float64)
-    if trace.size == 0 or not np.isfinite(trace[-1]):
-        return int(trace.size)
-    final = trace[-1]
-    off = ~(np.abs(trace - final) <= rel * abs(final))
-    idx = np.nonzero(off)[0]
-    return int(idx[-1] + 1) if idx.size else 0
 
 
 # -- kernels -------------------------------------------------------------------------
@@ -520,9 +480,7 @@ class RRTStar:
     max_buckets = 32768
 
     def __init__(self, cfg: RRTStarConfig | None = None, **kw):
-        if cfg is not None and kw:
-            raise TypeError("pass either a config or keyword arguments, not both")
-        self.cfg = cfg if cfg is not None else RRTStarConfig(**kw)
+        self.cfg = config_or_kwargs(RRTStarConfig, cfg, kw)
 
     @classmethod
     def from_config(cls, cfg: RRTStarConfig) -> "RRTStar":
@@ -606,8 +564,6 @@ class RRTStar:
             return vox
         # a join between segments that is not one legal move (an end point exactly on
         # a face): repair it with exact A* between the two voxels
-        from uavfire.planners.astar import AStar
-
         astar = AStar()
         out = [vox[0]]
         for i in range(len(ok)):
