@@ -15,7 +15,7 @@ from uavfire.config import compose, resolve
 from uavfire.errors import ConfigError
 from uavfire.fire import EVENT_COLUMNS, FireConfig, f_h, ignition_weights, risk_map, sample_fires, standoff_cells
 from uavfire.grid import BUILDING
-from uavfire.metrics import clearance_m
+from uavfire.validity import clearance_m
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from reference import legal_moves
-from uavfire import metrics
+from uavfire import metrics, validity
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid, block_bit, move_allowed
 from uavfire.uav import UAVSpec
 
@@ -104,20 +104,20 @@ def test_altitude_and_clearance_validators():
     occ = np.zeros((4, 4, 4), np.uint8)
     occ[0, 0, 0] = 1  # a building voxel spanning [0, 5]^3
     g = VoxelGrid(occ, cell_m=5.0)
-    assert metrics.clearance_m(g, [7.5, 2.5, 2.5], 20.0) == pytest.approx(2.5)
-    assert metrics.clearance_m(g, [12.5, 12.5, 12.5], 5.0) == math.inf
+    assert validity.clearance_m(g, [7.5, 2.5, 2.5], 20.0) == pytest.approx(2.5)
+    assert validity.clearance_m(g, [12.5, 12.5, 12.5], 5.0) == math.inf
     viol = metrics.clearance_violations(g, [[7.5, 2.5, 2.5], [17.5, 2.5, 2.5]], 5.0)
     assert [(x.index, round(x.value, 6)) for x in viol] == [(0, 2.5)]
 
 
 def test_pitch_and_yaw_validators():
     pts = [[0, 0, 0], [0, 0, 10], [10, 0, 10], [20, 0, 20], [20, 10, 20], [30, 10, 20]]
-    p = metrics.pitch_deg(pts)
+    p = validity.pitch_deg(pts)
     assert p == pytest.approx([90, 0, 45, 0, 0])
     assert [v.index for v in metrics.pitch_violations(pts, 30.0)] == [2]  # vertical climb exempt
     assert [v.index for v in metrics.pitch_violations(pts, 30.0, vertical_ok=False)] == [0, 2]
     # headings: +x, +x, +y, +x (the vertical first segment has none)
-    assert metrics.yaw_deg(pts) == pytest.approx([0, 90, 90])
+    assert validity.yaw_deg(pts) == pytest.approx([0, 90, 90])
     assert metrics.yaw_violations(pts, 90.0) == []
     assert [v.index for v in metrics.yaw_violations(pts, 45.0)] == [1, 2]
 
@@ -164,16 +164,3 @@ def test_inflate_keeps_listed_voxels_and_rejects_bad_radius():
     assert g.occ[1, 1, 1] == 0 and g.occ[1, 1, 0] == 2 and g.occ[0, 1, 1] == 1
     with pytest.raises(ValueError, match="clearance_m"):
         inflate(VoxelGrid(occ, cell_m=5.0), -1.0)
-
-
-@settings(max_examples=30, deadline=None)
-@given(st.integers(0, 2**31))
-def test_clearance_kernel_matches_the_per_point_box_scan(seed):
-    rng = np.random.default_rng(seed)
-    occ = (rng.random((5, 6, 7)) < 0.1).astype(np.uint8)
-    g = VoxelGrid(occ, cell_m=5.0, origin_m=(10.0, -20.0, 0.0))
-    pts = rng.uniform([5.0, -25.0, -5.0], [50.0, 15.0, 30.0], size=(40, 3))  # some outside the grid
-    got = metrics.clearances_m(g, pts, 7.0)
-    want = np.array([metrics.clearance_m(g, p, 7.0) for p in pts])
-    want[want > 7.0] = np.inf
-    assert np.allclose(got, want)

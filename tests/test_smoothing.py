@@ -13,7 +13,8 @@ from reference import inflate_reference, path_is_legal, shortest_path
 
 from uavfire.fleet import check_separation
 from uavfire.grid import VoxelGrid
-from uavfire.metrics import clearance_m, path_length_m
+from uavfire.metrics import path_length_m
+from uavfire.validity import clearance_m
 from uavfire.planners.astar import AStar
 from uavfire.problem import Problem
 from uavfire.smoothing import BSPLINE_M, bspline_curve, smooth_path

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from uavfire import metrics, schema
+from uavfire import metrics, schema, validity
 from uavfire.fleet import FleetConfig, FleetResult, Reservations, fleet_radius_m, plan_fleet
 from uavfire.grid import VoxelGrid
 from uavfire.problem import Status
@@ -119,9 +119,8 @@ def feasibility(out_length_m: float, out_time_s: float, back_length_m: float, ba
 
 def _takeoff_len(points_m: np.ndarray) -> int:
     """Waypoints of the initial vertical climb above the pad (exempt from the band)."""
-    p = np.asarray(points_m)
-    same = np.all(np.abs(p[:, :2] - p[0, :2]) < 1e-6, axis=1)
-    return int(np.argmin(same)) if not same.all() else len(p)
+    flying = np.flatnonzero(~validity.vertical_segments(points_m))
+    return int(flying[0]) + 1 if flying.size else len(points_m)
 
 
 def densify_m(points_m: np.ndarray, step_m: float) -> np.ndarray:
@@ -167,12 +166,8 @@ def leg_checks(air: Airspace, points_m: np.ndarray) -> dict:
     v = metrics.yaw_violations(p, air.uav.max_yaw_deg)
     out["yaw"] = len(v)
     found += [(x.index, x) for x in v[:1]]
-    pitch = metrics.pitch_deg(p)
-    horiz = np.hypot(*np.diff(p, axis=0)[:, :2].T)
-    steep = np.abs(pitch[horiz > 1e-9])
-    out["max_pitch_deg"] = float(steep.max()) if steep.size else 0.0
-    yaw = metrics.yaw_deg(p)
-    out["max_yaw_deg"] = float(yaw.max()) if yaw.size else 0.0
+    out["max_pitch_deg"] = validity.max_pitch_deg(p)
+    out["max_yaw_deg"] = validity.max_yaw_deg(p)
     out["first"] = found[0] if found else None
     return out
 
@@ -190,7 +185,7 @@ def vertical_part(points_m: np.ndarray, times_s: np.ndarray) -> tuple[float, flo
     if len(p) < 2:
         return 0.0, 0.0
     d = np.diff(p, axis=0)
-    vert = (np.hypot(d[:, 0], d[:, 1]) < 1e-6) & (np.abs(d[:, 2]) > 0)
+    vert = validity.vertical_segments(p) & (np.abs(d[:, 2]) > 0)
     return float(np.abs(d[vert, 2]).sum()), float(np.diff(np.asarray(times_s, dtype=np.float64))[vert].sum())
 
 

@@ -36,25 +36,24 @@ import numpy as np
 
 from uavfire._numba import njit
 from uavfire.grid import VoxelGrid
-from uavfire.metrics import path_length_m, pitch_deg, yaw_deg
+from uavfire.metrics import path_length_m
 from uavfire.uav import UAVSpec
+from uavfire.validity import box_gap2, max_pitch_deg, max_yaw_deg, pitch_deg, turns_deg, vertical_segments
 
 #: uniform cubic B-spline basis matrix of eq. 17 (rows: powers 1, x, x^2, x^3)
 BSPLINE_M = np.array([[1.0, 4.0, 1.0, 0.0], [-3.0, 0.0, 3.0, 0.0], [3.0, -6.0, 3.0, 0.0], [-1.0, 3.0, -3.0, 1.0]]) / 6.0
 #: a sample segment whose height changes by less than this is level (eq. 9)
 LEVEL_TOL_M = 1e-6
-#: a segment whose horizontal run is below this is vertical (eq. 13 exempt)
-VERTICAL_TOL_M = 1e-6
 
 
 @njit
-def _clear_kernel(occ, px, py, pz, pts, step, r):
+def _clear_kernel(occ, nx, ny, nz, pts, step, r):
     """Index of the first polyline segment with a point closer than ``r`` to a
     non-free voxel box, or -1.
 
     ``pts`` are in cell units relative to the grid origin; each segment is
-    checked at sub-steps of at most ``step`` cells. ``occ`` is the padded
-    occupancy (border blocked).
+    checked at sub-steps of at most ``step`` cells. ``occ`` is the flat unpadded
+    occupancy; outside the grid counts as blocked (:func:`uavfire.validity.box_gap2`).
     """
     n = pts.shape[0]
     r2 = r * r
@@ -72,25 +71,11 @@ def _clear_kernel(occ, px, py, pz, pts, step, r):
             qx = ax + f * (bx - ax)
             qy = ay + f * (by - ay)
             qz = az + f * (bz - az)
-            x0 = int(np.floor(qx - r))
-            x1 = int(np.floor(qx + r))
-            y0 = int(np.floor(qy - r))
-            y1 = int(np.floor(qy + r))
-            z0 = int(np.floor(qz - r))
-            z1 = int(np.floor(qz + r))
-            for z in range(z0, z1 + 1):
-                zc = min(max(z + 1, 0), pz - 1)
-                gz = max(z - qz, qz - (z + 1), 0.0)
-                for y in range(y0, y1 + 1):
-                    yc = min(max(y + 1, 0), py - 1)
-                    gy = max(y - qy, qy - (y + 1), 0.0)
-                    for x in range(x0, x1 + 1):
-                        xc = min(max(x + 1, 0), px - 1)
-                        if occ[xc + px * (yc + py * zc)] == 0:
-                            continue
-                        gx = max(x - qx, qx - (x + 1), 0.0)
-                        if gx * gx + gy * gy + gz * gz < r2:
-                            return k
+            d2 = box_gap2(occ, nx, ny, nz, 1.0, 0.0, 0.0, 0.0, qx, qy, qz,
+                          int(np.floor(qx - r)), int(np.floor(qx + r)), int(np.floor(qy - r)), int(np.floor(qy + r)),
+                          int(np.floor(qz - r)), int(np.floor(qz + r)), False)
+            if d2 < r2:
+                return k
     return -1
 
 
@@ -151,27 +136,6 @@ def _seg_times_s(pts: np.ndarray, uav: UAVSpec) -> np.ndarray:
     return np.maximum(horiz / uav.cruise_mps, vert)
 
 
-def _max_pitch(pts: np.ndarray) -> float:
-    """Largest |pitch| over non-vertical segments (eq. 13; vertical ones are exempt)."""
-    if len(pts) < 2:
-        return 0.0
-    d = np.diff(pts, axis=0)
-    horiz = np.hypot(d[:, 0], d[:, 1])
-    keep = (horiz > VERTICAL_TOL_M) & (np.abs(d).sum(axis=1) > 0)
-    if not keep.any():
-        return 0.0
-    return float(np.abs(pitch_deg(pts)[keep]).max())
-
-
-def _max_yaw(pts: np.ndarray) -> float:
-    y = yaw_deg(pts)
-    return float(y.max()) if y.size else 0.0
-
-
-def trajectory_stats(t_s: np.ndarray, pts: np.ndarray) -> PathStats:
-    return PathStats(path_length_m(pts), float(t_s[-1] - t_s[0]), float(t_s[-1]), _max_pitch(pts), _max_yaw(pts))
-
-
 def bspline_curve(ctrl: np.ndarray, per_piece: int = 16) -> tuple[np.ndarray, np.ndarray]:
     """Points of the uniform cubic B-spline with control points ``ctrl`` (eq. 17).
 
@@ -223,8 +187,7 @@ class _Smoother:
         self.uav = uav
         self.spacing_m = spacing_m
         self.max_refine = max_refine
-        pg = grid.padded
-        self.occ, self.px, self.py, self.pz = pg.occ, pg.px, pg.py, pg.pz
+        self.occ = grid.occ.reshape(-1)
         self.origin = np.asarray(grid.origin_m)
         self.n_refined = 0
         self.n_polyline = 0
@@ -233,11 +196,11 @@ class _Smoother:
     def first_unclear(self, pts_m: np.ndarray) -> int:
         """First segment of a world polyline closer than half a cell to a non-free voxel, or -1."""
         q = np.ascontiguousarray((pts_m - self.origin) / self.grid.cell_m)
-        return int(_clear_kernel(self.occ, self.px, self.py, self.pz, q, 0.1, 0.5 - 1e-9))
+        return int(_clear_kernel(self.occ, self.grid.nx, self.grid.ny, self.grid.nz, q, 0.1, 0.5 - 1e-9))
 
     def chord_ok(self, a: np.ndarray, b: np.ndarray, pitch_lim: float) -> bool:
         seg = np.stack([a, b])
-        if _max_pitch(seg) > pitch_lim + 1e-9:
+        if max_pitch_deg(seg) > pitch_lim + 1e-9:
             return False
         return self.first_unclear(seg) < 0
 
@@ -275,8 +238,8 @@ class _Smoother:
             samples[0], samples[-1] = pts[0], pts[-1]  # the anchors exactly, not 1 ulp off
             bad = self.first_unclear(samples)
             if bad < 0:
-                p = _max_pitch(samples)
-                y = _max_yaw(samples)
+                p = max_pitch_deg(samples)
+                y = max_yaw_deg(samples)
                 if p <= pitch_lim + 1e-6 and y <= yaw_lim + 1e-6:
                     self.n_keys += len(keys)
                     return samples
@@ -304,18 +267,14 @@ class _Smoother:
 
     @staticmethod
     def _first_angle_failure(samples: np.ndarray, pitch_lim: float, yaw_lim: float) -> int:
-        d = np.diff(samples, axis=0)
-        horiz = np.hypot(d[:, 0], d[:, 1])
-        pitch = np.abs(np.degrees(np.arctan2(d[:, 2], horiz)))
-        badp = np.nonzero((horiz > VERTICAL_TOL_M) & (pitch > pitch_lim + 1e-6))[0]
-        h = d[:, :2] / np.maximum(horiz, 1e-12)[:, None]
-        moving = np.nonzero(horiz > 1e-9)[0]
+        """First sample segment whose pitch or turn breaks its limit (0 if none)."""
+        pitch = np.abs(pitch_deg(samples))
+        badp = np.nonzero(~vertical_segments(samples) & (pitch > pitch_lim + 1e-6))[0]
         cand = [int(badp[0])] if badp.size else []
-        if len(moving) > 1:
-            cos = np.clip((h[moving[1:]] * h[moving[:-1]]).sum(axis=1), -1, 1)
-            bady = np.nonzero(np.degrees(np.arccos(cos)) > yaw_lim + 1e-6)[0]
-            if bady.size:
-                cand.append(int(moving[bady[0] + 1]))
+        turn, into = turns_deg(samples)
+        bady = np.nonzero(turn > yaw_lim + 1e-6)[0]
+        if bady.size:
+            cand.append(int(into[bady[0]]))
         return min(cand) if cand else 0
 
 
@@ -368,12 +327,11 @@ def smooth_path(grid: VoxelGrid, path_vox, uav: UAVSpec, wait_s=None, t0_s: floa
     seg_grid = uav.segment_times_s(pts)
     t_grid = takeoff + np.concatenate([[0.0], np.cumsum(seg_grid + np.concatenate([[0.0], wait[1:-1]])
                                                         if n > 1 else np.zeros(0))])
-    before = PathStats(path_length_m(pts), float(t_grid[-1] - takeoff), float(t_grid[-1]), _max_pitch(pts),
-                       _max_yaw(pts))
+    before = PathStats(path_length_m(pts), float(t_grid[-1] - takeoff), float(t_grid[-1]), max_pitch_deg(pts),
+                       max_yaw_deg(pts))
     if n < 2:
         return SmoothResult(pts.copy(), t_grid, before, before)
-    d = np.diff(pts, axis=0)
-    vertical = np.hypot(d[:, 0], d[:, 1]) < VERTICAL_TOL_M
+    vertical = vertical_segments(pts)
     anchor = np.zeros(n, bool)
     anchor[[0, -1]] = True
     anchor[1:-1] |= wait[1:-1] > 0
@@ -408,5 +366,5 @@ def smooth_path(grid: VoxelGrid, path_vox, uav: UAVSpec, wait_s=None, t0_s: floa
             out.append(curve[k])
     out = np.asarray(out)
     times = np.asarray(times)
-    after = PathStats(path_length_m(out), float(times[-1] - takeoff), float(times[-1]), _max_pitch(out), _max_yaw(out))
+    after = PathStats(path_length_m(out), float(times[-1] - takeoff), float(times[-1]), max_pitch_deg(out), max_yaw_deg(out))
     return SmoothResult(out, times, before, after, sm.n_keys, sm.n_refined, sm.n_polyline)

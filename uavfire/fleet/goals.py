@@ -21,7 +21,7 @@ import numpy as np
 
 from uavfire.errors import ConfigError
 from uavfire.grid import BUILDING, FREE, VoxelGrid
-from uavfire.metrics import clearance_m
+from uavfire.validity import clearance_m
 
 
 def _clearance(grid: VoxelGrid, v, search_m: float) -> float:

@@ -1,0 +1,158 @@
+"""Validity of a flight: clearance from obstacles (eq. 12), pitch (eq. 13) and yaw (eq. 14).
+
+One implementation for everything that checks a path: smoothing (which must keep
+the limits), the mission checks (which count violations of the flown trajectory)
+and the validators of :mod:`uavfire.metrics`. The independent separation checker
+(:mod:`uavfire.fleet.check`) deliberately does not use this module.
+
+A segment is **vertical** when its horizontal run is below :data:`VERTICAL_TOL_M`:
+eq. 13 is undefined there (zero horizontal run) and exempt, since rotorcraft
+climb and descend vertically, and a vertical segment carries no heading for eq. 14.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uavfire._numba import njit
+from uavfire.grid import BUILDING, FREE, VoxelGrid
+
+#: a segment whose horizontal run is below this (metres) is vertical
+VERTICAL_TOL_M = 1e-6
+
+
+def _pts(points_m) -> np.ndarray:
+    return np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
+
+
+# -- clearance (eq. 12) --------------------------------------------------------------
+
+
+@njit
+def box_gap2(occ, nx, ny, nz, cell, ox, oy, oz, qx, qy, qz, x0, x1, y0, y1, z0, z1, building_only):
+    """Smallest squared distance from point ``q`` to the box of a blocked voxel in a range.
+
+    Voxel ``(x, y, z)`` is the box ``[o + x cell, o + (x + 1) cell)`` per axis, so
+    the gap along an axis is ``max(lo - q, q - hi, 0)``. Voxels ``x0..x1``,
+    ``y0..y1``, ``z0..z1`` (inclusive) are scanned; one outside the grid counts as
+    blocked (a caller that wants the outside free clips the range to the grid).
+    Inside, ``building_only`` counts only building voxels, else every non-free one.
+    ``occ`` is the flat unpadded occupancy ``x + nx (y + ny z)``. Returns inf when
+    no voxel of the range is blocked. Any length unit works: pass ``cell = 1`` and a
+    zero origin for cell units.
+    """
+    best = np.inf
+    for z in range(z0, z1 + 1):
+        gz = max(oz + z * cell - qz, qz - (oz + (z + 1) * cell), 0.0)
+        z_in = 0 <= z < nz
+        for y in range(y0, y1 + 1):
+            gy = max(oy + y * cell - qy, qy - (oy + (y + 1) * cell), 0.0)
+            zy_in = z_in and 0 <= y < ny
+            for x in range(x0, x1 + 1):
+                if zy_in and 0 <= x < nx:
+                    o = occ[x + nx * (y + ny * z)]
+                    if (o != BUILDING) if building_only else (o == FREE):
+                        continue
+                gx = max(ox + x * cell - qx, qx - (ox + (x + 1) * cell), 0.0)
+                d2 = gx * gx + gy * gy + gz * gz
+                if d2 < best:
+                    best = d2
+    return best
+
+
+@njit
+def _clearances_kernel(occ, nx, ny, nz, cell, ox, oy, oz, pts, reach, out):
+    """Per point, the distance to the nearest building voxel box within ``reach`` cells (else inf)."""
+    for k in range(pts.shape[0]):
+        px = pts[k, 0]
+        py = pts[k, 1]
+        pz = pts[k, 2]
+        vx = int(math.floor((px - ox) / cell))
+        vy = int(math.floor((py - oy) / cell))
+        vz = int(math.floor((pz - oz) / cell))
+        # clipped to the grid: outside it there is no building
+        d2 = box_gap2(occ, nx, ny, nz, cell, ox, oy, oz, px, py, pz,
+                      max(vx - reach, 0), min(vx + reach, nx - 1), max(vy - reach, 0), min(vy + reach, ny - 1),
+                      max(vz - reach, 0), min(vz + reach, nz - 1), True)
+        out[k] = math.sqrt(d2)
+
+
+def clearances_m(grid: VoxelGrid, points_m, search_m: float) -> np.ndarray:
+    """Distance from each world point to the nearest building voxel (its box, not its centre).
+
+    ``inf`` where no building lies within ``search_m``. No-fly voxels and the
+    outside of the grid are not buildings: eq. 12 keeps ``D_min`` from buildings.
+    """
+    p = np.ascontiguousarray(_pts(points_m))
+    out = np.empty(len(p))
+    reach = int(math.ceil(search_m / grid.cell_m)) + 1
+    ox, oy, oz = grid.origin_m
+    _clearances_kernel(grid.occ.reshape(-1), grid.nx, grid.ny, grid.nz, float(grid.cell_m), ox, oy, oz, p, reach,
+                       out)
+    out[out > search_m] = np.inf
+    return out
+
+
+def clearance_m(grid: VoxelGrid, point_m, search_m: float) -> float:
+    """:func:`clearances_m` of one point."""
+    return float(clearances_m(grid, point_m, search_m)[0])
+
+
+# -- pitch (eq. 13) and yaw (eq. 14) ---------------------------------------------------
+
+
+def horizontal_runs_m(points_m) -> np.ndarray:
+    """Horizontal length of each segment of a polyline, shape (n-1,)."""
+    d = np.diff(_pts(points_m), axis=0)
+    return np.hypot(d[:, 0], d[:, 1])
+
+
+def vertical_segments(points_m) -> np.ndarray:
+    """Whether each segment is vertical (horizontal run below :data:`VERTICAL_TOL_M`), shape (n-1,)."""
+    return horizontal_runs_m(points_m) < VERTICAL_TOL_M
+
+
+def pitch_deg(points_m) -> np.ndarray:
+    """Pitch of each segment (eq. 13), degrees; +-90 for exactly vertical segments."""
+    d = np.diff(_pts(points_m), axis=0)
+    horiz = np.hypot(d[:, 0], d[:, 1])
+    return np.degrees(np.arctan2(d[:, 2], horiz))
+
+
+def max_pitch_deg(points_m) -> float:
+    """Largest |pitch| over the non-vertical segments (eq. 13; vertical ones are exempt), else 0."""
+    p = _pts(points_m)
+    if len(p) < 2:
+        return 0.0
+    keep = ~vertical_segments(p)
+    return float(np.abs(pitch_deg(p)[keep]).max()) if keep.any() else 0.0
+
+
+def turns_deg(points_m) -> tuple[np.ndarray, np.ndarray]:
+    """Horizontal turning angles (eq. 14), degrees, and the segment each turn leads into.
+
+    The angle is taken between the horizontal headings of consecutive non-vertical
+    segments: vertical segments carry no heading and are skipped, so a turn is
+    measured between the headings on either side of them.
+    """
+    d = np.diff(_pts(points_m), axis=0)[:, :2]
+    n = np.hypot(d[:, 0], d[:, 1])
+    moving = np.flatnonzero(n >= VERTICAL_TOL_M)
+    if len(moving) < 2:
+        return np.zeros(0), np.zeros(0, np.int64)
+    h = d[moving] / n[moving, None]
+    cos = np.clip((h[1:] * h[:-1]).sum(axis=1), -1.0, 1.0)
+    return np.degrees(np.arccos(cos)), moving[1:]
+
+
+def yaw_deg(points_m) -> np.ndarray:
+    """Horizontal turning angle at each turn of a polyline (eq. 14), degrees (:func:`turns_deg`)."""
+    return turns_deg(points_m)[0]
+
+
+def max_yaw_deg(points_m) -> float:
+    """Largest turning angle (eq. 14), else 0."""
+    y = yaw_deg(points_m)
+    return float(y.max()) if y.size else 0.0
