@@ -227,12 +227,14 @@ def test_check_cli_lets_a_landed_uav_leave_the_airspace(tmp_path):
     b = (np.array([30.0, 35.0]), np.vstack([pad, out]))  # takes off from the pad after a landed
     rows = [pd.DataFrame({"run_id": "r", "seed": 0, "fire_id": f, "uav": 0, "smoothed": False, "t_s": t,
                           "x_m": p[:, 0], "y_m": p[:, 1], "z_m": p[:, 2]}) for f, (t, p) in enumerate((a, b))]
-    empty = pd.DataFrame({"run_id": ["r"], "fire_id": [0]})
+    from uavfire import schema
+
     for returns, expect in ((True, 0), (False, 1)):
         root = tmp_path / str(returns)
         cfg = {"fleet": {"d_min_m": 5.0, "on_station_s": 10.0, "reserve_returns": returns}}
-        ResultStore(root).write_run("r", cfg, "small", "astar", {"missions": empty, "legs": empty,
-                                                                   "trajectories": pd.concat(rows)})
+        tables = {t: schema.frame(t, [{"run_id": "r", "fire_id": 0}], fill=True) for t in ("missions", "legs")}
+        tables["trajectories"] = schema.frame("trajectories", pd.concat(rows), fill=True)
+        ResultStore(root).write_run("r", cfg, "small", "astar", tables)
         assert main([str(root), "--no-obstacles"]) == expect
 
 

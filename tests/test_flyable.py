@@ -37,8 +37,11 @@ def test_flown_trajectories_keep_pitch_and_yaw_and_vertical_only_in_exempt_colum
         pitch = np.degrees(np.arctan2(np.abs(d[moving, 2]), h[moving]))
         assert pitch.max(initial=0.0) <= 30.0 + 1e-6, (fire, uav)
         vert = ~moving & (np.abs(d[:, 2]) > 1e-9)
-        # vertical only above the base (first point) or below/above the station (last point)
-        cols = {tuple(np.round(p[0, :2], 6)), tuple(np.round(p[-1, :2], 6))}
+        # vertical only above the base (first point) or in the station's column (the goal
+        # voxel's; a sortie with its reserved return ends back at the base)
+        g = legs[(legs["fire_id"] == fire) & (legs["uav"] == uav)].iloc[0]
+        station = tuple(np.round((np.array([g["goal_x"], g["goal_y"]], dtype=float) + 0.5) * 5.0, 6))
+        cols = {tuple(np.round(p[0, :2], 6)), station}
         for i in np.flatnonzero(vert):
             assert tuple(np.round(p[i, :2], 6)) in cols, (fire, uav, i)
     assert (ok["vertical_m"] >= 0).all() and (ok["vertical_s"] >= 0).all()
