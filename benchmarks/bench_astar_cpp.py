@@ -5,7 +5,7 @@ the ratio of two searches timed side by side drifts much less. The C++ reference
 (``benchmarks/cpp/astar_ref.cpp``) implements the same algorithm as the numba
 kernel (move rule, octile heuristic, tie-breaking toward larger g, heap with lazy
 deletion, padded grid, generation stamps), so both expand the same nodes and the
-ratio compares implementation speed only. DESIGN.md "Performance notes": a careful
+ratio compares implementation speed only. Measured on these machines, a careful
 numba A* takes 0.8-1.0x the C++ time per query; this asserts <= 1.25x.
 
 Each timed round runs one C++ pass and one numba pass over all 10000 Simple.3dmap

@@ -3,7 +3,7 @@
 Every city has an origin: the WGS84 latitude and longitude of its grid point
 ``(0, 0, 0)`` (the south-west corner of the grid, on the ground) and the ground's
 altitude above mean sea level there. The city's world frame (x east, y north, z up,
-metres; DESIGN "Grid") is tied to the Earth by
+metres; docs/model.md "Grid and moves") is tied to the Earth by
 
 - **horizontal**: the azimuthal equidistant projection centred on the origin
   (PROJ ``aeqd`` on the WGS84 ellipsoid, through pyproj): a point at ``(x, y)`` lies

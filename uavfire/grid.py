@@ -1,6 +1,6 @@
 """The voxel grid: flat occupancy, neighbour offsets and step costs, the move rule.
 
-Conventions (DESIGN.md "Grid"): x east, y north, z up; occupancy of shape
+Conventions (docs/model.md "Grid and moves"): x east, y north, z up; occupancy of shape
 ``(nz, ny, nx)``, C-ordered ``uint8``; 0 = free, 1 = building, 2 = no-fly zone or
 outside the altitude band. Voxel ``(x, y, z)`` has its centre at
 ``origin_m + (x + 0.5, y + 0.5, z + 0.5) * cell_m``: the paper (section 2.2) uses

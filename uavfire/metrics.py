@@ -1,7 +1,7 @@
 """Objectives (eq. 6-10) and constraint validators (eq. 11-14).
 
 Validators return the violations they find as :class:`Violation` records rather
-than raising: a mission records them per row (DESIGN.md "UAV").
+than raising: a mission records them per row (docs/model.md "UAV and objectives").
 """
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ def altitude_violations(points_m, h_min_m: float, h_max_m: float, skip_ends: int
     """Waypoints outside ``H_min <= z <= H_max`` (eq. 11).
 
     ``skip_ends`` waypoints at each end are exempt: take-off and the final approach
-    may leave the band (DESIGN.md "Grid").
+    may leave the band (docs/model.md "Altitude band, base and take-off").
     """
     p = _pts(points_m)
     out = []

@@ -5,7 +5,7 @@ are its config, not part of the problem: the same problem goes to every planner.
 
 A planner is any object with a ``name`` and a ``plan(problem) -> PlanResult``
 method (:class:`Planner`). It receives the problem; it never owns or mutates the
-grid (STYLE.md, "From OMPL").
+grid: the roles of space, problem and planner stay apart.
 """
 
 from __future__ import annotations

@@ -77,7 +77,7 @@ class UAVSpec:
         Eq. 9 as printed assigns the descent symbol to ``z_i > z_{i-1}``; its text
         names the speeds the other way round. We use the ascent speed when z
         increases, the descent speed when it decreases, cruise when level
-        (DESIGN.md "UAV").
+        (docs/model.md "UAV and objectives").
         """
         dz = np.asarray(dz, dtype=np.float64)
         return np.where(dz > 0, self.ascent_mps, np.where(dz < 0, self.descent_mps, self.cruise_mps))

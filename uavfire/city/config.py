@@ -1,4 +1,4 @@
-"""``conf/city/*.yaml``: the city presets (paper section 2.3, DESIGN.md "City model").
+"""``conf/city/*.yaml``: the city presets (paper section 2.3; docs/model.md "City model").
 
 :class:`CityConfig` is registered in Hydra's ConfigStore as ``city/city_schema``
 by :mod:`uavfire.config`. Every range check runs in ``__post_init__`` (that is,

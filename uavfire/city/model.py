@@ -1,6 +1,6 @@
 """The :class:`City` and :func:`build_city`: the seeded scenario stream.
 
-Determinism (DESIGN.md "Data flow"): a scenario depends only on ``(city type,
+Determinism: a scenario depends only on ``(city type,
 seed)``. The root :class:`numpy.random.SeedSequence` is built from the seed and a
 stable code of the city type (CRC-32 of its name, not Python's salted
 ``hash()``); it spawns two children, the first for the city and the second for
