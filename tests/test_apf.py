@@ -2,6 +2,7 @@
 escape, the distance field against brute force, completeness and validity on random
 cities against the heapq Dijkstra of tests/reference.py, config errors."""
 
+import math
 import time
 
 import numpy as np
@@ -10,11 +11,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from omegaconf import OmegaConf
 
+from naive_motion import dijkstra_cost, legal, pitch_moves, swept_voxels
 from naive_planners import corner_touching_pockets, distance_field_ref, random_blocks, random_city, random_free_voxel
 from reference import path_is_legal, path_length_cells, shortest_path
 from uavfire.config import CONF_DIR
 from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid
+from uavfire.motion import move_set
 from uavfire.planners import make_planner
 from uavfire.planners.apf import APF, APFConfig, distance_field_cells, truncated_distance_cells
 from uavfire.problem import Problem, Status
@@ -125,6 +128,68 @@ def test_reaches_every_reachable_goal_on_random_cities(seed):
     assert r.length_m == pytest.approx(grid.cell_m * path_length_cells(r.path), rel=1e-12, abs=1e-12)
     assert r.length_m >= grid.cell_m * opt_cells - 1e-9
     assert r.iterations == len(r.trace) <= CITY_STEPS
+
+
+def assert_legal_moves(occ, path, moves, start, goal, top, vertical="columns"):
+    """Every step of ``path`` is a move of ``moves`` whose swept voxels are free; a pure
+    vertical step only in the take-off column (up to layer ``top``) or the goal's column."""
+    path = [tuple(int(c) for c in v) for v in path]
+    for a, b in zip(path, path[1:]):
+        d = (b[0] - a[0], b[1] - a[1], b[2] - a[2])
+        assert d in moves, f"step {a} -> {b} is not a move of the set"
+        assert legal(occ, a, d, swept_voxels(d)), f"step {a} -> {b} sweeps a blocked voxel"
+        if d[:2] == (0, 0) and vertical == "columns":
+            in_start = a[:2] == tuple(start[:2]) and max(a[2], b[2]) <= top
+            assert in_start or a[:2] == tuple(goal[:2]), f"vertical step {a} -> {b} outside the exempt columns"
+        else:
+            pitch = math.degrees(math.atan2(abs(d[2]), math.hypot(d[0], d[1])))
+            assert pitch <= 30.0 + 1e-9, f"step {a} -> {b} climbs at {pitch:.1f} deg"
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 1299))
+def test_pitch_limited_steps_are_legal_moves_of_the_set(seed):
+    """On ``pitch_limited`` (30 deg, reach 2) every APF step is a legal move of the set
+    (pitch within the limit, supercover free, vertical only in the exempt columns),
+    and every goal the move graph's Dijkstra reaches is reached. Start on the ground in
+    a take-off column cleared up to a random ``takeoff_top_z``."""
+    occ = random_city(seed, nx=16, ny=16, nz=6, boxes=10)
+    rng = np.random.default_rng(seed)
+    start = random_free_voxel(occ, rng)
+    start = (start[0], start[1], 0)
+    top = int(rng.integers(1, occ.shape[0]))
+    occ[: top + 1, start[1], start[0]] = 0  # the take-off shaft
+    goal = random_free_voxel(occ, rng)
+    ms = move_set("pitch_limited", 30.0, 2)
+    moves = pitch_moves(30.0, 2)
+    assert moves == {tuple(int(c) for c in d) for d in ms.moves}
+    grid = VoxelGrid(occ, cell_m=5.0)
+    p = Problem(grid, start, goal, motion=ms, takeoff_top_z=top)
+    r = APF(max_iterations=CITY_STEPS, time_budget_s=60.0).plan(p)
+    ref = dijkstra_cost(occ, start, goal, moves, "columns", top)
+    if not np.isfinite(ref):
+        assert not r.ok
+        return
+    assert r.ok, f"reachable goal not reached: {r.status} {r.message}"
+    assert tuple(r.path[0]) == start and tuple(r.path[-1]) == goal
+    assert_legal_moves(occ, r.path, moves, start, goal, top)
+    assert r.length_m == pytest.approx(grid.cell_m * path_length_cells(r.path), rel=1e-12, abs=1e-12)
+    assert r.length_m >= grid.cell_m * ref - 1e-9
+
+
+def test_pitch_limited_climb_needs_the_exempt_columns():
+    """A 1-deep slot where a 26.6 deg climb cannot gain 5 layers: APF climbs the take-off
+    column; with the shaft capped at layer 0 and no goal column it cannot, and says so."""
+    occ = np.ones((6, 3, 5), np.uint8)
+    occ[:, 1, 1:4] = 0
+    occ[0:5, 1, 3] = 1  # no goal column below the goal
+    grid = VoxelGrid(occ, cell_m=5.0)
+    ms = move_set("pitch_limited", 30.0, 2)
+    r = APF(max_iterations=2000).plan(Problem(grid, (1, 1, 0), (3, 1, 5), motion=ms, takeoff_top_z=5))
+    assert r.ok
+    assert_legal_moves(occ, r.path, pitch_moves(30.0, 2), (1, 1, 0), (3, 1, 5), 5)
+    r = APF(max_iterations=2000).plan(Problem(grid, (1, 1, 0), (3, 1, 5), motion=ms, takeoff_top_z=0))
+    assert r.status is Status.TIMEOUT and len(r.path) == 0
 
 
 @pytest.mark.parametrize("occ, s, g", corner_touching_pockets())

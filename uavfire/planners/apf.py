@@ -8,8 +8,13 @@ with ``d`` the straight-line distance to the goal (m), ``rho`` the distance from
 voxel centre to the nearest blocked voxel centre (m; exact up to ``rho0``, computed
 lazily per visited voxel and cached per grid, the grid's faces counting as blocked
 so they repel too) and ``W`` the
-learned raise of the escape (below). A step moves to the legal 26-neighbour (no
-corner cutting) with the lowest ``U``: a steepest-descent step of the discrete field.
+learned raise of the escape (below). A step moves to the legal move with the lowest
+``U``: a steepest-descent step of the discrete field. The moves are the problem's
+motion model (:mod:`uavfire.motion`): on ``pitch_limited`` the generated moves whose
+pitch is within eq. 13's limit, legal when the segment's supercover is free, vertical
+ones only in the take-off column (up to ``Problem.takeoff_top_z``) and the goal's
+column, so the climb rate is within the limit by construction; without a motion
+model (``Problem.motion`` None, MovingAI maps) the 26 unit moves, no corner cutting.
 
 Local minimum: when no neighbour is lower than the current voxel, the current voxel
 is raised to ``min U(neighbour) + delta`` (``delta = raise_cells`` cells of attraction)
@@ -36,23 +41,32 @@ from uavfire.errors import check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, VoxelGrid
 from uavfire.planners.common import (KernelCode, StampedBuffers, buffers_for, config_or_kwargs, connected,
                                      converge_iteration)
+from uavfire.planners.lattice import LatticeTables
 from uavfire.problem import PlanResult, Problem, Status, finish_path
 
-_FIELDS: "weakref.WeakKeyDictionary[VoxelGrid, np.ndarray]" = weakref.WeakKeyDictionary()
+#: the 26 unit moves as one-word masks and no vertical exemption (``problem.motion`` None)
+_GRID26_REQ = np.ascontiguousarray(MOVE_REQUIRED.astype(np.uint64).reshape(-1, 1))
+_GRID26_VERT = np.zeros(len(MOVE_CELLS), np.bool_)
+
+_FIELDS: "weakref.WeakKeyDictionary[VoxelGrid, dict]" = weakref.WeakKeyDictionary()
 
 
-def distance_field_cells(grid: VoxelGrid) -> np.ndarray:
+def distance_field_cells(grid: VoxelGrid, pad: int = 1) -> np.ndarray:
     """Flat padded float32 cache of the truncated obstacle distance (cells), filled lazily.
+
+    Indexed like ``grid.padded_by(pad)`` (one cache per border width: the
+    pitch-limited move set needs a border as wide as its reach).
 
     Entries start at -1 (unknown); the kernel fills an entry the first time the
     walk evaluates that voxel (:func:`_rho_cells`), and the cache stays valid for
     every later query on the same grid. A full Euclidean distance transform of a
     100-million-voxel city took 30 s; a walk evaluates a few thousand voxels.
     """
-    f = _FIELDS.get(grid)
+    per_pad = _FIELDS.setdefault(grid, {})
+    f = per_pad.get(pad)
     if f is None:
-        f = np.full(grid.padded.occ.size, -1.0, dtype=np.float32)
-        _FIELDS[grid] = f
+        f = np.full(grid.padded_by(pad).occ.size, -1.0, dtype=np.float32)
+        per_pad[pad] = f
     return f
 
 
@@ -122,9 +136,18 @@ def _potential(v, occ, px, py, pz, reach, gx, gy, gz, cell_m, k_att, k_rep, rho0
 
 
 @njit
-def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, t, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, raise_u,
-               dist, learned, stamp, gen, walk, trace, meta, walk_m, step_m, it_end, max_escapes):
+def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywhere, take_top_z, s, t, gx, gy, gz,
+               cell_m, k_att, k_rep, rho0_m, raise_u, dist, learned, stamp, gen, walk, trace, meta, walk_m, step_m,
+               it_end, max_escapes):
     """Walk until the goal, iteration ``it_end`` or ``max_escapes`` local minima.
+
+    A step chooses among the moves of the motion model (:mod:`uavfire.motion`):
+    ``offsets`` their padded flat offsets, ``req[m]`` the block bits (words of 64)
+    the segment of move ``m`` sweeps, ``block_off`` the padded offset of each block
+    bit. ``vert[m]`` flags pure vertical moves, legal only in the start's column up
+    to padded layer ``take_top_z`` and anywhere in the goal's column, unless
+    ``vert_anywhere``. Every step is thus a legal move of the set: on the
+    pitch-limited set its climb rate is within eq. 13's limit by construction.
 
     ``meta = [iteration, walk_len, escapes, oscillations]``; ``walk`` holds padded
     indices, ``walk_m[0]`` the walked length (m). ``trace[it]`` is the walked length
@@ -140,19 +163,47 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, t, gx, gy, gz, c
     n = meta[1]
     esc = meta[2]
     osc = meta[3]
-    u = np.uint64(walk[n - 1])
+    nm = offsets.shape[0]
+    nw = req.shape[1]
+    nb = block_off.shape[0]
+    pxu = np.uint64(px)
+    pyu = np.uint64(py)
+    su = np.uint64(s)
+    sx = su % pxu
+    sy = (su // pxu) % pyu
     tu = np.uint64(t)
+    tx = tu % pxu
+    ty = (tu // pxu) % pyu
+    blocked = np.zeros(nw, np.uint64)
+    one = np.uint64(1)
+    u = np.uint64(walk[n - 1])
     while it < it_end:
         if u == tu:
             break
-        blocked = 0
-        for b in range(27):
+        for w in range(nw):
+            blocked[w] = 0
+        for b in range(nb):
             if occ[u + block_off[b]] != 0:
-                blocked |= 1 << b
+                blocked[b >> 6] |= one << np.uint64(b & 63)
+        ux = u % pxu
+        uy = (u // pxu) % pyu
+        uz = np.int64(u // (pxu * pyu))
+        in_start_col = ux == sx and uy == sy
+        in_goal_col = ux == tx and uy == ty
         best = -1
         bu = np.inf
-        for m in range(26):
-            if blocked & req[m]:
+        for m in range(nm):
+            if vert[m] and not vert_anywhere:
+                v = np.int64(u + offsets[m])
+                vz = v // (px * py)
+                if not (in_goal_col or (in_start_col and max(uz, vz) <= take_top_z)):
+                    continue
+            bad = False
+            for w in range(nw):
+                if blocked[w] & req[m, w]:
+                    bad = True
+                    break
+            if bad:
                 continue
             pu = _potential(np.int64(u + offsets[m]), occ, px, py, pz, reach, gx, gy, gz, cell_m, k_att, k_rep, rho0_m,
                             dist, learned, stamp, gen)
@@ -184,9 +235,9 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, t, gx, gy, gz, c
         walk[n] = np.int64(u)
         n += 1
         walk_m[0] += step_m[best]
-        ex = np.float64(u % np.uint64(px)) - gx
-        ey = np.float64((u // np.uint64(px)) % np.uint64(py)) - gy
-        ez = np.float64(u // np.uint64(px * py)) - gz
+        ex = np.float64(u % pxu) - gx
+        ey = np.float64((u // pxu) % pyu) - gy
+        ez = np.float64(u // (pxu * pyu)) - gz
         trace[it] = walk_m[0] + cell_m * math.sqrt(ex * ex + ey * ey + ez * ez)
         it += 1
     meta[0] = it
@@ -220,6 +271,11 @@ def apf_buffers(grid: VoxelGrid) -> StampedBuffers:
     """APF buffers (8 bytes per voxel): ``state == gen`` marks a voxel visited in this
     query; ``learned`` (its raise, float32) is valid only then and is zeroed on the first visit."""
     return StampedBuffers(grid, 1, learned=(np.float32, 0.0))
+
+
+def apf_buffers_padded(grid: VoxelGrid, pad: int) -> StampedBuffers:
+    """:func:`apf_buffers` on ``grid.padded_by(pad)`` (a move set's border)."""
+    return StampedBuffers(grid, 1, pad=pad, learned=(np.float32, 0.0))
 
 
 @dataclass
@@ -268,13 +324,18 @@ class APF:
     def __init__(self, cfg: APFConfig | None = None, **kw):
         self.cfg = config_or_kwargs(APFConfig, cfg, kw)
         self._buf: StampedBuffers | None = None
+        self._lattice: LatticeTables | None = None
 
     @classmethod
     def from_config(cls, cfg: APFConfig) -> "APF":
         return cls(cfg)
 
-    def buffers(self, grid: VoxelGrid) -> StampedBuffers:
-        self._buf = buffers_for(self._buf, grid, apf_buffers)
+    def buffers(self, grid: VoxelGrid, pad: int = 1) -> StampedBuffers:
+        if pad == 1:
+            self._buf = buffers_for(self._buf if self._buf is None or self._buf.pad == 1 else None, grid, apf_buffers)
+        elif self._buf is None or self._buf.grid is not grid or self._buf.pad != pad:
+            self._buf = None  # drop the old buffers before allocating new ones
+            self._buf = apf_buffers_padded(grid, pad)
         return self._buf
 
     def prepare(self, grid: VoxelGrid) -> None:
@@ -282,6 +343,22 @@ class APF:
         distance_field_cells(grid)
         connected(grid, (0, 0, 0), (0, 0, 0))
         self.buffers(grid)
+
+    def tables(self, problem: Problem):
+        """``(padded grid, offsets, req words, block offsets, vertical flags, anywhere, step cells)``.
+
+        ``problem.motion`` None: the 26 unit moves (no corner cutting); otherwise the
+        problem's move set, whose segments' supercovers give the required bits.
+        """
+        grid, ms = problem.grid, problem.motion
+        if ms is None:
+            pg = grid.padded
+            return (pg, pg.offsets_u, _GRID26_REQ, pg.block_offsets_u, _GRID26_VERT, True, MOVE_CELLS)
+        lt = self._lattice
+        if lt is None or lt.grid is not grid or lt.ms is not ms:
+            self._lattice = None  # drop the old tables before building new ones
+            lt = self._lattice = LatticeTables(grid, ms)
+        return (lt.pg, lt.offsets_u, lt.req, lt.block_off_u, lt.vert, bool(ms.vertical_anywhere), ms.cells)
 
     def plan(self, problem: Problem) -> PlanResult:
         c = self.cfg
@@ -293,14 +370,14 @@ class APF:
         if not connected(grid, problem.start, problem.goal):
             return PlanResult(Status.UNREACHABLE, runtime_s=time.perf_counter() - t0,
                               message=f"goal {problem.goal} is not face-connected to start {problem.start}")
-        pg = grid.padded
-        dist = distance_field_cells(grid)
+        pg, offsets, req, block_off, vert, anywhere, step_cells = self.tables(problem)
+        dist = distance_field_cells(grid, pg.pad)
         reach = int(math.ceil(c.influence_m / grid.cell_m))  # cells the repulsion can see
-        buf = self.buffers(grid)
+        buf = self.buffers(grid, pg.pad)
         gen = buf.next_gen()
         s = pg.index(problem.start)
         t = pg.index(problem.goal)
-        gx, gy, gz = (float(v + 1) for v in problem.goal)  # padded coordinates
+        gx, gy, gz = (float(v + pg.pad) for v in problem.goal)  # padded coordinates
         walk = np.empty(c.max_iterations + 1, np.int64)
         walk[0] = s
         buf.state[s] = gen
@@ -308,12 +385,14 @@ class APF:
         trace = np.empty(c.max_iterations)
         meta = np.array([0, 1, 0, 0], np.int64)
         walk_m = np.zeros(1)
-        step_m = MOVE_CELLS * grid.cell_m
+        step_m = step_cells * grid.cell_m
+        top = (pg.pz - 1) if problem.takeoff_top_z is None else int(problem.takeoff_top_z) + pg.pad
         code = KernelCode.RUNNING
         timed_out = False
         while code == KernelCode.RUNNING and meta[0] < c.max_iterations:
             end = min(int(meta[0]) + self.chunk, c.max_iterations)
-            code = _apf_chunk(pg.occ, pg.px, pg.py, pg.pz, reach, pg.offsets_u, MOVE_REQUIRED, pg.block_offsets_u, t, gx, gy, gz,
+            code = _apf_chunk(pg.occ, pg.px, pg.py, pg.pz, reach, offsets, req, block_off, vert, anywhere, top, s, t,
+                              gx, gy, gz,
                               float(grid.cell_m), float(c.attract_gain), float(c.repulse_gain), float(c.influence_m),
                               float(c.raise_cells * c.attract_gain * grid.cell_m), dist, buf.learned, buf.state,
                               gen, walk, trace, meta, walk_m, step_m, end, c.max_escapes)

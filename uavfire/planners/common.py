@@ -66,9 +66,11 @@ class StampedBuffers:
     Parameters
     ----------
     grid : VoxelGrid
-        Arrays cover its padded grid (``grid.padded.occ.size`` entries).
+        Arrays cover its padded grid (``grid.padded_by(pad).occ.size`` entries).
     states_per_gen : int
         Stamp values one query uses (1: visited; 2: open, closed; ...).
+    pad : int
+        Border width of the padded grid the arrays index (a move set's reach).
     **fields : (dtype, fill value)
         The other per-voxel arrays, as attributes of the same name.
 
@@ -78,10 +80,11 @@ class StampedBuffers:
     here and a query's runtime never pays for first-touch page faults.
     """
 
-    def __init__(self, grid: VoxelGrid, states_per_gen: int, **fields):
+    def __init__(self, grid: VoxelGrid, states_per_gen: int, pad: int = 1, **fields):
         self.grid = grid
         self.states_per_gen = int(states_per_gen)
-        n = grid.padded.occ.size
+        self.pad = int(pad)
+        n = grid.padded_by(self.pad).occ.size
         self.state = np.zeros(n, np.uint32)
         for name, (dtype, fill) in fields.items():
             setattr(self, name, np.full(n, fill, dtype))
