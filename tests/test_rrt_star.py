@@ -10,11 +10,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from omegaconf import OmegaConf
 
+from naive_motion import dijkstra_cost, pitch_moves
 from naive_planners import corner_touching_pockets, random_blocks, random_city, random_free_voxel
 from reference import path_is_legal, path_length_cells, segment_blocked_ref, shortest_path
 from uavfire.config import CONF_DIR
 from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid
+from uavfire.motion import move_set
 from uavfire.planners import make_planner
 from uavfire.planners.rrt_star import (
     RRTStar, RRTStarConfig, _nearest, _segment_free, converge_iteration, kf_gamma,
@@ -222,3 +224,85 @@ def test_yaml_builds_the_planner():
     assert list(y.pop("defaults")) == ["rrt_star_schema"]
     assert isinstance(make_planner(OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(RRTStarConfig), y))),
                       RRTStar)
+
+
+def assert_legal_segments(occ, path, start, goal, top, max_pitch_deg=30.0):
+    """Every consecutive pair of ``path`` is a legal straight segment of ``pitch_limited``:
+    the centre-to-centre segment touches no blocked voxel's closed box (the slab test of
+    tests/reference.py) and climbs within the limit, or is a pure vertical in the take-off
+    column (up to layer ``top``) or the goal's column."""
+    path = [tuple(int(c) for c in v) for v in path]
+    for a, b in zip(path, path[1:]):
+        assert a != b
+        pa = (a[0] + 0.5, a[1] + 0.5, a[2] + 0.5)
+        pb = (b[0] + 0.5, b[1] + 0.5, b[2] + 0.5)
+        assert not segment_blocked_ref(occ, pa, pb), f"segment {a} -> {b} touches a blocked voxel"
+        h = math.hypot(b[0] - a[0], b[1] - a[1])
+        if h == 0:
+            in_start = a[:2] == tuple(start[:2]) and max(a[2], b[2]) <= top
+            assert in_start or a[:2] == tuple(goal[:2]), f"vertical segment {a} -> {b} outside the exempt columns"
+        else:
+            pitch = math.degrees(math.atan2(abs(b[2] - a[2]), h))
+            assert pitch <= max_pitch_deg + 1e-9, f"segment {a} -> {b} climbs at {pitch:.2f} deg"
+
+
+def shaft_city(seed):
+    """A random 16 x 16 x 6 city with the start on the ground under a take-off shaft."""
+    occ = random_city(seed, nx=16, ny=16, nz=6, boxes=10)
+    rng = np.random.default_rng(seed)
+    start = random_free_voxel(occ, rng)
+    start = (start[0], start[1], 0)
+    top = int(rng.integers(1, occ.shape[0]))
+    occ[: top + 1, start[1], start[0]] = 0
+    return occ, start, random_free_voxel(occ, rng), top
+
+
+@settings(max_examples=15, deadline=None)
+@given(CITY_SEEDS)
+def test_pitch_limited_paths_are_legal_segments(seed):
+    """On ``pitch_limited`` (30 deg) every edge of the delivered path is a legal straight
+    segment (pitch, exempt verticals, swept voxels free), from start to goal, with the
+    reported length; never shorter than the move graph's Dijkstra over straight
+    segments allows (the continuous optimum is at most that graph's optimum, so only
+    legality and the straight-line bound are asserted) and the search is deterministic."""
+    occ, start, goal, top = shaft_city(seed)
+    ms = move_set("pitch_limited", 30.0, 2)
+    grid = VoxelGrid(occ, cell_m=5.0)
+    p = Problem(grid, start, goal, motion=ms, takeoff_top_z=top)
+    planner = RRTStar(max_iterations=CITY_ITERATIONS, step_cells=3.0, time_budget_s=60.0)
+    r = planner.plan(p)
+    ref = dijkstra_cost(occ, start, goal, pitch_moves(30.0, 2), "columns", top)
+    if not r.ok:
+        assert r.status in (Status.UNREACHABLE, Status.TIMEOUT) and len(r.path) == 0
+        assert not np.isfinite(ref) or r.status is Status.TIMEOUT
+        return
+    assert tuple(r.path[0]) == start and tuple(r.path[-1]) == goal
+    assert_legal_segments(occ, r.path, start, goal, top)
+    assert r.length_m == pytest.approx(grid.cell_m * path_length_cells(r.path), rel=1e-12)
+    assert r.length_m == pytest.approx(r.trace[-1], rel=1e-9)
+    assert r.length_m >= grid.cell_m * math.dist(start, goal) - 1e-9
+    again = planner.plan(p)
+    assert np.array_equal(again.path, r.path)
+
+
+def test_pitch_limited_solves_what_the_move_graph_reaches():
+    """Over fixed seeds, RRT* on ``pitch_limited`` solves every problem the move graph's
+    Dijkstra reaches (measured on seeds 0..39 with this budget) and is within 15 % of
+    that graph's optimum on average (straight segments may beat it)."""
+    solved = reach = 0
+    ratios = []
+    for seed in range(40):
+        occ, start, goal, top = shaft_city(seed)
+        ref = dijkstra_cost(occ, start, goal, pitch_moves(30.0, 2), "columns", top)
+        if not np.isfinite(ref):
+            continue
+        reach += 1
+        grid = VoxelGrid(occ, cell_m=5.0)
+        p = Problem(grid, start, goal, motion=move_set("pitch_limited", 30.0, 2), takeoff_top_z=top)
+        r = RRTStar(max_iterations=CITY_ITERATIONS, step_cells=3.0, time_budget_s=60.0).plan(p)
+        if r.ok:
+            solved += 1
+            assert_legal_segments(occ, r.path, start, goal, top)
+            ratios.append(r.length_m / (grid.cell_m * ref))
+    assert reach > 20 and solved == reach
+    assert np.mean(ratios) <= 1.15

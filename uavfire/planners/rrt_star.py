@@ -1,5 +1,10 @@
 """RRT* in continuous coordinates inside the voxel grid, with an anytime cost trace.
 
+On a lattice motion model (``pitch_limited``, :mod:`uavfire.motion`) the nodes are
+snapped to voxel centres and every edge must also obey the pitch limit (eq. 13; pure
+vertical edges only in the take-off and goal columns), so the delivered path is the
+node voxels, each pair a legal straight segment; see :func:`_pitch_ok`.
+
 Positions are in cell units: voxel ``(i, j, k)`` is the box ``[i, i+1) x [j, j+1) x
 [k, k+1)``, so a voxel's centre is ``(i + 0.5, j + 0.5, k + 0.5)``. The tree lives in
 flat arrays; nearest and near-neighbour queries go through a uniform bucket grid
@@ -31,7 +36,7 @@ from uavfire.errors import check, check_int, check_range
 from uavfire.grid import MOVE_REQUIRED, VoxelGrid
 from uavfire.planners.astar import AStar
 from uavfire.planners.common import config_or_kwargs, connected, converge_iteration
-from uavfire.problem import PlanResult, Problem, Status, finish_path
+from uavfire.problem import PlanResult, Problem, Status, finish_path, is_lattice
 
 _EPS = 1e-9
 _NOCHAIN = np.empty(0, np.int64)
@@ -207,13 +212,43 @@ def _nearest(pos, bhead, bnext, nbx, nby, nbz, bs, qx, qy, qz):
 
 
 @njit
+def _pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, ax, ay, az, bx, by, bz):
+    """Whether edge ``a -> b`` (cell units) obeys the motion model's pitch rule (eq. 13).
+
+    Without a lattice model (``lat`` False) every edge does. Otherwise the climb is
+    within ``tan_max`` (the tangent of the pitch limit), and a pure vertical edge is
+    legal only in the take-off column (centre ``(scx, scy)``, up to centre height
+    ``top_c``) or the goal's column ``(gx, gy)``, unless ``vert_any``.
+    """
+    if not lat:
+        return True
+    ex = bx - ax
+    ey = by - ay
+    h = math.sqrt(ex * ex + ey * ey)
+    dz = abs(bz - az)
+    if h < 1e-9:
+        if dz < 1e-9 or vert_any:
+            return True
+        if abs(ax - gx) < 1e-9 and abs(ay - gy) < 1e-9:
+            return True
+        return abs(ax - scx) < 1e-9 and abs(ay - scy) < 1e-9 and max(az, bz) <= top_c + 1e-9
+    return dz <= h * tan_max + 1e-9
+
+
+@njit
 def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
                pos, parent, cost, child, sib_next, sib_prev, dgoal, bhead, bnext, nbx, nby, nbz, bs,
-               meta, best_cost, trace, it0, it1, near_idx, near_d, near_ok, stack, nochain):
+               meta, best_cost, trace, it0, it1, near_idx, near_d, near_ok, stack, nochain,
+               lat, tan_max, vert_any, scx, scy, top_c, zlo, zhi):
     """Run RRT* iterations ``it0 .. it1 - 1`` on the tree held in the arrays.
 
     ``bs >= eta`` is the bucket edge (cells), so a near query (radius <= eta) reads at
     most 2 buckets per axis.
+
+    With a lattice motion model (``lat``): a steered point is snapped to its voxel's
+    centre and its climb clamped to the pitch limit, and every edge (steering, choice
+    of parent, goal link, rewiring) must pass :func:`_pitch_ok` as well as the
+    swept-voxel test; samples are drawn with ``z`` in ``[zlo, zhi)`` (cells).
 
     ``meta = [n_nodes, best_node]``; ``best_cost[0]`` is the best start-goal cost
     (cells; inf before a solution) and ``trace[it]`` its value after iteration ``it``.
@@ -227,7 +262,7 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
         else:
             qx = _rand(rng) * nx
             qy = _rand(rng) * ny
-            qz = _rand(rng) * nz
+            qz = zlo + _rand(rng) * (zhi - zlo)
         ni, nd = _nearest(pos, bhead, bnext, nbx, nby, nbz, bs, qx, qy, qz)
         if nd < 1e-9:
             trace[it] = best
@@ -236,6 +271,24 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
         x = pos[ni, 0] + (qx - pos[ni, 0]) * sc
         y = pos[ni, 1] + (qy - pos[ni, 1]) * sc
         z = pos[ni, 2] + (qz - pos[ni, 2]) * sc
+        if lat:
+            # snap to the voxel centre; clamp the climb to the pitch limit (whole layers)
+            x = min(math.floor(x), nx - 1) + 0.5
+            y = min(math.floor(y), ny - 1) + 0.5
+            z = min(math.floor(z), nz - 1) + 0.5
+            ex = x - pos[ni, 0]
+            ey = y - pos[ni, 1]
+            ez = z - pos[ni, 2]
+            h = math.sqrt(ex * ex + ey * ey)
+            if not _pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, pos[ni, 0], pos[ni, 1], pos[ni, 2], x, y, z):
+                dzmax = math.floor(h * tan_max + 1e-9)
+                z = pos[ni, 2] + (dzmax if ez > 0 else -dzmax)
+            ez = z - pos[ni, 2]
+            nd = math.sqrt(ex * ex + ey * ey + ez * ez)
+            if nd < 1e-9:
+                trace[it] = best
+                continue
+            sc = 1.0
         if not _segment_free(occ, px, py, pos[ni, 0], pos[ni, 1], pos[ni, 2], x, y, z, nochain):
             trace[it] = best
             continue
@@ -244,6 +297,7 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
         r = min(gamma * (math.log(nn) / nn) ** (1.0 / 3.0), eta)
         r2 = r * r
         cnt = 0
+        dup = False
         for bz in range(max(np.int64((z - r) / bs), 0), min(np.int64((z + r) / bs), nbz - 1) + 1):
             for by in range(max(np.int64((y - r) / bs), 0), min(np.int64((y + r) / bs), nby - 1) + 1):
                 for bx in range(max(np.int64((x - r) / bs), 0), min(np.int64((x + r) / bs), nbx - 1) + 1):
@@ -253,12 +307,17 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
                         ey = pos[j, 1] - y
                         ez = pos[j, 2] - z
                         d2 = ex * ex + ey * ey + ez * ez
+                        if d2 < 1e-12:
+                            dup = True  # a node already sits here (snapped points)
                         if d2 <= r2 and j != ni:
                             near_idx[cnt] = j
                             near_d[cnt] = math.sqrt(d2)
                             near_ok[cnt] = 0
                             cnt += 1
                         j = bnext[j]
+        if dup:
+            trace[it] = best
+            continue
         # choose the parent: cheapest collision-free near node (segments checked lazily)
         par = ni
         cmin = cost[ni] + nd * sc
@@ -266,7 +325,8 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
             j = near_idx[q]
             c = cost[j] + near_d[q]
             if c < cmin - 1e-12:
-                free = _segment_free(occ, px, py, pos[j, 0], pos[j, 1], pos[j, 2], x, y, z, nochain)
+                free = (_pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, pos[j, 0], pos[j, 1], pos[j, 2], x, y, z)
+                        and _segment_free(occ, px, py, pos[j, 0], pos[j, 1], pos[j, 2], x, y, z, nochain))
                 near_ok[q] = 1 if free else 2
                 if free:
                     cmin = c
@@ -293,7 +353,8 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
         ey = gy - y
         ez = gz - z
         dg = math.sqrt(ex * ex + ey * ey + ez * ez)
-        if dg <= eta and _segment_free(occ, px, py, x, y, z, gx, gy, gz, nochain):
+        if (dg <= eta and _pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, x, y, z, gx, gy, gz)
+                and _segment_free(occ, px, py, x, y, z, gx, gy, gz, nochain)):
             dgoal[k] = dg
             if cmin + dg < best:
                 best = cmin + dg
@@ -307,7 +368,9 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
             if c >= cost[j] - 1e-12:
                 continue
             if near_ok[q] == 0:
-                near_ok[q] = 1 if _segment_free(occ, px, py, x, y, z, pos[j, 0], pos[j, 1], pos[j, 2], nochain) else 2
+                free = (_pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, x, y, z, pos[j, 0], pos[j, 1], pos[j, 2])
+                        and _segment_free(occ, px, py, x, y, z, pos[j, 0], pos[j, 1], pos[j, 2], nochain))
+                near_ok[q] = 1 if free else 2
             if near_ok[q] != 1:
                 continue
             # unlink j from its old parent, link under k
@@ -496,7 +559,7 @@ class RRTStar:
         eta = float(c.step_cells)
         free = float(np.count_nonzero(grid.occ == 0))
         gamma = kf_gamma(free, c.gamma_factor)
-        cap = c.max_iterations + 1
+        cap = c.max_iterations + 2  # the iterations, the root and the take-off shaft top
         pos = np.empty((cap, 3), np.float64)
         parent = np.empty(cap, np.int64)
         cost = np.empty(cap, np.float64)
@@ -529,6 +592,28 @@ class RRTStar:
         if problem.start == problem.goal:
             meta[1] = 0
             dgoal[0] = best[0] = 0.0
+        ms = problem.motion
+        lat = is_lattice(problem)
+        tan_max = math.tan(math.radians(ms.max_pitch_deg)) if lat else 0.0
+        vert_any = bool(ms.vertical_anywhere) if lat else True
+        top_c = (nz - 1 if problem.takeoff_top_z is None else int(problem.takeoff_top_z)) + 0.5
+        zlo, zhi = 0.0, float(nz)
+        if lat and problem.start != problem.goal and top_c > s[2] and cap > 1 and not vert_any:
+            # the take-off shaft: climb the start's column first (below the band it is
+            # the only free column), then grow from its top
+            top_pt = np.array([s[0], s[1], min(top_c, nz - 0.5)])
+            if top_pt[2] > s[2] and _segment_free(pg.occ, pg.px, pg.py, *s, *top_pt, _NOCHAIN):
+                pos[1] = top_pt
+                parent[1] = 0
+                cost[1] = top_pt[2] - s[2]
+                child[0] = 1
+                child[1] = sib_next[1] = sib_prev[1] = -1
+                dgoal[1] = np.inf
+                b = (min(int(top_pt[0] / bs), nbx - 1)
+                     + nbx * (min(int(top_pt[1] / bs), nby - 1) + nby * min(int(top_pt[2] / bs), nbz - 1)))
+                bnext[1] = bhead[b]
+                bhead[b] = 1
+                meta[0] = 2
         rng = np.array([problem_seed(c.seed, problem.start, problem.goal)], np.uint64)
         it = 0
         timed_out = False
@@ -536,7 +621,8 @@ class RRTStar:
             end = min(it + self.chunk, c.max_iterations)
             _rrt_chunk(pg.occ, pg.px, pg.py, nx, ny, nz, gpt[0], gpt[1], gpt[2], eta, gamma, float(c.goal_bias), rng,
                        pos, parent, cost, child, sib_next, sib_prev, dgoal, bhead, bnext, nbx, nby, nbz, bs,
-                       meta, best, trace, it, end, near_idx, near_d, near_ok, stack, _NOCHAIN)
+                       meta, best, trace, it, end, near_idx, near_d, near_ok, stack, _NOCHAIN,
+                       lat, tan_max, vert_any, float(s[0]), float(s[1]), top_c, zlo, zhi)
             it = end
             if it < c.max_iterations and time.perf_counter() - t_start >= c.time_budget_s:
                 timed_out = True
@@ -550,8 +636,8 @@ class RRTStar:
             nodes.append(pos[k].copy())
             k = int(parent[k])
         nodes.reverse()
-        if problem.start != problem.goal:
-            nodes.append(gpt)
+        if problem.start != problem.goal and not np.array_equal(nodes[-1], gpt):
+            nodes.append(gpt)  # (a snapped node may sit on the goal itself)
         return it, trace, np.array(nodes), timed_out
 
     def voxel_path(self, grid: VoxelGrid, pts_cells: np.ndarray) -> np.ndarray:
@@ -589,7 +675,12 @@ class RRTStar:
             why = f"time budget {self.cfg.time_budget_s} s" if timed_out else f"iteration budget {self.cfg.max_iterations}"
             return PlanResult(Status.TIMEOUT, iterations=it, converge_iter=it, trace=trace_m,
                               runtime_s=time.perf_counter() - t0, message=f"no path to the goal within the {why}")
-        path = self.voxel_path(problem.grid, pts)
+        if is_lattice(problem):
+            # nodes sit at voxel centres and every edge is a legal straight segment of
+            # the motion model: the path is the node voxels
+            path = np.floor(pts).astype(np.int64)
+        else:
+            path = self.voxel_path(problem.grid, pts)
         runtime = time.perf_counter() - t0
         return finish_path(problem, path, iterations=it, converge_iter=converge_iteration(trace_m), trace=trace_m,
                            runtime_s=runtime,
