@@ -199,20 +199,28 @@ def test_reservations_insert(benchmark, fleet):
 
 
 def test_conflict_checks(benchmark, fleet):
-    """First-conflict queries of every flight against the other flights' tubes, then
-    the independent continuous-time separation check of the whole fleet."""
+    """First-conflict queries of every flight against the tubes of the flights planned
+    before it (priority order), then the independent continuous-time separation check
+    of the whole fleet.
+
+    Only the earlier flights: the conflict rule is conservative, not symmetric (a
+    flight's cover voxels near another's tube can be reserved by it while the other's
+    cover stays clear of this one's tube), so a later flight that passed the rule
+    against an earlier one can still "conflict" when the roles are swapped, at a true
+    distance well above D_min; the continuous check is the judge of separation."""
     air, uav, cfg, _a, _goal, fr = fleet
     grid = air.plan_grid
     res = fr.reservations
     trajs = [lg.trajectory(grid, uav) for lg in fr.legs]
     flights = [(res.padded_of_points(pts), t, lg.owner) for (t, pts), lg in zip(trajs, fr.legs)]
+    last = max(own for _v, _t, own in flights)
 
     def run():
-        found = [res.first_conflict(v, t, ignore=(own, own)) for v, t, own in flights]
+        found = [res.first_conflict(v, t, ignore=(own, last)) for v, t, own in flights]
         return found, check_separation(trajs, cfg.d_min_m, grid)
 
     found, viol = pedantic(benchmark, run, rounds=9)
-    assert found == [None] * len(flights), "a resolved fleet has no conflict left"
+    assert found == [None] * len(flights), "each resolved flight is free of the flights planned before it"
     assert viol == []
     benchmark.extra_info.update(flights=len(flights), samples=int(sum(len(t) for t, _ in trajs)))
 

@@ -125,6 +125,37 @@ def test_altitude_shift_ramps_within_the_pitch_limit():
     assert any(d[0] == d[1] == 0 for d in np.diff(tp26.vox, axis=0))
 
 
+def _max_turn_deg(vox) -> float:
+    """Largest horizontal heading change between consecutive non-vertical moves (eq. 14), by hand."""
+    d = np.diff(np.asarray(vox, float), axis=0)[:, :2]
+    d = d[np.hypot(d[:, 0], d[:, 1]) > 0]
+    worst = 0.0
+    for a, b in zip(d[:-1], d[1:]):
+        c = float(np.dot(a, b) / (np.hypot(*a) * np.hypot(*b)))
+        worst = max(worst, math.degrees(math.acos(max(-1.0, min(1.0, c)))))
+    return worst
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_altitude_shift_near_a_bend_keeps_the_yaw_limit(seed):
+    """A station for ever on a route that bends 90 deg: the shift's ramps join the route
+    near the bend. Without the yaw check they turned 108-153 deg there (the 10 % of
+    exact A* missions that ended constraint_violation in the first pitch-limited sweep)."""
+    rng = np.random.default_rng(seed)
+    grid = VoxelGrid(np.zeros((9, 20, 30), np.uint8), 5.0)
+    y0 = int(rng.integers(3, 8))
+    path = np.array([(x, y0, 3) for x in range(1, 15)] + [(14, y, 3) for y in range(y0 + 1, y0 + 10)])
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    k = int(rng.integers(15, 20))  # just past the bend
+    station = grid.voxel_to_world(path[k : k + 1])
+    res.insert(station, [0.0], owner=0)
+    tp, st, ok, msg = resolve_conflicts(grid, UAV, res, 1, path, 0.0, motion=MS)
+    assert ok, msg
+    assert st.n_shifts >= 1
+    assert_legal(grid.occ, tp.vox)
+    assert _max_turn_deg(tp.vox) <= UAV.max_yaw_deg + 1e-9
+
+
 def _city(rng, shape=(6, 18, 18), n_boxes=6):
     occ = np.zeros(shape, np.uint8)
     nz, ny, nx = shape

@@ -39,6 +39,7 @@ from uavfire.motion import MoveSet, move_set
 from uavfire.planners.lattice import OK as LATTICE_OK
 from uavfire.planners.lattice import LatticeBuffers, LatticeTables, lattice_search
 from uavfire.uav import UAVSpec
+from uavfire.validity import max_yaw_deg
 from uavfire.fleet.reservations import Reservations, _padded_index
 
 #: seconds added past a reserved window so that touching is not overlap in floats
@@ -293,7 +294,9 @@ def _ramp(grid: VoxelGrid, ms: MoveSet, uav: UAVSpec, a, b, margin: int):
         return None
     tables = LatticeTables(box, _no_vertical(ms))
     buf = LatticeBuffers(tables.pg.occ.size)
-    code, _exp, _d, _cost, path = lattice_search(tables, buf, tuple(a - lo), tuple(b - lo), uav)
+    # the ramp keeps the yaw limit inside itself (eq. 14); its junctions are checked by the caller
+    code, _exp, _d, _cost, path = lattice_search(tables, buf, tuple(a - lo), tuple(b - lo), uav,
+                                                 max_yaw_deg=uav.max_yaw_deg)
     if code != LATTICE_OK:
         return None
     return path + lo
@@ -371,6 +374,8 @@ def _try_shifts(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: in
             first = _first_changed(tp.vox, cand.vox)
             if not motion.path_legal(grid, cand.vox, first, after):
                 continue
+            if motion.ms.name == "pitch_limited" and not _turns_ok(grid, cand.vox, first, after, uav):
+                continue  # a shift whose ramps turn sharper than the yaw limit is not flyable
             pv2, t2, wp2 = cand.expanded(grid, uav, hold)
             k0 = _first_index(wp2, max(first - 1, 0))
             k1 = min(_first_index(wp2, after + 1), len(pv2) - 1)
@@ -379,6 +384,13 @@ def _try_shifts(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: in
         if out:
             break  # a larger shift than the smallest working one only costs more
     return out
+
+
+def _turns_ok(grid: VoxelGrid, vox: np.ndarray, first: int, after: int, uav: UAVSpec) -> bool:
+    """Whether every turn around the changed waypoints ``first .. after`` keeps the yaw limit (eq. 14)."""
+    lo = max(first - 2, 0)
+    hi = min(after + 3, len(vox))
+    return max_yaw_deg(grid.voxel_to_world(vox[lo:hi])) <= uav.max_yaw_deg + 1e-9
 
 
 def _first_changed(old: np.ndarray, new: np.ndarray) -> int:
