@@ -25,7 +25,7 @@ from uavfire.city import (
     write_buildings,
 )
 from uavfire.city.__main__ import main as city_main
-from uavfire.city.layout import lognormal_truncated_ppf, street_lines, weibull_shifted_ppf
+from uavfire.city.layout import lognormal_truncated_ppf, weibull_shifted_ppf
 from uavfire.city.model import city_code, scenario_rng
 from uavfire.config import compose, resolve
 from uavfire.errors import ConfigError
@@ -204,9 +204,24 @@ def test_overlap_makes_buildings_taller():
 # -- layout -------------------------------------------------------------------------------
 
 
+def _street_centres_m(extent_m, block_m, street_m):
+    """Street centre lines along one axis of the lattice street, block, street, ..., street,
+    centred in the extent (the layout of docs/model.md, written out here independently)."""
+    centres = []
+    n_blocks = 0
+    while (n_blocks + 1) * (block_m + street_m) + street_m <= extent_m + 1e-9:
+        n_blocks += 1
+    used = n_blocks * (block_m + street_m) + street_m
+    margin = (extent_m - used) / 2
+    for k in range(n_blocks + 1):
+        centres.append(margin + street_m / 2 + k * (block_m + street_m))
+    return np.array(centres)
+
+
 def test_streets_are_free_corridors(small):
     cfg = small.cfg
-    sx, sy = street_lines(cfg)
+    sx = _street_centres_m(cfg.width_m, cfg.block_m, cfg.street_m)
+    sy = _street_centres_m(cfg.depth_m, cfg.block_m, cfg.street_m)
     c = cfg.cell_m
     half = 0.5 * cfg.street_m
     xs = (np.arange(small.grid.nx) + 0.5) * c

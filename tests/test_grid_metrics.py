@@ -88,11 +88,10 @@ def test_eq9_speeds_and_eq8_times():
         UAVSpec(ascent_mps=0)
 
 
-def test_objectives_c1_c2():
+def test_eq6_length_and_c2_last_arrival():
     a = [[0, 0, 0], [3, 4, 0]]
     b = [[0, 0, 0], [0, 0, 2], [1, 0, 2]]
     assert metrics.path_length_m(a) == 5.0
-    assert metrics.total_length_m([a, b]) == 8.0
     assert metrics.last_arrival_s([3.0, 7.5, 1.0]) == 7.5
 
 

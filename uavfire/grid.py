@@ -199,11 +199,6 @@ class VoxelGrid:
         """Whether voxel ``v`` lies inside the grid and is free."""
         return self.in_bounds(v) and self.occ[v[2], v[1], v[0]] == FREE
 
-    def flat_index(self, v) -> int:
-        """Unpadded flat index ``x + nx * (y + ny * z)``."""
-        x, y, z = v
-        return int(x) + self.nx * (int(y) + self.ny * int(z))
-
     # -- world <-> voxel -------------------------------------------------------
     def voxel_to_world(self, v) -> np.ndarray:
         """World coordinates (metres) of voxel centres; ``v`` is (3,) or (n, 3)."""

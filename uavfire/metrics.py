@@ -42,11 +42,6 @@ def path_length_m(points_m) -> float:
     return float(np.sqrt((np.diff(p, axis=0) ** 2).sum(axis=1)).sum())
 
 
-def total_length_m(paths_m) -> float:
-    """C1: the summed path length of all UAVs (eq. 7)."""
-    return float(sum(path_length_m(p) for p in paths_m))
-
-
 def flight_time_s(points_m, uav: UAVSpec, delay_s: float = 0.0) -> float:
     """Flight time of one UAV (eq. 8): segment lengths over eq. 9 speeds, plus delays."""
     return float(uav.segment_times_s(points_m).sum() + delay_s)

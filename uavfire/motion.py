@@ -291,19 +291,6 @@ def move_set(model: str = "pitch_limited", max_pitch_deg: float = 30.0, reach: i
     )
 
 
-def ascii_picture(ms: MoveSet) -> str:
-    """The climbing moves of a set seen from above: the pitch in degrees per (dx, dy)."""
-    lines = []
-    r = ms.reach
-    for dy in range(r, -r - 1, -1):
-        row = []
-        for dx in range(-r, r + 1):
-            ang = [pitch_deg(d) for d in ms.moves if d[0] == dx and d[1] == dy and d[2] > 0]
-            row.append(f"{max(ang):5.1f}" if ang else ("   up" if (dx, dy) == (0, 0) else "    ."))
-        lines.append(" ".join(row))
-    return "\n".join(lines)
-
-
 @dataclass
 class MotionConfig:
     """``motion.*``: the motion model of the flights (module docstring).

@@ -4,7 +4,7 @@ A planner's own parameters (the eq. 16 weights of improved A*, RRT*'s budgets)
 are its config, not part of the problem: the same problem goes to every planner.
 
 A planner is any object with a ``name`` and a ``plan(problem) -> PlanResult``
-method (:class:`Planner`). It receives the problem; it never owns or mutates the
+method. It receives the problem; it never owns or mutates the
 grid: the roles of space, problem and planner stay apart.
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
@@ -140,15 +140,6 @@ class PlanResult:
 def is_lattice(problem: "Problem") -> bool:
     """Whether the problem's motion model is a generated move set (not the 26 unit moves)."""
     return problem.motion is not None and problem.motion.name != "grid26"
-
-
-class Planner(Protocol):
-    """What every planner provides."""
-
-    name: str
-
-    def plan(self, problem: Problem) -> PlanResult:  # pragma: no cover - protocol
-        ...
 
 
 def finish_path(problem: Problem, path: np.ndarray, **kw) -> PlanResult:

@@ -60,8 +60,8 @@ def lots_per_axis(extent_m: float, block_m: float, street_m: float, lot_m: float
     return max(n_blocks, 0) * int(round(block_m / lot_m))
 
 
-def _axis(extent_m: float, block_m: float, street_m: float, lot_m: float):
-    """Lot centres and street centre lines along one axis.
+def _axis(extent_m: float, block_m: float, street_m: float, lot_m: float) -> np.ndarray:
+    """Lot centres along one axis.
 
     The lattice ``street, block, street, ..., block, street`` is centred in the
     extent; any remainder is an open margin at both edges.
@@ -71,15 +71,13 @@ def _axis(extent_m: float, block_m: float, street_m: float, lot_m: float):
     margin = 0.5 * (extent_m - (n_blocks * pitch + street_m))
     starts = margin + street_m + pitch * np.arange(n_blocks)
     n_lots = int(round(block_m / lot_m))
-    centres = (starts[:, None] + lot_m * (np.arange(n_lots) + 0.5)[None, :]).ravel()
-    streets = margin + 0.5 * street_m + pitch * np.arange(n_blocks + 1)
-    return centres, streets
+    return (starts[:, None] + lot_m * (np.arange(n_lots) + 0.5)[None, :]).ravel()
 
 
 def lot_centres(cfg) -> tuple[np.ndarray, np.ndarray]:
     """Centres ``(x_m, y_m)`` of every lot of the block lattice, y-major order."""
-    cx, _ = _axis(cfg.width_m, cfg.block_m, cfg.street_m, cfg.lot_m)
-    cy, _ = _axis(cfg.depth_m, cfg.block_m, cfg.street_m, cfg.lot_m)
+    cx = _axis(cfg.width_m, cfg.block_m, cfg.street_m, cfg.lot_m)
+    cy = _axis(cfg.depth_m, cfg.block_m, cfg.street_m, cfg.lot_m)
     yy, xx = np.meshgrid(cy, cx, indexing="ij")
     return xx.ravel(), yy.ravel()
 
@@ -89,13 +87,6 @@ def lot_counts(cfg) -> list[int]:
     x, y = lot_centres(cfg)
     return [int(np.count_nonzero((x - c.x_m) ** 2 + (y - c.y_m) ** 2 <= (SUPPORT_RADII * c.radius_m) ** 2))
             for c in cfg.clusters]
-
-
-def street_lines(cfg) -> tuple[np.ndarray, np.ndarray]:
-    """Centre lines of the streets along x and along y, metres."""
-    _, sx = _axis(cfg.width_m, cfg.block_m, cfg.street_m, cfg.lot_m)
-    _, sy = _axis(cfg.depth_m, cfg.block_m, cfg.street_m, cfg.lot_m)
-    return sx, sy
 
 
 # -- height distributions ---------------------------------------------------------
