@@ -11,7 +11,8 @@ from naive_motion import dijkstra_cost, legal, pitch_moves, swept_voxels
 from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid
 from uavfire.motion import MAX_REACH, move_set, supercover
-from uavfire.planners.lattice import OK, UNREACHABLE, LatticeBuffers, LatticeTables, lattice_search
+from uavfire.planners.common import KernelCode
+from uavfire.planners.lattice import LatticeTables, lattice_buffers, lattice_search
 from uavfire.uav import UAVSpec
 
 
@@ -74,8 +75,7 @@ def test_bad_motion_parameters_are_refused_by_name(key, kw):
 def _search(occ, start, goal, ms, **kw):
     grid = VoxelGrid(occ)
     tables = LatticeTables(grid, ms)
-    buf = LatticeBuffers(tables.pg.occ.size)
-    return lattice_search(tables, buf, start, goal, UAVSpec(), **kw)
+    return lattice_search(tables, lattice_buffers(tables), start, goal, UAVSpec(), **kw)
 
 
 def _random_case(rng, shape=(5, 9, 9), density=0.25):
@@ -97,9 +97,9 @@ def test_exact_search_equals_dijkstra_over_the_same_move_graph(seed):
     code, _exp, _d, cost_m, path = _search(occ, s, t, ms, takeoff_top_z=top)
     ref = dijkstra_cost(occ, s, t, {tuple(int(c) for c in d) for d in ms.moves}, vertical, top)
     if math.isinf(ref):
-        assert code == UNREACHABLE
+        assert code == KernelCode.UNREACHABLE
         return
-    assert code == OK
+    assert code == KernelCode.OK
     assert cost_m == pytest.approx(ref * 5.0, abs=1e-9)
     # the path is made of legal moves of the set, and its length is the cost
     steps = np.diff(path, axis=0)
@@ -117,17 +117,17 @@ def test_vertical_moves_only_in_the_start_and_goal_columns():
     occ[:, 1, 1:4] = 0
     ms = move_set("pitch_limited", 30.0, 2)
     code, _e, _d, cost, path = _search(occ, (1, 1, 0), (3, 1, 5), ms, takeoff_top_z=5)
-    assert code == OK
+    assert code == KernelCode.OK
     assert cost == pytest.approx(5.0 * (4 + math.sqrt(5)))  # 4 layers up the start column, one (2,0,1) climb
     code, *_ = _search(occ, (1, 1, 0), (3, 1, 5), ms, takeoff_top_z=0)
-    assert code == OK  # the goal column still allows the final vertical climb
+    assert code == KernelCode.OK  # the goal column still allows the final vertical climb
     occ[0:5, 1, 3] = 1  # no goal column below the goal
     code, *_ = _search(occ, (1, 1, 0), (3, 1, 5), ms, takeoff_top_z=5)
-    assert code == OK  # up the take-off column to layer 4, then one (2,0,1) climb
+    assert code == KernelCode.OK  # up the take-off column to layer 4, then one (2,0,1) climb
     code, *_ = _search(occ, (1, 1, 0), (3, 1, 5), ms, takeoff_top_z=0)
-    assert code == UNREACHABLE  # no exempt column reaches: eq. 13 forbids every climb here
+    assert code == KernelCode.UNREACHABLE  # no exempt column reaches: eq. 13 forbids every climb here
     code, *_ = _search(occ, (1, 1, 0), (3, 1, 5), move_set("pitch_limited", 30.0, 2, "anywhere"), takeoff_top_z=0)
-    assert code == OK  # hover-climb anywhere
+    assert code == KernelCode.OK  # hover-climb anywhere
 
 
 @pytest.mark.parametrize("seed", range(12))
@@ -146,9 +146,9 @@ def test_eq16_weights_match_dijkstra_with_the_same_step_costs(seed):
     code, _e, _d, cost, _p = _search(occ, s, t, ms, a0=a, b0=b)
     ref = dijkstra_cost(occ, s, t, {tuple(int(c) for c in d) for d in ms.moves}, cost=step)
     if math.isinf(ref):
-        assert code == UNREACHABLE
+        assert code == KernelCode.UNREACHABLE
     else:
-        assert code == OK and cost == pytest.approx(ref * 5.0, rel=1e-12)
+        assert code == KernelCode.OK and cost == pytest.approx(ref * 5.0, rel=1e-12)
 
 
 @pytest.mark.parametrize("a,b", [(1.0, 0.0), (1.0, 3.0), (0.0, 1.0), (0.3, 30.0)])
@@ -188,13 +188,13 @@ def test_fleet_coupled_time_term_limits(seed):
     occ, s, t = _random_case(rng)
     ms = move_set("pitch_limited", 30.0, 2)
     plain = _search(occ, s, t, ms, a0=1.0, b0=10.0)
-    if plain[0] != OK:
+    if plain[0] != KernelCode.OK:
         return
     past = _search(occ, s, t, ms, a0=1.0, b0=10.0, last_arrival_s=-1e9)
-    assert past[0] == OK and past[3] == pytest.approx(plain[3])
+    assert past[0] == KernelCode.OK and past[3] == pytest.approx(plain[3])
     far = _search(occ, s, t, ms, a0=1.0, b0=10.0, last_arrival_s=1e9)
     length_only = _search(occ, s, t, ms, a0=1.0, b0=0.0)
-    assert far[0] == OK and far[3] == pytest.approx(length_only[3])
+    assert far[0] == KernelCode.OK and far[3] == pytest.approx(length_only[3])
     # in between: never cheaper than the distance part alone, never dearer than uncoupled
     mid = _search(occ, s, t, ms, a0=1.0, b0=10.0, last_arrival_s=5.0)
     assert length_only[3] - 1e-9 <= mid[3] <= plain[3] + 1e-9

@@ -10,6 +10,7 @@ from naive_fleet import NaiveReservations, min_flight_time_s, naive_first_confli
 from reference import path_is_legal
 from uavfire.fleet import Reservations, TimedPath, check_separation, required_radius_m, sipp_plan
 from uavfire.grid import VoxelGrid
+from uavfire.planners.common import KernelCode
 from uavfire.uav import UAVSpec
 
 UAV = UAVSpec()
@@ -28,9 +29,9 @@ def test_sipp_without_reservations_is_time_optimal(seed):
     code, _, tp, _ = sipp_plan(grid, start, goal, UAV, res, 0, 3.0)
     best = min_flight_time_s(occ, start, goal, grid.cell_m, UAV.cruise_mps, UAV.ascent_mps, UAV.descent_mps)
     if not np.isfinite(best):
-        assert code == 1 and tp is None
+        assert code == KernelCode.UNREACHABLE and tp is None
         return
-    assert code == 0
+    assert code == KernelCode.OK
     arr = tp.arrival_times_s(grid, UAV)
     assert arr[-1] - 3.0 == pytest.approx(best, abs=1e-6)
     assert tp.total_wait_s == 0.0
@@ -54,7 +55,7 @@ def test_sipp_waits_for_a_reserved_window_and_stays_separated():
     assert res.first_conflict(pv, t, ignore=(1, 1)) is not None  # flying straight on would collide
     assert naive_first_conflict(naive, [tuple(v) for v in straight.vox[wp]], t.tolist(), ignore=(1,)) >= 0
     code, _, tp, _ = sipp_plan(grid, (0, 5, 0), (20, 5, 0), UAV, res, 1, 0.0)
-    assert code == 0
+    assert code == KernelCode.OK
     assert tp.total_wait_s > 0
     pv, t, wp = tp.expanded(grid, UAV)
     assert res.first_conflict(pv, t, ignore=(1, 1)) is None
@@ -70,10 +71,10 @@ def test_sipp_statuses():
     grid = VoxelGrid(np.zeros((3, 10, 10), np.uint8), 5.0)
     res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
     code, exp, tp, _ = sipp_plan(grid, (0, 0, 0), (9, 9, 2), UAV, res, 0, 0.0, max_expansions=3)
-    assert code == 2 and tp is None and exp == 3
+    assert code == KernelCode.BUDGET and tp is None and exp == 3
     occ = np.zeros((3, 10, 10), np.uint8)
     occ[:, :, 5] = 1
     walled = VoxelGrid(occ, 5.0)
     res = Reservations(walled, required_radius_m(D_MIN, walled.cell_m))
     code, _, tp, _ = sipp_plan(walled, (0, 0, 0), (9, 9, 2), UAV, res, 0, 0.0)
-    assert code == 1 and tp is None
+    assert code == KernelCode.UNREACHABLE and tp is None

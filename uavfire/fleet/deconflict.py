@@ -36,8 +36,8 @@ import numpy as np
 
 from uavfire.grid import VoxelGrid
 from uavfire.motion import MoveSet, move_set
-from uavfire.planners.lattice import OK as LATTICE_OK
-from uavfire.planners.lattice import LatticeBuffers, LatticeTables, lattice_search
+from uavfire.planners.common import KernelCode
+from uavfire.planners.lattice import LatticeTables, lattice_buffers, lattice_search
 from uavfire.uav import UAVSpec
 from uavfire.validity import max_yaw_deg
 from uavfire.fleet.reservations import Reservations, _padded_index
@@ -293,11 +293,10 @@ def _ramp(grid: VoxelGrid, ms: MoveSet, uav: UAVSpec, a, b, margin: int):
     if not (box.is_free(tuple(a - lo)) and box.is_free(tuple(b - lo))):
         return None
     tables = LatticeTables(box, _no_vertical(ms))
-    buf = LatticeBuffers(tables.pg.occ.size)
     # the ramp keeps the yaw limit inside itself (eq. 14); its junctions are checked by the caller
-    code, _exp, _d, _cost, path = lattice_search(tables, buf, tuple(a - lo), tuple(b - lo), uav,
+    code, _exp, _d, _cost, path = lattice_search(tables, lattice_buffers(tables), tuple(a - lo), tuple(b - lo), uav,
                                                  max_yaw_deg=uav.max_yaw_deg)
-    if code != LATTICE_OK:
+    if code != KernelCode.OK:
         return None
     return path + lo
 

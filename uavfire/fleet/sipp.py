@@ -33,13 +33,13 @@ import time
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, SQRT3, VoxelGrid
+from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
+from uavfire.planners.common import KernelCode, octile_cells
 from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
 from uavfire.planners.lattice import cached_gauge, gauge_h
 from uavfire.uav import UAVSpec
 from uavfire.fleet.reservations import Reservations, _hash_slot, segment_cover
 
-_OK, _UNREACHABLE, _BUDGET = 0, 1, 2
 #: safe intervals kept per voxel (the state key holds the interval in 8 bits)
 MAX_INTERVALS = 256
 _REQ = MOVE_REQUIRED.copy()
@@ -106,18 +106,57 @@ def _safe_intervals(v, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi,
 
 @njit
 def _h_s(x, y, z, tx, ty, tz, hc, hv):
-    ax = abs(x - tx)
-    ay = abs(y - ty)
+    """The 26-move heuristic of the module docstring, seconds."""
     az = abs(z - tz)
-    vz = az * hv
-    if ax < ay:
-        ax, ay = ay, ax
-    if ay < az:
-        ay, az = az, ay
-    if ax < ay:
-        ax, ay = ay, ax
-    oc = (ax + (SQRT2 - 1.0) * ay + (SQRT3 - SQRT2) * az) * hc
-    return max(oc, vz)
+    return max(octile_cells(abs(x - tx), abs(y - ty), az) * hc, az * hv)
+
+
+@njit
+def _grow_states(skey, sg, send, spar, smove, sclosed, cap, sshift, ncap, hn, hsize, slot):
+    """Rehash the visited states into ``ncap`` slots; remaps the heap and ``slot`` in place of the old ones."""
+    nshift = sshift - int(math.log2(ncap // cap))
+    k2 = np.full(ncap, -1, np.int64)
+    g2 = np.empty(ncap, np.float64)
+    e2 = np.empty(ncap, np.float64)
+    p2 = np.empty(ncap, np.int64)
+    m2 = np.empty(ncap, np.int64)
+    c2 = np.zeros(ncap, np.uint8)
+    remap = np.full(cap, -1, np.int64)
+    for q in range(cap):
+        if skey[q] != -1:
+            z = _hash_slot(k2, skey[q], nshift)
+            k2[z] = skey[q]
+            g2[z] = sg[q]
+            e2[z] = send[q]
+            m2[z] = smove[q]
+            c2[z] = sclosed[q]
+            remap[q] = z
+    for q in range(cap):
+        if skey[q] != -1:
+            p2[remap[q]] = remap[spar[q]] if spar[q] >= 0 else -1
+    for q in range(hsize):
+        hn[q] = np.uint64(remap[np.int64(hn[q])])
+    return k2, g2, e2, p2, m2, c2, nshift, remap[slot]
+
+
+@njit
+def _trace_states(goal_slot, skey, sg, spar, smove):
+    """Voxels, arrival times and moves from the first state to ``goal_slot`` (parents ``spar``, -1 at the start)."""
+    n = 0
+    q = goal_slot
+    while q >= 0:
+        n += 1
+        q = spar[q]
+    pv = np.empty(n, np.int64)
+    pa = np.empty(n, np.float64)
+    pm = np.empty(n, np.int64)
+    q = goal_slot
+    for k in range(n - 1, -1, -1):
+        pv[k] = skey[q] // 256
+        pa[k] = sg[q]
+        pm[k] = smove[q]
+        q = spar[q]
+    return pv, pa, pm
 
 
 @njit
@@ -208,7 +247,7 @@ def _sipp_kernel(occ, px, py, offsets, block_off, tau, s, t, ready_s, max_exp, h
             goal_slot = slot
             break
         if expansions >= max_exp:
-            return _BUDGET, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
+            return KernelCode.BUDGET, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
         blocked = 0
         for b in range(27):
             if occ[u + block_off[b]] != 0:
@@ -222,33 +261,9 @@ def _sipp_kernel(occ, px, py, offsets, block_off, tau, s, t, ready_s, max_exp, h
             ncap = cap * 2
             while 2 * (nstates + 26 * MAX_INTERVALS) > ncap:
                 ncap *= 2
-            nshift = sshift - int(math.log2(ncap // cap))
-            k2 = np.full(ncap, -1, np.int64)
-            g2 = np.empty(ncap, np.float64)
-            e2 = np.empty(ncap, np.float64)
-            p2 = np.empty(ncap, np.int64)
-            m2 = np.empty(ncap, np.int64)
-            c2 = np.zeros(ncap, np.uint8)
-            remap = np.full(cap, -1, np.int64)
-            for q in range(cap):
-                if skey[q] != -1:
-                    z = _hash_slot(k2, skey[q], nshift)
-                    k2[z] = skey[q]
-                    g2[z] = sg[q]
-                    e2[z] = send[q]
-                    m2[z] = smove[q]
-                    c2[z] = sclosed[q]
-                    remap[q] = z
-            for q in range(cap):
-                if skey[q] != -1:
-                    z = remap[q]
-                    p2[z] = remap[spar[q]] if spar[q] >= 0 else -1
-            for q in range(hsize):
-                hn[q] = np.uint64(remap[np.int64(hn[q])])
-            slot = remap[slot]
-            skey, sg, send, spar, smove, sclosed = k2, g2, e2, p2, m2, c2
+            skey, sg, send, spar, smove, sclosed, sshift, slot = _grow_states(
+                skey, sg, send, spar, smove, sclosed, cap, sshift, ncap, hn, hsize, slot)
             cap = ncap
-            sshift = nshift
         if hsize + 26 * MAX_INTERVALS > hn.shape[0]:
             hn, hk = heap_reserve(hn, hk, hsize, 26 * MAX_INTERVALS)
         for m in range(26):
@@ -282,53 +297,12 @@ def _sipp_kernel(occ, px, py, offsets, block_off, tau, s, t, ready_s, max_exp, h
                 smove[z] = m
                 hsize = heap_push(hn, hk, hsize, np.uint64(z), arr + hw, arr)
     if goal_slot < 0:
-        return _UNREACHABLE, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
-    n = 0
-    q = goal_slot
-    while q >= 0:
-        n += 1
-        q = spar[q]
-    pv = np.empty(n, np.int64)
-    pa = np.empty(n, np.float64)
-    pm = np.empty(n, np.int64)
-    q = goal_slot
-    for k in range(n - 1, -1, -1):
-        pv[k] = skey[q] // 256
-        pa[k] = sg[q]
-        pm[k] = smove[q]
-        q = spar[q]
-    return _OK, expansions, pv, pa, pm
+        return KernelCode.UNREACHABLE, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
+    pv, pa, pm = _trace_states(goal_slot, skey, sg, spar, smove)
+    return KernelCode.OK, expansions, pv, pa, pm
 
 
 # -- the pitch-limited move set ------------------------------------------------------------------
-
-
-@njit
-def _grow_states(skey, sg, send, spar, smove, sclosed, cap, sshift, ncap, hn, hsize, slot):
-    """Rehash the visited states into ``ncap`` slots; remaps the heap and ``slot`` in place of the old ones."""
-    nshift = sshift - int(math.log2(ncap // cap))
-    k2 = np.full(ncap, -1, np.int64)
-    g2 = np.empty(ncap, np.float64)
-    e2 = np.empty(ncap, np.float64)
-    p2 = np.empty(ncap, np.int64)
-    m2 = np.empty(ncap, np.int64)
-    c2 = np.zeros(ncap, np.uint8)
-    remap = np.full(cap, -1, np.int64)
-    for q in range(cap):
-        if skey[q] != -1:
-            z = _hash_slot(k2, skey[q], nshift)
-            k2[z] = skey[q]
-            g2[z] = sg[q]
-            e2[z] = send[q]
-            m2[z] = smove[q]
-            c2[z] = sclosed[q]
-            remap[q] = z
-    for q in range(cap):
-        if skey[q] != -1:
-            p2[remap[q]] = remap[spar[q]] if spar[q] >= 0 else -1
-    for q in range(hsize):
-        hn[q] = np.uint64(remap[np.int64(hn[q])])
-    return k2, g2, e2, p2, m2, c2, nshift, remap[slot]
 
 
 @njit
@@ -430,7 +404,7 @@ def _sipp_lattice_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, 
             goal_slot = slot
             break
         if expansions >= max_exp:
-            return _BUDGET, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
+            return KernelCode.BUDGET, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
         ux = u % rpx - 1
         r = u // rpx
         uy = r % rpy - 1
@@ -526,22 +500,9 @@ def _sipp_lattice_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, 
                 smove[z] = m
                 hsize = heap_push(hn, hk, hsize, np.uint64(z), arr + hw, arr)
     if goal_slot < 0:
-        return _UNREACHABLE, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
-    n = 0
-    q = goal_slot
-    while q >= 0:
-        n += 1
-        q = spar[q]
-    pv = np.empty(n, np.int64)
-    pa = np.empty(n, np.float64)
-    pm = np.empty(n, np.int64)
-    q = goal_slot
-    for k in range(n - 1, -1, -1):
-        pv[k] = skey[q] // 256
-        pa[k] = sg[q]
-        pm[k] = smove[q]
-        q = spar[q]
-    return _OK, expansions, pv, pa, pm
+        return KernelCode.UNREACHABLE, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
+    pv, pa, pm = _trace_states(goal_slot, skey, sg, spar, smove)
+    return KernelCode.OK, expansions, pv, pa, pm
 
 
 def move_durations_s(cell_m: float, uav: UAVSpec) -> np.ndarray:
@@ -592,8 +553,8 @@ def sipp_plan(grid: VoxelGrid, start, goal, uav: UAVSpec, res: Reservations, own
 
     Returns
     -------
-    code : int
-        0 ok, 1 unreachable, 2 expansion budget exhausted.
+    code : KernelCode
+        ``OK``, ``UNREACHABLE`` or ``BUDGET`` (the expansion budget is exhausted).
     expansions : int
     tp : TimedPath or None
         Waypoints with waits: ``wait_s[0]`` is the ground hold.
@@ -611,7 +572,8 @@ def sipp_plan(grid: VoxelGrid, start, goal, uav: UAVSpec, res: Reservations, own
         int(max_expansions), hc, hv, res.keys, res.heads, res.nxt, res.lo_s, res.hi_s, res.owner, res.shift,
         int(owner), int(owner),
     )
-    tp = _timed(pg.unravel(pv), pa, pm, tau, ready_s) if code == _OK else None
+    code = KernelCode(code)
+    tp = _timed(pg.unravel(pv), pa, pm, tau, ready_s) if code == KernelCode.OK else None
     return code, int(exp), tp, time.perf_counter() - t0
 
 
@@ -629,8 +591,9 @@ def _sipp_lattice(grid, start, goal, uav, res, owner, ready_s, max_expansions, m
         float(ready_s), int(max_expansions), res.keys, res.heads, res.nxt, res.lo_s, res.hi_s, res.owner, res.shift,
         int(owner), int(owner),
     )
+    code = KernelCode(code)
     tp = None
-    if code == _OK:
+    if code == KernelCode.OK:
         r = pv // rpx
         vox = np.stack([pv % rpx - 1, r % rpy - 1, r // rpy - 1], axis=1)
         tp = _timed(vox, pa, pm, tau, ready_s)

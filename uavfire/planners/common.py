@@ -63,6 +63,9 @@ class StampedBuffers:
     state of voxel in this query (a kernel documents its states); any other value
     means "not seen in this query", so the other arrays' entries are then stale.
 
+    An array only some queries need (the fleet-coupled flight time of the lattice
+    search) is allocated on first use by :meth:`lazy`.
+
     Parameters
     ----------
     grid : VoxelGrid
@@ -89,6 +92,14 @@ class StampedBuffers:
         for name, (dtype, fill) in fields.items():
             setattr(self, name, np.full(n, fill, dtype))
         self.gen = 0
+
+    def lazy(self, name: str, dtype, fill) -> np.ndarray:
+        """The per-voxel array ``name``, allocated and filled with ``fill`` on first use."""
+        arr = getattr(self, name, None)
+        if arr is None:
+            arr = np.full(self.state.size, fill, dtype)
+            setattr(self, name, arr)
+        return arr
 
     def next_gen(self) -> int:
         """This query's generation (stamps restart from zero before they would wrap)."""

@@ -31,9 +31,9 @@ import math
 import numpy as np
 
 from uavfire._numba import njit
+from uavfire.planners.common import KernelCode, StampedBuffers, trace_back
 from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
 
-OK, UNREACHABLE, BUDGET = 0, 1, 2
 #: heap entries with this bit set are deferred (rest-of-neighbourhood) expansions
 DEFER = np.uint64(1) << np.uint64(63)
 
@@ -191,10 +191,10 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
             if su == half or su == full:
                 continue
             if u == t:
-                return OK, expansions + 1, deferred, gu
+                return KernelCode.OK, expansions + 1, deferred, gu
         expansions += 1
         if expansions >= max_exp:
-            return BUDGET, expansions, deferred, np.inf
+            return KernelCode.BUDGET, expansions, deferred, np.inf
 
         for w in range(nw):
             blocked[w] = 0
@@ -297,7 +297,7 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
             # defer the rest of the neighbourhood; a dead end restores it at once
             nf = fu + penalty if pushed > 0 else fu
             size = heap_push(hn, hk, size, u | DEFER, nf, gu)
-    return UNREACHABLE, expansions, deferred, np.inf
+    return KernelCode.UNREACHABLE, expansions, deferred, np.inf
 
 
 class LatticeTables:
@@ -340,25 +340,11 @@ class LatticeTables:
         return self._turns[key]
 
 
-class LatticeBuffers:
-    """Per-voxel search state for one padded grid, reused across queries (generation stamps)."""
-
-    def __init__(self, n: int):
-        # filled (np.full writes every page; np.zeros would map them lazily), so that a
-        # query never pays for first-touch page faults
-        self.g = np.full(n, np.inf)
-        self.pmove = np.full(n, 255, np.uint8)
-        self.state = np.full(n, 0, np.uint32)
-        #: flight time so far, allocated only for the fleet-coupled time term
-        self.gt: np.ndarray | None = None
-        self.gen = 0
-
-    def next_gen(self) -> int:
-        self.gen += 1
-        if 4 * self.gen + 3 >= 2**32:  # stamps would wrap: start over
-            self.state[:] = 0
-            self.gen = 1
-        return self.gen
+def lattice_buffers(tables: LatticeTables) -> StampedBuffers:
+    """:func:`lattice_kernel`'s per-voxel state on ``tables``' padded grid: four stamps a
+    query, ``g`` and ``pmove`` (the move that reached a voxel), and ``gt`` (flight time
+    so far) allocated on first use by the fleet-coupled time term."""
+    return StampedBuffers(tables.grid, 4, pad=tables.ms.pad, g=(np.float64, np.inf), pmove=(np.uint8, 255))
 
 
 def gauge(ms, costs, fold_z: bool = False) -> np.ndarray:
@@ -390,31 +376,15 @@ def cached_gauge(ms, costs, fold_z: bool) -> np.ndarray:
     return _GAUGES[key]
 
 
-@njit
-def trace_moves(t, pmove, offsets):
-    """Padded indices from the start to ``t`` by following the stored moves (255 = start)."""
-    n = 1
-    v = t
-    while pmove[v] != 255:
-        v -= offsets[pmove[v]]
-        n += 1
-    out = np.empty(n, np.int64)
-    v = t
-    for k in range(n - 1, -1, -1):
-        out[k] = v
-        if k:
-            v -= offsets[pmove[v]]
-    return out
-
-
-def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav, *, a0=1.0, b0=0.0,
+def lattice_search(tables: LatticeTables, buf: StampedBuffers, start, goal, uav, *, a0=1.0, b0=0.0,
                    a1=None, b1=None, h_weight=1.0, reduced=False, cone_deg=180.0, penalty_cells=0.0,
                    max_expansions=200_000_000, takeoff_top_z=None, last_arrival_s=-np.inf, t0_s=0.0,
                    max_yaw_deg=None):
     """Run :func:`lattice_kernel`; returns ``(code, expansions, deferred, cost, path_voxels)``.
 
-    ``cost`` is ``sum a(p) len_m + b(p) time_s`` of the path (metres and seconds, eq. 16);
-    ``path_voxels`` is an ``(n, 3)`` array (None unless ``code == OK``). ``takeoff_top_z``
+    ``code`` is a :class:`~uavfire.planners.common.KernelCode`; ``buf`` the buffers of
+    :func:`lattice_buffers` for ``tables``. ``cost`` is ``sum a(p) len_m + b(p) time_s`` of the path (metres and seconds, eq. 16);
+    ``path_voxels`` is an ``(n, 3)`` array (None unless ``code`` is ``OK``). ``takeoff_top_z``
     is the highest layer a vertical climb in the start's column may reach (None: the
     whole column). ``last_arrival_s`` (absolute, with the flight starting at ``t0_s``)
     couples the time term to the fleet's last arrival (eq. 10): finite and ``b > 0``
@@ -446,12 +416,7 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
     Wt = cached_gauge(ms, time_c, False)
     wb = float(h_weight) * b_h
     last_c = (float(last_arrival_s) - float(t0_s)) / cell if coupled else 0.0
-    if coupled:
-        if buf.gt is None or buf.gt.size != buf.g.size:
-            buf.gt = np.full(buf.g.size, 0.0)
-        gt = buf.gt
-    else:
-        gt = np.zeros(1)
+    gt = buf.lazy("gt", np.float64, 0.0) if coupled else np.zeros(1)
     # one level cell of cost at the cheaper end of the schedule
     penalty = penalty_cells * h_weight * min(a0 + b0 / uav.cruise_mps, a1 + b1 / uav.cruise_mps)
     top = (pg.pz - 1) if takeoff_top_z is None else int(takeoff_top_z) + pg.pad
@@ -463,7 +428,8 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
         bool(reduced), math.cos(math.radians(cone_deg)), float(penalty), coupled, last_c, Wt, wb, gt,
         tables.turn_table(max_yaw_deg),
     )
-    path = pg.unravel(trace_moves(pg.index(goal), buf.pmove, tables.offsets)) if code == OK else None
+    code = KernelCode(code)
+    path = pg.unravel(trace_back(pg.index(goal), buf.pmove, tables.offsets)) if code == KernelCode.OK else None
     return code, exp, deferred, cost * cell, path
 
 
@@ -472,17 +438,16 @@ class LatticeSearcher:
 
     def __init__(self):
         self._tables: LatticeTables | None = None
-        self._buf: LatticeBuffers | None = None
+        self._buf: StampedBuffers | None = None
 
     def run(self, problem, **kw):
         """:func:`lattice_search` on ``problem`` (its motion, start, goal, UAV, take-off column)."""
         ms, grid = problem.motion, problem.grid
         if self._tables is None or self._tables.grid is not grid or self._tables.ms is not ms:
             self._tables = LatticeTables(grid, ms)
-        n = self._tables.pg.occ.size
-        if self._buf is None or self._buf.g.size != n:
+        if self._buf is None or self._buf.grid is not grid or self._buf.pad != ms.pad:
             self._buf = None  # drop the old buffers before allocating new ones
-            self._buf = LatticeBuffers(n)
+            self._buf = lattice_buffers(self._tables)
         return lattice_search(self._tables, self._buf, problem.start, problem.goal, problem.uav,
                               takeoff_top_z=problem.takeoff_top_z, t0_s=problem.t0_s,
                               max_yaw_deg=problem.uav.max_yaw_deg, **kw)
