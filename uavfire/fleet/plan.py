@@ -11,7 +11,8 @@ import pandas as pd
 from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid
 from uavfire import schema
-from uavfire.metrics import path_length_m
+from uavfire.metrics import flight_time_s, path_length_m
+from uavfire.planners.common import KernelCode
 from uavfire.problem import Problem, Status
 from uavfire.smoothing import SmoothResult, smooth_path
 from uavfire.uav import UAVSpec
@@ -21,7 +22,7 @@ from uavfire.fleet.deconflict import ResolveStats, TimedPath, resolve_conflicts
 from uavfire.fleet.goals import assign_goals, check_goals
 from uavfire.fleet.reservations import Reservations, required_radius_m
 from uavfire.fleet.returns import exit_s, plan_returns, returns_reserved, sortie
-from uavfire.fleet.sipp import _BUDGET, _OK, sipp_plan
+from uavfire.fleet.sipp import sipp_plan
 
 
 @dataclass
@@ -291,61 +292,15 @@ def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg:
         leg = LegResult(uav=k, role=fleet_cfg.role(k), owner=owner, status=Status.OK,
                         goal=tuple(int(c) for c in goals[k]), ready_s=float(t0_s) + offsets[k])
         if fleet_cfg.method == "sipp":
-            code, exp, tp, rt = sipp_plan(grid, base, leg.goal, uav, res, owner, leg.ready_s,
-                                          fleet_cfg.sipp_max_expansions, motion=motion, takeoff_top_z=takeoff_top_z)
-            leg.iterations = leg.converge_iter = exp
-            leg.deconflict_runtime_s = rt
-            if code != _OK:
-                leg.status = Status.TIMEOUT if code == _BUDGET else Status.INFEASIBLE
-                leg.message = (f"SIPP expansion budget fleet.sipp_max_expansions={fleet_cfg.sipp_max_expansions} "
-                               "exhausted") if code == _BUDGET else \
-                    f"no conflict-free flight from {base} to {leg.goal} exists against the reservations"
-                legs.append(leg)
-                continue
-            st = ResolveStats(n_waits=int((tp.wait_s[1:-1] > 0).sum()), wait_s=tp.total_wait_s)
-            if tp.total_wait_s > fleet_cfg.max_wait_s:  # the same wait budget as resolve-after
-                leg.status = Status.INFEASIBLE
-                leg.message = (f"SIPP's earliest conflict-free flight waits {tp.total_wait_s:.1f} s, more than "
-                               f"fleet.max_wait_s={fleet_cfg.max_wait_s}")
-                legs.append(leg)
-                continue
+            flight = _sipp_leg(leg, grid, base, uav, res, fleet_cfg, motion, takeoff_top_z)
         else:
             # the fleet's last arrival so far: eq. 16's time term is measured against it (eq. 10)
             last = max((lg.arrival_s for lg in legs if lg.ok), default=-np.inf)
-            pr = planner.plan(Problem(grid, base, leg.goal, uav, reservations=res, t0_s=leg.ready_s, motion=motion,
-                                      takeoff_top_z=takeoff_top_z, fleet_last_arrival_s=last))
-            leg.plan_runtime_s = pr.runtime_s
-            leg.iterations = pr.iterations
-            leg.converge_iter = pr.converge_iter
-            if not pr.ok:
-                leg.status = pr.status
-                leg.message = pr.message
-                legs.append(leg)
-                continue
-            leg.initial_length_m = pr.length_m
-            leg.initial_arrival_s = float(pr.times_s[-1])
-            t1 = time.perf_counter()
-            tp, st, ok, why = resolve_conflicts(grid, uav, res, owner, pr.path, leg.ready_s, fleet_cfg.max_rounds,
-                                                fleet_cfg.max_shift_layers, fleet_cfg.max_wait_s, motion=motion,
-                                                takeoff_top_z=takeoff_top_z)
-            leg.deconflict_runtime_s = time.perf_counter() - t1
-            if not ok:
-                leg.status = Status.INFEASIBLE
-                leg.message = why
-                leg.n_conflicts, leg.rounds = st.n_conflicts, st.rounds
-                legs.append(leg)
-                continue
-        _fill_leg(leg, tp, st, grid, uav)
-        t_res = time.perf_counter()
-        t_traj, p_traj = tp.trajectory(grid, uav)
-        # the station stays reserved while the UAV works there (fleet.on_station_s), and
-        # with returns until the return has left it (uavfire.fleet.returns.exit_s)
-        hold_end = leg.arrival_s + fleet_cfg.on_station_s
-        if returns:
-            hold_end += exit_s(tp.vox, grid, uav, res.radius_m)
-        res.insert(p_traj, t_traj, owner, hold_end_s=hold_end)
-        leg.deconflict_runtime_s += time.perf_counter() - t_res
+            flight = _resolve_leg(leg, grid, base, uav, res, fleet_cfg, planner, last, motion, takeoff_top_z)
         legs.append(leg)
+        if flight is not None:
+            _fill_leg(leg, *flight, grid, uav)
+            _reserve_leg(leg, grid, uav, res, fleet_cfg, returns)
 
     ok_legs = [lg for lg in legs if lg.ok]
     grid_trajs = [lg.trajectory(grid, uav) for lg in ok_legs]
@@ -369,6 +324,79 @@ def plan_fleet(grid: VoxelGrid, base_voxel, goal_voxel, uav: UAVSpec, fleet_cfg:
     )
 
 
+def _sipp_leg(leg: LegResult, grid, base, uav, res: Reservations, cfg: FleetConfig, motion,
+              takeoff_top_z) -> tuple[TimedPath, ResolveStats] | None:
+    """SIPP's earliest conflict-free flight of ``leg`` (:func:`~uavfire.fleet.sipp.sipp_plan`).
+
+    Returns the flight and its waits, or None with the leg's status and message set
+    (budget exhausted: ``timeout``; no flight, or one that waits longer than
+    ``fleet.max_wait_s``: ``infeasible``).
+    """
+    code, exp, tp, rt = sipp_plan(grid, base, leg.goal, uav, res, leg.owner, leg.ready_s, cfg.sipp_max_expansions,
+                                  motion=motion, takeoff_top_z=takeoff_top_z)
+    leg.iterations = leg.converge_iter = exp
+    leg.deconflict_runtime_s = rt
+    if code == KernelCode.BUDGET:
+        leg.status = Status.TIMEOUT
+        leg.message = f"SIPP expansion budget fleet.sipp_max_expansions={cfg.sipp_max_expansions} exhausted"
+        return None
+    if code != KernelCode.OK:
+        leg.status = Status.INFEASIBLE
+        leg.message = f"no conflict-free flight from {base} to {leg.goal} exists against the reservations"
+        return None
+    if tp.total_wait_s > cfg.max_wait_s:  # the same wait budget as resolve-after
+        leg.status = Status.INFEASIBLE
+        leg.message = (f"SIPP's earliest conflict-free flight waits {tp.total_wait_s:.1f} s, more than "
+                       f"fleet.max_wait_s={cfg.max_wait_s}")
+        return None
+    return tp, ResolveStats(n_waits=int((tp.wait_s[1:-1] > 0).sum()), wait_s=tp.total_wait_s)
+
+
+def _resolve_leg(leg: LegResult, grid, base, uav, res: Reservations, cfg: FleetConfig, planner, last_arrival_s: float,
+                 motion, takeoff_top_z) -> tuple[TimedPath, ResolveStats] | None:
+    """The planner's path of ``leg``, then resolve-after (:func:`~uavfire.fleet.deconflict.resolve_conflicts`).
+
+    ``last_arrival_s`` is the fleet's last arrival so far (eq. 16's time term is
+    measured against it). Returns the flight and what resolution did, or None with
+    the leg's status and message set (the planner's failure, or ``infeasible``).
+    """
+    pr = planner.plan(Problem(grid, base, leg.goal, uav, reservations=res, t0_s=leg.ready_s, motion=motion,
+                              takeoff_top_z=takeoff_top_z, fleet_last_arrival_s=last_arrival_s))
+    leg.plan_runtime_s = pr.runtime_s
+    leg.iterations = pr.iterations
+    leg.converge_iter = pr.converge_iter
+    if not pr.ok:
+        leg.status, leg.message = pr.status, pr.message
+        return None
+    leg.initial_length_m = pr.length_m
+    leg.initial_arrival_s = float(pr.times_s[-1])
+    t1 = time.perf_counter()
+    tp, st, ok, why = resolve_conflicts(grid, uav, res, leg.owner, pr.path, leg.ready_s, cfg.max_rounds,
+                                        cfg.max_shift_layers, cfg.max_wait_s, motion=motion,
+                                        takeoff_top_z=takeoff_top_z)
+    leg.deconflict_runtime_s = time.perf_counter() - t1
+    if not ok:
+        leg.status, leg.message = Status.INFEASIBLE, why
+        leg.n_conflicts, leg.rounds = st.n_conflicts, st.rounds
+        return None
+    return tp, st
+
+
+def _reserve_leg(leg: LegResult, grid, uav, res: Reservations, cfg: FleetConfig, returns: bool) -> None:
+    """Reserve the flight of an ok leg, and its station while the UAV works there.
+
+    The station stays reserved for ``fleet.on_station_s`` after arrival, and with
+    returns until the return has left it (:func:`~uavfire.fleet.returns.exit_s`).
+    """
+    t_res = time.perf_counter()
+    t_traj, p_traj = leg.timed.trajectory(grid, uav)
+    hold_end = leg.arrival_s + cfg.on_station_s
+    if returns:
+        hold_end += exit_s(leg.timed.vox, grid, uav, res.radius_m)
+    res.insert(p_traj, t_traj, leg.owner, hold_end_s=hold_end)
+    leg.deconflict_runtime_s += time.perf_counter() - t_res
+
+
 def _fill_leg(leg: LegResult, tp: TimedPath, st: ResolveStats, grid, uav) -> None:
     pts = tp.points_m(grid)
     leg.timed = tp
@@ -378,7 +406,7 @@ def _fill_leg(leg: LegResult, tp: TimedPath, st: ResolveStats, grid, uav) -> Non
     leg.takeoff_s = tp.takeoff_s()
     leg.arrival_s = float(leg.times_s[-1])
     leg.length_m = path_length_m(pts)
-    leg.duration_s = float(uav.segment_times_s(pts).sum())
+    leg.duration_s = flight_time_s(pts, uav)
     leg.delay_s = tp.total_wait_s
     leg.n_waits, leg.n_shifts, leg.shift_layers = st.n_waits, st.n_shifts, st.shift_layers
     leg.n_conflicts, leg.rounds = st.n_conflicts, st.rounds
