@@ -183,6 +183,13 @@ def test_grid_beyond_the_voxel_cap_is_refused_with_estimate_and_cap(refused):
     assert "2400000 x 2400000 x 250000" in err and "GiB for a run" in err and "the cap is 400,000,000 voxels" in err
 
 
+def test_city_extent_beyond_the_voxel_cap_is_refused(refused):
+    # a legal cell, but an extent (each side within its range) whose grid is past the cap
+    err = refused("city.width_m=100000", "city.depth_m=100000")
+    assert "city.cell_m=5.0 is not allowed; the grid 100000 x 100000 x 250 m at 5 m is 20000 x 20000 x 50" in err
+    assert "20,000,000,000 voxels" in err and "give a larger cell or a smaller city" in err
+
+
 def test_grid_beyond_available_memory_is_refused():
     small = resolve(compose([])).city
     with pytest.raises(ConfigError, match=r"city\.cell_m=5\.0 .*needs about 0\.3 GiB for a run; only 0\.1 GiB"):
