@@ -26,7 +26,7 @@ from uavfire.errors import ConfigError, check, check_int, check_range
 from uavfire.fire.config import FireConfig
 from uavfire.fleet.config import FleetConfig
 from uavfire.motion import MotionConfig
-from uavfire.planners import PLANNER_CONFIGS
+from uavfire.planners import PLANNER_CONFIGS, plugin_config
 from uavfire.uav import UAVSpec
 
 #: documented ranges of the top-level keys (README "Config groups"): ``seed`` is an
@@ -75,6 +75,8 @@ class Config:
     missions: int = 20
 
     def __post_init__(self):
+        if isinstance(self.planner, dict):  # a plug-in (conf/planner/custom.yaml): imported and checked now
+            self.planner = plugin_config(self.planner)
         check_int("seed", self.seed, 0, MAX_SEED)
         check_int("reps", self.reps, 1, MAX_REPS)
         check(self.seed + self.reps - 1 <= MAX_SEED, "reps", self.reps,
