@@ -37,8 +37,8 @@ import pyarrow as pa
 import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
-import uavfire
 from uavfire import schema
+from uavfire._version import __version__
 from uavfire.atomic import atomic_path, write_text
 
 RUN_TABLES = schema.RUN_TABLES
@@ -116,7 +116,7 @@ def provenance(config: dict) -> dict[str, str]:
         pass
     return {
         "uavfire.config": json.dumps(config, sort_keys=True, default=str),
-        "uavfire.version": uavfire.__version__,
+        "uavfire.version": __version__,
         "uavfire.git_revision": git_revision(),
         "uavfire.libraries": json.dumps(libs, sort_keys=True),
     }
