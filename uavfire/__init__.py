@@ -26,8 +26,8 @@ from uavfire._version import __version__
 _API = {
     **{n: "uavfire.api" for n in ("build_city", "config", "draw", "fire_problem", "load_results", "make_planner",
                                   "plan", "plan_fleet", "sample_fires")},
-    **{n: "uavfire.problem" for n in ("Problem", "PlanResult", "Planner", "Status")},
-    **{n: "uavfire.planners" for n in ("AStar", "AStarConfig", "ImprovedAStar", "ImprovedAStarConfig", "WeightedAStar",
+    **{n: "uavfire.problem" for n in ("Problem", "PlanResult", "Status")},
+    **{n: "uavfire.planners" for n in ("Planner", "AStar", "AStarConfig", "ImprovedAStar", "ImprovedAStarConfig", "WeightedAStar",
                                        "WeightedAStarConfig", "RRTStar", "RRTStarConfig", "APF", "APFConfig")},
     "City": "uavfire.city",
     "FleetResult": "uavfire.fleet",
@@ -68,6 +68,6 @@ if TYPE_CHECKING:  # for type checkers and IDEs; at run time the names load on f
     from uavfire.city import City
     from uavfire.errors import ConfigError
     from uavfire.fleet import FleetResult
-    from uavfire.planners import (APF, APFConfig, AStar, AStarConfig, ImprovedAStar, ImprovedAStarConfig, RRTStar,
-                                  RRTStarConfig, WeightedAStar, WeightedAStarConfig)
-    from uavfire.problem import Planner, PlanResult, Problem, Status
+    from uavfire.planners import (APF, APFConfig, AStar, AStarConfig, ImprovedAStar, ImprovedAStarConfig, Planner,
+                                  RRTStar, RRTStarConfig, WeightedAStar, WeightedAStarConfig)
+    from uavfire.problem import PlanResult, Problem, Status

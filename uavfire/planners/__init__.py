@@ -5,7 +5,7 @@ its config schema (registered in Hydra's ConfigStore by :mod:`uavfire.config`).
 
 A planner outside the package (a *plug-in*, docs/planners.md "Your own planner")
 is any class whose instances have a ``name`` and a ``plan(problem) -> PlanResult``
-method (:class:`uavfire.problem.Planner`). It is named by config alone, either by
+method (:class:`Planner`). It is named by config alone, either by
 its class path (``planner=custom planner._target_=mypkg.MyPlanner``) or by an
 entry point of the group :data:`ENTRY_POINT_GROUP` (``planner=custom
 planner.name=mine``); the planner node's other keys are its constructor's keyword
@@ -19,7 +19,7 @@ import inspect
 import re
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 from uavfire.errors import ConfigError, check
 from uavfire.planners.apf import APF, APFConfig
@@ -27,12 +27,27 @@ from uavfire.planners.astar import AStar, AStarConfig
 from uavfire.planners.improved_astar import ImprovedAStar, ImprovedAStarConfig
 from uavfire.planners.rrt_star import RRTStar, RRTStarConfig
 from uavfire.planners.weighted_astar import WeightedAStar, WeightedAStarConfig
-from uavfire.problem import PlanResult
+from uavfire.problem import PlanResult, Problem
 
 PLANNERS = {"astar": AStar, "improved_astar": ImprovedAStar, "weighted_astar": WeightedAStar, "rrt_star": RRTStar,
             "apf": APF}
 PLANNER_CONFIGS = {"astar": AStarConfig, "improved_astar": ImprovedAStarConfig, "weighted_astar": WeightedAStarConfig,
                    "rrt_star": RRTStarConfig, "apf": APFConfig}
+
+@runtime_checkable
+class Planner(Protocol):
+    """What every planner provides, uavfire's and a plug-in's (:func:`check_interface` checks it).
+
+    ``name`` labels its rows (the ``planner`` column and partition); ``plan`` receives
+    the problem, never mutates its grid, and returns a :class:`~uavfire.problem.PlanResult`
+    whose ``status`` says how it ended (a failure is a status and a message, not an exception).
+    """
+
+    name: str
+
+    def plan(self, problem: Problem) -> PlanResult:  # pragma: no cover - protocol
+        ...
+
 
 #: the entry point group a package registers its planners in (``name = "mypkg.module:MyPlanner"``)
 ENTRY_POINT_GROUP = "uavfire.planners"
