@@ -140,26 +140,6 @@ def _grow_states(skey, sg, send, spar, smove, sclosed, cap, sshift, ncap, hn, hs
 
 
 @njit
-def _trace_states(goal_slot, skey, sg, spar, smove):
-    """Voxels, arrival times and moves from the first state to ``goal_slot`` (parents ``spar``, -1 at the start)."""
-    n = 0
-    q = goal_slot
-    while q >= 0:
-        n += 1
-        q = spar[q]
-    pv = np.empty(n, np.int64)
-    pa = np.empty(n, np.float64)
-    pm = np.empty(n, np.int64)
-    q = goal_slot
-    for k in range(n - 1, -1, -1):
-        pv[k] = skey[q] // 256
-        pa[k] = sg[q]
-        pm[k] = smove[q]
-        q = spar[q]
-    return pv, pa, pm
-
-
-@njit
 def _sipp_kernel(occ, px, py, offsets, block_off, tau, s, t, ready_s, max_exp, hc, hv,
                  keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi):
     """SIPP from padded index ``s`` (on the ground at ``ready_s``) to ``t``.
@@ -298,7 +278,20 @@ def _sipp_kernel(occ, px, py, offsets, block_off, tau, s, t, ready_s, max_exp, h
                 hsize = heap_push(hn, hk, hsize, np.uint64(z), arr + hw, arr)
     if goal_slot < 0:
         return KernelCode.UNREACHABLE, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
-    pv, pa, pm = _trace_states(goal_slot, skey, sg, spar, smove)
+    n = 0
+    q = goal_slot
+    while q >= 0:
+        n += 1
+        q = spar[q]
+    pv = np.empty(n, np.int64)
+    pa = np.empty(n, np.float64)
+    pm = np.empty(n, np.int64)
+    q = goal_slot
+    for k in range(n - 1, -1, -1):
+        pv[k] = skey[q] // 256
+        pa[k] = sg[q]
+        pm[k] = smove[q]
+        q = spar[q]
     return KernelCode.OK, expansions, pv, pa, pm
 
 
@@ -501,7 +494,20 @@ def _sipp_lattice_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, 
                 hsize = heap_push(hn, hk, hsize, np.uint64(z), arr + hw, arr)
     if goal_slot < 0:
         return KernelCode.UNREACHABLE, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
-    pv, pa, pm = _trace_states(goal_slot, skey, sg, spar, smove)
+    n = 0
+    q = goal_slot
+    while q >= 0:
+        n += 1
+        q = spar[q]
+    pv = np.empty(n, np.int64)
+    pa = np.empty(n, np.float64)
+    pm = np.empty(n, np.int64)
+    q = goal_slot
+    for k in range(n - 1, -1, -1):
+        pv[k] = skey[q] // 256
+        pa[k] = sg[q]
+        pm[k] = smove[q]
+        q = spar[q]
     return KernelCode.OK, expansions, pv, pa, pm
 
 

@@ -88,7 +88,7 @@ class StampedBuffers:
         self.states_per_gen = int(states_per_gen)
         self.pad = int(pad)
         n = grid.padded_by(self.pad).occ.size
-        self.state = np.zeros(n, np.uint32)
+        self.state = np.full(n, 0, np.uint32)  # np.zeros would map its pages lazily
         for name, (dtype, fill) in fields.items():
             setattr(self, name, np.full(n, fill, dtype))
         self.gen = 0
