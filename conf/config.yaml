@@ -10,7 +10,9 @@ defaults:
   - _self_
   # named, versioned sweeps: experiment=paper | weights | smoke (conf/experiment/)
   - experiment: null
-  - override hydra/job_logging: stdout
+  # logging: INFO to stdout, warnings and errors to stderr (uavfire/log.py); =quiet for warnings only
+  - override hydra/job_logging: uavfire
+  - override hydra/hydra_logging: uavfire
 
 seed: 0
 reps: 20
@@ -20,9 +22,10 @@ map: null
 scen: null
 missions: 20
 
-# A run writes nothing but its results: no Hydra output directory, logs to stdout
+# A run writes nothing but its results: no Hydra output directory, logs to stdout / stderr
 # (so bad input leaves no files behind). A multirun's sweep directory, inside the
-# results directory, holds only the records of failed jobs (_failures/).
+# results directory, holds only the records of failed jobs (_failures/) and of its
+# progress (_progress/: each job that ended, for the n/N and ETA lines).
 hydra:
   output_subdir: null
   run:

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import copy
 import json
+import logging
 import sys
+import time
 import traceback
 from pathlib import Path
 
@@ -20,11 +22,13 @@ from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from uavfire.atomic import check_dir_writable
+from uavfire.atomic import check_dir_writable, write_text
 from uavfire.config import CONF_PATH, register, resolve
 from uavfire.errors import ConfigError
+from uavfire.log import duration, eta
 
 register()
+log = logging.getLogger(__name__)
 
 #: set once Hydra has composed the config and handed it to us (see :func:`cli`)
 _composed = False
@@ -74,16 +78,56 @@ def check_outputs(c) -> None:
 
 
 def _report(summary: dict) -> None:
-    print(f"seed {summary['seed']}: {summary['ok']}/{summary['missions']} missions ok (run {summary['run_id']})",
-          flush=True)
+    log.info("seed %s: %s/%s missions ok (run %s)", summary["seed"], summary["ok"], summary["missions"],
+             summary["run_id"])
+
+
+def sweep_size(config: DictConfig) -> int | None:
+    """How many jobs a multirun launches (Hydra's basic sweeper), or None for another sweeper."""
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    sweeper = config.hydra.sweeper
+    if sweeper.get("_target_") != f"{BasicSweeper.__module__}.{BasicSweeper.__name__}":
+        return None
+    params = [f"{k}={v}" for k, v in (sweeper.get("params") or {}).items()]
+    overrides = OverridesParser.create().parse_overrides(params + list(config.hydra.overrides.task))
+    return sum(len(batch) for batch in BasicSweeper.split_arguments(overrides, None))
+
+
+def _progress_dir(sweep_dir) -> Path:
+    return Path(sweep_dir, "_progress")
+
+
+def sweep_progress(sweep_dir) -> str:
+    """``sweep: 3/10 jobs done, 1 failed, 2 min 10 s elapsed, ETA 5 min 03 s`` from the sweep directory.
+
+    Every job that ends leaves ``_progress/<job>.json`` (and ``_failures/<job>.json`` when it
+    failed); ``_progress/sweep.json`` holds the start time and the number of jobs, so any job,
+    on any host that sees the directory, can tell how far the sweep is.
+    """
+    d = _progress_dir(sweep_dir)
+    try:
+        start = json.loads((d / "sweep.json").read_text())
+    except (OSError, ValueError):
+        start = {}
+    done = len([p for p in d.glob("*.json") if p.name != "sweep.json"])
+    failed = len(list(Path(sweep_dir, "_failures").glob("*.json")))
+    total = start.get("jobs")
+    elapsed = time.time() - float(start.get("start", time.time()))
+    if total is None:
+        return f"sweep: {done} jobs done, {failed} failed, {duration(elapsed)} elapsed"
+    return (f"sweep: {done}/{total} jobs done, {failed} failed, {duration(elapsed)} elapsed, "
+            f"ETA {eta(elapsed, done, total)}")
 
 
 class SweepReport(Callback):
     """Hydra callback: check a multirun's base config first, report failed jobs last.
 
     One failing job never stops the others: :func:`main` records its error in
-    ``<sweep dir>/_failures/<job>.json`` and returns. At the end of the multirun
-    the failures are listed and the process exits 1.
+    ``<sweep dir>/_failures/<job>.json`` and returns. Every job that ends logs how far
+    the sweep is (jobs done / total, failures, ETA; :func:`sweep_progress`). At the end
+    of the multirun the failures are listed and the process exits 1.
     """
 
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
@@ -98,29 +142,45 @@ class SweepReport(Callback):
             # the results directory and its manifests; the partitions depend on swept keys (checked per job)
             check_dir_writable("out", c.out, Path(c.out) / "_runs")
         except ConfigError as exc:
-            print(f"error: {exc}", file=sys.stderr)
+            log.error("%s", exc)
             sys.exit(2)
+        total = sweep_size(config)
+        write_text(json.dumps({"start": time.time(), "jobs": total}), _progress_dir(config.hydra.sweep.dir) / "sweep.json")
+        if total is not None:
+            log.info("sweep: %d jobs", total)
+
+    def on_job_end(self, config: DictConfig, job_return=None, **kwargs) -> None:
+        hc = HydraConfig.get()
+        if hc.mode != RunMode.MULTIRUN:
+            return
+        write_text(json.dumps({"job": hc.job.num, "end": time.time()}), _progress_dir(hc.sweep.dir) / f"{hc.job.num}.json")
+        log.info("%s", sweep_progress(hc.sweep.dir))
 
     def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
         failures = sorted(Path(config.hydra.sweep.dir, "_failures").glob("*.json"))
         if not failures:
-            print("sweep: every job completed", flush=True)
+            log.info("sweep: every job completed")
             return
-        print(f"sweep: {len(failures)} job(s) failed:", file=sys.stderr)
+        lines = [f"sweep: {len(failures)} job(s) failed:"]
         for f in failures:
             rec = json.loads(f.read_text())
-            print(f"  job {rec['job']} [{' '.join(rec['overrides'])}]: {rec['error']}", file=sys.stderr)
+            lines.append(f"  job {rec['job']} [{' '.join(rec['overrides'])}]: {rec['error']}")
+        log.error("%s", "\n".join(lines))
         sys.exit(1)
+
+
+def record_failure(sweep_dir, job: int, overrides: list, exc: BaseException) -> Path:
+    """Write ``<sweep_dir>/_failures/<job>.json`` whole or not at all (a temporary name, then a rename)."""
+    err = str(exc) if isinstance(exc, ConfigError) else "".join(traceback.format_exception_only(exc)).strip()
+    rec = {"job": job, "overrides": list(overrides), "error": err}
+    path = write_text(json.dumps(rec, indent=1), Path(sweep_dir, "_failures", f"{job}.json"))
+    log.error("job %s failed: %s", job, err)
+    return path
 
 
 def _record_failure(exc: BaseException) -> None:
     hc = HydraConfig.get()
-    d = Path(hc.sweep.dir, "_failures")
-    d.mkdir(parents=True, exist_ok=True)
-    err = str(exc) if isinstance(exc, ConfigError) else "".join(traceback.format_exception_only(exc)).strip()
-    rec = {"job": hc.job.num, "overrides": list(hc.overrides.task), "error": err}
-    (d / f"{hc.job.num}.json").write_text(json.dumps(rec, indent=1))
-    print(f"error (job {hc.job.num}): {err}", file=sys.stderr)
+    record_failure(hc.sweep.dir, hc.job.num, list(hc.overrides.task), exc)
 
 
 @hydra.main(config_path=CONF_PATH, config_name="config", version_base="1.3")
@@ -136,15 +196,15 @@ def main(cfg: DictConfig) -> None:
     except (ConfigError, ResultsError) as exc:
         if multirun:
             return _record_failure(exc)
-        print(f"error: {exc}", file=sys.stderr)
+        log.error("%s", exc)
         sys.exit(2)
     except Exception as exc:  # noqa: BLE001 - a multirun goes on; a single run shows the traceback
         if multirun:
-            traceback.print_exc()
+            log.exception("job %s raised", HydraConfig.get().job.num)
             return _record_failure(exc)
         raise
     skipped = sum(s["skipped"] for s in summaries)
-    print(f"done: {len(summaries) - skipped} run(s) written, {skipped} already present, out={cfg.out}")
+    log.info("done: %d run(s) written, %d already present, out=%s", len(summaries) - skipped, skipped, cfg.out)
 
 
 def cli() -> None:

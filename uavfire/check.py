@@ -22,8 +22,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import sys
 from pathlib import Path
+
+from uavfire import log as ulog
 
 
 COLUMNS = ("run_id", "seed", "fire_id", "uav", "smoothed", "t_s", "x_m", "y_m", "z_m")
@@ -150,7 +153,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--d-min-m", type=float, default=None, help="UAV-UAV separation (default: the run's fleet.d_min_m)")
     ap.add_argument("--dt-s", type=float, default=0.1, help="time step, <= 0.1 s")
     ap.add_argument("--no-obstacles", action="store_true", help="skip the obstacle-contact check")
+    ulog.add_arguments(ap)
     args = ap.parse_args(argv)
+    ulog.configure(args)
     try:
         if args.d_min_m is not None and not args.d_min_m > 0:
             raise ValueError(f"--d-min-m={args.d_min_m} is not allowed; must be > 0")
@@ -158,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--dt-s={args.dt_s} is not allowed; must be in (0, 0.1]")
         n = check_results(args.results_dir, args.d_min_m, args.dt_s, not args.no_obstacles)
     except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        logging.getLogger(__name__).error("%s", exc)
         return 2
     return 1 if n else 0
 

@@ -25,19 +25,21 @@ availability, the fleet pool), in time order.
 from __future__ import annotations
 
 import dataclasses
-import sys
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from tqdm import tqdm
 
 from uavfire import schema
 from uavfire.config import Config
 from uavfire.errors import ConfigError, check
+from uavfire.log import Progress
 from uavfire.mission import Airspace, run_mission
 from uavfire.results import ResultStore, config_hash, experiment_hash
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -144,12 +146,17 @@ def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_has
         m = sc.missions[0]
         run_mission(air.fresh(), planner, m.fire_id, m.time_s, m.goal, info, start=m.start)
     missions, legs, trajs = [], [], []
-    bar = tqdm(sorted(sc.missions, key=lambda m: (m.time_s, m.fire_id)), desc=f"{sc.label} seed {seed} {planner.name}",
-               unit="fire", leave=False, disable=not sys.stderr.isatty())  # a bar in a terminal, quiet in logs and CI
+    log.debug("%s seed %d: %d missions on a %s grid, planner %s", sc.label, seed, len(sc.missions),
+              "x".join(map(str, sc.grid.shape)), planner.name)
+    # a bar on a terminal, a line every 30 s in a log file or CI
+    bar = Progress(sorted(sc.missions, key=lambda m: (m.time_s, m.fire_id)), len(sc.missions),
+                   f"{sc.label} seed {seed} {planner.name}", unit="fire", logger=log)
     for m in bar:
         if not sc.shared_airspace:  # independent queries: each flies alone
             air = air.fresh()
         row, leg_rows, traj = run_mission(air, planner, m.fire_id, m.time_s, m.goal, info, m.optimal_m, m.start)
+        if row["status"] != "ok":
+            bar.failed()
         missions.append(row)
         legs.extend(leg_rows)
         trajs.append(traj)

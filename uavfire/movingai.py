@@ -17,15 +17,19 @@ Exits 1 if any computed length differs from the optimal one by more than 1e-3,
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from uavfire import log as ulog
 from uavfire.atomic import check_file_writable, write_frame
 from uavfire.errors import ConfigError, check
 from uavfire.io.movingai import MapFormatError, read_benchmark
+
+log = logging.getLogger(__name__)
 
 TOLERANCE = 1e-3
 
@@ -64,7 +68,9 @@ def main(argv=None) -> int:
     ap.add_argument("--every", type=int, default=1, help="run every K-th scenario (default 1)")
     ap.add_argument("--limit", type=int, default=None, help="run at most N scenarios")
     ap.add_argument("--out", type=Path, default=None, help="write rows to FILE (.parquet or .csv)")
+    ulog.add_arguments(ap)
     a = ap.parse_args(argv)
+    ulog.configure(a)
     if a.every < 1:
         ap.error(f"--every must be >= 1; got {a.every}")
     if a.limit is not None and a.limit < 1:
@@ -76,18 +82,18 @@ def main(argv=None) -> int:
                   f"unknown extension {a.out.suffix!r}; allowed .parquet or .csv")
         df = run(a.map, a.scen, a.every, a.limit)
     except (MapFormatError, ConfigError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        log.error("%s", exc)
         return 2
     if a.out is not None:
         write_table(df, a.out)
     err = np.abs(df["computed"] - df["optimal"])
     bad = df[~(err <= TOLERANCE)]
     for _, r in bad.head(20).iterrows():
-        print(f"mismatch: scenario {int(r.scenario)} computed={r.computed:.6f} optimal={r.optimal:.6f}")
+        log.info("mismatch: scenario %d computed=%.6f optimal=%.6f", int(r.scenario), r.computed, r.optimal)
     total_s = df["time_us"].sum() / 1e6
     eps = df["expansions"].sum() / total_s if total_s > 0 else 0.0
     mean_us = df["time_us"].mean() if len(df) else 0.0
-    print(f"matched={len(df) - len(bad)} total={len(df)} mean_us={mean_us:.1f} expansions_per_s={eps:.0f}")
+    log.info("matched=%d total=%d mean_us=%.1f expansions_per_s=%.0f", len(df) - len(bad), len(df), mean_us, eps)
     return 1 if len(bad) else 0
 
 

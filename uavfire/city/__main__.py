@@ -3,21 +3,29 @@
 Writes ``DIR/cities/{city}_seed{seed}_buildings.parquet``, ``..._fires.parquet``,
 ``..._heights.png`` and ``..._risk.png``. Arguments are Hydra overrides of
 ``conf/config.yaml`` (``city=``, ``fire=``, ``seed=``, ``days=``, ``out=``, any
-``city.KEY=VALUE``). Every check runs before any work, and nothing is written
+``city.KEY=VALUE``); ``-q`` prints only warnings and errors, ``-v`` debug lines too. Every check runs before any work, and nothing is written
 unless the whole scenario was built.
 """
 
 from __future__ import annotations
 
+import logging
 import sys
 from pathlib import Path
+
+from uavfire import log as ulog
+
+log = logging.getLogger(__name__)
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if any(a in ("-h", "--help") for a in argv):
-        print(__doc__)
+        print(__doc__)  # the help text, not a log line
         return 0
+    quiet, verbose = ("-q" in argv or "--quiet" in argv), ("-v" in argv or "--verbose" in argv)
+    argv = [a for a in argv if a not in ("-q", "--quiet", "-v", "--verbose")]
+    ulog.configure(level="WARNING" if quiet else "DEBUG" if verbose else "INFO")
     from uavfire.atomic import check_dir_writable
     from uavfire.config import compose, resolve
     from uavfire.errors import ConfigError, check
@@ -27,10 +35,10 @@ def main(argv: list[str] | None = None) -> int:
         check(cfg.map is None, "map", cfg.map, "is for python -m uavfire.bench; this command builds a city (city=NAME)")
         out = check_dir_writable("out", cfg.out, Path(cfg.out) / "cities")
     except ConfigError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        log.error("%s", exc)
         return 2
     except Exception as exc:  # Hydra's override / schema errors
-        print(f"error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        log.error("%s: %s", type(exc).__name__, exc)
         return 2
 
     from uavfire.city import build_city
@@ -43,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
         fires = sample_fires(city, cfg.fire, cfg.seed, cfg.days)
         risk = risk_map(city, cfg.fire)
     except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        log.error("%s", exc)
         return 2
     stem = f"{city.city_type}_seed{cfg.seed}"
     paths = [
@@ -53,10 +61,10 @@ def main(argv: list[str] | None = None) -> int:
         plot_risk(city, risk, fires, out / f"{stem}_risk.png"),
     ]
     nz, ny, nx = city.grid.shape
-    print(f"{city.city_type} seed {cfg.seed}: {len(city.buildings)} buildings, grid {nx}x{ny}x{nz} "
-          f"({city.grid.occ.size / 1e6:.1f} M voxels), base voxel {city.base_voxel}, {len(fires)} fires")  # fmt: skip
+    log.info("%s seed %s: %d buildings, grid %dx%dx%d (%.1f M voxels), base voxel %s, %d fires", city.city_type,
+             cfg.seed, len(city.buildings), nx, ny, nz, city.grid.occ.size / 1e6, city.base_voxel, len(fires))
     for p in paths:
-        print(f"  wrote {p}")
+        log.info("  wrote %s", p)
     return 0
 
 

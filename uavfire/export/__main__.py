@@ -14,16 +14,20 @@ reported with what is allowed, exit status 2, and nothing is written.
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from pathlib import Path
 
 from uavfire.atomic import write_text
+from uavfire import log as ulog
 from uavfire.errors import ConfigError, check
 from uavfire.export import city_frame, leg_mission, load_fire, plan_text, wpl_text
 from uavfire.export.formats import FIRMWARE
 from uavfire.export.mission import RETURN_MODES
 from uavfire.export.thin import TOLERANCE_M
 from uavfire.results import ResultsError
+
+log = logging.getLogger(__name__)
 
 SUFFIX = {"plan": ".plan", "wpl": ".waypoints"}
 
@@ -76,17 +80,20 @@ def export(args) -> list[Path]:
         raise ConfigError(f"--out={args.out!r} cannot be created: {exc.strerror}") from None
     for path, text, leg in files:
         write_text(text, path)
-        print(f"wrote {path}: {len(leg.items)} items ({len(leg.thinned_m)} waypoints out), "
-              f"take-off at t = {leg.takeoff_s:.1f} s")
+        log.info("wrote %s: %d items (%d waypoints out), take-off at t = %.1f s", path, len(leg.items),
+                 len(leg.thinned_m), leg.takeoff_s)
     return [f[0] for f in files]
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)  # exits 2 on a malformed command line
+    p = parser()
+    ulog.add_arguments(p)
+    args = p.parse_args(argv)  # exits 2 on a malformed command line
+    ulog.configure(args)
     try:
         export(args)
     except (ConfigError, ResultsError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        log.error("%s", exc)
         return 2
     return 0
 

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 
+from uavfire import log as ulog
 from uavfire.report import make_report
 from uavfire.report.tables import Normalisation
 from uavfire.results import ResultsError
+
+log = logging.getLogger(__name__)
 
 
 def main(argv=None) -> int:
@@ -15,14 +19,16 @@ def main(argv=None) -> int:
     ap.add_argument("results_dir", help="a results directory written by uavfire.bench")
     ap.add_argument("--w-length", type=float, default=0.5, help="weight of normalised C1 (path length)")
     ap.add_argument("--w-time", type=float, default=0.5, help="weight of normalised C2 (response time)")
+    ulog.add_arguments(ap)
     a = ap.parse_args(argv)
+    ulog.configure(a)
     try:
         norm = Normalisation(a.w_length, a.w_time)
-        out = make_report(a.results_dir, norm, warn=lambda msg: print(f"warning: {msg}", file=sys.stderr))
+        out = make_report(a.results_dir, norm, warn=log.warning)
     except (ResultsError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        log.error("%s", exc)
         return 2
-    print(f"report written to {out}")
+    log.info("report written to %s", out)
     return 0
 
 

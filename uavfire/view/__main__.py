@@ -9,11 +9,15 @@ hold is named with what they do hold; the exit status is 2 and nothing is writte
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from pathlib import Path
 
+from uavfire import log as ulog
 from uavfire.errors import ConfigError
 from uavfire.results import ResultsError, ResultStore
+
+log = logging.getLogger(__name__)
 
 
 def _out_path(out: str) -> Path:
@@ -41,7 +45,9 @@ def main(argv=None) -> int:
     ap.add_argument("--margin-m", type=float, default=100.0,
                     help="buildings drawn this far around the mission (m, default 100)")
     ap.add_argument("--out", default="mission.html", help="the HTML file to write (default mission.html)")
+    ulog.add_arguments(ap)
     a = ap.parse_args(argv)
+    ulog.configure(a)
     from uavfire.view import mission_figure, select, write_html
 
     try:
@@ -52,10 +58,10 @@ def main(argv=None) -> int:
         view = select(ResultStore(root), a.city, a.seed, a.fire, a.planner, a.grid_path)
         fig = mission_figure(view, frames=a.frames, margin_m=a.margin_m)
     except (ConfigError, ResultsError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        log.error("%s", exc)
         return 2
     write_html(fig, out)
-    print(f"mission written to {out}")
+    log.info("mission written to %s", out)
     return 0
 
 
