@@ -31,7 +31,8 @@ hydra:
   run:
     dir: .
   sweep:
-    dir: ${out}/_hydra/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    # the time, then host-pid-random (${uavfire.unique:}): two sweeps started together never share it
+    dir: ${out}/_hydra/multirun/${now:%Y-%m-%d_%H-%M-%S}_${uavfire.unique:}
     subdir: ${hydra.job.num}
   job:
     chdir: false

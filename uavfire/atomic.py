@@ -5,11 +5,22 @@ it over the target (``os.replace`` is atomic on one file system), so a crash or 
 failed write never leaves a half file; the temporary is removed on failure.
 Readers of the results store ignore hidden files (pyarrow skips names starting
 with ``.`` or ``_``).
+
+Many writers may share the directory (jobs of one sweep on the hosts of a cluster,
+over a shared file system): a temporary name holds the host, the process id and a
+random part (:func:`temp_path`), so no two writers ever write the same temporary.
+A file that several writers create with the same content (a city, which depends
+only on its type and seed) is published with :func:`create_once`: the first one
+to arrive wins and the others keep it.
 """
 
 from __future__ import annotations
 
+import errno
 import os
+import re
+import secrets
+import socket
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -69,15 +80,62 @@ def check_file_writable(key: str, value) -> Path:
     return path
 
 
+def _host() -> str:
+    return re.sub(r"[^A-Za-z0-9-]", "-", socket.gethostname().split(".")[0])[:40] or "host"
+
+
+def unique_id() -> str:
+    """``<host>-<pid>-<8 hex digits>``: distinct for every call, on every host sharing a file system."""
+    return f"{_host()}-{os.getpid()}-{secrets.token_hex(4)}"
+
+
+def temp_path(path) -> Path:
+    """A hidden temporary name beside ``path`` that no other writer, on any host, uses."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.{unique_id()}.tmp")
+
+
 @contextmanager
 def atomic_path(path):
     """Yield a temporary path beside ``path``; on success it replaces ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp = temp_path(path)
     try:
         yield tmp
         os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+#: link(2) errors of file systems without hard links (then a rename publishes the file)
+_NO_LINKS = {errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EMLINK, errno.EXDEV, errno.ENOSYS}
+
+
+def create_once(path, write) -> bool:
+    """Create ``path`` from ``write(tmp)`` unless another writer already did; True if this call created it.
+
+    For a file several writers may produce at once with the same content: the
+    temporary is hard-linked to ``path``, which fails when ``path`` exists, so the
+    first writer's file stays and the others drop theirs (never a half file, never
+    two writers replacing each other's file while a reader opens it). On a file
+    system without hard links the temporary is renamed over ``path`` instead.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = temp_path(path)
+    try:
+        write(tmp)
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            return False
+        except OSError as exc:
+            if exc.errno not in _NO_LINKS:
+                raise
+            os.replace(tmp, path)
+        return True
     finally:
         if tmp.exists():
             tmp.unlink()

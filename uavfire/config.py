@@ -21,6 +21,7 @@ from typing import Any, Optional
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
+from uavfire.atomic import unique_id
 from uavfire.city.config import CityConfig, OSMCityConfig
 from uavfire.errors import ConfigError, check, check_int, check_range
 from uavfire.fire.config import FireConfig
@@ -111,7 +112,14 @@ def _group_schemas() -> dict[str, dict]:
 
 
 def register() -> None:
-    """Store the schemas in Hydra's ConfigStore (idempotent)."""
+    """Store the schemas in Hydra's ConfigStore and our resolvers in OmegaConf (idempotent).
+
+    ``${uavfire.unique:}`` is :func:`~uavfire.atomic.unique_id` (host, pid, random), once per
+    config (cached, and copied into every job's config by Hydra): the sweep directory's suffix,
+    so two sweeps that start in the same second on any hosts never share a folder.
+    """
+    if not OmegaConf.has_resolver("uavfire.unique"):
+        OmegaConf.register_new_resolver("uavfire.unique", unique_id, use_cache=True)
     cs = ConfigStore.instance()
     cs.store(name="config_schema", node=Config)
     for group, schemas in _group_schemas().items():

@@ -39,7 +39,7 @@ import pyarrow.parquet as pq
 
 from uavfire import schema
 from uavfire._version import __version__
-from uavfire.atomic import atomic_path, write_text
+from uavfire.atomic import atomic_path, create_once, write_text
 
 RUN_TABLES = schema.RUN_TABLES
 PARTITIONS = schema.PARTITIONS["missions"]
@@ -203,17 +203,23 @@ class ResultStore:
     def write_city(self, city: str, seed: int, city_id: str, buildings: pd.DataFrame, config: dict) -> Path:
         """Write a city's buildings table once per (city, seed, city config).
 
-        ``city_id`` (the hash of the city config) is the rows' ``config_hash``. An
-        existing file that cannot be read is rewritten.
+        ``city_id`` (the hash of the city config) is the rows' ``config_hash``. Jobs of one
+        sweep write the same city at once (the same bytes: a city depends only on its
+        type and seed): the first file to land is kept and the others count it as theirs
+        (:func:`~uavfire.atomic.create_once`). An existing file that cannot be read is rewritten.
         """
         path = self.city_path(city, seed, city_id)
-        if not path.exists() or _parquet_damage(path, "cities") is not None:
+        damaged = path.exists() and _parquet_damage(path, "cities") is not None
+        if damaged or not path.exists():
             cols = [c for c in schema.columns("cities") if c in buildings.columns]
             df = schema.frame("cities", buildings[cols].assign(seed=int(seed), config_hash=city_id), fill=True)
             t = schema.to_arrow("cities", df)
             meta = {**provenance(config), "uavfire.seed": str(seed)}
             t = t.replace_schema_metadata({**(t.schema.metadata or {}), **{k.encode(): v.encode() for k, v in meta.items()}})
-            _atomic_parquet(t, path)
+            if damaged:
+                _atomic_parquet(t, path)
+            else:
+                create_once(path, lambda tmp: pq.write_table(t, tmp))
         return path
 
     # -- checking ------------------------------------------------------------
