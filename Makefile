@@ -15,7 +15,7 @@ JOBS   ?= $(shell nproc)
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
 .DEFAULT_GOAL := help
-.PHONY: help install lock test sweep weights bench bench-check bench-baseline report check movingai clean
+.PHONY: help install install-ray lock test sweep weights bench bench-check bench-baseline report check movingai clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-15s %s\n", $$1, $$2}'
@@ -27,10 +27,13 @@ $(STAMP): pyproject.toml requirements.lock
 	$(PY) -m pip install --quiet -c requirements.lock -e '.[test,osm]'
 	touch $(STAMP)
 
+install-ray: install ## add the ray extra (hydra-ray-launcher and Ray, about 1 GB) at the locked versions
+	$(PY) -m pip install --quiet -c requirements.lock -e '.[test,osm,ray]'
+
 lock: ## re-resolve requirements.lock from pyproject.toml (keeps locked versions where they still fit)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet uv
-	$(VENV)/bin/uv pip compile pyproject.toml --extra test --extra osm --universal --python-version 3.11 -q -o requirements.lock
+	$(VENV)/bin/uv pip compile pyproject.toml --extra test --extra osm --extra ray --universal --python-version 3.11 -q -o requirements.lock
 
 test: install ## run the test suite
 	$(PY) -m pytest -q

@@ -34,7 +34,7 @@ def locked_versions() -> dict[str, str]:
 def test_lock_pins_every_dependency_inside_its_range():
     locked = locked_versions()
     reqs = [Requirement(r) for r in PYPROJECT["project"]["dependencies"]]
-    for extra in ("test", "osm"):  # the extras make install installs
+    for extra in ("test", "osm", "ray"):  # the extras make install and make install-ray install
         reqs += [Requirement(r) for r in PYPROJECT["project"]["optional-dependencies"][extra]]
     for r in reqs:
         name = canonicalize_name(r.name)
