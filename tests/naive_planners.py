@@ -98,12 +98,15 @@ def open_space(occ, v) -> bool:
 
 
 def improved_astar_ref(occ, start, goal, cell_m=1.0, speeds=(23.0, 6.0, 5.0), a0=1.0, b0=0.0, a1=None, b1=None,
-                       linear=False, h_weight=1.0, reduced=False, cone_deg=135.0, penalty_cells=0.0):
+                       linear=False, h_weight=1.0, reduced=False, cone_deg=135.0, penalty_cells=0.0,
+                       h_now=False):
     """The improved A* evaluation (eq. 16) with heapq; returns ``(cost, path)`` or ``(inf, None)``.
 
     Same rules as the kernel: no reopening of closed voxels, the reduced
     neighbourhood in open space with the rest deferred at key ``f + penalty`` (``f``
-    for a dead end), full neighbourhood next to obstacles.
+    for a dead end), full neighbourhood next to obstacles. ``h_now``: the bound still to
+    go is weighted with the a, b of the schedule at the voxel's own cost (eq. 16 as
+    written), otherwise with the schedule's smallest a, b.
     """
     a1 = a0 if a1 is None else a1
     b1 = b0 if b1 is None else b1
@@ -116,7 +119,7 @@ def improved_astar_ref(occ, start, goal, cell_m=1.0, speeds=(23.0, 6.0, 5.0), a0
     parent = {start: None}
     closed = {}  # voxel -> "half" | "full"
     tie = itertools.count()
-    h0 = h_weight * heuristic_ref(start, goal, cell_m, speeds, a_h, b_h)
+    h0 = h_weight * heuristic_ref(start, goal, cell_m, speeds, *((a0, b0) if h_now else (a_h, b_h)))
     heap = [(h0, 0.0, next(tie), start, False)]
     while heap:
         f, _ng, _, u, rest = heapq.heappop(heap)
@@ -151,7 +154,8 @@ def improved_astar_ref(occ, start, goal, cell_m=1.0, speeds=(23.0, 6.0, 5.0), a0
                 continue
             g[v] = ng
             parent[v] = u
-            nf = ng + h_weight * heuristic_ref(v, goal, cell_m, speeds, a_h, b_h)
+            wv = weights_at(ng, c0, a0, b0, a1, b1, linear) if h_now else (a_h, b_h)
+            nf = ng + h_weight * heuristic_ref(v, goal, cell_m, speeds, *wv)
             heapq.heappush(heap, (nf, -ng, next(tie), v, False))
             pushed += 1
         if not rest and closed[u] == "half":

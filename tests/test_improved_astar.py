@@ -15,6 +15,7 @@ from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid
 from uavfire.io.movingai import read_benchmark
 from uavfire.metrics import path_violations
+from uavfire.motion import move_set
 from uavfire.planners import PLANNERS, make_planner
 from uavfire.planners.astar import AStar
 from uavfire.planners.improved_astar import ImprovedAStar, ImprovedAStarConfig
@@ -63,9 +64,11 @@ def test_exact_mode_matches_astar_on_random_cities(seed):
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 10_000), st.floats(0.0, 3.0), st.floats(0.0, 3.0), st.sampled_from(["constant", "linear"]))
 def test_full_neighbourhood_w1_is_optimal_for_eq16_cost(seed, b, b_end, schedule):
-    """With w = 1 and all 26 moves the kernel's cost is Dijkstra's optimum of the eq. 16 cost."""
+    """With w = 1, all 26 moves and the schedule's smallest weights in the bound, the kernel's
+    cost is Dijkstra's optimum of the eq. 16 cost."""
     grid, s, g = _city_problem(seed)
-    cfg = dict(a=1.0, b=b, a_end=0.5, b_end=b_end, schedule=schedule, neighbourhood="full", heuristic_weight=1.0)
+    cfg = dict(a=1.0, b=b, a_end=0.5, b_end=b_end, schedule=schedule, neighbourhood="full", heuristic_weight=1.0,
+               heuristic_weights="smallest")
     planner = ImprovedAStar(**cfg)
     code, _exp, _d, cost, _path = planner.search(Problem(grid, s, g))
     linear = schedule == "linear"
@@ -115,6 +118,53 @@ def test_kernel_agrees_with_heapq_reference(seed, w, b):
             assert cost >= opt - 1e-9 and ref_cost >= opt - 1e-9
             if w == 1.0 and not reduced:
                 assert cost == pytest.approx(ref_cost, rel=1e-9)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10_000), st.floats(0.5, 3.0), st.booleans())
+def test_current_weights_agree_with_heapq_reference(seed, b_end, reduced):
+    """eq. 16 as written (the bound weighted with the a, b in force at each voxel), linear
+    schedule: the same reachability as the reference and Dijkstra, never below the optimum,
+    and the reference's cost where the search order is the same (full neighbourhood)."""
+    grid, s, g = _city_problem(seed)
+    opt = dijkstra_ref(grid.occ, s, g, 5.0, SPEEDS, 1.0, 0.0, 0.5, b_end, True)
+    cfg = dict(a=1.0, b=0.0, a_end=0.5, b_end=b_end, schedule="linear", heuristic_weights="current",
+               neighbourhood="reduced" if reduced else "full", cone_deg=135.0, restore_penalty_cells=4.0)
+    code, _e, _d, cost, _p = ImprovedAStar(**cfg).search(Problem(grid, s, g))
+    ref_cost, ref_path = improved_astar_ref(grid.occ, s, g, 5.0, SPEEDS, 1.0, 0.0, 0.5, b_end, linear=True,
+                                            reduced=reduced, cone_deg=135.0, penalty_cells=4.0, h_now=True)
+    assert (code == 0) == (ref_path is not None) == math.isfinite(opt)
+    if math.isfinite(opt):
+        assert cost >= opt - 1e-9 and ref_cost >= opt - 1e-9
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_current_and_smallest_weights_are_one_search_without_a_schedule(seed):
+    """With constant weights the a, b in force are the smallest: both bounds give the same
+    search, on the 26 unit moves and on the pitch-limited lattice."""
+    grid, s, g = _city_problem(seed)
+    ms = move_set("pitch_limited", 30.0, 2)
+    for motion in (None, ms):
+        p = Problem(grid, s, g, motion=motion)
+        runs = [ImprovedAStar(a=1.0, b=0.7, schedule="constant", heuristic_weights=h).search(p)
+                for h in ("current", "smallest")]
+        assert runs[0][:4] == runs[1][:4]
+        assert (runs[0][4] is None) == (runs[1][4] is None)
+        if runs[0][4] is not None:
+            assert np.array_equal(runs[0][4], runs[1][4])
+
+
+def test_current_weights_expand_less_than_the_admissible_bound_on_a_long_flight():
+    """The reason eq. 16 as written is the default: late in the flight the smallest weights
+    (a_end = 0.5) halve the bound, so the admissible variant searches far wider."""
+    occ = np.zeros((10, 40, 120), np.uint8)
+    occ[:7, 10:30, 40:80] = 1  # a block to fly round or over
+    ms = move_set("pitch_limited", 30.0, 2)
+    p = Problem(VoxelGrid(occ, cell_m=5.0), (0, 20, 0), (119, 21, 3), motion=ms, takeoff_top_z=2,
+                fleet_last_arrival_s=30.0)
+    now, low = (ImprovedAStar(heuristic_weights=h).plan(p) for h in ("current", "smallest"))
+    assert now.ok and low.ok
+    assert now.iterations < low.iterations / 2
 
 
 def test_heuristic_weight_saves_expansions_in_open_space_within_its_bound():
@@ -177,6 +227,7 @@ def test_budget_and_bad_problem():
         (dict(b_end=-2.0), "planner.b_end"),
         (dict(neighbourhood="6"), "planner.neighbourhood"),
         (dict(heuristic_weight=0.5), "planner.heuristic_weight"),
+        (dict(heuristic_weights="optimistic"), "planner.heuristic_weights"),
         (dict(cone_deg=10.0), "planner.cone_deg"),
         (dict(restore_penalty_cells=float("nan")), "planner.restore_penalty_cells"),
         (dict(max_expansions=0), "planner.max_expansions"),

@@ -16,6 +16,7 @@ b_end: 11.5                 # ... to time; 11.5 = 0.5 x 23 m/s cruise keeps a le
 neighbourhood: reduced      # reduced (heading cone + altitude hold, rest deferred) | full
 cone_deg: 135.0             # half-angle of the horizontal heading cone
 heuristic_weight: 1.0       # w on C1n, C2n: 1 as in eq. 16 (weighted_astar is the w > 1 planner)
+heuristic_weights: current  # C1n, C2n weighted with the a, b in force at the voxel, as eq. 16 is written | smallest (admissible, many more expansions)
 restore_penalty_cells: 50.0 # key increment of a deferred full-neighbourhood restore (level cells)
 fleet_coupled: true         # C2 against the fleet's last arrival (eq. 10): "the last drone" of eq. 16
 max_expansions: 200000000

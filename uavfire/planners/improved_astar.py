@@ -44,6 +44,7 @@ _DEFER = np.uint64(1) << np.uint64(63)
 _ALL_MOVES = (1 << 26) - 1
 
 SCHEDULES = ("constant", "linear")
+HEURISTIC_WEIGHTS = ("current", "smallest")
 NEIGHBOURHOODS = ("reduced", "full")
 
 
@@ -110,7 +111,7 @@ def _reduced_mask(hx, hy, hz, dxs, dys, dzs, cos_cone):
 @njit
 def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, max_exp, g, pmove, state, gen,
                      len_m, time_s, cell_m, v_cruise, v_asc, v_desc, split_time,
-                     a0, b0, a1, b1, linear, c0, h_weight, reduced, cos_cone, penalty):
+                     a0, b0, a1, b1, linear, c0, h_weight, reduced, cos_cone, penalty, h_now):
     """Improved A* (eq. 16) from padded index ``s`` to ``t``.
 
     Parameters
@@ -143,6 +144,9 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
         Cosine of the heading cone half-angle.
     penalty : float
         Key increment (cost units) of a deferred expansion.
+    h_now : bool
+        Weight ``C1n`` and ``C2n`` with the ``a``, ``b`` in force at the voxel's own
+        progress (eq. 16 as written) instead of the schedule's smallest weights.
 
     Returns
     -------
@@ -172,6 +176,8 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
     b_h = min(b0, b1) if linear else b0
     hw_a = h_weight * a_h
     hw_b = h_weight * b_h
+    h0_a = h_weight * a0 if h_now else hw_a  # at the start the weights in force are a0, b0
+    h0_b = h_weight * b0 if h_now else hw_b
 
     hn, hk = heap_new(4096)  # (f, g, entry), ties to the larger g (uavfire.planners.heap)
     sx = np.int64(s % pxu)
@@ -180,7 +186,7 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
     state[s] = open_s
     pmove[s] = 255
     size = heap_push(hn, hk, 0, s, _heuristic(tx - sx, ty - np.int64(r % pyu), tz - np.int64(r // pyu),
-                                              cell_m, v_cruise, v_asc, v_desc, split_time, hw_a, hw_b), 0.0)
+                                              cell_m, v_cruise, v_asc, v_desc, split_time, h0_a, h0_b), 0.0)
     expansions = 0
     deferred = 0
 
@@ -256,8 +262,18 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
             g[v] = ng
             pmove[v] = m
             state[v] = open_s
+            ha = hw_a
+            hb = hw_b
+            if h_now:
+                ha = h_weight * a0
+                hb = h_weight * b0
+                if linear:
+                    pv = ng / c0 if c0 > 0.0 else 1.0
+                    pv = min(1.0, max(0.0, pv))
+                    ha = h_weight * (a0 + (a1 - a0) * pv)
+                    hb = h_weight * (b0 + (b1 - b0) * pv)
             nf = ng + _heuristic(tx - ux - dxs[m], ty - uy - dys[m], tz - uz - dzs[m],
-                                 cell_m, v_cruise, v_asc, v_desc, split_time, hw_a, hw_b)
+                                 cell_m, v_cruise, v_asc, v_desc, split_time, ha, hb)
             pushed += 1
             size = heap_push(hn, hk, size, v, nf, ng)
 
@@ -301,6 +317,9 @@ class ImprovedAStarConfig:
     cone_deg: float = 135.0
     #: heuristic weight w >= 1 on C1n and C2n (1, as eq. 16 has none; ``weighted_astar`` is w > 1)
     heuristic_weight: float = 1.0
+    #: ``current``: C1n, C2n weighted with the a, b in force at the voxel (eq. 16 as written);
+    #: ``smallest``: with the schedule's smallest a, b (an admissible bound of the scheduled cost)
+    heuristic_weights: str = "current"
     #: key increment of a deferred expansion, in level cells of cost at the heuristic weights
     restore_penalty_cells: float = 50.0
     #: expansion budget; exhausting it ends the query with status ``timeout``
@@ -320,6 +339,8 @@ class ImprovedAStarConfig:
               f"allowed: {', '.join(NEIGHBOURHOODS)}")
         check_range("planner.cone_deg", self.cone_deg, 45.0, 180.0)
         check_range("planner.heuristic_weight", self.heuristic_weight, 1.0, 100.0)
+        check(self.heuristic_weights in HEURISTIC_WEIGHTS, "planner.heuristic_weights", self.heuristic_weights,
+              f"allowed: {', '.join(HEURISTIC_WEIGHTS)}")
         check_range("planner.restore_penalty_cells", self.restore_penalty_cells, 0.0, 1e6)
         check_int("planner.max_expansions", self.max_expansions, 1, MAX_EXPANSIONS)
 
@@ -366,7 +387,8 @@ class ImprovedAStar:
                 problem, a0=c.a, b0=c.b, a1=c.a_end if linear else None, b1=c.b_end if linear else None,
                 h_weight=c.heuristic_weight, reduced=c.neighbourhood == "reduced", cone_deg=c.cone_deg,
                 penalty_cells=c.restore_penalty_cells, max_expansions=c.max_expansions,
-                last_arrival_s=problem.fleet_last_arrival_s if c.fleet_coupled else -np.inf)
+                last_arrival_s=problem.fleet_last_arrival_s if c.fleet_coupled else -np.inf,
+                h_now=c.heuristic_weights == "current")
         grid = problem.grid
         uav = problem.uav
         pg = grid.padded
@@ -394,6 +416,7 @@ class ImprovedAStar:
             len_u, time_u, 1.0, float(uav.cruise_mps), float(uav.ascent_mps), float(uav.descent_mps),
             bool(split_time), float(c.a), float(c.b), float(a1), float(b1), linear, c0,
             float(c.heuristic_weight), c.neighbourhood == "reduced", math.cos(math.radians(c.cone_deg)), float(penalty),
+            c.heuristic_weights == "current",
         )
         path = trace_back(pg.index(problem.goal), buf.pmove, pg.offsets) if code == KernelCode.OK else None
         return code, exp, deferred, cost * grid.cell_m, path

@@ -59,10 +59,34 @@ def gauge_h(ddx, ddy, ddz, W, fold_z):
 
 
 @njit
+def _h_now(ddx, ddy, ddz, Wl, Wt, W0, W1, fold_z, p, a, b, hw, coupled, t_so_far, last_c):
+    """eq. 16's ``w (a C1n + b C2n)`` with the weights ``a = a(p)``, ``b = b(p)`` in force now.
+
+    Coupled (eq. 10): ``a`` times the relaxed-lattice length still to fly plus ``b`` times
+    its time past the fleet's last arrival ``last_c``. Otherwise the relaxed-lattice cost
+    of the steps at weights ``(a(p), b(p))``, bounded below by ``(1 - p) B_0 + p B_1``
+    (the bound is concave in the weights, which are linear in ``p``; ``B_q`` from the
+    gauges ``W0``, ``W1`` of the step costs at progress 0 and 1): for a constant schedule
+    exactly the bound the smallest-weights search uses. Kernel units throughout.
+    """
+    if coupled:
+        h = 0.0
+        if a > 0.0:
+            h += a * gauge_h(ddx, ddy, ddz, Wl, True)
+        if b > 0.0:
+            h += b * max(0.0, t_so_far + gauge_h(ddx, ddy, ddz, Wt, False) - last_c)
+        return hw * h
+    h = gauge_h(ddx, ddy, ddz, W0, fold_z)
+    if p > 0.0:
+        h = (1.0 - p) * h + p * gauge_h(ddx, ddy, ddz, W1, fold_z)
+    return hw * h
+
+
+@njit
 def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
                    offsets, req, block_off, len_c, time_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
                    W, fold_z, a0, b0, a1, b1, linear, c0, reduced, cos_cone, penalty,
-                   coupled, last_c, Wt, wb, gt, turn_ok):
+                   coupled, last_c, Wt, wb, gt, turn_ok, h_now, Wl, W0, W1, hw):
     """Search from padded index ``s`` to ``t`` over a move set.
 
     Parameters
@@ -129,6 +153,17 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
         (the move that reached it first at its best cost), so with a yaw limit the
         search is restricted, not exact in (voxel, heading) space; all-True tables
         give the plain search.
+    h_now : bool
+        eq. 16 as written: the bounds still to go, ``C1n`` (length gauge ``Wl``) and
+        ``C2n`` (time gauge ``Wt``, past ``last_c`` when ``coupled``), weighted by the
+        ``a`` and ``b`` in force at the voxel's own progress, times ``hw``. Not a lower
+        bound of the scheduled cost still to pay (the later ``a`` is smaller), so the
+        search is greedier than with ``W``, which uses the schedule's smallest weights.
+    Wl, W0, W1 : float64[k, 3]
+        Unweighted gauges of the length (folded in z) and of the step costs at progress
+        0 and 1 (folded as ``W``), for ``h_now`` (:func:`_h_now`).
+    hw : float
+        Heuristic weight (``h_now`` only; ``W`` has it built in).
 
     Returns
     -------
@@ -168,10 +203,14 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
     g[s] = 0.0
     state[s] = open_s
     pmove[s] = 255
-    h0 = gauge_h(tx - sx, ty - sy, tz - sz, W, fold_z)
     if coupled:
         gt[s] = 0.0
-        h0 += wb * max(0.0, gauge_h(tx - sx, ty - sy, tz - sz, Wt, False) - last_c)
+    if h_now:
+        h0 = _h_now(tx - sx, ty - sy, tz - sz, Wl, Wt, W0, W1, fold_z, 0.0, a0, b0, hw, coupled, 0.0, last_c)
+    else:
+        h0 = gauge_h(tx - sx, ty - sy, tz - sz, W, fold_z)
+        if coupled:
+            h0 += wb * max(0.0, gauge_h(tx - sx, ty - sy, tz - sz, Wt, False) - last_c)
     size = heap_push(hn, hk, 0, s, h0, 0.0)
     expansions = 0
     deferred = 0
@@ -285,11 +324,24 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
             ddx = tx - ux - mdx[m]
             ddy = ty - uy - mdy[m]
             ddz = tz - uz - mdz[m]
-            nf = ng + gauge_h(ddx, ddy, ddz, W, fold_z)
+            tv = 0.0
             if coupled:
                 tv = gt[u] + time_c[m]
                 gt[v] = tv
-                nf += wb * max(0.0, tv + gauge_h(ddx, ddy, ddz, Wt, False) - last_c)
+            if h_now:
+                av = a0
+                bv = b0
+                pv = 0.0
+                if linear:
+                    pv = ng / c0 if c0 > 0.0 else 1.0
+                    pv = min(1.0, max(0.0, pv))
+                    av = a0 + (a1 - a0) * pv
+                    bv = b0 + (b1 - b0) * pv
+                nf = ng + _h_now(ddx, ddy, ddz, Wl, Wt, W0, W1, fold_z, pv, av, bv, hw, coupled, tv, last_c)
+            else:
+                nf = ng + gauge_h(ddx, ddy, ddz, W, fold_z)
+                if coupled:
+                    nf += wb * max(0.0, tv + gauge_h(ddx, ddy, ddz, Wt, False) - last_c)
             pushed += 1
             size = heap_push(hn, hk, size, v, nf, ng)
 
@@ -379,7 +431,7 @@ def cached_gauge(ms, costs, fold_z: bool) -> np.ndarray:
 def lattice_search(tables: LatticeTables, buf: StampedBuffers, start, goal, uav, *, a0=1.0, b0=0.0,
                    a1=None, b1=None, h_weight=1.0, reduced=False, cone_deg=180.0, penalty_cells=0.0,
                    max_expansions=200_000_000, takeoff_top_z=None, last_arrival_s=-np.inf, t0_s=0.0,
-                   max_yaw_deg=None):
+                   max_yaw_deg=None, h_now=False):
     """Run :func:`lattice_kernel`; returns ``(code, expansions, deferred, cost, path_voxels)``.
 
     ``code`` is a :class:`~uavfire.planners.common.KernelCode`; ``buf`` the buffers of
@@ -389,7 +441,9 @@ def lattice_search(tables: LatticeTables, buf: StampedBuffers, start, goal, uav,
     whole column). ``last_arrival_s`` (absolute, with the flight starting at ``t0_s``)
     couples the time term to the fleet's last arrival (eq. 10): finite and ``b > 0``
     turn it on. ``max_yaw_deg`` keeps every turn between consecutive moves within the
-    yaw limit (eq. 14); None: no limit.
+    yaw limit (eq. 14); None: no limit. ``h_now`` weights the bounds still to go with the
+    weights in force at each voxel (eq. 16 as written, :func:`lattice_kernel`) instead of
+    the schedule's smallest.
     """
     ms = tables.ms
     pg = tables.pg
@@ -414,6 +468,12 @@ def lattice_search(tables: LatticeTables, buf: StampedBuffers, start, goal, uav,
     dd = np.subtract(goal, start)
     c0 = float(gauge_h(int(dd[0]), int(dd[1]), int(dd[2]), W, fold_z)) / float(h_weight)
     Wt = cached_gauge(ms, time_c, False)
+    if h_now:
+        Wl = cached_gauge(ms, len_c, True)
+        W0 = cached_gauge(ms, a0 * len_c + b0 * time_c, fold_z)
+        W1 = cached_gauge(ms, a1 * len_c + b1 * time_c, fold_z) if linear else W0
+    else:
+        Wl = W0 = W1 = np.zeros((1, 3))
     wb = float(h_weight) * b_h
     last_c = (float(last_arrival_s) - float(t0_s)) / cell if coupled else 0.0
     gt = buf.lazy("gt", np.float64, 0.0) if coupled else np.zeros(1)
@@ -426,7 +486,7 @@ def lattice_search(tables: LatticeTables, buf: StampedBuffers, start, goal, uav,
         tables.offsets_u, tables.req, tables.block_off_u, len_c, time_c, tables.mdx, tables.mdy, tables.mdz,
         tables.vert, bool(ms.vertical_anywhere), top, W, fold_z, float(a0), float(b0), float(a1), float(b1), bool(linear), c0,
         bool(reduced), math.cos(math.radians(cone_deg)), float(penalty), coupled, last_c, Wt, wb, gt,
-        tables.turn_table(max_yaw_deg),
+        tables.turn_table(max_yaw_deg), bool(h_now), Wl, W0, W1, float(h_weight),
     )
     code = KernelCode(code)
     path = pg.unravel(trace_back(pg.index(goal), buf.pmove, tables.offsets)) if code == KernelCode.OK else None
