@@ -160,6 +160,11 @@ def test_report_cli_on_a_real_run(tmp_path, movingai_dir, capsys):
     assert t2.loc["astar", "length_ratio"] == pytest.approx(1.0) and (t2["ok"] == 12).all()
     assert t2["length_ratio"].notna().all() and (t2["fires_without_exact"] == 0).all()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".report-")]
+    # what each run cost: its own peak resident memory, in the manifest and the report
+    manifests = ResultStore(tmp_path).runs()
+    assert all(m["peak_rss_scope"] == "run" and 10 < m["peak_rss_mb"] < 4096 for m in manifests)
+    res = pd.read_csv(rep / "resources.csv").set_index("label")
+    assert set(res.index) == set(t2.index) and (res["runs"] == 2).all()
 
 
 def test_report_cli_bad_input(tmp_path, capsys):

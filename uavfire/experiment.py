@@ -37,6 +37,7 @@ from uavfire.config import Config
 from uavfire.errors import ConfigError, check
 from uavfire.log import Progress
 from uavfire.mission import Airspace, run_mission
+from uavfire.resources import peak_rss_mb, reset_peak_rss
 from uavfire.results import ResultStore, config_hash, experiment_hash
 
 log = logging.getLogger(__name__)
@@ -193,12 +194,14 @@ def run_experiment(cfg: Config, config: dict, store: ResultStore, progress=None)
         if store.has_run(run_id):
             out.append({"seed": seed, "run_id": run_id, "skipped": True, "missions": None})
             continue
+        per_run = reset_peak_rss()  # this run's peak, not an earlier run's in the same worker
         sc = map_scenario(cfg, seed) if cfg.map else city_scenario(cfg, seed)
         if sc.buildings is not None:
             store.write_city(sc.label, seed, sc.city_id, sc.buildings, sconf)
         missions, legs, traj = run_rows(cfg, sc, planner, seed, run_id, experiment_hash(sconf))
         store.write_run(run_id, sconf, sc.label, planner.name,
-                        {"missions": missions, "legs": legs, "trajectories": traj})
+                        {"missions": missions, "legs": legs, "trajectories": traj},
+                        resources={"peak_rss_mb": round(peak_rss_mb(), 1), "peak_rss_scope": "run" if per_run else "process"})
         ok = int((missions["status"] == "ok").sum())
         out.append({"seed": seed, "run_id": run_id, "skipped": False, "missions": len(missions), "ok": ok})
         if progress is not None:

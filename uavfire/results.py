@@ -176,8 +176,12 @@ class ResultStore:
     def city_path(self, city: str, seed: int, city_id: str) -> Path:
         return self.root / "cities" / f"city={city}" / f"seed-{seed}-{city_id}.parquet"
 
-    def write_run(self, run_id: str, config: dict, city: str, planner: str, tables: dict[str, pd.DataFrame]) -> None:
+    def write_run(self, run_id: str, config: dict, city: str, planner: str, tables: dict[str, pd.DataFrame],
+                  resources: dict | None = None) -> None:
         """Write one run's tables, then its manifest (with each file's size and SHA-256).
+
+        ``resources`` (e.g. ``peak_rss_mb``, :mod:`uavfire.resources`) goes into the manifest
+        as it is: what the run cost, not part of its results.
 
         ``tables`` maps each of :data:`RUN_TABLES` to a DataFrame with exactly the
         columns of its :mod:`uavfire.schema` schema (partition columns, if present,
@@ -197,7 +201,7 @@ class ResultStore:
             digests[name] = file_digest(path)
         manifest = {"run_id": run_id, "config_hash": experiment_hash(config), "city": city, "planner": planner,
                     "files": files, "digests": digests, "config": config,
-                    **{k: prov[k] for k in ("uavfire.version", "uavfire.git_revision")}}
+                    **{k: prov[k] for k in ("uavfire.version", "uavfire.git_revision")}, **(resources or {})}
         write_text(json.dumps(manifest, indent=1, sort_keys=True, default=str), self.manifest_path(run_id))
 
     def write_city(self, city: str, seed: int, city_id: str, buildings: pd.DataFrame, config: dict) -> Path:

@@ -270,12 +270,12 @@ def _cut_loops(walk):
 def apf_buffers(grid: VoxelGrid) -> StampedBuffers:
     """APF buffers (8 bytes per voxel): ``state == gen`` marks a voxel visited in this
     query; ``learned`` (its raise, float32) is valid only then and is zeroed on the first visit."""
-    return StampedBuffers(grid, 1, learned=(np.float32, 0.0))
+    return StampedBuffers(grid, 1, learned=np.float32)
 
 
 def apf_buffers_padded(grid: VoxelGrid, pad: int) -> StampedBuffers:
     """:func:`apf_buffers` on ``grid.padded_by(pad)`` (a move set's border)."""
-    return StampedBuffers(grid, 1, pad=pad, learned=(np.float32, 0.0))
+    return StampedBuffers(grid, 1, pad=pad, learned=np.float32)
 
 
 @dataclass

@@ -169,7 +169,7 @@ def _astar_kernel(occ, px, py, offsets, block_off, s, t, max_exp, g, pmove, stat
 
 def search_buffers(grid: VoxelGrid) -> StampedBuffers:
     """A* buffers: ``g`` (cost), ``pmove`` (move that reached the voxel), two states per query."""
-    return StampedBuffers(grid, 2, g=(np.float64, np.inf), pmove=(np.uint8, 255))
+    return StampedBuffers(grid, 2, g=np.float64, pmove=np.uint8)
 
 
 #: the largest expansion budget (docs/planners.md "Allowed values"): beyond every voxel

@@ -74,13 +74,19 @@ class StampedBuffers:
         Stamp values one query uses (1: visited; 2: open, closed; ...).
     pad : int
         Border width of the padded grid the arrays index (a move set's reach).
-    **fields : (dtype, fill value)
-        The other per-voxel arrays, as attributes of the same name.
+    **fields : dtype
+        The other per-voxel arrays, as attributes of the same name (uninitialised:
+        an entry is valid only where ``state`` holds this query's stamp).
 
     Notes
     -----
-    Every array is filled, not just allocated, so that every page is faulted in
-    here and a query's runtime never pays for first-touch page faults.
+    Nothing is filled: ``state`` is zero-allocated (``calloc``: the kernel maps zero
+    pages on first touch) and the other arrays are allocated uninitialised, which is
+    safe because a kernel reads an entry only where ``state`` says it was written in
+    this query (each kernel documents that rule). So a job's resident memory is the
+    part of the grid its searches touched, not 13 bytes for every voxel of a 100 M
+    voxel city (issue 12: <= 1 GB per large-city job), and the first query into a
+    region pays its page faults once (measured in docs/benchmarks.md).
     """
 
     def __init__(self, grid: VoxelGrid, states_per_gen: int, pad: int = 1, **fields):
@@ -88,16 +94,16 @@ class StampedBuffers:
         self.states_per_gen = int(states_per_gen)
         self.pad = int(pad)
         n = grid.padded_by(self.pad).occ.size
-        self.state = np.full(n, 0, np.uint32)  # np.zeros would map its pages lazily
-        for name, (dtype, fill) in fields.items():
-            setattr(self, name, np.full(n, fill, dtype))
+        self.state = np.zeros(n, np.uint32)
+        for name, dtype in fields.items():
+            setattr(self, name, np.empty(n, dtype))
         self.gen = 0
 
-    def lazy(self, name: str, dtype, fill) -> np.ndarray:
-        """The per-voxel array ``name``, allocated and filled with ``fill`` on first use."""
+    def lazy(self, name: str, dtype) -> np.ndarray:
+        """The per-voxel array ``name``, allocated (uninitialised, as the others) on first use."""
         arr = getattr(self, name, None)
         if arr is None:
-            arr = np.full(self.state.size, fill, dtype)
+            arr = np.empty(self.state.size, dtype)
             setattr(self, name, arr)
         return arr
 

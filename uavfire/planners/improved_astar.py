@@ -286,7 +286,7 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
 
 def improved_buffers(grid: VoxelGrid) -> StampedBuffers:
     """Improved A* buffers: ``g``, ``pmove`` and three states per query (see the kernel)."""
-    return StampedBuffers(grid, 4, g=(np.float64, np.inf), pmove=(np.uint8, 255))
+    return StampedBuffers(grid, 4, g=np.float64, pmove=np.uint8)
 
 
 #: upper end of the eq. 16 weights (docs/planners.md "Allowed values")

@@ -396,7 +396,7 @@ def lattice_buffers(tables: LatticeTables) -> StampedBuffers:
     """:func:`lattice_kernel`'s per-voxel state on ``tables``' padded grid: four stamps a
     query, ``g`` and ``pmove`` (the move that reached a voxel), and ``gt`` (flight time
     so far) allocated on first use by the fleet-coupled time term."""
-    return StampedBuffers(tables.grid, 4, pad=tables.ms.pad, g=(np.float64, np.inf), pmove=(np.uint8, 255))
+    return StampedBuffers(tables.grid, 4, pad=tables.ms.pad, g=np.float64, pmove=np.uint8)
 
 
 def gauge(ms, costs, fold_z: bool = False) -> np.ndarray:
@@ -476,7 +476,7 @@ def lattice_search(tables: LatticeTables, buf: StampedBuffers, start, goal, uav,
         Wl = W0 = W1 = np.zeros((1, 3))
     wb = float(h_weight) * b_h
     last_c = (float(last_arrival_s) - float(t0_s)) / cell if coupled else 0.0
-    gt = buf.lazy("gt", np.float64, 0.0) if coupled else np.zeros(1)
+    gt = buf.lazy("gt", np.float64) if coupled else np.zeros(1)
     # one level cell of cost at the cheaper end of the schedule
     penalty = penalty_cells * h_weight * min(a0 + b0 / uav.cruise_mps, a1 + b1 / uav.cruise_mps)
     top = (pg.pz - 1) if takeoff_top_z is None else int(takeoff_top_z) + pg.pad

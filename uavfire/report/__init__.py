@@ -98,6 +98,8 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
         emit("fig5_convergence", "Iterations to converge (Fig. 5)", tables.convergence_table(missions))
         emit("repetitions", "Total cost per repetition (Fig. 6)", rep, markdown=False)
         emit("violations", "Share of ok missions with constraint violations", tables.violation_rates(missions))
+        emit("resources", "Peak resident memory per run (MiB; docs/results.md, \"What a run cost\")",
+             tables.resources(runs, groups))
         if damaged:
             emit("damaged", "Damaged runs (left out; the next bench over this directory reruns them)",
                  pd.DataFrame([vars(d) for d in damaged]))

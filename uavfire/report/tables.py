@@ -230,6 +230,30 @@ def run_seeds(manifests: list[dict], groups: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["group_label", "seed"]).drop_duplicates()
 
 
+def resources(manifests: list[dict], groups: pd.DataFrame) -> pd.DataFrame:
+    """Peak resident memory per planner config (the manifests' ``peak_rss_mb``, MiB).
+
+    Columns ``group_label, label, runs, peak_rss_mb_median, peak_rss_mb_max, scope``;
+    runs written before the field existed are left out (``runs`` counts those that have it).
+    """
+    label = dict(zip(groups["config_hash"], zip(groups["group_label"], groups["label"])))
+    rows = []
+    for m in manifests:
+        mb = m.get("peak_rss_mb")
+        if mb is None:
+            continue
+        g, lab = label[m.get("config_hash") or experiment_hash(m["config"])]
+        rows.append((g, lab, float(mb), m.get("peak_rss_scope", "process")))
+    cols = ["group_label", "label", "runs", "peak_rss_mb_median", "peak_rss_mb_max", "scope"]
+    if not rows:
+        return pd.DataFrame(columns=cols)
+    df = pd.DataFrame(rows, columns=["group_label", "label", "mb", "scope"])
+    out = df.groupby(["group_label", "label"], sort=False).agg(
+        runs=("mb", "size"), peak_rss_mb_median=("mb", "median"), peak_rss_mb_max=("mb", "max"),
+        scope=("scope", lambda s: "/".join(sorted(set(s)))))
+    return out.reset_index()[cols]
+
+
 def fires_per_city(m: pd.DataFrame, seeds: pd.DataFrame | None = None) -> pd.DataFrame:
     """Fires per repetition of each group (Fig. 4); fires are the same for every planner of a group.
 
