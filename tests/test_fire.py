@@ -14,7 +14,7 @@ from uavfire.city import build_city
 from uavfire.config import compose, resolve
 from uavfire.errors import ConfigError
 from uavfire.fire import EVENT_COLUMNS, FireConfig, f_h, ignition_weights, risk_map, sample_fires, standoff_cells
-from uavfire.grid import BUILDING
+from uavfire.grid import BUILDING, FREE
 from uavfire.validity import clearance_m
 
 
@@ -95,12 +95,18 @@ def test_suitable_buildings_rule(city, cfg):
 def test_ignition_weights_are_eq3(city, cfg):
     r = risk_map(city, cfg.fire)
     bidx, levels, W = ignition_weights(city, r)
-    i = int(np.argmax(W.sum(axis=1)))
+    z_lo, z_hi = city.band_z
+    assert levels[0] == 0 and levels[-1] == z_hi
     z_m = (levels + 0.5) * city.cfg.cell_m
-    top = city.footprints["iz1"][bidx[i]]
-    expect = np.where(levels < top, r.mass[bidx[i]] * f_h(z_m), 0.0)
-    assert np.allclose(W[i], expect)
-    assert levels[0] == city.band_z[0] and levels[-1] == city.band_z[1]
+    cls = r.fire_class[bidx]
+    reach = int(cfg.fire.residential_max_standoff_m // city.cfg.cell_m)
+    for c in (0, 1):  # the heaviest building of each class, by eq. 3 and the class's floors
+        i = int(np.argmax(np.where(cls == c, W.sum(axis=1), -1.0)))
+        top = city.footprints["iz1"][bidx[i]]
+        floors = (levels >= z_lo) & (z_m >= cfg.fire.commercial_min_height_m) if c == 0 else levels >= z_lo - reach
+        expect = np.where((levels < top) & floors, r.mass[bidx[i]] * f_h(z_m), 0.0)
+        assert np.allclose(W[i], expect) and expect.sum() > 0
+    assert np.array_equal(cls == 0, city.buildings["type"].to_numpy()[bidx] == "commercial")
 
 
 # -- events --------------------------------------------------------------------------------------
@@ -125,13 +131,21 @@ def test_fires_only_on_suitable_buildings(city, cfg):
     assert ((fp["ix0"][row] <= fx) & (fx < fp["ix1"][row]) & (fp["iy0"][row] <= fy) & (fy < fp["iy1"][row])).all()
     assert (fz < fp["iz1"][row]).all()
     assert (city.grid.occ[fz, fy, fx] == BUILDING).all()
-    # commercial fires cluster around 100 m (eq. 5), residential ones low; eq. 5 also
-    # gives a commercial tower's lowest floors (f_h peaks at 15 m) a minority share
+    # commercial high-rise fires burn above ladder reach, around 100 m (eq. 5); residential ones low
     t = city.buildings["type"].to_numpy()[row]
     z_m = (fz + 0.5) * city.cfg.cell_m
-    assert (z_m[t == "commercial"] >= 80).mean() > 0.7
-    assert (np.abs(z_m[(t == "commercial") & (z_m >= 80)] - 100) <= 30).all()
-    assert (z_m[t != "commercial"] < 30).mean() > 0.9
+    assert np.array_equal(ev["fire_z"], fz) and np.allclose(ev["fire_height_m"], z_m)
+    comm = t == "commercial"
+    assert (ev["fire_class"].to_numpy()[comm] == "commercial_highrise").all()
+    assert (ev["fire_class"].to_numpy()[~comm] == "dense_residential").all()
+    assert (z_m[comm] >= 80).all() and (np.abs(z_m[comm] - 100) <= 30).all()
+    assert (ev["building_height_m"].to_numpy()[comm] > 80).all()
+    assert (z_m[~comm] < 30).mean() > 0.75  # eq. 5 peaks at 15 m (and again at 100 m: residential towers)
+    assert (ev["building_type"].to_numpy() == t).all()
+    assert np.allclose(ev["building_height_m"], city.buildings["height_m"].to_numpy()[row])
+
+
+_NORMALS = {(1, 0), (-1, 0), (0, 1), (0, -1)}
 
 
 def test_goals_free_in_band_at_standoff(city, cfg):
@@ -140,7 +154,6 @@ def test_goals_free_in_band_at_standoff(city, cfg):
     g = ev[["goal_x", "goal_y", "goal_z"]].to_numpy()
     f = ev[["fire_x", "fire_y", "fire_z"]].to_numpy()
     assert ((g[:, 2] >= z_lo) & (g[:, 2] <= z_hi)).all()
-    assert (g[:, 2] == f[:, 2]).all()  # at the fire's height
     for v in g:
         assert city.grid.is_free(tuple(v))
     d_min = cfg.fire.standoff_m
@@ -148,9 +161,67 @@ def test_goals_free_in_band_at_standoff(city, cfg):
     pts = city.grid.voxel_to_world(g)
     for p in pts:
         assert clearance_m(city.grid, p, 3 * d_min) >= d_min
-    # straight out from the facade: one axis differs, by m + 1 cells
-    diff = np.abs(g[:, :2] - f[:, :2])
-    assert ((diff.max(axis=1) == m + 1) & (diff.min(axis=1) == 0)).all()
+    kind = ev["goal_kind"].to_numpy()
+    assert set(kind) <= {"facade", "street", "roof"}
+    assert (kind[ev["fire_class"] == "commercial_highrise"] == "facade").all()
+    # facade: straight out from the facade at the fire's height, by m + 1 cells
+    fa = kind == "facade"
+    diff = np.abs(g[fa, :2] - f[fa, :2])
+    assert ((diff.max(axis=1) == m + 1) & (diff.min(axis=1) == 0)).all() and (g[fa, 2] == f[fa, 2]).all()
+    # street: further out on the facade's normal, at the fire's height or the band's floor, with a
+    # free line to the facade; roof: over the facade voxel's column, D_min above the roof
+    occ = city.grid.occ
+    row = pd.Index(city.buildings["id"]).get_indexer(ev["building_id"])
+    reach_m = cfg.fire.residential_max_standoff_m
+    for i in np.flatnonzero(~fa):
+        d = g[i] - f[i]
+        assert np.linalg.norm(d) * city.cfg.cell_m <= reach_m + 1e-9
+        if kind[i] == "street":
+            j = int(np.abs(d[:2]).max())
+            step = tuple(int(v) for v in np.sign(d[:2]))
+            assert step in _NORMALS and j >= m + 1 and (j > m + 1 or g[i, 2] != f[i, 2])
+            assert g[i, 2] == max(f[i, 2], z_lo)
+            assert all(occ[g[i, 2], f[i, 1] + k * step[1], f[i, 0] + k * step[0]] == FREE for k in range(1, j + 1))
+        else:
+            assert tuple(g[i, :2]) == tuple(f[i, :2])
+            assert g[i, 2] == max(city.footprints["iz1"][row[i]] + m, z_lo)
+
+
+def test_class_shares_are_honoured(city, cfg):
+    days = 150.0  # ~300 fires
+    for share in (0.2, 0.5, 0.85):
+        fc = dataclasses.replace(cfg.fire, class_shares={"commercial_highrise": share, "dense_residential": 1 - share})
+        ev = sample_fires(city, fc, 4, days)
+        k = int((ev["fire_class"] == "commercial_highrise").sum())
+        assert stats.binomtest(k, len(ev), share).pvalue > 1e-3, (share, k, len(ev))
+    only = sample_fires(city, dataclasses.replace(cfg.fire, class_shares={"commercial_highrise": 0.0,
+                                                                          "dense_residential": 1.0}), 4, 20.0)
+    assert len(only) > 0 and (only["fire_class"] == "dense_residential").all()
+    # the classes change where fires burn, never how many or when (the Poisson draws come first)
+    ref = sample_fires(city, cfg.fire, 4, 20.0)
+    assert np.array_equal(only["time_s"], ref["time_s"])
+
+
+def test_a_class_the_city_lacks_gets_no_fire(city, cfg):
+    # no commercial tower is 10 km tall: every fire is residential, whatever the shares say
+    fc = dataclasses.replace(cfg.fire, commercial_min_height_m=1e4)
+    ev = sample_fires(city, fc, 0, 14.0)
+    assert len(ev) > 0 and (ev["fire_class"] == "dense_residential").all()
+
+
+def test_low_rise_residential_fires_are_present(city, cfg):
+    """The dense-residential class is not lost to the stand-off redraw: low houses burn too,
+    served from the street or above the roof where their facade faces a neighbour."""
+    ev = sample_fires(city, cfg.fire, 5, 60.0)
+    res = ev[ev["fire_class"] == "dense_residential"]
+    low = res[res["building_height_m"] < 30.0]
+    assert len(res) > 0.35 * len(ev)  # default share 0.5
+    assert len(low) > 0.3 * len(res)
+    assert set(low["building_type"]) >= {"single_storey", "villa"}
+    assert {"roof", "facade"} <= set(low["goal_kind"])
+    # without the street and roof goals most of these fires would have no goal: the facade
+    # stand-off of a low house is free for a minority of its facades
+    assert (low["goal_kind"] != "facade").mean() > 0.2
 
 
 def test_event_counts_follow_poisson_rate(city, cfg):
@@ -203,6 +274,11 @@ def test_fire_stream_deterministic_and_separate_from_city(city, cfg, fires):
         (["fire.default_rate_per_day=0"], "fire.default_rate_per_day", "0"),
         (["fire.standoff_m=0"], "fire.standoff_m", "0"),
         (["fire.dense_min_b=1.5"], "fire.dense_min_b", "1.5"),
+        (["fire.class_shares.commercial_highrise=0.7"], "fire.class_shares", "sum to 1.2"),
+        (["fire.class_shares.commercial_highrise=-0.5", "fire.class_shares.dense_residential=1.5"],
+         "fire.class_shares.commercial_highrise", "-0.5"),
+        (["+fire.class_shares.office=0"], "fire.class_shares", "'office'"),
+        (["fire.residential_max_standoff_m=5"], "fire.residential_max_standoff_m", "5"),
     ],
 )
 def test_bad_fire_config_names_key(overrides, key, value):

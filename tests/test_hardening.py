@@ -357,3 +357,10 @@ def test_checks_run_when_configs_are_built_in_python():
     with pytest.raises(ConfigError, match="fleet.on_station_s=nan"):
         FleetConfig(on_station_s=math.nan)
     assert FleetConfig(on_station_s=math.inf).on_station_s == math.inf
+
+
+def test_fire_class_shares_are_checked_before_any_work(refused):
+    err = refused("fire.class_shares.commercial_highrise=0.7", "days=1", "reps=1")
+    assert "fire.class_shares=" in err and "must sum to 1 (they sum to 1.2)" in err
+    err = refused("fire.class_shares.commercial_highrise=1.5", "fire.class_shares.dense_residential=-0.5")
+    assert "fire.class_shares.commercial_highrise=1.5 is not allowed" in err and "[0, 1]" in err

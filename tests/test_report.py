@@ -201,3 +201,25 @@ def test_a_damaged_run_is_named_and_left_out(tmp_path, movingai_dir, capsys):
     md = (tmp_path / "report" / "report.md").read_text()
     assert "damaged runs: 1" in md and victim["run_id"] in md
     assert json.loads((tmp_path / "_runs" / f"{victim['run_id']}.json").read_text())  # left for bench to heal
+
+
+def test_fig4_counts_fires_per_repetition_by_class(tmp_path):
+    from uavfire.report import figures
+
+    specs = [("A", "astar", "small", 1.0, 1.0), ("I", "improved_astar", "small", 1.02, 0.95)]
+    m = missions(specs, fires=4, seeds=3)
+    # fires 0 and 1 are towers, 2 and 3 houses; the same fires for both planners
+    m["fire_class"] = np.where(m["fire_id"] < 2, "commercial_highrise", "dense_residential")
+    m.loc[(m["seed"] == 2) & (m["fire_id"] == 3), "fire_class"] = "commercial_highrise"
+    groups = tables.config_groups([manifest(h, p, c, seed=s) for h, p, c, _, _ in specs for s in range(4)])
+    a = tables.annotate(m, groups)
+    f = tables.fires_per_city(a, tables.run_seeds([manifest(h, p, c, seed=s) for h, p, c, _, _ in specs
+                                                   for s in range(4)], groups))
+    assert f.loc["small", "count"] == 4 and f.loc["small", "mean"] == 3.0  # seed 3: no fire
+    assert f.loc["small", "mean_commercial_highrise"] == pytest.approx(7 / 4)
+    assert f.loc["small", "mean_dense_residential"] == pytest.approx(5 / 4)
+    assert list(f.columns[-2:]) == ["mean_commercial_highrise", "mean_dense_residential"]
+    assert figures.fig4_fires(f, tmp_path / "fig4.png").is_file()
+    # rows without a class (a MovingAI map, older results) are counted apart, never dropped
+    f = tables.fires_per_city(tables.annotate(missions(specs), groups))
+    assert f.loc["small", "mean_unclassified"] == pytest.approx(4.0)

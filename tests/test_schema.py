@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pyarrow.dataset as ds
 import pytest
@@ -96,3 +97,24 @@ def test_the_dataset_reads_with_pandas_pyarrow_and_duckdb(city_run):
     c = duckdb.sql(f"SELECT DISTINCT city, seed, config_hash FROM "
                    f"read_parquet('{root}/cities/*/*.parquet', hive_partitioning = true)").df()
     assert len(c) == 1 and c["seed"].iloc[0] == 0
+
+
+def test_mission_rows_carry_the_fire(city_run):
+    """Each mission row names its burning building (joinable to the cities table), the fire's
+    class and height and its kind of goal, as the fire stream drew them."""
+    from uavfire.city import build_city
+    from uavfire.config import compose, resolve
+    from uavfire.fire import sample_fires
+
+    store = ResultStore(city_run)
+    m = store.load("missions").sort_values("fire_id").reset_index(drop=True)
+    assert len(m) > 0
+    cfg = resolve(compose(["city=small", "days=0.5"]))
+    ev = sample_fires(build_city(cfg.city, 0), cfg.fire, 0, 0.5)
+    assert list(m["fire_id"]) == list(ev["fire_id"])
+    for c in ("building_id", "building_type", "building_height_m", "fire_class", "fire_height_m", "goal_kind"):
+        assert list(m[c]) == list(ev[c]), c
+    assert set(m["fire_class"]) <= {"commercial_highrise", "dense_residential"}
+    b = store.city("small", 0).set_index("id").loc[m["building_id"]]
+    assert list(b["type"]) == list(m["building_type"]) and np.allclose(b["height_m"], m["building_height_m"])
+    assert (m["fire_height_m"] < m["building_height_m"]).all()

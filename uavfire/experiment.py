@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -43,15 +43,26 @@ from uavfire.results import ResultStore, config_hash, experiment_hash
 log = logging.getLogger(__name__)
 
 
+#: the missions columns that describe the fire (uavfire.fire.events), and their values on a MovingAI map
+FIRE_COLUMNS = ("building_id", "building_type", "building_height_m", "fire_class", "fire_height_m", "goal_kind")
+NO_FIRE = {"building_id": -1, "building_type": "", "building_height_m": float("nan"), "fire_class": "",
+           "fire_height_m": float("nan"), "goal_kind": ""}
+
+
 @dataclass(frozen=True)
 class Mission:
-    """One flight to plan: from ``start`` to ``goal`` (voxels), dispatched at ``time_s``."""
+    """One flight to plan: from ``start`` to ``goal`` (voxels), dispatched at ``time_s``.
+
+    ``fire`` holds the :data:`FIRE_COLUMNS` of its mission row (the burning building,
+    the fire's class and height, the kind of goal).
+    """
 
     fire_id: int
     time_s: float
     start: tuple
     goal: tuple
     optimal_m: float = float("nan")
+    fire: dict = field(default_factory=lambda: dict(NO_FIRE))
 
 
 @dataclass
@@ -100,7 +111,8 @@ def city_scenario(cfg: Config, seed: int) -> Scenario:
     city = build_city(cfg.city, seed)
     fires = sample_fires(city, cfg.fire, seed, cfg.days)
     missions = [
-        Mission(int(f.fire_id), float(f.time_s), tuple(city.base_voxel), (int(f.goal_x), int(f.goal_y), int(f.goal_z)))
+        Mission(int(f.fire_id), float(f.time_s), tuple(city.base_voxel), (int(f.goal_x), int(f.goal_y), int(f.goal_z)),
+                fire={c: getattr(f, c) for c in FIRE_COLUMNS})
         for f in fires.itertuples()
     ]
     city_id = config_hash({"city": dataclasses.asdict(cfg.city)})
@@ -158,7 +170,7 @@ def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_has
         row, leg_rows, traj = run_mission(air, planner, m.fire_id, m.time_s, m.goal, info, m.optimal_m, m.start)
         if row["status"] != "ok":
             bar.failed()
-        missions.append(row)
+        missions.append({**row, **m.fire})
         legs.extend(leg_rows)
         trajs.append(traj)
     keys = {"run_id": run_id, "config_hash": cfg_hash, "seed": seed}

@@ -37,6 +37,9 @@ MISSIONS = pa.schema(RUN_KEYS + [
     ("grid_max_yaw_deg", F), ("altitude_violations", I), ("clearance_violations", I), ("pitch_violations", I),
     ("yaw_violations", I), ("separation_violations", I), ("optimal_m", F), ("a", F), ("b", F),
     ("fleet_method", S),
+    # the fire (uavfire.fire.events; empty / NaN / -1 on a MovingAI map)
+    ("building_id", I), ("building_type", S), ("building_height_m", F), ("fire_class", S), ("fire_height_m", F),
+    ("goal_kind", S),
 ])
 
 LEGS = pa.schema(RUN_KEYS + [

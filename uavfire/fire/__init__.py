@@ -7,8 +7,8 @@ Public API::
     sample_fires(city, cfg, seed, days) -> DataFrame  # the Poisson event stream
 """
 
-from uavfire.fire.config import FireConfig
-from uavfire.fire.events import EVENT_COLUMNS, sample_fires, standoff_cells
+from uavfire.fire.config import FIRE_CLASSES, FireConfig
+from uavfire.fire.events import EVENT_COLUMNS, GOAL_KINDS, sample_fires, standoff_cells
 from uavfire.fire.risk import RiskMap, f_h, ignition_weights, risk_map
 
-__all__ = ["EVENT_COLUMNS", "FireConfig", "RiskMap", "f_h", "ignition_weights", "risk_map", "sample_fires", "standoff_cells"]
+__all__ = ["EVENT_COLUMNS", "FIRE_CLASSES", "GOAL_KINDS", "FireConfig", "RiskMap", "f_h", "ignition_weights", "risk_map", "sample_fires", "standoff_cells"]

@@ -12,6 +12,11 @@ from typing import Dict
 from uavfire.errors import check, check_range
 
 _TYPES = ("commercial", "highrise_residential", "single_storey", "villa")
+#: the two fire classes of section 3.1, in this order everywhere (codes 0, 1 in :mod:`uavfire.fire.risk`):
+#: fires in commercial high-rises above ladder-truck reach, and fires in dense residential areas
+FIRE_CLASSES = ("commercial_highrise", "dense_residential")
+#: tolerance of ``sum(class_shares) == 1`` (shares typed as decimals, e.g. 0.3 + 0.7)
+SHARE_SUM_TOL = 1e-6
 
 
 #: upper ends of the documented ranges (docs/model.md "Allowed values")
@@ -30,6 +35,10 @@ def _rates() -> dict:
     return {"small": 2.0, "dual": 4.0, "large": 6.0}
 
 
+def _shares() -> dict:
+    return {"commercial_highrise": 0.5, "dense_residential": 0.5}
+
+
 def _population() -> dict:
     return {"commercial": 0.6, "highrise_residential": 1.0, "single_storey": 0.5, "villa": 0.25}
 
@@ -46,7 +55,8 @@ class FireConfig:
     density_radius_m: float = 100.0
     #: per building type, the population weight of a cluster in N(x, y)
     population_weight: Dict[str, float] = field(default_factory=_population)
-    #: rescue-suitable: commercial buildings taller than this (ladder-truck reach), [0, 10 000] m
+    #: ladder-truck reach, [0, 10 000] m: a commercial high-rise fire burns in a commercial
+    #: building taller than this, on a floor whose centre is at least this high (section 3.1)
     commercial_min_height_m: float = 80.0
     #: rescue-suitable: residential buildings where B >= this ("dense residential"), in [0, 1]
     dense_min_b: float = 0.25
@@ -56,6 +66,12 @@ class FireConfig:
     default_rate_per_day: float = 3.0
     #: stand-off D_min of the goal voxel from the facade (eq. 12), in (0, 100] m
     standoff_m: float = 10.0
+    #: share of the fires in each class (FIRE_CLASSES), each in [0, 1], summing to 1; a class
+    #: the city has no suitable voxel for gets none (docs/model.md "Fire classes")
+    class_shares: Dict[str, float] = field(default_factory=_shares)
+    #: a residential fire whose facade stand-off is blocked may be served from the street or
+    #: above the roof edge, at most this far from the burning voxel, in [standoff_m, 100] m
+    residential_max_standoff_m: float = 30.0
 
     def __post_init__(self):
         for key in ("alpha", "beta"):
@@ -77,6 +93,16 @@ class FireConfig:
         for k, v in dict(self.rate_per_day).items():
             check_range(f"fire.rate_per_day.{k}", v, 0.0, MAX_RATE_PER_DAY, lo_open=True)
         check_range("fire.default_rate_per_day", self.default_rate_per_day, 0.0, MAX_RATE_PER_DAY, lo_open=True)
+        shares = dict(self.class_shares)
+        for k, v in shares.items():
+            check(k in FIRE_CLASSES, "fire.class_shares", k, f"allowed classes: {', '.join(FIRE_CLASSES)}")
+            check_range(f"fire.class_shares.{k}", v, 0.0, 1.0)
+        for k in FIRE_CLASSES:
+            check(k in shares, "fire.class_shares", shares, f"must give a share for every class ({', '.join(FIRE_CLASSES)})")
+        total = sum(shares.values())
+        check(abs(total - 1.0) <= SHARE_SUM_TOL, "fire.class_shares", shares,
+              f"the shares must sum to 1 (they sum to {total:g})")
+        check_range("fire.residential_max_standoff_m", self.residential_max_standoff_m, self.standoff_m, MAX_STANDOFF_M)
 
     def check_period(self, city_type: str, days: float) -> None:
         """Refuse a period whose expected fire count (``rate x days``) exceeds :data:`MAX_FIRES_PER_RUN`."""
@@ -90,6 +116,10 @@ class FireConfig:
             f"{key}={rate:g} x days={days:g} expects {expect:,.0f} fires in one run; the cap is "
             f"{MAX_FIRES_PER_RUN:,} (lower the rate or days, or split the period over seeds)",
         )
+
+    def shares(self) -> "list[float]":
+        """The class shares in :data:`FIRE_CLASSES` order."""
+        return [float(self.class_shares[k]) for k in FIRE_CLASSES]
 
     def rate_for(self, city_type: str) -> float:
         """Poisson rate (fires per day) for ``city_type``."""

@@ -9,18 +9,25 @@ All fields live on the city's ground cells (``ny x nx`` at ``cell_m``):
   weighted by ``population_weight[type]`` and normalised to a maximum of 1;
 - ``P_base = (alpha B + beta N) / integral(alpha B + beta N)`` (eq. 4), a
   density per square metre that integrates to 1 over the city;
-- ``P_ign(x, y, z) = P_base(x, y) f_h(z)`` (eq. 3) on rescue-suitable buildings.
+- ``P_ign(x, y, z) = P_base(x, y) f_h(z)`` (eq. 3) on rescue-suitable buildings, per
+  fire class (section 3.1): commercial high-rises on floors above ladder reach, dense
+  residential buildings on any floor.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
 
 from uavfire.errors import ConfigError
-from uavfire.fire.config import FireConfig
+from uavfire.fire.config import FIRE_CLASSES, FireConfig
+
+#: ``RiskMap.fire_class`` of a building that is in no fire class
+NO_CLASS = -1
+COMMERCIAL_HIGHRISE, DENSE_RESIDENTIAL = range(len(FIRE_CLASSES))
 
 
 def f_h(z_m) -> np.ndarray:
@@ -53,6 +60,9 @@ class RiskMap:
     suitable : ndarray of bool, (n_buildings,)
         Rescue-suitable buildings (commercial above the height threshold, or
         residential where B >= ``dense_min_b``).
+    fire_class : ndarray of int8, (n_buildings,)
+        Index into :data:`~uavfire.fire.config.FIRE_CLASSES` of each suitable
+        building, :data:`NO_CLASS` for the others.
     mass : ndarray of float64, (n_buildings,)
         Integral of P_base over each building's footprint cells.
     b_at : ndarray of float64, (n_buildings,)
@@ -67,6 +77,11 @@ class RiskMap:
     mass: np.ndarray
     b_at: np.ndarray
     cell_m: float
+    fire_class: np.ndarray
+    #: ladder-truck reach: a commercial high-rise fire burns on a floor at least this high (m)
+    ladder_m: float = 80.0
+    #: a dense-residential fire burns at most this far below the band (its goal's farthest stand-off, m)
+    reach_m: float = 30.0
 
 
 def building_density(top_z: np.ndarray, cell_m: float, radius_m: float) -> np.ndarray:
@@ -135,23 +150,36 @@ def risk_map(city, cfg: FireConfig) -> RiskMap:
     types = b["type"].to_numpy()
     comm = (types == "commercial") & (b["height_m"].to_numpy() > cfg.commercial_min_height_m)
     dense = (types != "commercial") & (b_at >= cfg.dense_min_b)
-    return RiskMap(B=B, N=N, p_base=p_base, suitable=comm | dense, mass=mass, b_at=b_at, cell_m=c)
+    fire_class = np.full(len(b), NO_CLASS, dtype=np.int8)
+    fire_class[comm] = COMMERCIAL_HIGHRISE
+    fire_class[dense] = DENSE_RESIDENTIAL
+    return RiskMap(B=B, N=N, p_base=p_base, suitable=comm | dense, mass=mass, b_at=b_at, cell_m=c,
+                   fire_class=fire_class, ladder_m=float(cfg.commercial_min_height_m),
+                   reach_m=float(cfg.residential_max_standoff_m))
 
 
 def ignition_weights(city, risk: RiskMap):
-    """P_ign over (suitable building, band level) pairs (eq. 3), unnormalised.
+    """P_ign over (suitable building, level) pairs (eq. 3), unnormalised.
 
-    Returns ``(bidx, levels, W)``: building row indices, the band's z voxel
-    indices and ``W[i, j] = mass[bidx[i]] * f_h(z_j)``, zero where level ``j`` is
-    above the building's top voxel. A fire is a building voxel inside the band,
-    so the UAV's goal beside it is inside the band too.
+    Returns ``(bidx, levels, W)``: building row indices, the z voxel indices from
+    the ground to the band's top and ``W[i, j] = mass[bidx[i]] * f_h(z_j)`` where
+    level ``j`` can burn, else zero. A level can burn when it is below the
+    building's roof and, for a commercial high-rise fire, inside the band with its
+    centre at least ``ladder_m`` high (the floors a ladder truck cannot reach, the
+    reason section 3.1 gives for calling UAVs), so such a fire's facade stand-off is
+    in the band. A dense-residential fire may burn on any floor down to ``reach_m``
+    below the band's lowest layer (so some goal in the band can be near enough): its
+    UAV goal is then in the street or above the roof (:mod:`uavfire.fire.events`).
     """
     z_lo, z_hi = city.band_z
-    levels = np.arange(z_lo, z_hi + 1)
+    levels = np.arange(0, z_hi + 1)
     z_m = city.grid.origin_m[2] + (levels + 0.5) * city.cfg.cell_m
     bidx = np.flatnonzero(risk.suitable)
     iz1 = city.footprints["iz1"][bidx]
     inside = levels[None, :] < iz1[:, None]
+    comm = (risk.fire_class[bidx] == COMMERCIAL_HIGHRISE)[:, None]
+    high = ((levels >= z_lo) & (z_m >= risk.ladder_m))[None, :]
+    reach = (levels >= z_lo - int(math.floor(risk.reach_m / city.cfg.cell_m + 1e-9)))[None, :]
+    inside &= np.where(comm, high, reach)
     W = np.where(inside, risk.mass[bidx, None] * f_h(z_m)[None, :], 0.0)
     return bidx, levels, W
-

@@ -32,14 +32,23 @@ def save(fig, path: Path) -> Path:
 
 
 def fig4_fires(fires: pd.DataFrame, path: Path) -> Path:
-    """Fig. 4: fires per repetition of each group (city; mean, with min-max)."""
+    """Fig. 4: fires per repetition of each group (city), stacked by fire class (mean; min-max of the total)."""
     groups = ordered(fires.index, CITY_ORDER)
     f = fires.loc[groups]
-    fig, ax = plt.subplots(figsize=(5, 3.5))
+    classes = [c.removeprefix("mean_") for c in f.columns if c.startswith("mean_")]
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    bottom = np.zeros(len(groups))
+    colours = {"commercial_highrise": "tab:orange", "dense_residential": "tab:blue"}
+    for c in classes:
+        vals = f[f"mean_{c}"].to_numpy(dtype=float)
+        ax.bar(groups, vals, bottom=bottom, color=colours.get(c, "tab:grey"), label=c.replace("_", " "))
+        bottom += vals
     err = np.vstack([f["mean"] - f["min"], f["max"] - f["mean"]])
-    ax.bar(groups, f["mean"], yerr=err, capsize=4, color="tab:orange")
+    ax.errorbar(groups, f["mean"], yerr=err, fmt="none", ecolor="black", capsize=4)
     ax.set_ylabel("fires per repetition")
-    ax.set_title("Fig. 4: fires studied (mean, min-max over repetitions)")
+    ax.set_title("Fig. 4: fires studied by class (mean, min-max of the total)")
+    if classes:
+        ax.legend(fontsize=8)
     return save(fig, path)
 
 

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from uavfire.fire.config import FIRE_CLASSES
 from uavfire.results import experiment_hash
 
 EXACT = "astar"
@@ -254,17 +255,35 @@ def resources(manifests: list[dict], groups: pd.DataFrame) -> pd.DataFrame:
     return out.reset_index()[cols]
 
 
+#: the fire class of a row without one (a MovingAI scenario, or results written before the classes)
+NO_CLASS = "unclassified"
+
+
 def fires_per_city(m: pd.DataFrame, seeds: pd.DataFrame | None = None) -> pd.DataFrame:
     """Fires per repetition of each group (Fig. 4); fires are the same for every planner of a group.
 
     ``seeds`` (:func:`run_seeds`) adds the repetitions that saw no fire, as zeros.
+    Columns ``mean, std, min, max, count`` (repetitions), then ``mean_<class>`` per fire
+    class (section 3.1), the mean fires of that class per repetition.
     """
-    fires = m.drop_duplicates(["group", *KEY]).groupby(["group_label", "seed"]).size().rename("fires").reset_index()
+    fires_u = m.drop_duplicates(["group", *KEY])
+    fires = fires_u.groupby(["group_label", "seed"]).size().rename("fires").reset_index()
     if seeds is not None:
         fires = seeds.merge(fires, on=["group_label", "seed"], how="left").fillna({"fires": 0})
     out = fires.groupby("group_label")["fires"].agg(["mean", "std", "min", "max", "count"])
     out.index.name = "group"
+    cls = fires_u["fire_class"] if "fire_class" in fires_u else pd.Series(NO_CLASS, index=fires_u.index)
+    cls = cls.astype(object).where(cls.notna() & (cls.astype(str) != ""), NO_CLASS)
+    per = fires_u.assign(fire_class=cls).groupby(["group_label", "fire_class"]).size().unstack(fill_value=0)
+    for c in ordered_classes(per.columns):
+        out[f"mean_{c}"] = per[c].reindex(out.index, fill_value=0).to_numpy() / out["count"].to_numpy()
     return out
+
+
+def ordered_classes(names) -> list[str]:
+    """Fire classes in the order of :data:`uavfire.fire.config.FIRE_CLASSES`, the others after."""
+    names = list(names)
+    return [c for c in FIRE_CLASSES if c in names] + sorted(c for c in names if c not in FIRE_CLASSES)
 
 
 def convergence_table(m: pd.DataFrame) -> pd.DataFrame:
