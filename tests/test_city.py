@@ -293,6 +293,35 @@ def test_no_fly_box_and_base_avoids_it():
     assert (occ[:3, by, bx] == FREE).all()
 
 
+def test_base_origin_is_the_open_column_nearest_the_grid_origin(presets, small):
+    """``city.base: origin`` (the paper's take-off point) against ``centre`` on the same city."""
+    cfg = dataclasses.replace(presets["small"], base="origin")
+    city = build_city(cfg, 0)
+    pd.testing.assert_frame_equal(city.buildings, small.buildings)  # the base never moves a building
+    bx, by, bz = city.base_voxel
+    assert bz == 0 and (city.grid.occ[: city.band_z[0], by, bx] == FREE).all()
+    # the nearest column that keeps base_clearance_m, by brute force over the ground cells
+    from scipy import ndimage
+
+    c = cfg.cell_m
+    open_ = (ndimage.distance_transform_edt(city.top_z == 0) * c - c * np.sqrt(0.5) >= cfg.base_clearance_m)
+    open_ &= city.top_z == 0
+    ys, xs = np.nonzero(open_)
+    d2 = ((xs + 0.5) * c) ** 2 + ((ys + 0.5) * c) ** 2
+    assert (bx, by) == (xs[np.argmin(d2)], ys[np.argmin(d2)])
+    cx, cy, _ = small.base_voxel  # the centre base is the one next to the middle of the city
+    assert abs(cx * c - cfg.width_m / 2) < 100 and abs(cy * c - cfg.depth_m / 2) < 100 and bx + by < cx + cy
+    # an explicit base_xy_m wins over either
+    at = build_city(dataclasses.replace(cfg, base_xy_m=[cfg.width_m, cfg.depth_m]), 0)
+    assert at.base_voxel[0] > cx and at.base_voxel[1] > cy
+    with pytest.raises(ConfigError, match=r"city.base='corner' is not allowed; allowed: origin \| centre"):
+        dataclasses.replace(presets["small"], base="corner")
+    # the paper's take-off point is one override of the paper experiment, on every city it sweeps
+    assert {resolve(compose(["experiment=paper", f"city={n}", "city.base=origin"])).city.base
+            for n in presets} == {"origin"}
+    assert resolve(compose(["experiment=paper"])).city.base == "centre"
+
+
 # -- table I/O ------------------------------------------------------------------------------------
 
 

@@ -364,3 +364,8 @@ def test_fire_class_shares_are_checked_before_any_work(refused):
     assert "fire.class_shares=" in err and "must sum to 1 (they sum to 1.2)" in err
     err = refused("fire.class_shares.commercial_highrise=1.5", "fire.class_shares.dense_residential=-0.5")
     assert "fire.class_shares.commercial_highrise=1.5 is not allowed" in err and "[0, 1]" in err
+
+
+def test_unknown_city_base_is_refused(refused):
+    err = refused("city.base=corner")
+    assert "city.base='corner' is not allowed; allowed: origin | centre" in err

@@ -27,7 +27,8 @@ clusters:
   - {type: villa, x_m: 4800.0, y_m: 1200.0, radius_m: 350.0, lots: 160}
   - {type: highrise_residential, x_m: 3000.0, y_m: 700.0, radius_m: 300.0, lots: 150}
 no_fly: []
-base_xy_m: null
+base_xy_m: null          # null: the free ground column nearest the point `base` names
+base: centre             # origin: the paper's take-off point, grid point (0, 0) | centre (docs/model.md)
 base_clearance_m: 15.0   # the pad column keeps this far from every building (eq. 12 on take-off)
 # geo-reference of grid point (0, 0, 0), the south-west ground corner (docs/export.md):
 # ArduPilot SITL's default home, so exported missions load in a stock simulator

@@ -17,5 +17,6 @@ height_m: 200.0          # grid top: must clear the tallest building
 band_min_m: 10.0
 band_max_m: 190.0
 no_fly: []               # boxes in the derived local frame, metres
-base_xy_m: null          # null = the centre of the extent
+base_xy_m: null          # null: the point `base` names (the centre of the extent by default)
+base: centre             # origin: the paper's take-off point, grid point (0, 0) | centre
 base_clearance_m: 15.0

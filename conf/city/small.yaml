@@ -22,7 +22,8 @@ clusters:                # radius_m = sigma of the Gaussian density falloff
   - {type: single_storey, x_m: 1700.0, y_m: 800.0, radius_m: 330.0, lots: 150}
   - {type: villa, x_m: 600.0, y_m: 650.0, radius_m: 250.0, lots: 80}
 no_fly: []               # e.g. [{x0_m: 0, x1_m: 100, y0_m: 0, y1_m: 100, z0_m: 0, z1_m: 250}]
-base_xy_m: null          # null: the free ground column nearest the city centre
+base_xy_m: null          # null: the free ground column nearest the point `base` names
+base: centre             # origin: the paper's take-off point, grid point (0, 0) | centre (docs/model.md)
 base_clearance_m: 15.0   # the pad column keeps this far from every building (eq. 12 on take-off)
 # geo-reference of grid point (0, 0, 0), the south-west ground corner (docs/export.md):
 # ArduPilot SITL's default home, so exported missions load in a stock simulator

@@ -5,6 +5,12 @@
 out: results/paper        # its own directory (docs/report.md): never mixed with another experiment's runs
 days: 7.0
 reps: 1
+city:
+  # The paper takes off from the grid origin (section 3.2.1): `city.base=origin`. Measured, that
+  # multiplies exact A*'s expansions per mission by 5-20 (a 4-6x longer approach), far
+  # beyond this sweep's 15-min budget, so the sweep keeps the centre until the planners can afford
+  # it (docs/model.md "city.base").
+  base: centre
 hydra:
   sweeper:
     params:

@@ -32,6 +32,8 @@ MAX_CLUSTER_LOTS = 20_000_000
 
 #: The residential types of Table 1.
 RESIDENTIAL_TYPES = BUILDING_TYPES[1:]
+#: ``city.base``: where the take-off point is when ``base_xy_m`` is null (docs/model.md "Base")
+BASES = ("origin", "centre")
 
 
 @dataclass
@@ -116,9 +118,11 @@ class CityConfig:
     band_max_m: float = 240.0
     clusters: List[ClusterConfig] = field(default_factory=list)
     no_fly: List[NoFlyBox] = field(default_factory=list)
-    #: requested take-off point [x, y]; null = the city centre. The base is the
+    #: requested take-off point [x, y]; null = the point ``base`` names. The base is the
     #: building-free, no-fly-free ground column nearest to it.
     base_xy_m: Optional[List[float]] = None
+    #: ``origin``: grid point (0, 0), the paper's take-off point (section 3.2.1); ``centre``: the city centre
+    base: str = "centre"
     #: horizontal clearance of the base column from every building, [0, 1000] m: a UAV climbing
     #: from the pad keeps D_min (eq. 12) and can leave the shaft in any direction
     base_clearance_m: float = 15.0
@@ -251,6 +255,7 @@ class CityConfig:
         check_range("city.band_min_m", self.band_min_m, 0.0, MAX_HEIGHT_M)
         check_range("city.band_max_m", self.band_max_m, 0.0, MAX_HEIGHT_M)
         check_range("city.base_clearance_m", self.base_clearance_m, 0.0, 1_000.0)
+        check(self.base in BASES, "city.base", self.base, f"allowed: {' | '.join(BASES)}")
         check(
             self.band_min_m < self.band_max_m <= self.height_m,
             "city.band_max_m",
@@ -412,6 +417,7 @@ class OSMCityConfig(CityConfig):
         check_range("city.storey_m", self.storey_m, 0.0, 100.0, lo_open=True)
         check_range("city.default_height_m", self.default_height_m, 0.0, MAX_HEIGHT_M, lo_open=True)
         check_range("city.margin_m", self.margin_m, 0.0, MAX_EXTENT_M)
+        check(self.base in BASES, "city.base", self.base, f"allowed: {' | '.join(BASES)}")
         if self.bbox_deg is not None:
             b = list(self.bbox_deg)
             check(len(b) == 4 and all(isinstance(v, (int, float)) and math.isfinite(v) for v in b), "city.bbox_deg",

@@ -117,6 +117,9 @@ def _no_fly_slices(cfg: CityConfig):
 def locate_base(top: np.ndarray, cfg: CityConfig) -> tuple[int, int, int]:
     """The base voxel ``(x, y, 0)``: the open ground column nearest the requested point.
 
+    The requested point is ``base_xy_m``, else the grid origin (``base: origin``) or the
+    city centre (``base: centre``).
+
     A column qualifies when it holds no building and no no-fly voxel from the
     ground up to the band's lowest layer, so the take-off shaft is clear, and
     lies at least ``base_clearance_m`` horizontally from every building. Ties go
@@ -140,7 +143,12 @@ def locate_base(top: np.ndarray, cfg: CityConfig) -> tuple[int, int, int]:
             f"city.base_clearance_m={cfg.base_clearance_m!r} is not allowed for this city: no open ground column "
             "for the base (every column holds a building or a no-fly box, or is nearer to one); give a smaller "
             "clearance, fewer lots or a base_xy_m in open ground")
-    bx_m, by_m = cfg.base_xy_m if cfg.base_xy_m is not None else (0.5 * cfg.width_m, 0.5 * cfg.depth_m)
+    if cfg.base_xy_m is not None:
+        bx_m, by_m = cfg.base_xy_m
+    elif cfg.base == "origin":  # the paper's take-off point: the grid origin (x0, y0) (section 3.2.1)
+        bx_m, by_m = 0.0, 0.0
+    else:
+        bx_m, by_m = 0.5 * cfg.width_m, 0.5 * cfg.depth_m
     ny, nx = top.shape
     cx = (np.arange(nx) + 0.5) * cfg.cell_m - bx_m
     cy = (np.arange(ny) + 0.5) * cfg.cell_m - by_m
