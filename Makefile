@@ -15,7 +15,7 @@ JOBS   ?= $(shell nproc)
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
 .DEFAULT_GOAL := help
-.PHONY: help install install-ray lock test sweep weights bench bench-check bench-baseline report check movingai clean
+.PHONY: help install install-ray lock test sweep weights contested bench bench-check bench-baseline report check movingai clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-15s %s\n", $$1, $$2}'
@@ -47,6 +47,11 @@ weights: install ## eq. 16's time term: improved A* over b/a = 0..100 and exact 
 	$(PY) -m uavfire.bench --multirun experiment=weights_reference hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS)
 	$(PY) -m uavfire.bench --multirun experiment=weights hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS)
 	$(PY) -m uavfire.report results/weights
+
+contested: install ## a contested airspace (shared pool, 4 UAVs per fire, overlapping missions), resolve vs sipp -> results/contested/, checked, report
+	$(PY) -m uavfire.bench --multirun experiment=contested hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS)
+	$(PY) -m uavfire.check results/contested
+	$(PY) -m uavfire.report results/contested
 
 bench: install ## speed benchmarks (pytest-benchmark), compile time reported apart
 	$(PY) -m pytest benchmarks --benchmark-only --benchmark-columns=min,median,mean,rounds -q

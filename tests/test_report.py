@@ -223,3 +223,21 @@ def test_fig4_counts_fires_per_repetition_by_class(tmp_path):
     # rows without a class (a MovingAI map, older results) are counted apart, never dropped
     f = tables.fires_per_city(tables.annotate(missions(specs), groups))
     assert f.loc["small", "mean_unclassified"] == pytest.approx(4.0)
+
+
+def test_airspace_table_means_per_mission_and_method():
+    specs = [("A", "astar", "small", 1.0, 1.0)]
+    m = missions(specs, fires=4, seeds=1).assign(run_id="r", fleet_method="resolve", conflicts=[0, 2, 1, 3],
+                                                 waits=[0, 1, 1, 2], wait_s=[0.0, 4.0, 2.0, 6.0],
+                                                 altitude_shifts=[0, 1, 0, 1], dispatch_wait_s=[0.0, 0.0, 30.0, 10.0],
+                                                 separation_violations=0)
+    m.loc[3, "status"] = "infeasible"  # a failed mission still counts what it resolved
+    a = tables.annotate(m, tables.config_groups([manifest("A", "astar")]))
+    legs = pd.DataFrame({"run_id": "r", "fire_id": [0, 1, 2, 3], "status": "ok", "takeoff_s": [0.0, 50.0, 500.0, 900.0],
+                         "back_s": [100.0, 150.0, 600.0, 950.0]})
+    t = tables.airspace_table(a, legs).iloc[0]
+    assert (t["missions"], t["ok"], t["fleet_method"]) == (4, 3, "resolve")
+    assert t["conflicts"] == 1.5 and t["waits"] == 1.0 and t["wait_s"] == 3.0 and t["altitude_shifts"] == 0.5
+    assert t["dispatch_wait_s"] == 10.0 and t["separation_violations"] == 0
+    assert t["overlapping"] == 0.5  # fires 0 and 1 are in the air together; 2 and 3 alone
+    assert np.isnan(tables.airspace_table(a).iloc[0]["overlapping"])

@@ -100,6 +100,13 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
         emit("violations", "Share of ok missions with constraint violations", tables.violation_rates(missions))
         emit("resources", "Peak resident memory per run (MiB; docs/results.md, \"What a run cost\")",
              tables.resources(runs, groups))
+        emit("airspace", "Airspace: conflicts, waits and altitude shifts per mission, per fleet method",
+             tables.airspace_table(missions, store.load("legs")), note=(
+                 "Means per mission over every mission: conflicts resolved on the way out, hover / ground waits "
+                 "and their seconds, altitude shifts; the wait for free pool UAVs (`fleet.availability=shared`); "
+                 "the separation violations the mission's own check found when it was planned (0 expected); "
+                 "the share of missions whose time in the air overlaps another mission's. `python -m "
+                 "uavfire.check` checks the stored sorties again, independently.\n\n"))
         if damaged:
             emit("damaged", "Damaged runs (left out; the next bench over this directory reruns them)",
                  pd.DataFrame([vars(d) for d in damaged]))

@@ -344,3 +344,63 @@ def violation_rates(m: pd.DataFrame) -> pd.DataFrame:
         return pd.DataFrame(columns=["group", "label", *cols])
     t = ok.groupby(["group_label", "label"])[cols].agg(lambda s: float((s > 0).mean())).reset_index()
     return t.rename(columns={"group_label": "group"})
+
+
+AIRSPACE_COLUMNS = ["group", "label", "fleet_method", "missions", "ok", "overlapping", "conflicts", "waits", "wait_s",
+                    "altitude_shifts", "dispatch_wait_s", "separation_violations"]
+
+
+def mission_windows(legs: pd.DataFrame) -> pd.DataFrame:
+    """``run_id, fire_id, start_s, end_s`` of every mission: first take-off to last landing of its legs
+    (the ok legs' ``takeoff_s`` and ``back_s``; a mission without an ok leg has no window)."""
+    ok = legs[(legs["status"] == "ok") & np.isfinite(legs["takeoff_s"]) & np.isfinite(legs["back_s"])]
+    w = ok.groupby(["run_id", "fire_id"]).agg(start_s=("takeoff_s", "min"), end_s=("back_s", "max"))
+    return w.reset_index()
+
+
+def overlapping(windows: pd.DataFrame) -> pd.Series:
+    """Per ``(run_id, fire_id)``: whether the mission's window overlaps another mission's of the same run."""
+    out = {}
+    for run, w in windows.groupby("run_id"):
+        w = w.sort_values("start_s")
+        s, e, f = w["start_s"].to_numpy(), w["end_s"].to_numpy(), w["fire_id"].to_numpy()
+        # a mission overlaps another when one that started earlier is still out, or the next starts before it ends
+        prev_end = np.maximum.accumulate(np.concatenate([[-np.inf], e[:-1]]))
+        nxt = np.concatenate([s[1:], [np.inf]])
+        for fire, hit in zip(f, (prev_end > s) | (nxt < e)):
+            out[(run, int(fire))] = bool(hit)
+    return pd.Series(out, dtype=bool)
+
+
+def airspace_table(m: pd.DataFrame, legs: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Conflicts, waits and altitude shifts per mission of each planner config and fleet method.
+
+    Means per mission over every mission (a failed one counts what was resolved before it
+    failed): ``conflicts`` resolved, hover / ground ``waits`` and their seconds
+    (``wait_s``), ``altitude_shifts``; ``dispatch_wait_s`` is the mean wait for free pool
+    UAVs; ``separation_violations`` the total the missions' own checks found when they were
+    planned (0 expected; ``python -m uavfire.check`` checks the stored sorties independently). ``overlapping`` is the share of the missions whose window
+    (first take-off to last landing, from ``legs``) overlaps another mission's of the same
+    run (NaN without ``legs``).
+    """
+    if m.empty:
+        return pd.DataFrame(columns=AIRSPACE_COLUMNS)
+    if "fleet_method" not in m:
+        m = m.assign(fleet_method="")
+    over = None
+    if legs is not None and len(legs):
+        over = overlapping(mission_windows(legs))
+    rows = []
+    for (_g, _order, _h, method), d in m.groupby(["group", "order", "config_hash", "fleet_method"], sort=True):
+        if over is not None:
+            hit = [over.get((r, int(f)), False) for r, f in zip(d["run_id"], d["fire_id"])]
+            share = float(np.mean(hit))
+        else:
+            share = np.nan
+        rows.append({"group": d["group_label"].iloc[0], "label": d["label"].iloc[0], "fleet_method": method,
+                     "missions": len(d), "ok": int((d["status"] == "ok").sum()), "overlapping": share,
+                     "conflicts": float(d["conflicts"].mean()), "waits": float(d["waits"].mean()),
+                     "wait_s": float(d["wait_s"].mean()), "altitude_shifts": float(d["altitude_shifts"].mean()),
+                     "dispatch_wait_s": float(d["dispatch_wait_s"].mean()),
+                     "separation_violations": int(d["separation_violations"].sum())})
+    return pd.DataFrame(rows, columns=AIRSPACE_COLUMNS)
