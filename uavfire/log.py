@@ -19,6 +19,9 @@ import logging.config
 import sys
 import time
 
+#: libraries whose INFO lines are noise in a run's output (fontTools reports every PDF font subset)
+QUIET_LIBRARIES = ("numba", "matplotlib", "PIL", "fontTools")
+
 #: seconds between two progress lines when stderr is not a terminal
 PROGRESS_INTERVAL_S = 30.0
 
@@ -56,7 +59,7 @@ def config_dict(level: str = "INFO") -> dict:
         },
         "root": {"level": level, "handlers": ["stdout", "stderr"]},
         # libraries' chatter stays below our lines unless asked for (-v)
-        "loggers": {"numba": {"level": "WARNING"}, "matplotlib": {"level": "WARNING"}, "PIL": {"level": "WARNING"}},
+        "loggers": {name: {"level": "WARNING"} for name in QUIET_LIBRARIES},
         "disable_existing_loggers": False,
     }
 

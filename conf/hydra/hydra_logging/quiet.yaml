@@ -28,6 +28,14 @@ root:
   level: WARNING
   handlers: [stdout, stderr]
 loggers:
+  numba:
+    level: WARNING
+  matplotlib:
+    level: WARNING
+  PIL:
+    level: WARNING
+  fontTools:
+    level: WARNING
   hydra:
     handlers: [hydra]
     propagate: false

@@ -29,6 +29,14 @@ root:
   level: INFO
   handlers: [stdout, stderr]
 loggers:
+  numba:
+    level: WARNING
+  matplotlib:
+    level: WARNING
+  PIL:
+    level: WARNING
+  fontTools:
+    level: WARNING
   hydra:
     handlers: [hydra]
     propagate: false

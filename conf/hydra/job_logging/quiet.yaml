@@ -26,4 +26,8 @@ loggers:
     level: WARNING
   matplotlib:
     level: WARNING
+  PIL:
+    level: WARNING
+  fontTools:
+    level: WARNING
 disable_existing_loggers: false
