@@ -147,8 +147,8 @@ def write_text(text: str, path) -> Path:
     return Path(path)
 
 
-def save_figure(fig, path, dpi: int = 120) -> Path:
-    """Save a matplotlib figure atomically (format from the extension) and close it."""
+def save_figure(fig, path, dpi: int = 120, close: bool = True) -> Path:
+    """Save a matplotlib figure atomically (format from the extension) and close it (unless ``close`` is False)."""
     import matplotlib.pyplot as plt
 
     path = Path(path)
@@ -156,7 +156,8 @@ def save_figure(fig, path, dpi: int = 120) -> Path:
         with atomic_path(path) as tmp:
             fig.savefig(tmp, format=path.suffix.lstrip(".") or "png", dpi=dpi, bbox_inches="tight")
     finally:
-        plt.close(fig)
+        if close:
+            plt.close(fig)
     return path
 
 

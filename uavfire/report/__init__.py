@@ -22,12 +22,15 @@ from uavfire.results import ResultsError, ResultStore
 
 
 def _markdown(df: pd.DataFrame, floatfmt: str = ".4g") -> str:
-    cols = [str(c) for c in df.columns]
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for row in df.itertuples(index=False):
-        cells = [format(v, floatfmt) if isinstance(v, float) else str(v) for v in row]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    """A GitHub-flavoured Markdown table (pandas' ``to_markdown``)."""
+    return df.to_markdown(index=False, floatfmt=floatfmt, tablefmt="github") + "\n"
+
+
+def _latex(view: pd.DataFrame, caption: str) -> str:
+    """A booktabs LaTeX table of formatted cells (pandas' ``Styler.to_latex``), special characters escaped."""
+    styler = view.style.hide(axis="index").format(escape="latex").format_index(escape="latex", axis=1)
+    return styler.to_latex(hrules=True, caption=caption.replace("%", r"\%"), position="htbp",
+                           column_format="l" * len(view.columns))
 
 
 def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation(), warn=None) -> Path:
@@ -89,6 +92,9 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
                     "NaN.**\n\n" if lacking else "")
                  + (f"**No exact A* in group(s) {', '.join(no_exact)}: ratios there are NaN.**\n\n"
                     if no_exact else "")))
+        (tmp / "table2_total_cost.tex").write_text(_latex(
+            _table2_view(t2), "Cost relative to exact A* on the same fire: mean over the ok fires [95 % bootstrap CI]; "
+                              "C1 (m) and C2 (s) raw."))
         emit("status_counts", "Missions per status (non-ok missions are excluded from the cost tables)",
              tables.status_counts(missions))
         emit("paired", "Paired comparison with exact A* (same fires; Wilcoxon signed-rank, bootstrap 95 % CI of "
@@ -118,6 +124,7 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
                   f"groups: {len(gt)}"
                   + (f"; **damaged runs: {len(damaged)}** (see the last section)" if damaged else "") + ".\n\n"
                   "![Fig. 4](fig4_fires.png) ![Fig. 5](fig5_convergence.png) ![Fig. 6](fig6_total_cost.png)\n"
+                  "Every figure is also a PDF beside its PNG (300 dpi); Table 2 is also `table2_total_cost.tex`.\n\n"
                   + "".join(f"![{p.stem}]({p.name})\n" for p in pictures) + "\n")
         (tmp / "report.md").write_text(header + "\n".join(sections))
         if final.exists():
@@ -139,7 +146,7 @@ def _table2_view(t2: pd.DataFrame) -> pd.DataFrame:
 
     rows = []
     for _, r in t2.iterrows():
-        rows.append({"group": r["group"], "planner": r["label"], "ok / fires": f"{r['ok']} / {r['fires']}",
+        rows.append({"group": r["group"], "planner": figures.display_name(r["label"]), "ok / fires": f"{r['ok']} / {r['fires']}",
                      "no exact A*": r["fires_without_exact"], "total / A*": cell(r, "total_cost", ".3f"),
                      "length / A*": cell(r, "length_ratio", ".3f"), "time / A*": cell(r, "time_ratio", ".3f"),
                      "C1 (m)": cell(r, "c1_m", ".0f"), "C2 (s)": cell(r, "c2_s", ".1f")})
@@ -163,6 +170,7 @@ def _city_picture(store: ResultStore, out: Path) -> list[Path]:
         prefer = [p for p in ("improved_astar", tables.EXACT) if p in set(t["planner"])]
         t = t[t["planner"] == (prefer[0] if prefer else sorted(t["planner"].unique())[0])]
         buildings = store.city(city, seed)
-        return list(figures.city_paths(buildings, t, f"{city} city, seed {seed}, {t['planner'].iloc[0]}",
+        return list(figures.city_paths(buildings, t, f"{city} city, seed {seed}, "
+                                       f"{figures.display_name(t['planner'].iloc[0])}",
                                        out / f"city_{city}_top.png", out / f"city_{city}_3d.png"))
     return []

@@ -1,4 +1,10 @@
-"""Figures of the report, drawn only from the results store (matplotlib, Agg)."""
+"""Figures of the report, drawn only from the results store (matplotlib, Agg).
+
+Paper-ready: every figure is written as PDF (vector) and as PNG at 300 dpi, in the
+Okabe-Ito colour-blind-safe palette (:data:`PALETTE`), with planners by their display
+names (:func:`display_name`), axis units, and no figure numbers in titles (the paper
+numbers its figures itself).
+"""
 
 from __future__ import annotations
 
@@ -17,8 +23,29 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from uavfire.atomic import save_figure  # noqa: E402
 
-PLANNER_ORDER = ("astar", "improved_astar", "rrt_star", "apf", "sipp")
+PLANNER_ORDER = ("astar", "improved_astar", "weighted_astar", "rrt_star", "apf", "sipp")
 CITY_ORDER = ("small", "dual", "large")
+
+#: Okabe & Ito (2008), distinguishable with every common colour-vision deficiency (black last)
+PALETTE = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#F0E442", "#000000")
+#: planner ids -> the names a paper prints (a plug-in keeps its own name)
+DISPLAY_NAMES = {"astar": "Exact A*", "improved_astar": "Improved A*", "weighted_astar": "Weighted A*",
+                 "rrt_star": "RRT*", "apf": "APF", "sipp": "SIPP"}
+#: raster copies of every figure
+PNG_DPI = 300
+
+plt.rcParams.update({"axes.prop_cycle": matplotlib.cycler(color=PALETTE), "font.size": 9, "axes.titlesize": 10,
+                     "savefig.dpi": PNG_DPI, "pdf.fonttype": 42})  # 42: TrueType fonts, editable in a PDF
+
+
+def display_name(label: str) -> str:
+    """``improved_astar b=0.5`` -> ``Improved A* b=0.5``: a planner config's label as printed."""
+    head, _, rest = str(label).partition(" ")
+    return DISPLAY_NAMES.get(head, head) + (f" {rest}" if rest else "")
+
+
+def colour(i: int) -> str:
+    return PALETTE[i % len(PALETTE)]
 
 
 def ordered(values, order) -> list:
@@ -26,9 +53,18 @@ def ordered(values, order) -> list:
     return [v for v in order if v in vals] + sorted(v for v in vals if v not in order)
 
 
+def planner_order(labels) -> list:
+    """Planner config labels (``improved_astar b=0.5``) in :data:`PLANNER_ORDER` of their planner, then by label."""
+    vals = list(dict.fromkeys(labels))
+    rank = {p: i for i, p in enumerate(PLANNER_ORDER)}
+    return sorted(vals, key=lambda v: (rank.get(str(v).split(" ")[0], len(rank)), str(v)))
+
+
 def save(fig, path: Path) -> Path:
-    """Write atomically (no half-written picture)."""
-    return save_figure(fig, path)
+    """Write ``path`` (PNG, 300 dpi) and the same figure as PDF beside it, each atomically."""
+    path = Path(path)
+    save_figure(fig, path.with_suffix(".pdf"), dpi=PNG_DPI, close=False)
+    return save_figure(fig, path, dpi=PNG_DPI)
 
 
 def fig4_fires(fires: pd.DataFrame, path: Path) -> Path:
@@ -71,19 +107,28 @@ def fig5_convergence(m: pd.DataFrame, path: Path) -> Path:
 
 
 def fig6_boxplots(rep: pd.DataFrame, path: Path) -> Path:
-    """Fig. 6: box plots of the total cost (relative to exact A*) over repetitions, one panel per group."""
+    """Total cost relative to exact A* over repetitions: a box per planner config, every repetition a point, n below.
+
+    One panel per group (city or map), never pooled.
+    """
     groups = ordered(rep["group_label"], CITY_ORDER)
-    fig, axes = plt.subplots(1, len(groups), figsize=(4 * len(groups), 3.8), squeeze=False)
+    fig, axes = plt.subplots(1, len(groups), figsize=(3.6 * len(groups), 3.6), squeeze=False)
+    rng = np.random.default_rng(0)  # the jitter of the points (fixed: the same report twice is the same picture)
     for ax, g in zip(axes[0], groups):
         sub = rep[rep.group_label == g]
-        labels = ordered(sub["label"], PLANNER_ORDER)
+        labels = planner_order(sub["label"])
         data = [sub[sub.label == p]["total_cost"].dropna().to_numpy() for p in labels]
-        ax.boxplot(data, tick_labels=labels)
+        ax.boxplot(data, widths=0.55, showfliers=False, medianprops={"color": "black"},
+                   tick_labels=[f"{display_name(p)}\nn = {len(d)}" for p, d in zip(labels, data)])
+        for k, d in enumerate(data):
+            ax.scatter(k + 1 + rng.uniform(-0.15, 0.15, len(d)), d, s=10, color=colour(k), alpha=0.8, zorder=3,
+                       linewidths=0)
         ax.axhline(1.0, color="grey", linewidth=0.8, linestyle=":")
         ax.set_title(g)
-        ax.tick_params(axis="x", rotation=30)
-    axes[0][0].set_ylabel("total cost / exact A* (per repetition)")
-    fig.suptitle("Fig. 6: total cost over repetitions, relative to exact A* on the same fires")
+        ax.tick_params(axis="x", rotation=30, labelsize=8)
+    axes[0][0].set_ylabel("total cost / exact A* (ratio, per repetition)")
+    fig.suptitle("Total cost over repetitions, relative to exact A* on the same fires (n = repetitions)")
+    fig.tight_layout()
     return save(fig, path)
 
 
@@ -103,6 +148,32 @@ def _footprints(b: pd.DataFrame) -> list[np.ndarray]:
                       (x - w / 2, y - d / 2)]) for x, y, w, d in zip(b.x_m, b.y_m, b.width_m, b.depth_m)]
 
 
+def path_styles(traj: pd.DataFrame) -> dict:
+    """A line style per (fire, UAV): each fire its colour (the palette, in fire order), each UAV of it its dash."""
+    dashes = ["-", "--", ":", "-."]
+    fires = sorted(traj["fire_id"].unique()) if len(traj) else []
+    styles = {}
+    for i, f in enumerate(fires):
+        for j, u in enumerate(sorted(traj.loc[traj.fire_id == f, "uav"].unique())):
+            styles[(f, u)] = {"color": colour(i), "linestyle": dashes[j % len(dashes)], "linewidth": 1.1}
+    return styles
+
+
+def _legend(ax, traj: pd.DataFrame, max_fires: int = 6) -> None:
+    """Fires by colour (the first ``max_fires``) and UAVs by dash, plus the base."""
+    from matplotlib.lines import Line2D
+
+    styles = path_styles(traj)
+    fires = sorted(traj["fire_id"].unique())
+    handles = [Line2D([], [], color=styles[(f, sorted(traj.loc[traj.fire_id == f, "uav"].unique())[0])]["color"],
+                      label=f"fire {f}") for f in fires[:max_fires]]
+    uavs = sorted(traj["uav"].unique())
+    handles += [Line2D([], [], color="0.3", linestyle=["-", "--", ":", "-."][j % 4], label=f"UAV {u}")
+                for j, u in enumerate(uavs[:4])]
+    ax.legend(handles=handles + [h for h in ax.get_legend_handles_labels()[0] if h.get_label() == "base"],
+              loc="upper right", fontsize=7, ncol=2)
+
+
 def city_paths(buildings: pd.DataFrame, traj: pd.DataFrame, title: str, path_top: Path, path_3d: Path):
     """A city with its UAV paths: top view (footprints by height) and a 3D view."""
     b = buildings
@@ -112,22 +183,25 @@ def city_paths(buildings: pd.DataFrame, traj: pd.DataFrame, title: str, path_top
     pc.set_array(b.height_m.to_numpy())
     ax.add_collection(pc)
     fig.colorbar(pc, ax=ax, shrink=0.7, label="building height (m)")
-    for (_fire, _uav), t in traj.groupby(["fire_id", "uav"]):
-        ax.plot(t.x_m, t.y_m, color="tab:red", linewidth=0.9)
+    styles = path_styles(traj)
+    for (fire, uav), t in traj.groupby(["fire_id", "uav"]):
+        ax.plot(t.x_m, t.y_m, **styles[(fire, uav)])
     if len(traj):
         start = traj.sort_values("t_s").iloc[0]
         ax.plot(start.x_m, start.y_m, marker="^", color="black", markersize=9, label="base")
-        ax.legend(loc="upper right")
+        _legend(ax, traj)
     ax.set_xlim(b.x_m.min() - 200, b.x_m.max() + 200)
     ax.set_ylim(b.y_m.min() - 200, b.y_m.max() + 200)
     ax.set_aspect("equal")
-    ax.set_xlabel("x (m, east)")
-    ax.set_ylabel("y (m, north)")
+    ax.set_xlabel("x, east (m)")
+    ax.set_ylabel("y, north (m)")
     ax.set_title(f"{title}: top view")
     save(fig, path_top)
 
     fig = plt.figure(figsize=(8, 6))
     ax = fig.add_subplot(projection="3d")
+    # draw in zorder, not by mplot3d's depth sort, which puts the paths behind the buildings
+    ax.computed_zorder = False
     # the tallest buildings carry the picture; thousands of bars would hide the paths
     tall = b.nlargest(min(len(b), 600), "height_m")
     colors = plt.cm.viridis(tall.height_m / max(tall.height_m.max(), 1.0))
@@ -137,17 +211,19 @@ def city_paths(buildings: pd.DataFrame, traj: pd.DataFrame, title: str, path_top
             faces.append([(x, y, h) for x, y in ring])
             faces += [[(*ring[i], 0.0), (*ring[i + 1], 0.0), (*ring[i + 1], h), (*ring[i], h)] for i in range(len(ring) - 1)]
             fc += [col] * len(ring)
-        ax.add_collection3d(Poly3DCollection(faces, facecolors=fc, alpha=0.35, linewidths=0))
+        ax.add_collection3d(Poly3DCollection(faces, facecolors=fc, alpha=0.25, linewidths=0, zorder=1))
         ax.set(xlim=(b.x_m.min(), b.x_m.max()), ylim=(b.y_m.min(), b.y_m.max()),
                zlim=(0, max(b.height_m.max(), traj.z_m.max() if len(traj) else 0.0, 1.0)))
     else:
         ax.bar3d(tall.x_m - tall.width_m / 2, tall.y_m - tall.depth_m / 2, 0, tall.width_m, tall.depth_m,
-                 tall.height_m, color=colors, alpha=0.35, shade=True)
-    for (_fire, _uav), t in traj.groupby(["fire_id", "uav"]):
-        ax.plot(t.x_m, t.y_m, t.z_m, color="tab:red", linewidth=1.0)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
+                 tall.height_m, color=colors, alpha=0.25, shade=True, zorder=1)
+    for (fire, uav), t in traj.groupby(["fire_id", "uav"]):
+        ax.plot(t.x_m, t.y_m, t.z_m, zorder=5, **{**styles[(fire, uav)], "linewidth": 1.4})
+    if len(traj):
+        _legend(ax, traj)
+    ax.set_xlabel("x, east (m)")
+    ax.set_ylabel("y, north (m)")
+    ax.set_zlabel("altitude (m)")
     ax.set_title(f"{title}: 3D view ({len(tall)} tallest buildings)")
     save(fig, path_3d)
     return path_top, path_3d
