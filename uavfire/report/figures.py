@@ -211,14 +211,18 @@ def city_paths(buildings: pd.DataFrame, traj: pd.DataFrame, title: str, path_top
             faces.append([(x, y, h) for x, y in ring])
             faces += [[(*ring[i], 0.0), (*ring[i + 1], 0.0), (*ring[i + 1], h), (*ring[i], h)] for i in range(len(ring) - 1)]
             fc += [col] * len(ring)
-        ax.add_collection3d(Poly3DCollection(faces, facecolors=fc, alpha=0.25, linewidths=0, zorder=1))
-        ax.set(xlim=(b.x_m.min(), b.x_m.max()), ylim=(b.y_m.min(), b.y_m.max()),
-               zlim=(0, max(b.height_m.max(), traj.z_m.max() if len(traj) else 0.0, 1.0)))
+        # no autoscaling from the faces (mplot3d overflows on them); the limits are the city's
+        ax.add_collection3d(Poly3DCollection(faces, facecolors=fc, alpha=0.25, linewidths=0, zorder=1), autolim=False)
+        limits = {"xlim": (b.x_m.min(), b.x_m.max()), "ylim": (b.y_m.min(), b.y_m.max()),
+                  "zlim": (0, max(b.height_m.max(), traj.z_m.max() if len(traj) else 0.0, 1.0))}
+        ax.set(**limits)
     else:
         ax.bar3d(tall.x_m - tall.width_m / 2, tall.y_m - tall.depth_m / 2, 0, tall.width_m, tall.depth_m,
                  tall.height_m, color=colors, alpha=0.25, shade=True, zorder=1)
     for (fire, uav), t in traj.groupby(["fire_id", "uav"]):
         ax.plot(t.x_m, t.y_m, t.z_m, zorder=5, **{**styles[(fire, uav)], "linewidth": 1.4})
+    if _has_polygons(tall):
+        ax.set(**limits)  # the paths lie inside them; keep the city's extent
     if len(traj):
         _legend(ax, traj)
     ax.set_xlabel("x, east (m)")
