@@ -19,7 +19,8 @@ from uavfire.grid import VoxelGrid
 from uavfire.motion import move_set
 from uavfire.planners import make_planner
 from uavfire.planners.rrt_star import (
-    RRTStar, RRTStarConfig, _nearest, _segment_free, converge_iteration, kf_gamma,
+    RRTStar, RRTStarConfig, _informed_sample, _nearest, _segment_free, converge_iteration, informed_frame, kf_gamma,
+    sampling_band,
 )
 from uavfire.problem import Problem, Status
 
@@ -226,12 +227,19 @@ def test_yaml_builds_the_planner():
                       RRTStar)
 
 
-def assert_legal_segments(occ, path, start, goal, top, max_pitch_deg=30.0):
+def assert_legal_segments(occ, path, start, goal, top, max_pitch_deg=30.0, max_yaw=90.0):
     """Every consecutive pair of ``path`` is a legal straight segment of ``pitch_limited``:
     the centre-to-centre segment touches no blocked voxel's closed box (the slab test of
     tests/reference.py) and climbs within the limit, or is a pure vertical in the take-off
-    column (up to layer ``top``) or the goal's column."""
+    column (up to layer ``top``) or the goal's column; and every turn between the
+    horizontal headings of consecutive non-vertical segments (verticals skipped) is
+    within the yaw limit (eq. 14), computed here from the headings directly."""
     path = [tuple(int(c) for c in v) for v in path]
+    heads = [(b[0] - a[0], b[1] - a[1]) for a, b in zip(path, path[1:]) if (b[0], b[1]) != (a[0], a[1])]
+    for (ux, uy), (vx, vy) in zip(heads, heads[1:]):
+        cos = (ux * vx + uy * vy) / (math.hypot(ux, uy) * math.hypot(vx, vy))
+        turn = math.degrees(math.acos(max(-1.0, min(1.0, cos))))
+        assert turn <= max_yaw + 1e-9, f"turn of {turn:.2f} deg > {max_yaw} deg"
     for a, b in zip(path, path[1:]):
         assert a != b
         pa = (a[0] + 0.5, a[1] + 0.5, a[2] + 0.5)
@@ -279,7 +287,8 @@ def test_pitch_limited_paths_are_legal_segments(seed):
     assert tuple(r.path[0]) == start and tuple(r.path[-1]) == goal
     assert_legal_segments(occ, r.path, start, goal, top)
     assert r.length_m == pytest.approx(grid.cell_m * path_length_cells(r.path), rel=1e-12)
-    assert r.length_m == pytest.approx(r.trace[-1], rel=1e-9)
+    # the shortcut pass only ever shortens the tree's best path
+    assert r.length_m <= r.trace[-1] * (1 + 1e-9)
     assert r.length_m >= grid.cell_m * math.dist(start, goal) - 1e-9
     again = planner.plan(p)
     assert np.array_equal(again.path, r.path)
@@ -306,3 +315,78 @@ def test_pitch_limited_solves_what_the_move_graph_reaches():
             ratios.append(r.length_m / (grid.cell_m * ref))
     assert reach > 20 and solved == reach
     assert np.mean(ratios) <= 1.15
+
+
+# -- anytime: early stop, informed sampling, band, trace clock ------------------------
+
+
+def test_early_stop_triggers_once_the_cost_stalls():
+    """With a convergence window the search stops before its cap once the best cost fell
+    by at most converge_rtol over that many iterations; without one it runs to the cap."""
+    grid = VoxelGrid(np.zeros((8, 24, 24), np.uint8), cell_m=5.0)
+    p = Problem(grid, (1, 1, 1), (22, 19, 6))
+    r = RRTStar(max_iterations=200_000, time_budget_s=600.0, converge_window=500, converge_rtol=1e-3).plan(p)
+    assert r.ok and r.iterations < 200_000 and "converged" in r.message
+    t = r.trace
+    assert t[-1 - 500] - t[-1] <= 1e-3 * t[-1] + 1e-12
+    full = RRTStar(max_iterations=3000, time_budget_s=600.0, converge_window=0).plan(p)
+    assert full.iterations == 3000 and "iterations" in full.message
+
+
+def test_trace_clock_is_monotone_and_within_the_query():
+    grid = VoxelGrid(np.zeros((8, 24, 24), np.uint8), cell_m=5.0)
+    p = Problem(grid, (1, 1, 1), (22, 19, 6))
+    r = RRTStar(max_iterations=5000, time_budget_s=600.0, converge_window=0).plan(p)
+    assert len(r.trace_s) == len(r.trace) == r.iterations
+    assert np.all(np.diff(r.trace_s) >= 0) and 0 <= r.trace_s[0] and r.trace_s[-1] <= r.runtime_s
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.floats(1.0, 4.0), st.booleans())
+def test_informed_samples_lie_in_the_prolate_spheroid_and_the_box(seed, stretch, small_box):
+    """Every sample of the informed sampler is inside the informed set (|x - s| + |x - g|
+    <= c_best) and inside the sampling box, in both of its modes (ellipsoid smaller than
+    the box, or not)."""
+    rng = np.random.default_rng(seed)
+    nx, ny = (30.0, 20.0) if small_box else (400.0, 300.0)
+    zlo, zhi = 2.0, 9.0
+    s = np.array([rng.uniform(0, nx), rng.uniform(0, ny), rng.uniform(zlo, zhi)])
+    g = np.array([rng.uniform(0, nx), rng.uniform(0, ny), rng.uniform(zlo, zhi)])
+    cmin, rot = informed_frame(s, g)
+    assert np.allclose(rot.T @ rot, np.eye(3), atol=1e-12)
+    best = max(cmin, 1e-3) * stretch
+    state = np.array([seed + 1], np.uint64)
+    c = 0.5 * (s + g)
+    for _ in range(200):
+        x = np.array(_informed_sample(state, best, cmin, *c, rot, *s, *g, nx, ny, zlo, zhi))
+        assert 0 <= x[0] < nx and 0 <= x[1] < ny and zlo <= x[2] < zhi
+        assert np.linalg.norm(x - s) + np.linalg.norm(x - g) <= best + 1e-9
+
+
+def test_sampling_band_is_the_free_layers_above_the_takeoff_top():
+    occ = np.full((10, 6, 6), 2, np.uint8)
+    occ[3:8] = 0
+    occ[:4, 1, 1] = 0  # the take-off shaft
+    grid = VoxelGrid(occ)
+    assert sampling_band(Problem(grid, (1, 1, 0), (4, 4, 5), takeoff_top_z=3)) == (3.0, 8.0)
+    assert sampling_band(Problem(grid, (1, 1, 0), (4, 4, 5))) == (0.0, 8.0)
+
+
+@pytest.mark.parametrize("kw, key", [
+    (dict(time_budget_s=float("inf")), "planner.time_budget_s"),
+    (dict(converge_window=-1), "planner.converge_window"),
+    (dict(converge_rtol=-0.1), "planner.converge_rtol"),
+    (dict(converge_rtol=float("nan")), "planner.converge_rtol"),
+])
+def test_bad_anytime_config_names_key_and_value(kw, key):
+    with pytest.raises(ConfigError) as e:
+        RRTStarConfig(**kw)
+    assert str(e.value).startswith(f"{key}={kw[key.split('.')[1]]!r}")
+
+
+def test_anytime_planners_share_one_default_budget():
+    from uavfire.planners.apf import APFConfig
+    from uavfire.planners.common import ANYTIME_TIME_BUDGET_S
+    assert RRTStarConfig().time_budget_s == APFConfig().time_budget_s == ANYTIME_TIME_BUDGET_S
+    for name in ("rrt_star", "apf"):
+        assert OmegaConf.load(CONF_DIR / "planner" / f"{name}.yaml").time_budget_s == ANYTIME_TIME_BUDGET_S

@@ -115,6 +115,9 @@ class PlanResult:
         Iteration after which the cost settled (for A* variants: ``iterations``).
     trace : ndarray of float64
         Best cost after each iteration for anytime planners; empty for A*.
+    trace_s : ndarray of float64
+        Wall time since the query began after each ``trace`` entry (same length), for
+        planners that time their trace (RRT*); empty otherwise.
     runtime_s : float
         Wall time of the query.
     message : str
@@ -129,6 +132,7 @@ class PlanResult:
     iterations: int = 0
     converge_iter: int = 0
     trace: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    trace_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     runtime_s: float = 0.0
     message: str = ""
 

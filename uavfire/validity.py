@@ -21,6 +21,9 @@ from uavfire.grid import BUILDING, FREE, VoxelGrid
 
 #: a segment whose horizontal run is below this (metres) is vertical
 VERTICAL_TOL_M = 1e-6
+#: slack of the kernels' yaw test (:func:`turn_ok`, cosine units): a turn exactly at the
+#: limit (90 deg on the lattice) is in
+YAW_COS_TOL = 1e-12
 
 
 def _pts(points_m) -> np.ndarray:
@@ -156,3 +159,24 @@ def max_yaw_deg(points_m) -> float:
     """Largest turning angle (eq. 14), else 0."""
     y = yaw_deg(points_m)
     return float(y.max()) if y.size else 0.0
+
+
+def yaw_cos(max_yaw_deg: float) -> float:
+    """The cosine a kernel's :func:`turn_ok` compares with (-2: no limit, at 180 deg or more)."""
+    return -2.0 if max_yaw_deg >= 180.0 else math.cos(math.radians(max_yaw_deg))
+
+
+@njit
+def turn_ok(hx, hy, ex, ey, cos_lim):
+    """Whether leaving along horizontal displacement ``(ex, ey)`` after heading ``(hx, hy)``
+    keeps the yaw limit (eq. 14), the kernels' form of :func:`turns_deg`.
+
+    ``(hx, hy)`` is the unit heading of the last non-vertical segment flown, ``(0, 0)``
+    when there is none yet; a vertical (or zero) displacement carries no heading and
+    always passes, as in :func:`turns_deg`. ``cos_lim`` is :func:`yaw_cos` of the limit.
+    Any length unit works (the test is on the angle only).
+    """
+    h = math.sqrt(ex * ex + ey * ey)
+    if h < 1e-9 or (hx == 0.0 and hy == 0.0):
+        return True
+    return hx * ex + hy * ey >= (cos_lim - YAW_COS_TOL) * h

@@ -10,4 +10,4 @@ influence_m: 10.0       # rho0: repulsion acts closer than this to an obstacle
 raise_cells: 1.0        # raise of a local minimum above its lowest neighbour (cells of attraction)
 max_iterations: 1000000 # step budget
 max_escapes: 200000     # local-minimum escape budget
-time_budget_s: 2.0      # wall clock, checked between kernel chunks
+time_budget_s: 0.2      # wall clock per leg, read between kernel chunks: the anytime planners' shared default

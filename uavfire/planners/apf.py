@@ -39,6 +39,7 @@ import numpy as np
 from uavfire._numba import njit
 from uavfire.errors import check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, VoxelGrid
+from uavfire.planners.common import ANYTIME_TIME_BUDGET_S
 from uavfire.planners.common import (KernelCode, StampedBuffers, buffers_for, config_or_kwargs, connected,
                                      converge_iteration)
 from uavfire.planners.lattice import LatticeTables
@@ -295,8 +296,8 @@ class APFConfig:
     max_iterations: int = 1_000_000
     #: local-minimum escape budget
     max_escapes: int = 200_000
-    #: wall-clock budget in seconds, checked between kernel chunks
-    time_budget_s: float = 2.0
+    #: wall-clock budget per query (s), read between kernel chunks; the anytime planners' shared default
+    time_budget_s: float = ANYTIME_TIME_BUDGET_S
 
     def __post_init__(self):
         check_range("planner.attract_gain", self.attract_gain, 0.0, 1e6, lo_open=True)

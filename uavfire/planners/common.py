@@ -207,3 +207,8 @@ def config_or_kwargs(config_cls, cfg, kw: dict):
     if cfg is not None and kw:
         raise TypeError("pass either a config or keyword arguments, not both")
     return cfg if cfg is not None else config_cls(**kw)
+
+
+#: The wall-clock budget per query (s) that every anytime planner (RRT*, APF) gets by
+#: default (``planner.time_budget_s``; docs/planners.md "Budgets of the anytime planners").
+ANYTIME_TIME_BUDGET_S = 0.2

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,8 +36,9 @@ from uavfire._numba import njit
 from uavfire.errors import check, check_int, check_range
 from uavfire.grid import MOVE_REQUIRED, VoxelGrid
 from uavfire.planners.astar import AStar
-from uavfire.planners.common import config_or_kwargs, connected, converge_iteration
+from uavfire.planners.common import ANYTIME_TIME_BUDGET_S, config_or_kwargs, connected, converge_iteration
 from uavfire.problem import PlanResult, Problem, Status, finish_path, is_lattice
+from uavfire.validity import turn_ok, yaw_cos
 
 _EPS = 1e-9
 _NOCHAIN = np.empty(0, np.int64)
@@ -236,10 +238,102 @@ def _pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, ax, ay, az, bx, b
 
 
 @njit
+def _informed_sample(rng, best, cmin, cx, cy, cz, rot, sx, sy, sz, gx, gy, gz, nx, ny, zlo, zhi):
+    """A uniform sample of the informed set (Gammell et al. 2014) inside the sampling box.
+
+    The informed set of a path-length problem with best cost ``best`` is the prolate
+    hyperspheroid with foci at the start ``s`` and goal ``g`` (centre ``c``), transverse
+    diameter ``best`` and conjugate diameters ``sqrt(best^2 - cmin^2)``, ``cmin = |g - s|``;
+    ``rot``'s first column is ``(g - s) / cmin``. Only points inside it can improve the
+    solution. It is intersected with the box ``[0, nx) x [0, ny) x [zlo, zhi)`` by
+    rejection: from the ellipsoid when it is the smaller of the two, else from the box
+    (their paper's rule for the cheaper of the two); after 64 rejections the last draw
+    is used (clipped into the box).
+    """
+    r1 = 0.5 * best
+    r2 = 0.5 * math.sqrt(max(best * best - cmin * cmin, 0.0))
+    ve = 4.0 / 3.0 * math.pi * r1 * r2 * r2
+    vb = nx * ny * (zhi - zlo)
+    x = cx
+    y = cy
+    z = cz
+    for _attempt in range(64):
+        if ve < vb:
+            while True:  # uniform in the unit ball (rejection from the cube)
+                bx = 2.0 * _rand(rng) - 1.0
+                by = 2.0 * _rand(rng) - 1.0
+                bz = 2.0 * _rand(rng) - 1.0
+                if bx * bx + by * by + bz * bz <= 1.0:
+                    break
+            lx = r1 * bx
+            ly = r2 * by
+            lz = r2 * bz
+            x = cx + rot[0, 0] * lx + rot[0, 1] * ly + rot[0, 2] * lz
+            y = cy + rot[1, 0] * lx + rot[1, 1] * ly + rot[1, 2] * lz
+            z = cz + rot[2, 0] * lx + rot[2, 1] * ly + rot[2, 2] * lz
+            if 0.0 <= x < nx and 0.0 <= y < ny and zlo <= z < zhi:
+                return x, y, z
+        else:
+            x = _rand(rng) * nx
+            y = _rand(rng) * ny
+            z = zlo + _rand(rng) * (zhi - zlo)
+            d1 = math.sqrt((x - sx) ** 2 + (y - sy) ** 2 + (z - sz) ** 2)
+            d2 = math.sqrt((x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2)
+            if d1 + d2 <= best:
+                return x, y, z
+    return min(max(x, 0.0), nx - 1e-9), min(max(y, 0.0), ny - 1e-9), min(max(z, zlo), zhi - 1e-9)
+
+
+@njit
+def _set_heading(head, k, par, ax, ay, bx, by):
+    """Node ``k`` reached from ``par`` along ``a -> b``: its heading is the edge's
+    horizontal direction, or its parent's when the edge is vertical (eq. 14 skips
+    vertical segments, :func:`uavfire.validity.turns_deg`)."""
+    ex = bx - ax
+    ey = by - ay
+    h = math.sqrt(ex * ex + ey * ey)
+    if h < 1e-9:
+        head[k, 0] = head[par, 0]
+        head[k, 1] = head[par, 1]
+    else:
+        head[k, 0] = ex / h
+        head[k, 1] = ey / h
+
+
+@njit
+def _subtree_turns_ok(j, hx, hy, pos, child, sib_next, dgoal, gx, gy, cos_yaw, stack):
+    """Whether node ``j``'s children (and goal link) keep the yaw limit if ``j``'s heading becomes ``(hx, hy)``.
+
+    A child reached by a vertical edge inherits the heading, so its own children are
+    checked too (down every chain of vertical edges).
+    """
+    top = 0
+    stack[top] = j
+    top += 1
+    while top > 0:
+        top -= 1
+        u = stack[top]
+        if dgoal[u] < _BIG and not turn_ok(hx, hy, gx - pos[u, 0], gy - pos[u, 1], cos_yaw):
+            return False
+        w = child[u]
+        while w >= 0:
+            ex = pos[w, 0] - pos[u, 0]
+            ey = pos[w, 1] - pos[u, 1]
+            if ex * ex + ey * ey < 1e-18:
+                stack[top] = w  # vertical: w flies on with the same heading
+                top += 1
+            elif not turn_ok(hx, hy, ex, ey, cos_yaw):
+                return False
+            w = sib_next[w]
+    return True
+
+
+@njit
 def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
-               pos, parent, cost, child, sib_next, sib_prev, dgoal, bhead, bnext, nbx, nby, nbz, bs,
-               meta, best_cost, trace, it0, it1, near_idx, near_d, near_ok, stack, nochain,
-               lat, tan_max, vert_any, scx, scy, top_c, zlo, zhi):
+               pos, parent, cost, child, sib_next, sib_prev, dgoal, head, bhead, bnext, nbx, nby, nbz, bs,
+               meta, best_cost, trace, it0, it1, near_idx, near_d, near_ok, stack, stack2, nochain,
+               lat, tan_max, vert_any, scx, scy, top_c, zlo, zhi, cos_yaw,
+               informed, sx, sy, sz, c_focal, cx, cy, cz, rot, conv_k, conv_rtol):
     """Run RRT* iterations ``it0 .. it1 - 1`` on the tree held in the arrays.
 
     ``bs >= eta`` is the bucket edge (cells), so a near query (radius <= eta) reads at
@@ -250,15 +344,44 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
     of parent, goal link, rewiring) must pass :func:`_pitch_ok` as well as the
     swept-voxel test; samples are drawn with ``z`` in ``[zlo, zhi)`` (cells).
 
-    ``meta = [n_nodes, best_node]``; ``best_cost[0]`` is the best start-goal cost
-    (cells; inf before a solution) and ``trace[it]`` its value after iteration ``it``.
+    Yaw (eq. 14): ``head[k]`` is node ``k``'s horizontal heading (unit; ``(0, 0)``
+    before the first non-vertical edge). An edge ``a -> b`` is used only if the turn at
+    ``a`` from ``head[a]`` is within the limit (:func:`uavfire.validity.turn_ok`,
+    ``cos_yaw`` its cosine; -2 for no limit). Rewiring ``j`` under ``k`` changes
+    ``j``'s heading, so it is done only if the turns at ``k`` and at ``j`` (toward
+    ``j``'s children and goal link) stay within the limit: every root-goal path of the
+    tree keeps the yaw limit at every node.
+
+    Sampling: with probability ``goal_bias`` the goal; otherwise uniform over the box
+    ``[0, nx) x [0, ny) x [zlo, zhi)`` (the altitude band), and once a solution exists
+    and ``informed`` is set, uniform over its informed set (:func:`_informed_sample`).
+
+    Early stop: once a solution exists, the run stops after the first iteration at which
+    the best cost fell by at most ``conv_rtol`` (relative) over the last ``conv_k``
+    iterations (``conv_k = 0``: never).
+
+    ``meta = [n_nodes, best_node, first_solution_iteration, converged]``; ``best_cost[0]``
+    is the best start-goal cost (cells; inf before a solution) and ``trace[it]`` its value
+    after iteration ``it``. Returns the iterations done (``it1``, or fewer on an early stop).
     """
     n_nodes = meta[0]
     best_node = meta[1]
+    sol_it = meta[2]
     best = best_cost[0]
+    done = it1
     for it in range(it0, it1):
+        if sol_it < 0 and best < _BIG:
+            sol_it = it - 1  # found in the previous iteration (or before the tree grew)
+        elif sol_it >= 0 and conv_k > 0 and it - 1 - conv_k >= sol_it and \
+                trace[it - 1 - conv_k] - best <= conv_rtol * best:
+            meta[3] = 1
+            done = it
+            break
         if _rand(rng) < goal_bias:
             qx, qy, qz = gx, gy, gz
+        elif informed and best < _BIG:
+            qx, qy, qz = _informed_sample(rng, best, c_focal, cx, cy, cz, rot, sx, sy, sz, gx, gy, gz, nx, ny, zlo,
+                                          zhi)
         else:
             qx = _rand(rng) * nx
             qy = _rand(rng) * ny
@@ -318,19 +441,26 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
         if dup:
             trace[it] = best
             continue
-        # choose the parent: cheapest collision-free near node (segments checked lazily)
-        par = ni
-        cmin = cost[ni] + nd * sc
+        # choose the parent: cheapest collision-free near node whose turn keeps the yaw
+        # limit (segments checked lazily); the nearest node only if its turn does
+        par = -1
+        cmin = np.inf
+        if turn_ok(head[ni, 0], head[ni, 1], x - pos[ni, 0], y - pos[ni, 1], cos_yaw):
+            par = ni
+            cmin = cost[ni] + nd * sc
         for q in range(cnt):
             j = near_idx[q]
             c = cost[j] + near_d[q]
-            if c < cmin - 1e-12:
+            if c < cmin - 1e-12 and turn_ok(head[j, 0], head[j, 1], x - pos[j, 0], y - pos[j, 1], cos_yaw):
                 free = (_pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, pos[j, 0], pos[j, 1], pos[j, 2], x, y, z)
                         and _segment_free(occ, px, py, pos[j, 0], pos[j, 1], pos[j, 2], x, y, z, nochain))
                 near_ok[q] = 1 if free else 2
                 if free:
                     cmin = c
                     par = j
+        if par < 0:
+            trace[it] = best
+            continue
         k = n_nodes
         n_nodes += 1
         pos[k, 0] = x
@@ -338,6 +468,7 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
         pos[k, 2] = z
         parent[k] = par
         cost[k] = cmin
+        _set_heading(head, k, par, pos[par, 0], pos[par, 1], x, y)
         child[k] = -1
         sib_prev[k] = -1
         sib_next[k] = child[par]
@@ -353,12 +484,49 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
         ey = gy - y
         ez = gz - z
         dg = math.sqrt(ex * ex + ey * ey + ez * ez)
-        if (dg <= eta and _pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, x, y, z, gx, gy, gz)
+        if (dg <= eta and turn_ok(head[k, 0], head[k, 1], ex, ey, cos_yaw)
+                and _pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, x, y, z, gx, gy, gz)
                 and _segment_free(occ, px, py, x, y, z, gx, gy, gz, nochain)):
             dgoal[k] = dg
             if cmin + dg < best:
                 best = cmin + dg
                 best_node = k
+        elif lat and n_nodes < pos.shape[0]:
+            # the goal's column (pure vertical flight is legal there): a goal above or
+            # below the pitch cone is reached by climbing at the limit toward the column,
+            # then vertically; the column point becomes a node of its own
+            ex = gx - x
+            ey = gy - y
+            h = math.sqrt(ex * ex + ey * ey)
+            if 1e-9 <= h <= eta:
+                dzmax = math.floor(h * tan_max + 1e-9)
+                zc = z + max(-dzmax, min(dzmax, gz - z))
+                if (abs(zc - gz) > 1e-9 and turn_ok(head[k, 0], head[k, 1], ex, ey, cos_yaw)
+                        and _segment_free(occ, px, py, x, y, z, gx, gy, zc, nochain)
+                        and _segment_free(occ, px, py, gx, gy, zc, gx, gy, gz, nochain)):
+                    c = n_nodes
+                    n_nodes += 1
+                    pos[c, 0] = gx
+                    pos[c, 1] = gy
+                    pos[c, 2] = zc
+                    parent[c] = k
+                    cost[c] = cmin + math.sqrt(h * h + (zc - z) * (zc - z))
+                    head[c, 0] = ex / h
+                    head[c, 1] = ey / h
+                    child[c] = -1
+                    sib_prev[c] = -1
+                    sib_next[c] = child[k]
+                    if child[k] >= 0:
+                        sib_prev[child[k]] = c
+                    child[k] = c
+                    dgoal[c] = abs(gz - zc)
+                    bc = (min(np.int64(gx / bs), nbx - 1)
+                          + nbx * (min(np.int64(gy / bs), nby - 1) + nby * min(np.int64(zc / bs), nbz - 1)))
+                    bnext[c] = bhead[bc]
+                    bhead[bc] = c
+                    if cost[c] + dgoal[c] < best:
+                        best = cost[c] + dgoal[c]
+                        best_node = c
         # rewire the near nodes through k
         for q in range(cnt):
             j = near_idx[q]
@@ -366,6 +534,16 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
                 continue
             c = cmin + near_d[q]
             if c >= cost[j] - 1e-12:
+                continue
+            ex = pos[j, 0] - x
+            ey = pos[j, 1] - y
+            if not turn_ok(head[k, 0], head[k, 1], ex, ey, cos_yaw):
+                continue
+            h = math.sqrt(ex * ex + ey * ey)
+            hjx = ex / h if h >= 1e-9 else head[k, 0]
+            hjy = ey / h if h >= 1e-9 else head[k, 1]
+            if cos_yaw > -1.5 and not _subtree_turns_ok(j, hjx, hjy, pos, child, sib_next, dgoal, gx, gy, cos_yaw,
+                                                        stack2):
                 continue
             if near_ok[q] == 0:
                 free = (_pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, x, y, z, pos[j, 0], pos[j, 1], pos[j, 2])
@@ -388,7 +566,10 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
                 sib_prev[child[k]] = j
             child[k] = j
             cost[j] = c
-            # propagate the saving down j's subtree (costs recomputed, not shifted)
+            head[j, 0] = hjx
+            head[j, 1] = hjy
+            # propagate the saving down j's subtree (costs recomputed, not shifted;
+            # headings passed down vertical edges)
             top = 0
             stack[top] = j
             top += 1
@@ -404,14 +585,81 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
                     ey = pos[w, 1] - pos[u, 1]
                     ez = pos[w, 2] - pos[u, 2]
                     cost[w] = cost[u] + math.sqrt(ex * ex + ey * ey + ez * ez)
+                    if ex * ex + ey * ey < 1e-18:
+                        head[w, 0] = head[u, 0]
+                        head[w, 1] = head[u, 1]
                     stack[top] = w
                     top += 1
                     w = sib_next[w]
         trace[it] = best
     meta[0] = n_nodes
     meta[1] = best_node
+    meta[2] = sol_it
     best_cost[0] = best
-    return n_nodes
+    return done
+
+
+@njit
+def _shortcut(occ, px, py, pts, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, cos_yaw, nochain):
+    """Greedy shortcutting of a legal polyline (cell units) that keeps it legal.
+
+    From each kept point ``i`` (heading ``H`` on arrival) jump to the farthest later
+    point ``j`` whose straight segment is free (closed-box test) and within the pitch
+    rule, whose turn at ``i`` from ``H`` keeps the yaw limit, and whose own heading
+    keeps the yaw limit into the next original segment ``j -> j + 1``. ``j = i + 1``
+    always qualifies (the input is legal and its turn at ``i + 1`` is checked when
+    ``i`` was reached), so the output is legal: pitch, swept voxels and yaw.
+    Returns the kept point indices.
+    """
+    n = pts.shape[0]
+    keep = np.empty(n, np.int64)
+    m = 0
+    keep[m] = 0
+    m += 1
+    i = 0
+    hx = 0.0
+    hy = 0.0
+    while i < n - 1:
+        pick = i + 1
+        phx = hx
+        phy = hy
+        for j in range(n - 1, i + 1, -1):
+            ex = pts[j, 0] - pts[i, 0]
+            ey = pts[j, 1] - pts[i, 1]
+            if not turn_ok(hx, hy, ex, ey, cos_yaw):
+                continue
+            h = math.sqrt(ex * ex + ey * ey)
+            nhx = ex / h if h >= 1e-9 else hx
+            nhy = ey / h if h >= 1e-9 else hy
+            # the next original non-vertical segment after j (verticals carry the heading on)
+            q = j
+            while q < n - 1 and (pts[q + 1, 0] - pts[q, 0]) ** 2 + (pts[q + 1, 1] - pts[q, 1]) ** 2 < 1e-18:
+                q += 1
+            if q < n - 1 and not turn_ok(nhx, nhy, pts[q + 1, 0] - pts[q, 0], pts[q + 1, 1] - pts[q, 1], cos_yaw):
+                continue
+            if not _pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, pts[i, 0], pts[i, 1], pts[i, 2],
+                             pts[j, 0], pts[j, 1], pts[j, 2]):
+                continue
+            if not _segment_free(occ, px, py, pts[i, 0], pts[i, 1], pts[i, 2], pts[j, 0], pts[j, 1], pts[j, 2],
+                                 nochain):
+                continue
+            pick = j
+            phx = nhx
+            phy = nhy
+            break
+        if pick == i + 1:
+            ex = pts[i + 1, 0] - pts[i, 0]
+            ey = pts[i + 1, 1] - pts[i, 1]
+            h = math.sqrt(ex * ex + ey * ey)
+            if h >= 1e-9:
+                phx = ex / h
+                phy = ey / h
+        keep[m] = pick
+        m += 1
+        i = pick
+        hx = phx
+        hy = phy
+    return keep[:m]
 
 
 @njit
@@ -487,12 +735,18 @@ class RRTStarConfig:
     """``conf/planner/rrt_star.yaml`` (see ``docs/planners.md``)."""
 
     name: str = "rrt_star"
-    #: iteration budget (samples drawn)
-    max_iterations: int = 20_000
-    #: wall-clock budget in seconds, checked between kernel chunks
-    time_budget_s: float = 2.0
+    #: iteration cap (samples drawn); when it binds before the clock, runs are deterministic
+    max_iterations: int = 1_000_000
+    #: wall-clock budget per query (s), read between kernel chunks; the anytime planners' shared default
+    time_budget_s: float = ANYTIME_TIME_BUDGET_S
+    #: early stop: the best cost fell by at most converge_rtol (relative) over this many iterations (0: never)
+    converge_window: int = 10_000
+    #: early stop: relative improvement over converge_window iterations below which the search stops
+    converge_rtol: float = 1e-3
+    #: sample the informed set (Gammell et al. 2014) once a solution exists
+    informed: bool = True
     #: steering step eta in cells (also the spatial-hash bucket edge and the radius cap)
-    step_cells: float = 6.0
+    step_cells: float = 12.0
     #: probability of sampling the goal
     goal_bias: float = 0.05
     #: gamma as a multiple of Karaman & Frazzoli's lower bound gamma* (> 1 for their guarantee)
@@ -501,13 +755,62 @@ class RRTStarConfig:
     seed: int = 0
 
     def __post_init__(self):
-        # the tree's arrays hold max_iterations + 1 nodes (about 130 B each): 10^7 is 1.3 GB
+        # the tree's arrays hold max_iterations + 2 nodes (about 150 B each, touched only
+        # as the tree grows): 10^7 is 1.5 GB
         check_int("planner.max_iterations", self.max_iterations, 1, MAX_ITERATIONS)
         check_range("planner.time_budget_s", self.time_budget_s, 0.0, MAX_BUDGET_S, lo_open=True)
+        check_int("planner.converge_window", self.converge_window, 0, MAX_ITERATIONS)
+        check_range("planner.converge_rtol", self.converge_rtol, 0.0, 1.0)
+        check(isinstance(self.informed, bool), "planner.informed", self.informed, "must be true or false")
         check_range("planner.step_cells", self.step_cells, 0.5, 1000.0)
         check_range("planner.goal_bias", self.goal_bias, 0.0, 1.0, hi_open=True)
         check_range("planner.gamma_factor", self.gamma_factor, 0.0, 100.0, lo_open=True)
         check_int("planner.seed", self.seed, 0, 2**64 - 1)
+
+
+_GRID_FACTS: "weakref.WeakKeyDictionary[VoxelGrid, tuple]" = weakref.WeakKeyDictionary()
+
+
+def grid_facts(grid: VoxelGrid) -> tuple[float, int]:
+    """``(free voxels, highest layer with a free voxel)`` of a grid, cached per grid.
+
+    The free volume sets the rewiring constant; the top free layer bounds the sampling
+    box (above it, e.g. over the altitude band's ceiling, every sample would be wasted).
+    """
+    f = _GRID_FACTS.get(grid)
+    if f is None:
+        free = grid.occ == 0
+        per_layer = free.reshape(grid.nz, -1).sum(axis=1)
+        layers = np.flatnonzero(per_layer)
+        f = (float(per_layer.sum()), int(layers[-1]) if layers.size else grid.nz - 1)
+        _GRID_FACTS[grid] = f
+    return f
+
+
+def sampling_band(problem: Problem) -> tuple[float, float]:
+    """``[zlo, zhi)`` (cells) of the sampling box: the altitude band of eq. 11.
+
+    Below the take-off top (``Problem.takeoff_top_z``, the band's floor in a city) only
+    the take-off shaft is free and the tree starts at its top; above the highest free
+    layer (the band's ceiling) nothing is. Without a take-off top the box starts at 0.
+    """
+    top_free = grid_facts(problem.grid)[1]
+    zlo = 0.0 if problem.takeoff_top_z is None else float(min(problem.takeoff_top_z, top_free))
+    return zlo, float(top_free + 1)
+
+
+def informed_frame(s, g) -> tuple[float, np.ndarray]:
+    """``(cmin, rot)``: the focal distance and a rotation whose first column is ``(g - s) / cmin``."""
+    d = np.asarray(g, np.float64) - np.asarray(s, np.float64)
+    cmin = float(np.linalg.norm(d))
+    if cmin < 1e-12:
+        return 0.0, np.eye(3)
+    a1 = d / cmin
+    helper = np.array([1.0, 0.0, 0.0]) if abs(a1[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    a2 = np.cross(a1, helper)
+    a2 /= np.linalg.norm(a2)
+    a3 = np.cross(a1, a2)
+    return cmin, np.ascontiguousarray(np.column_stack([a1, a2, a3]))
 
 
 def kf_gamma(free_cells: float, gamma_factor: float, dim: int = 3) -> float:
@@ -549,17 +852,46 @@ class RRTStar:
     def from_config(cls, cfg: RRTStarConfig) -> "RRTStar":
         return cls(cfg)
 
+    @staticmethod
+    def rules(problem: Problem) -> tuple:
+        """The motion model's edge rules as kernel scalars:
+        ``(lat, tan_max, vert_any, scx, scy, top_c, cos_yaw)`` (:func:`_rrt_chunk`)."""
+        ms = problem.motion
+        lat = is_lattice(problem)
+        nz = problem.grid.shape[0]
+        tan_max = math.tan(math.radians(ms.max_pitch_deg)) if lat else 0.0
+        vert_any = bool(ms.vertical_anywhere) if lat else True
+        top_c = (nz - 1 if problem.takeoff_top_z is None else int(problem.takeoff_top_z)) + 0.5
+        cos_yaw = yaw_cos(problem.uav.max_yaw_deg) if lat else -2.0
+        return lat, tan_max, vert_any, problem.start[0] + 0.5, problem.start[1] + 0.5, top_c, cos_yaw
+
+    def shortcut(self, problem: Problem, pts_cells: np.ndarray) -> np.ndarray:
+        """The node path with greedy legal shortcuts (:func:`_shortcut`): pitch, swept voxels and yaw kept."""
+        lat, tan_max, vert_any, scx, scy, top_c, cos_yaw = self.rules(problem)
+        pg = problem.grid.padded
+        g = np.asarray(problem.goal, np.float64) + 0.5
+        pts = np.ascontiguousarray(pts_cells, dtype=np.float64)
+        keep = _shortcut(pg.occ, pg.px, pg.py, pts, lat, tan_max, vert_any, scx, scy, top_c, g[0], g[1], cos_yaw,
+                         _NOCHAIN)
+        return pts[keep]
+
     def grow(self, problem: Problem, t_start: float | None = None):
-        """Grow the tree; returns ``(iterations, trace_cells, node_path_cells or None, timed_out)``."""
+        """Grow the tree; returns ``(iterations, trace_cells, trace_s, node_path_cells or None, stop)``.
+
+        ``stop`` is ``"time"`` (the clock ran out), ``"converged"`` (the early stop) or
+        ``"iterations"`` (the cap); ``trace_s[i]`` is the time since ``t_start`` after
+        iteration ``i`` (interpolated linearly within each kernel chunk).
+        """
         c = self.cfg
         t_start = time.perf_counter() if t_start is None else t_start
         grid = problem.grid
         pg = grid.padded
         nz, ny, nx = grid.shape
         eta = float(c.step_cells)
-        free = float(np.count_nonzero(grid.occ == 0))
+        free = grid_facts(grid)[0]
         gamma = kf_gamma(free, c.gamma_factor)
-        cap = c.max_iterations + 2  # the iterations, the root and the take-off shaft top
+        # per iteration a node and perhaps its goal-column point; the root and the shaft top
+        cap = 2 * c.max_iterations + 2
         pos = np.empty((cap, 3), np.float64)
         parent = np.empty(cap, np.int64)
         cost = np.empty(cap, np.float64)
@@ -567,6 +899,7 @@ class RRTStar:
         sib_next = np.empty(cap, np.int64)
         sib_prev = np.empty(cap, np.int64)
         dgoal = np.empty(cap, np.float64)
+        head = np.zeros((cap, 2), np.float64)
         bnext = np.empty(cap, np.int64)
         # bucket edge: eta, but coarse enough that a grid has at most ~32k buckets, so a
         # nearest query on a huge grid does not scan millions of empty buckets
@@ -577,6 +910,7 @@ class RRTStar:
         near_d = np.empty(cap, np.float64)
         near_ok = np.empty(cap, np.uint8)
         stack = np.empty(cap, np.int64)
+        stack2 = np.empty(cap, np.int64)
         trace = np.full(c.max_iterations, np.inf)
         s = np.asarray(problem.start, np.float64) + 0.5
         gpt = np.asarray(problem.goal, np.float64) + 0.5
@@ -587,17 +921,13 @@ class RRTStar:
         dgoal[0] = np.inf
         bnext[0] = -1
         bhead[min(int(s[0] / bs), nbx - 1) + nbx * (min(int(s[1] / bs), nby - 1) + nby * min(int(s[2] / bs), nbz - 1))] = 0
-        meta = np.array([1, -1], np.int64)
+        meta = np.array([1, -1, -1, 0], np.int64)
         best = np.array([np.inf])
         if problem.start == problem.goal:
             meta[1] = 0
             dgoal[0] = best[0] = 0.0
-        ms = problem.motion
-        lat = is_lattice(problem)
-        tan_max = math.tan(math.radians(ms.max_pitch_deg)) if lat else 0.0
-        vert_any = bool(ms.vertical_anywhere) if lat else True
-        top_c = (nz - 1 if problem.takeoff_top_z is None else int(problem.takeoff_top_z)) + 0.5
-        zlo, zhi = 0.0, float(nz)
+        lat, tan_max, vert_any, _scx, _scy, top_c, cos_yaw = self.rules(problem)
+        zlo, zhi = sampling_band(problem)
         if lat and problem.start != problem.goal and top_c > s[2] and cap > 1 and not vert_any:
             # the take-off shaft: climb the start's column first (below the band it is
             # the only free column), then grow from its top
@@ -615,21 +945,36 @@ class RRTStar:
                 bhead[b] = 1
                 meta[0] = 2
         rng = np.array([problem_seed(c.seed, problem.start, problem.goal)], np.uint64)
+        cmin, rot = informed_frame(s, gpt)
+        ctr = 0.5 * (s + gpt)
         it = 0
         timed_out = False
+        # (iterations done, elapsed s) at every chunk boundary: the trace's clock
+        clock_it, clock_s = [0], [time.perf_counter() - t_start]
         while it < c.max_iterations:
             end = min(it + self.chunk, c.max_iterations)
-            _rrt_chunk(pg.occ, pg.px, pg.py, nx, ny, nz, gpt[0], gpt[1], gpt[2], eta, gamma, float(c.goal_bias), rng,
-                       pos, parent, cost, child, sib_next, sib_prev, dgoal, bhead, bnext, nbx, nby, nbz, bs,
-                       meta, best, trace, it, end, near_idx, near_d, near_ok, stack, _NOCHAIN,
-                       lat, tan_max, vert_any, float(s[0]), float(s[1]), top_c, zlo, zhi)
-            it = end
-            if it < c.max_iterations and time.perf_counter() - t_start >= c.time_budget_s:
+            it = _rrt_chunk(pg.occ, pg.px, pg.py, nx, ny, nz, gpt[0], gpt[1], gpt[2], eta, gamma, float(c.goal_bias),
+                            rng, pos, parent, cost, child, sib_next, sib_prev, dgoal, head, bhead, bnext, nbx, nby, nbz,
+                            bs, meta, best, trace, it, end, near_idx, near_d, near_ok, stack, stack2, _NOCHAIN,
+                            lat, tan_max, vert_any, float(s[0]), float(s[1]), top_c, zlo, zhi, cos_yaw,
+                            bool(c.informed), float(s[0]), float(s[1]), float(s[2]), cmin,
+                            float(ctr[0]), float(ctr[1]), float(ctr[2]), rot, int(c.converge_window),
+                            float(c.converge_rtol))
+            elapsed = time.perf_counter() - t_start
+            clock_it.append(it)
+            clock_s.append(elapsed)
+            if meta[3]:  # converged: the early stop
+                break
+            if it < c.max_iterations and elapsed >= c.time_budget_s:
                 timed_out = True
                 break
+        # elapsed time after each iteration, interpolated within the chunks
+        trace_s = np.interp(np.arange(1, it + 1, dtype=np.float64), np.asarray(clock_it, np.float64),
+                            np.asarray(clock_s))
         trace = trace[:it]
+        stop = "time" if timed_out else ("converged" if meta[3] else "iterations")
         if meta[1] < 0:
-            return it, trace, None, timed_out
+            return it, trace, trace_s, None, stop
         nodes = []
         k = int(meta[1])
         while k >= 0:
@@ -638,7 +983,7 @@ class RRTStar:
         nodes.reverse()
         if problem.start != problem.goal and not np.array_equal(nodes[-1], gpt):
             nodes.append(gpt)  # (a snapped node may sit on the goal itself)
-        return it, trace, np.array(nodes), timed_out
+        return it, trace, trace_s, np.array(nodes), stop
 
     def voxel_path(self, grid: VoxelGrid, pts_cells: np.ndarray) -> np.ndarray:
         """Legal 26-move voxel path (unpadded, (n, 3)) along a collision-free polyline."""
@@ -668,20 +1013,24 @@ class RRTStar:
         if not connected(problem.grid, problem.start, problem.goal):
             return PlanResult(Status.UNREACHABLE, runtime_s=time.perf_counter() - t0,
                               message=f"goal {problem.goal} is not face-connected to start {problem.start}")
-        it, trace, pts, timed_out = self.grow(problem, t0)
+        it, trace, trace_s, pts, stop = self.grow(problem, t0)
         cell = problem.grid.cell_m
         trace_m = trace * cell
         if pts is None:
-            why = f"time budget {self.cfg.time_budget_s} s" if timed_out else f"iteration budget {self.cfg.max_iterations}"
-            return PlanResult(Status.TIMEOUT, iterations=it, converge_iter=it, trace=trace_m,
+            why = f"time budget {self.cfg.time_budget_s} s" if stop == "time" else \
+                f"iteration budget {self.cfg.max_iterations}"
+            return PlanResult(Status.TIMEOUT, iterations=it, converge_iter=it, trace=trace_m, trace_s=trace_s,
                               runtime_s=time.perf_counter() - t0, message=f"no path to the goal within the {why}")
         if is_lattice(problem):
             # nodes sit at voxel centres and every edge is a legal straight segment of
-            # the motion model: the path is the node voxels
+            # the motion model whose turns keep the yaw limit: the path is the node
+            # voxels, shortened by legal shortcuts
+            pts = self.shortcut(problem, pts)
             path = np.floor(pts).astype(np.int64)
         else:
             path = self.voxel_path(problem.grid, pts)
         runtime = time.perf_counter() - t0
         return finish_path(problem, path, iterations=it, converge_iter=converge_iteration(trace_m), trace=trace_m,
-                           runtime_s=runtime,
-                           message=f"continuous length {trace_m[-1] if it else 0.0:.6g} m over {len(pts) - 1} segments")
+                           trace_s=trace_s, runtime_s=runtime,
+                           message=f"tree cost {trace_m[-1] if it else 0.0:.6g} m after {it} iterations "
+                                   f"(stopped by {stop}); {len(pts) - 1} segments")
