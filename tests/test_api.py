@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import os
 import subprocess
 import sys
@@ -59,8 +61,10 @@ def test_every_planner_takes_the_same_call(city):
                          ("apf", {})]:
         r = api.plan(problem, name, **params)
         assert r.status in ("ok", "timeout", "unreachable"), (name, r.message)
-        if r.ok:  # no planner beats exact A* on length (eq. 6) over the same moves
+        if r.ok and name != "rrt_star":  # no lattice planner beats exact A* on length (eq. 6) over the same moves
             assert r.length_m >= exact.length_m - 1e-6, name
+        elif r.ok:  # RRT*'s straight segments are not lattice moves: only the straight line bounds it
+            assert r.length_m >= problem.grid.cell_m * math.dist(problem.start, problem.goal) - 1e-6, name
     # a planner object, a config and a name are the same planner
     assert api.plan(problem, uavfire.AStar()).length_m == exact.length_m
     assert api.plan(problem, uavfire.AStarConfig()).length_m == exact.length_m
