@@ -87,16 +87,23 @@ def long_queries(grid: VoxelGrid, planner: AStar, n: int, seed: int):
     return out
 
 
+def write_generated_map(d, planner: AStar):
+    """Write ``pillars.3dmap`` and its ``.3dscen`` into directory ``d``; returns their paths."""
+    occ = pillar_map()
+    queries = long_queries(VoxelGrid(occ, cell_m=1.0), planner, MAP_QUERIES, MAP_SEED + 1)
+    map_path, scen_path = d / "pillars.3dmap", d / "pillars.3dmap.3dscen"
+    write_3dmap(map_path, occ)
+    write_3dscen(scen_path, "pillars.3dmap", queries)
+    grid, _ = read_benchmark(map_path, scen_path)
+    assert np.array_equal(grid.occ != 0, occ != 0), "the .3dmap round trip changed the map"
+    return map_path, scen_path
+
+
 @pytest.fixture(scope="module")
 def generated_map(tmp_path_factory):
-    d = tmp_path_factory.mktemp("movingai_large")
-    occ = pillar_map()
     planner = AStar()
-    queries = long_queries(VoxelGrid(occ, cell_m=1.0), planner, MAP_QUERIES, MAP_SEED + 1)
-    write_3dmap(d / "pillars.3dmap", occ)
-    write_3dscen(d / "pillars.3dmap.3dscen", "pillars.3dmap", queries)
-    grid, scen = read_benchmark(d / "pillars.3dmap", d / "pillars.3dmap.3dscen")
-    assert np.array_equal(grid.occ != 0, occ != 0), "the .3dmap round trip changed the map"
+    map_path, scen_path = write_generated_map(tmp_path_factory.mktemp("movingai_large"), planner)
+    grid, scen = read_benchmark(map_path, scen_path)
     return grid, scen, planner
 
 

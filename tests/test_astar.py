@@ -13,6 +13,7 @@ from reference import dijkstra_python, dijkstra_scipy, path_is_legal, path_lengt
 from uavfire.grid import VoxelGrid
 from uavfire.metrics import path_violations
 from uavfire.planners.astar import AStar
+from uavfire.planners.heap import entry_heap_new
 from uavfire.problem import Problem, Status
 
 
@@ -142,3 +143,29 @@ def test_astar_cost_equals_dijkstra_on_random_grids(case):
 def test_python_reference_agrees_with_scipy_oracle(case):
     occ, start, goal = case
     assert dijkstra_python(occ, start, goal) == pytest.approx(dijkstra_scipy(occ, start, goal))
+
+
+def test_a_full_heap_is_grown_outside_the_kernel_and_the_search_resumes():
+    occ = np.zeros((6, 12, 12), np.uint8)
+    occ[:5, 3:9, 6] = 1
+    grid = VoxelGrid(occ, 1.0)
+    planner = AStar()
+    planner._heap = entry_heap_new(27)  # room for one expansion: every few expansions the kernel stops
+    r = planner.plan(Problem(grid, (0, 0, 0), (11, 11, 5)))
+    assert r.status is Status.OK
+    assert r.length_m == pytest.approx(dijkstra_python(occ, (0, 0, 0), (11, 11, 5)), abs=1e-9)
+    assert r.iterations == AStar().plan(Problem(grid, (0, 0, 0), (11, 11, 5))).iterations  # the same search
+    assert planner._heap.shape[0] // 3 > 27
+
+
+def test_packed_state_words_survive_the_generation_wrap():
+    occ = np.zeros((2, 6, 6), np.uint8)
+    occ[:, 1:5, 3] = 1
+    grid = VoxelGrid(occ, 1.0)
+    planner = AStar()
+    want = dijkstra_python(occ, (0, 0, 0), (5, 5, 1))
+    buf = planner.buffers(grid)
+    buf.gen = 2**26 - 3  # 64 gen + 63 must stay below 2**32 - 1: the stamps restart after the next queries
+    for _ in range(4):
+        assert planner.plan(Problem(grid, (0, 0, 0), (5, 5, 1))).length_m == pytest.approx(want, abs=1e-9)
+    assert buf.gen < 10

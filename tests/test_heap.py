@@ -1,4 +1,4 @@
-"""The shared search heap against Python's heapq on random push/pop sequences."""
+"""The shared search heaps against Python's heapq and against each other on random push/pop sequences."""
 
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
+from uavfire.planners.heap import (entry_heap_grow, entry_heap_new, entry_heap_pop, entry_heap_push, heap_new, heap_pop,
+                                  heap_push, heap_reserve)
 
 
 @settings(max_examples=60, deadline=None)
@@ -32,3 +33,38 @@ def test_heap_orders_like_heapq_by_f_then_larger_g(ops):
         _, pf, pg, size = heap_pop(hn, hk, size)
         out.append((pf, -pg))
     assert out == sorted((f, g) for f, g, _ in ref)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.booleans(), st.integers(0, 6), st.integers(0, 6)), min_size=1, max_size=300))
+def test_entry_heap_pops_exactly_like_the_two_array_heap(ops):
+    # exact A*'s expansion order (and so its count, compared with the C++ reference)
+    # depends on which of several equal-key entries comes out first: the entry heap
+    # must make the very same sift steps, node for node
+    hn, hk = heap_new(2)
+    h = entry_heap_new(2)
+    size = esize = 0
+    for k, (push, f, g) in enumerate(ops):
+        if push or not size:
+            hn, hk = heap_reserve(hn, hk, size, 1)
+            h = entry_heap_grow(h, esize, 1)
+            size = heap_push(hn, hk, size, np.uint64(k), float(f), float(g))
+            esize = entry_heap_push(h, esize, np.uint64(k), float(f), float(g))
+        else:
+            assert heap_pop(hn, hk, size) == entry_heap_pop(h, esize)
+            size -= 1
+            esize -= 1
+    assert esize == size
+    while size:
+        assert heap_pop(hn, hk, size) == entry_heap_pop(h, esize)
+        size -= 1
+        esize -= 1
+
+
+def test_entry_heap_keeps_large_node_ids_exact():
+    h = entry_heap_new(4)
+    big = np.uint64(2**52 + 12345)  # node ids are float64 inside: exact below 2**53
+    size = entry_heap_push(h, 0, big, 1.0, 0.0)
+    size = entry_heap_push(h, size, np.uint64(7), 2.0, 0.0)
+    v, f, g, size = entry_heap_pop(h, size)
+    assert (v, f, g, size) == (big, 1.0, 0.0, 1)

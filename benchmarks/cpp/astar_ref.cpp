@@ -5,14 +5,15 @@
 //
 // prints one line
 //
-//   scenarios=N expansions=E seconds=S mismatches=M
+//   scenarios=N expansions=E seconds=S mismatches=M cpu_seconds=C
 //
 // N is the number of scenarios in the file; every one is solved REPEAT times
 // (default 1). E is the total number of expansions over all REPEAT passes and S the
 // steady_clock wall time of the solving loop only (all passes; reading the files,
 // building the grid and allocating the buffers are outside it), so E / S is the
 // expansion rate. M counts scenarios whose cost differs from the file's optimal
-// length by more than 1e-3 (checked on every pass; a scenario counts once).
+// length by more than 1e-3 (checked on every pass; a scenario counts once). C is the
+// process CPU time of the same loop (on a shared machine, wall time minus the waits for a core).
 //
 // Algorithm, kept identical to the numba kernel so that expansion counts agree:
 //  * padded grid with a one-voxel blocked border (no bounds checks);
@@ -40,6 +41,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <time.h>
 #include <utility>
 #include <vector>
 
@@ -241,6 +243,13 @@ struct Search {
     }
 };
 
+// CPU time of this process: on a shared machine it leaves out the time spent waiting for a core
+double cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 [[noreturn]] void die(const std::string& msg) {
     std::fprintf(stderr, "astar_ref: %s\n", msg.c_str());
     std::exit(2);
@@ -314,6 +323,7 @@ int main(int argc, char** argv) {
 
     std::vector<char> bad(scen.size(), 0);
     uint64_t expansions = 0;
+    const double c0 = cpu_seconds();
     const auto t0 = std::chrono::steady_clock::now();
     for (int r = 0; r < repeat; ++r)
         for (size_t i = 0; i < scen.size(); ++i) {
@@ -322,9 +332,10 @@ int main(int argc, char** argv) {
             if (!(std::fabs(cost - scen[i].optimal) <= 1e-3)) bad[i] = 1;
         }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double cpu = cpu_seconds() - c0;
     size_t mismatches = 0;
     for (char b : bad) mismatches += b;
-    std::printf("scenarios=%zu expansions=%llu seconds=%.6f mismatches=%zu\n", scen.size(),
-                (unsigned long long)expansions, seconds, mismatches);
+    std::printf("scenarios=%zu expansions=%llu seconds=%.6f mismatches=%zu cpu_seconds=%.6f\n", scen.size(),
+                (unsigned long long)expansions, seconds, mismatches, cpu);
     return 0;
 }
