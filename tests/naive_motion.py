@@ -1,10 +1,9 @@
 """Slow, obvious references for the motion model (never imports uavfire's kernels).
 
-- :func:`swept_voxels`: the voxels a centre-to-centre segment touches, found by
-  walking the segment in steps fine enough to land exactly on every face, edge and
-  corner crossing (crossings of a move of reach <= 3 sit at parameters with
-  denominators dividing 12) and taking every voxel within a hair of each sample.
+- :func:`swept_voxels`: the voxels a centre-to-centre segment touches (the move rule's
+  set, from reference.py).
 - :func:`pitch_moves`: the primitive offsets within a reach whose pitch is in the limit.
+- :func:`legal`: the move rule, :func:`reference.sweep_free` (written once, in reference.py).
 - :func:`dijkstra_cost`: scipy's csgraph Dijkstra over the explicit move graph.
 """
 
@@ -17,20 +16,13 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from reference import sweep_free, swept_offsets
+
 
 def swept_voxels(d) -> set:
-    d = np.asarray(d, dtype=float)
-    out = set()
-    n = 12 * 35  # every crossing parameter (2k + 1) / (2 |d_i|), |d_i| <= 3, is a multiple of 1/12
-    for k in range(n + 1):
-        p = d * k / n
-        rng = [sorted({math.floor(c + 0.5 - 1e-9), math.floor(c + 0.5 + 1e-9)}) for c in p]
-        for c in product(*rng):
-            # voxel c is the closed cube [c - 1/2, c + 1/2]: include it if p is inside
-            if all(abs(p[i] - c[i]) <= 0.5 + 1e-9 for i in range(3)):
-                out.add(tuple(int(x) for x in c))
-    out.discard((0, 0, 0))
-    return out
+    """The voxels the centre-to-centre segment of move ``d`` touches: the move rule's own
+    set (:func:`reference.swept_offsets`, an exact slab test per voxel box)."""
+    return set(swept_offsets(tuple(int(c) for c in d)))
 
 
 def pitch_moves(max_pitch_deg: float, reach: int) -> set:
@@ -48,20 +40,17 @@ def pitch_moves(max_pitch_deg: float, reach: int) -> set:
     return out
 
 
-def legal(occ, v, d, sweep) -> bool:
-    nz, ny, nx = occ.shape
-    for e in sweep:
-        x, y, z = v[0] + e[0], v[1] + e[1], v[2] + e[2]
-        if not (0 <= x < nx and 0 <= y < ny and 0 <= z < nz) or occ[z, y, x]:
-            return False
-    return True
+def legal(occ, v, d) -> bool:
+    """The move rule: :func:`reference.sweep_free`, the one written-out rule every test uses
+    (its voxel set is :func:`swept_voxels`, which ``test_motion`` compares with the package's
+    supercover)."""
+    return sweep_free(occ, tuple(int(c) for c in v), tuple(int(c) for c in d))
 
 
 def dijkstra_cost(occ, start, goal, moves, vertical="columns", takeoff_top_z=None, cost=None):
     """Least cost from ``start`` to ``goal`` (cells; ``cost(d)`` overrides the length)."""
     nz, ny, nx = occ.shape
     idx = lambda v: v[0] + nx * (v[1] + ny * v[2])  # noqa: E731
-    sweeps = {d: swept_voxels(d) for d in moves}
     rows, cols, w = [], [], []
     for z, y, x in product(range(nz), range(ny), range(nx)):
         if occ[z, y, x]:
@@ -74,7 +63,7 @@ def dijkstra_cost(occ, start, goal, moves, vertical="columns", takeoff_top_z=Non
                 in_goal = (x, y) == tuple(goal[:2])
                 if not (in_start or in_goal):
                     continue
-            if legal(occ, v, d, sweeps[d]):
+            if legal(occ, v, d):
                 rows.append(idx(v))
                 cols.append(idx((x + d[0], y + d[1], z + d[2])))
                 w.append(math.sqrt(sum(c * c for c in d)) if cost is None else cost(d))

@@ -26,6 +26,7 @@ move ``m`` out of ``v`` reached at cost ``g`` (a schedule may depend on progress
 
 from __future__ import annotations
 
+import functools
 import heapq
 import itertools
 import math
@@ -55,14 +56,24 @@ def box_free(occ, v, m) -> bool:
 
 
 def sweep_free(occ, v, m) -> bool:
-    """A rule for moves of any length: the segment between the two voxel centres
-    touches no blocked voxel's closed box (:func:`segment_blocked_ref`).
+    """The move rule for moves of any length: no voxel the segment between the two voxel
+    centres touches (:func:`swept_offsets`) is blocked or outside the grid.
 
     On unit moves it is the same as :func:`box_free` (a diagonal passes through the
     shared edge or corner of its box, so it touches every voxel of that box).
     """
-    a = (v[0] + 0.5, v[1] + 0.5, v[2] + 0.5)
-    return not segment_blocked_ref(occ, a, (a[0] + m[0], a[1] + m[1], a[2] + m[2]))
+    return all(is_free(occ, (v[0] + e[0], v[1] + e[1], v[2] + e[2])) for e in swept_offsets(tuple(m)))
+
+
+@functools.lru_cache(maxsize=None)
+def swept_offsets(m) -> frozenset:
+    """Offsets of the voxels whose closed box the centre-to-centre segment of move ``m``
+    touches (the source excluded): the slab test of :func:`segment_touches_box` on every
+    voxel of the move's bounding box widened by one."""
+    a = (0.5, 0.5, 0.5)
+    b = (0.5 + m[0], 0.5 + m[1], 0.5 + m[2])
+    rng = [range(min(0, c) - 1, max(0, c) + 2) for c in m]
+    return frozenset(e for e in itertools.product(*rng) if e != (0, 0, 0) and segment_touches_box(a, b, e))
 
 
 def length_cells(v, m, g=0.0) -> float:
@@ -154,35 +165,35 @@ def path_length_cells(path) -> float:
     return float(np.sqrt((np.diff(p, axis=0) ** 2).sum(axis=1)).sum())
 
 
+def segment_touches_box(p0, p1, c, eps=1e-9) -> bool:
+    """Whether segment ``p0 -> p1`` (cell units) meets the closed box ``[c, c + 1]`` (slab test)."""
+    t0, t1 = 0.0, 1.0
+    for k in range(3):
+        d = p1[k] - p0[k]
+        if d == 0:
+            if not (c[k] - eps <= p0[k] <= c[k] + 1 + eps):
+                return False
+            continue
+        ta = (c[k] - p0[k]) / d
+        tb = (c[k] + 1 - p0[k]) / d
+        ta, tb = min(ta, tb), max(ta, tb)
+        t0, t1 = max(t0, ta), min(t1, tb)
+    return t0 <= t1 + eps
+
+
 def segment_blocked_ref(occ, p0, p1, eps=1e-9) -> bool:
     """Whether segment ``p0 -> p1`` (cell units) touches the closed box of a blocked voxel.
 
     Voxels outside the grid count as blocked. Slab test against every blocked box.
     """
-    nz, ny, nx = occ.shape
     p0 = np.asarray(p0, float)
     p1 = np.asarray(p1, float)
     lo = np.floor(np.minimum(p0, p1)).astype(int) - 1
     hi = np.floor(np.maximum(p0, p1)).astype(int) + 1
-    d = p1 - p0
     for x in range(lo[0], hi[0] + 1):
         for y in range(lo[1], hi[1] + 1):
             for z in range(lo[2], hi[2] + 1):
-                if is_free(occ, (x, y, z)):
-                    continue
-                t0, t1 = 0.0, 1.0
-                hit = True
-                for k, c in enumerate((x, y, z)):
-                    if d[k] == 0:
-                        if not (c - eps <= p0[k] <= c + 1 + eps):
-                            hit = False
-                            break
-                        continue
-                    ta = (c - p0[k]) / d[k]
-                    tb = (c + 1 - p0[k]) / d[k]
-                    ta, tb = min(ta, tb), max(ta, tb)
-                    t0, t1 = max(t0, ta), min(t1, tb)
-                if hit and t0 <= t1 + eps:
+                if not is_free(occ, (x, y, z)) and segment_touches_box(p0, p1, (x, y, z), eps):
                     return True
     return False
 

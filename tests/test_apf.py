@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from omegaconf import OmegaConf
 
-from naive_motion import dijkstra_cost, legal, pitch_moves, swept_voxels
+from naive_motion import dijkstra_cost, legal, pitch_moves
 from naive_planners import corner_touching_pockets, distance_field_ref, random_blocks, random_city, random_free_voxel
 from reference import path_is_legal, path_length_cells, shortest_path
 from uavfire.config import CONF_DIR
@@ -137,7 +137,7 @@ def assert_legal_moves(occ, path, moves, start, goal, top, vertical="columns"):
     for a, b in zip(path, path[1:]):
         d = (b[0] - a[0], b[1] - a[1], b[2] - a[2])
         assert d in moves, f"step {a} -> {b} is not a move of the set"
-        assert legal(occ, a, d, swept_voxels(d)), f"step {a} -> {b} sweeps a blocked voxel"
+        assert legal(occ, a, d), f"step {a} -> {b} sweeps a blocked voxel"
         if d[:2] == (0, 0) and vertical == "columns":
             in_start = a[:2] == tuple(start[:2]) and max(a[2], b[2]) <= top
             assert in_start or a[:2] == tuple(goal[:2]), f"vertical step {a} -> {b} outside the exempt columns"

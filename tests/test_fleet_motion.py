@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from naive_fleet import naive_min_separation
-from naive_motion import dijkstra_cost, legal, pitch_moves, swept_voxels
+from naive_motion import dijkstra_cost, legal, pitch_moves
 from uavfire.fleet import (FleetConfig, Reservations, check_separation, plan_fleet, required_radius_m,
                            resolve_conflicts, sipp_plan)
 from uavfire.fleet.reservations import segment_cover
@@ -29,7 +29,6 @@ D_MIN = 5.0
 PITCH = 30.0
 MS = move_set("pitch_limited", PITCH, 2)
 MOVES = pitch_moves(PITCH, 2)
-SWEEPS = {d: swept_voxels(d) for d in MOVES}
 
 
 def assert_legal(occ, vox, top_z=None):
@@ -46,7 +45,7 @@ def assert_legal(occ, vox, top_z=None):
             assert in_start or tuple(a[:2]) == goal[:2], f"vertical move at {tuple(a)} outside the exempt columns"
         else:
             assert math.degrees(math.atan2(abs(d[2]), math.hypot(d[0], d[1]))) <= PITCH + 1e-9
-        assert legal(occ, tuple(a), d, SWEEPS[d]), f"move {d} from {tuple(a)} sweeps a blocked voxel"
+        assert legal(occ, tuple(a), d), f"move {d} from {tuple(a)} sweeps a blocked voxel"
 
 
 # -- the conflict rule on long segments -----------------------------------------------------------

@@ -151,3 +151,44 @@ def test_city_base_keeps_its_clearance_and_every_fire_gets_rows():
     assert (m["config_hash"] == "h").all() and (legs["config_hash"] == "h").all() and (traj["config_hash"] == "h").all()
     assert (m["status"] == "ok").all(), m["message"].tolist()
     assert (m["separation_violations"] == 0).all() and (m["clearance_violations"] == 0).all()
+
+
+def test_a_curve_given_up_after_the_fleet_check_is_checked_again(monkeypatch):
+    """A smoothed curve that breaks a limit flies its grid path instead; that choice comes
+    after the fleet's own separation check, so the fleet is checked again on what it flies
+    and the row reports that check (a contested run once had UAVs 2 and 3 too close after
+    such a switch, with the row still ok)."""
+    import uavfire.mission as mission
+
+    real_checks, real_flown = mission.leg_checks, mission.flown_violations
+    calls = {"curve": 0, "flown": []}
+
+    def checks(air, points_m):
+        out = real_checks(air, points_m)
+        off_centre = not np.allclose(np.mod(np.asarray(points_m)[:, :2] / air.grid.cell_m, 1.0), 0.5)
+        if off_centre and calls["curve"] == 0:  # the first curve checked (uav 0's) "breaks" a limit
+            calls["curve"] += 1
+            out = {**out, "first": (0, out.get("first") or object())}
+        return out
+
+    def flown(*a, **k):
+        v = real_flown(*a, **k)
+        calls["flown"].append(v)
+        return v
+
+    monkeypatch.setattr(mission, "leg_checks", checks)
+    monkeypatch.setattr(mission, "flown_violations", flown)
+    air = open_air(smooth=True, launch_interval_s=0.0, size=3)
+    row, legs, traj = run_mission(air, AStar(), 0, 0.0, (25, 25, 4), INFO)
+    assert calls["curve"] == 1 and calls["flown"], "the switch must be followed by a new check"
+    assert row["separation_violations"] == len(calls["flown"][-1])
+    smoothed = {lg["uav"]: lg["smoothed"] for lg in legs}
+    assert smoothed[0] is False
+    u0 = traj[traj["uav"] == 0]
+    cols = ["t_s", "x_m", "y_m", "z_m"]
+    # the flown rows (smoothed=True, docs/results.md) of uav 0 are its grid path
+    assert np.allclose(u0[u0["smoothed"]][cols].to_numpy(), u0[~u0["smoothed"]][cols].to_numpy())
+    flown_rows = traj[traj["smoothed"]]
+    trajs = [(g.t_s.to_numpy(), g[["x_m", "y_m", "z_m"]].to_numpy()) for _, g in flown_rows.groupby("uav")]
+    independent = check_separation(trajs, air.fleet.d_min_m, air.grid, hold_s=0.0)
+    assert (row["separation_violations"] == 0) == (independent == [])

@@ -106,7 +106,7 @@ def test_exact_search_equals_dijkstra_over_the_same_move_graph(seed):
     moves = {tuple(int(c) for c in d) for d in ms.moves}
     for v, d in zip(path[:-1], steps):
         d = tuple(int(c) for c in d)
-        assert d in moves and legal(occ, v, d, swept_voxels(d))
+        assert d in moves and legal(occ, v, d)
     assert np.sqrt((steps**2).sum(axis=1)).sum() * 5.0 == pytest.approx(cost_m)
 
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from naive_motion import dijkstra_cost, legal, swept_voxels
+from naive_motion import dijkstra_cost, legal
 from naive_planners import random_city, random_free_voxel
 from uavfire.config import compose, resolve
 from uavfire.errors import ConfigError
@@ -66,7 +66,7 @@ def test_every_a_star_variant_flies_legal_pitch_limited_moves(seed):
             assert r.length_m == pytest.approx(ref * 5.0)
         for v, d in zip(r.path[:-1], np.diff(r.path, axis=0)):
             d = tuple(int(c) for c in d)
-            assert d in moves and legal(occ, v, d, swept_voxels(d))
+            assert d in moves and legal(occ, v, d)
             if d[0] == 0 and d[1] == 0:  # vertical only in the start's or the goal's column
                 assert tuple(v[:2]) in (tuple(p.start[:2]), tuple(p.goal[:2]))
             else:

@@ -39,6 +39,7 @@ import pandas as pd
 
 from uavfire import metrics, schema, validity
 from uavfire.fleet import FleetConfig, FleetResult, Reservations, fleet_radius_m, plan_fleet
+from uavfire.fleet.plan import flown_violations
 from uavfire.grid import VoxelGrid
 from uavfire.problem import Status
 from uavfire.uav import UAVSpec
@@ -244,7 +245,7 @@ def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, plann
                    message=f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=3)}")
         air.release(pick, np.full(len(pick), launch_s))
         return row, [], _empty_traj()
-    legs, back_s = _leg_rows(air, fr)
+    legs, back_s, flown_viol = _leg_rows(air, fr)
     air.release(pick, back_s if len(back_s) == len(pick) else np.full(len(pick), launch_s))
     bad = [lg for lg in legs if lg["status"] != "ok"]
     ok = [lg for lg in legs if lg["status"] == "ok"]
@@ -260,7 +261,7 @@ def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, plann
         row[k] = int(sum(lg[k] for lg in legs))
     for k in ("plan_runtime_s", "deconflict_runtime_s", "wait_s"):
         row[k] = float(sum(lg[k] for lg in legs))
-    row["separation_violations"] = len(fr.smoothed_violations if air.fleet.smooth else fr.violations)
+    row["separation_violations"] = len(flown_viol)
     if ok:
         for k in ("max_pitch_deg", "max_yaw_deg", "grid_max_pitch_deg", "grid_max_yaw_deg"):
             row[k] = float(max(lg[k] for lg in ok))
@@ -276,8 +277,44 @@ def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, plann
     return row, [{**lg, "fire_id": fire_id} for lg in legs], traj.assign(fire_id=fire_id)
 
 
-def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray]:
-    """Rows of the legs (with feasibility and checks) and when each UAV is back at the base."""
+def _choose_flown(air: Airspace, fr: FleetResult) -> list:
+    """Fix what each ok leg flies; returns the separation check of the result.
+
+    A smoothed curve that breaks a limit (eq. 11-14) its grid path keeps is not flown: the
+    grid path is. That choice comes after the fleet's own separation check, so the fleet
+    is checked again on what it now flies, and while a flown curve is one of a violating
+    pair, the lowest-priority such curve gives way to its grid path too (if that keeps the
+    limits), as :func:`uavfire.fleet.plan._smooth_fleet` does. What is left is reported.
+    """
+    grid, uav = air.plan_grid, air.uav
+    ok = [lg for lg in fr.legs if lg.ok]
+    changed = False
+    for lg in ok:
+        if lg.smoothed is not None and lg.smoothed_used:
+            if leg_checks(air, lg.smoothed.points_m)["first"] is not None:
+                t_grid, p_grid = lg.trajectory(grid, uav)
+                if leg_checks(air, p_grid)["first"] is None:
+                    lg.smoothed_used = False  # the trajectories table then holds the grid path too
+                    changed = True
+    viol = fr.smoothed_violations if air.fleet.smooth else fr.violations
+    if not changed:
+        return viol
+    while True:
+        viol = flown_violations(fr.legs, grid, uav, air.fleet)
+        pairs = {u for v in viol for u in (v.uav_a, v.uav_b) if u >= 0}
+        curves = [lg for lg in ok if lg.uav in pairs and lg.smoothed_used]
+        if not viol or not curves:
+            return viol
+        last = curves[-1]
+        if leg_checks(air, last.trajectory(grid, uav)[1])["first"] is not None:
+            return viol  # its grid path breaks a limit: the violation stands (a status)
+        last.smoothed_used = False
+
+
+def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray, list]:
+    """Rows of the legs (with feasibility and checks), when each UAV is back at the base,
+    and the separation check of what the fleet flies (:func:`_choose_flown`)."""
+    viol = _choose_flown(air, fr)
     rows, back = [], []
     for lg in fr.legs:
         r = leg_row(lg)
@@ -291,13 +328,6 @@ def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray]:
                 if lg.smoothed_used:
                     t_fly, p_fly = lg.smoothed.times_s, lg.smoothed.points_m
             checks = leg_checks(air, p_fly)
-            if checks["first"] is not None and p_fly is not p_grid:
-                # the smoothed curve breaks a limit the grid path may keep: fly the grid path
-                grid_checks = leg_checks(air, p_grid)
-                if grid_checks["first"] is None:
-                    t_fly, p_fly, checks = t_grid, p_grid, grid_checks
-                    r["smoothed"] = False
-                    lg.smoothed_used = False  # the trajectories table then holds the grid path too
             if lg.smoothed is None:
                 r["grid_max_pitch_deg"], r["grid_max_yaw_deg"] = checks["max_pitch_deg"], checks["max_yaw_deg"]
             r.update({f"{k}_violations": checks[k] for k in ("altitude", "clearance", "pitch", "yaw")})
@@ -315,13 +345,20 @@ def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray]:
             r["return_length_m"], r["return_s"] = back_m, back_t
             why = feasibility(lg.length_m, float(t_fly[-1]) - lg.takeoff_s, back_m, back_t,
                               air.fleet.on_station_s, air.uav)
+            sep = [v for v in viol if lg.uav in (v.uav_a, v.uav_b)]
             if checks["first"] is not None and flyable(air):  # what is flown breaks eq. 11-14: a status
                 r["status"], r["message"] = str(Status.CONSTRAINT_VIOLATION), violation_message(lg.uav, checks["first"])
+            elif sep:  # eq. 12 between UAVs, on what is flown
+                v = sep[0]
+                r["status"] = str(Status.CONSTRAINT_VIOLATION)
+                r["message"] = (f"separation (eq. 12) {v.value_m:.2f} m < D_min {v.limit_m:.2f} m between uav "
+                                f"{v.uav_a} and uav {v.uav_b} at t={v.t_s:.1f} s" if v.kind == "separation" else
+                                f"obstacle: uav {v.uav_a} flies through a non-free voxel at t={v.t_s:.1f} s")
             elif why:
                 r["status"], r["message"] = str(Status.INFEASIBLE), why
         back.append(r["back_s"] if np.isfinite(r["back_s"]) else lg.ready_s)
         rows.append(r)
-    return rows, np.asarray(back, dtype=np.float64)
+    return rows, np.asarray(back, dtype=np.float64), viol
 
 
 def _empty_traj() -> pd.DataFrame:

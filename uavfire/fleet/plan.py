@@ -434,6 +434,22 @@ def _fly_returns(legs: list, grid, uav, cfg: FleetConfig, res: Reservations, mot
     return out[0], out[1]
 
 
+def flown_violations(legs: list, grid, uav, cfg: FleetConfig) -> list:
+    """The independent separation check of what the fleet's ok legs fly now (each leg's
+    ``smoothed_used`` says curve or grid path), as :func:`plan_fleet` checks it: whole
+    sorties when returns are reserved, the outbound flights on station for good otherwise.
+
+    For a caller that changes a leg's choice after planning (a curve that breaks a
+    pitch, yaw or clearance limit its grid path keeps flies that path, :mod:`uavfire.mission`).
+    """
+    ok_legs = [lg for lg in legs if lg.ok]
+    if returns_reserved(cfg):
+        trajs = [sortie(lg, grid, uav, smoothed=lg.smoothed_used) for lg in ok_legs]
+        return _renumber(check_separation(trajs, cfg.d_min_m, grid, hold_s=0.0), ok_legs)
+    trajs = [lg.trajectory(grid, uav, smoothed=lg.smoothed_used) for lg in ok_legs]
+    return _renumber(check_separation(trajs, cfg.d_min_m, grid), ok_legs)
+
+
 def _renumber(viol: list, legs: list) -> list:
     """Map checker indices (position among ok legs) back to UAV numbers."""
     out = []
