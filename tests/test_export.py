@@ -31,12 +31,25 @@ from uavfire.export.mission import (
     NAV_TAKEOFF,
     NAV_WAYPOINT,
 )
-from uavfire.export.thin import polyline_distance_m
 from uavfire.geo import GeoFrame
 from uavfire.grid import BUILDING
 from uavfire.results import ResultStore
 
 OVERRIDES = ["city=small", "planner=astar", "reps=1", "days=1", "seed=0"]
+
+
+def polyline_distance_m(points_m, polyline_m) -> np.ndarray:
+    """Distance of each point to a polyline (the nearest of its segments), by hand."""
+    p = np.asarray(points_m, dtype=np.float64)
+    q = np.asarray(polyline_m, dtype=np.float64)
+    if len(q) == 1:
+        return np.linalg.norm(p - q[0], axis=1)
+    out = np.full(len(p), np.inf)
+    for a, b in zip(q[:-1], q[1:]):
+        ab = b - a
+        t = np.clip(((p - a) @ ab) / max(float(ab @ ab), 1e-300), 0.0, 1.0)
+        out = np.minimum(out, np.linalg.norm(p - (a + t[:, None] * ab), axis=1))
+    return out
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ import pytest
 
 import uavfire.results as results
 from uavfire import schema
-from uavfire.results import ResultsError, ResultStore, check_out_dir, config_hash
+from uavfire.results import ResultsError, ResultStore, config_hash
 
 
 def tables(n=3, seed=0):
@@ -76,12 +76,8 @@ def test_config_hash_ignores_the_results_directory_only():
     assert config_hash(a) == config_hash(dict(reversed(list(a.items()))))
 
 
-def test_out_dir_checks(tmp_path):
-    f = tmp_path / "file"
-    f.write_text("x")
-    with pytest.raises(ResultsError, match="is a file"):
-        check_out_dir(f)
-    assert check_out_dir(tmp_path / "new" / "dir").is_dir()
+def test_a_store_without_runs_says_so(tmp_path):
+    (tmp_path / "new" / "dir").mkdir(parents=True)
     with pytest.raises(ResultsError, match="no complete runs"):
         ResultStore(tmp_path / "new").load("missions")
     with pytest.raises(ValueError, match="unknown table"):

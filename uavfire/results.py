@@ -127,20 +127,6 @@ def _atomic_parquet(table: pa.Table, path: Path) -> None:
         pq.write_table(table, tmp)
 
 
-def check_out_dir(out) -> Path:
-    """The results directory, created if needed; raises :class:`ResultsError` if unusable."""
-    p = Path(out)
-    if p.exists() and not p.is_dir():
-        raise ResultsError(f"out={str(out)!r} is a file; it must be a directory (created if missing)")
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ResultsError(f"out={str(out)!r} cannot be created: {exc.strerror}") from None
-    if not os.access(p, os.W_OK | os.X_OK):
-        raise ResultsError(f"out={str(out)!r} is not writable")
-    return p
-
-
 class ResultStore:
     """One results directory: every writer and every reader of it goes through here.
 

@@ -64,12 +64,3 @@ def douglas_peucker(points_m, tolerance_m: float = TOLERANCE_M, keep=None) -> np
             kept[m] = True
             stack += [(i, m), (m, j)]
     return np.flatnonzero(kept)
-
-
-def polyline_distance_m(points_m, polyline_m) -> np.ndarray:
-    """Distance of each point to a polyline (the nearest of its segments)."""
-    p = np.asarray(points_m, dtype=np.float64)
-    q = np.asarray(polyline_m, dtype=np.float64)
-    if len(q) == 1:
-        return np.linalg.norm(p - q[0], axis=1)
-    return np.min([point_segment_distance_m(p, q[k], q[k + 1]) for k in range(len(q) - 1)], axis=0)

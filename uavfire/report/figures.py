@@ -82,7 +82,7 @@ def fig4_fires(fires: pd.DataFrame, path: Path) -> Path:
     err = np.vstack([f["mean"] - f["min"], f["max"] - f["mean"]])
     ax.errorbar(groups, f["mean"], yerr=err, fmt="none", ecolor="black", capsize=4)
     ax.set_ylabel("fires per repetition")
-    ax.set_title("Fig. 4: fires studied by class (mean, min-max of the total)")
+    ax.set_title("Fires studied by class (mean, min-max of the total)")
     if classes:
         ax.legend(fontsize=8)
     return save(fig, path)
@@ -101,7 +101,7 @@ def fig5_convergence(m: pd.DataFrame, path: Path) -> Path:
     ax.set_xticks(np.arange(len(groups)) + width * (len(labels) - 1) / 2, groups)
     ax.set_yscale("log")
     ax.set_ylabel("mean iterations to converge")
-    ax.set_title("Fig. 5: iterations to converge")
+    ax.set_title("Iterations to converge")
     ax.legend(fontsize=8)
     return save(fig, path)
 
