@@ -277,7 +277,22 @@ def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, plann
     return row, [{**lg, "fire_id": fire_id} for lg in legs], traj.assign(fire_id=fire_id)
 
 
-def _choose_flown(air: Airspace, fr: FleetResult) -> list:
+def _checks_memo(air: Airspace) -> "callable":
+    """``checks(lg, smoothed)``: :func:`leg_checks` of a leg's curve or grid path, each worked
+    out once (choosing what flies and writing its row read the same checks)."""
+    memo: dict = {}
+
+    def checks(lg, smoothed: bool) -> dict:
+        key = (id(lg), smoothed)
+        if key not in memo:
+            pts = lg.smoothed.points_m if smoothed else lg.trajectory(air.plan_grid, air.uav)[1]
+            memo[key] = leg_checks(air, pts)
+        return memo[key]
+
+    return checks
+
+
+def _choose_flown(air: Airspace, fr: FleetResult, checks) -> list:
     """Fix what each ok leg flies; returns the separation check of the result.
 
     A smoothed curve that breaks a limit (eq. 11-14) its grid path keeps is not flown: the
@@ -291,9 +306,8 @@ def _choose_flown(air: Airspace, fr: FleetResult) -> list:
     changed = False
     for lg in ok:
         if lg.smoothed is not None and lg.smoothed_used:
-            if leg_checks(air, lg.smoothed.points_m)["first"] is not None:
-                t_grid, p_grid = lg.trajectory(grid, uav)
-                if leg_checks(air, p_grid)["first"] is None:
+            if checks(lg, True)["first"] is not None:
+                if checks(lg, False)["first"] is None:
                     lg.smoothed_used = False  # the trajectories table then holds the grid path too
                     changed = True
     viol = fr.smoothed_violations if air.fleet.smooth else fr.violations
@@ -306,7 +320,7 @@ def _choose_flown(air: Airspace, fr: FleetResult) -> list:
         if not viol or not curves:
             return viol
         last = curves[-1]
-        if leg_checks(air, last.trajectory(grid, uav)[1])["first"] is not None:
+        if checks(last, False)["first"] is not None:
             return viol  # its grid path breaks a limit: the violation stands (a status)
         last.smoothed_used = False
 
@@ -314,7 +328,8 @@ def _choose_flown(air: Airspace, fr: FleetResult) -> list:
 def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray, list]:
     """Rows of the legs (with feasibility and checks), when each UAV is back at the base,
     and the separation check of what the fleet flies (:func:`_choose_flown`)."""
-    viol = _choose_flown(air, fr)
+    checks_of = _checks_memo(air)
+    viol = _choose_flown(air, fr, checks_of)
     rows, back = [], []
     for lg in fr.legs:
         r = leg_row(lg)
@@ -327,7 +342,7 @@ def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray, l
                 r["grid_max_yaw_deg"] = lg.smoothed.before.max_yaw_deg
                 if lg.smoothed_used:
                     t_fly, p_fly = lg.smoothed.times_s, lg.smoothed.points_m
-            checks = leg_checks(air, p_fly)
+            checks = checks_of(lg, p_fly is not p_grid)
             if lg.smoothed is None:
                 r["grid_max_pitch_deg"], r["grid_max_yaw_deg"] = checks["max_pitch_deg"], checks["max_yaw_deg"]
             r.update({f"{k}_violations": checks[k] for k in ("altitude", "clearance", "pitch", "yaw")})
