@@ -100,3 +100,33 @@ def naive_min_separation(trajs, dt=0.01):
             for b in range(a + 1, len(live)):
                 best = min(best, math.dist(_pos(trajs[live[a]], t), _pos(trajs[live[b]], t)))
     return best
+
+
+def naive_segment_cover(d):
+    """The fewest voxel offsets that, with the ends, cover the segment ``0 -> d`` within
+    ``sqrt(3)/2`` cells: every centre of the bounding box scanned (x, then y, then z), each
+    one's parameter chord, then a greedy sweep taking the first chord reaching farthest."""
+    ll = sum(c * c for c in d)
+    if ll == 0:
+        return []
+    rho2 = 0.75
+    cands = []
+    for cx in range(min(d[0], 0), max(d[0], 0) + 1):
+        for cy in range(min(d[1], 0), max(d[1], 0) + 1):
+            for cz in range(min(d[2], 0), max(d[2], 0) + 1):
+                b = d[0] * cx + d[1] * cy + d[2] * cz
+                disc = b * b - ll * (cx * cx + cy * cy + cz * cz - rho2)
+                if disc < 0:
+                    continue
+                s0, s1 = max(0.0, (b - math.sqrt(disc)) / ll), min(1.0, (b + math.sqrt(disc)) / ll)
+                if s0 <= s1:
+                    cands.append((s0, s1, (cx, cy, cz)))
+    taken = {(0, 0, 0), tuple(d)}
+    cur, goal = math.sqrt(rho2 / ll), 1.0 - math.sqrt(rho2 / ll)
+    out = []
+    while cur < goal:
+        best = max((c for c in cands if c[0] <= cur and c[2] not in taken), key=lambda c: c[1])
+        out.append(best[2])
+        taken.add(best[2])
+        cur = best[1]
+    return [list(c) for c in sorted(out)]

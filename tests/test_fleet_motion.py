@@ -13,7 +13,10 @@ import math
 import numpy as np
 import pytest
 
-from naive_fleet import naive_min_separation
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from naive_fleet import naive_min_separation, naive_segment_cover
 from naive_motion import dijkstra_cost, legal, pitch_moves
 from uavfire.fleet import (FleetConfig, Reservations, check_separation, plan_fleet, required_radius_m,
                            resolve_conflicts, sipp_plan)
@@ -67,6 +70,14 @@ def test_segment_cover_reaches_every_point_of_the_segment(d):
     assert ((cover >= lo) & (cover <= hi)).all()  # inside the segment's box, so inside the grid
     if max(abs(c) for c in d) <= 1:
         assert len(cover) == 0  # unit moves: the ends suffice (the grid26 rule is unchanged)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.tuples(st.integers(-25, 25), st.integers(-25, 25), st.integers(-12, 12)))
+def test_segment_cover_kernel_matches_the_exhaustive_scan(d):
+    """The linear-time cover (only centres near the segment are candidates) is the cover of
+    the exhaustive bounding-box scan, offset for offset -- also for RRT*'s long chords."""
+    assert segment_cover(d).tolist() == naive_segment_cover(d)
 
 
 @pytest.mark.parametrize("seed", range(4))

@@ -416,7 +416,7 @@ class Reservations:
         return _padded_index(g, v)
 
 
-@lru_cache(maxsize=4096)
+@lru_cache(maxsize=65536)
 def segment_cover(d: tuple) -> np.ndarray:
     """Fewest voxel offsets that, with the two ends, cover the segment ``0 -> d`` (module docstring).
 
@@ -428,50 +428,107 @@ def segment_cover(d: tuple) -> np.ndarray:
     Returns
     -------
     ndarray of int64, shape (k, 3)
-        Offsets from the segment's start, the ends excluded; every point of the
-        segment is within ``sqrt(3)/2`` cells of the centre of an end or of one of
-        them. Empty for unit moves (each point is within half their length of an end).
+        Offsets from the segment's start, the ends excluded, sorted; every point of
+        the segment is within ``sqrt(3)/2`` cells of the centre of an end or of one
+        of them. Empty for unit moves (each point is within half their length of an end).
 
     Notes
     -----
     The points of the segment ``s d`` within ``rho`` of a centre ``c`` are one
     parameter interval (a line meets a ball in a chord); a greedy sweep over those
-    intervals gives a smallest cover of ``[0, 1]``. Candidates lie in the segment's
-    bounding box, so a cover voxel is inside the grid whenever both ends are.
+    intervals gives a smallest cover of ``[0, 1]`` (:func:`_cover_kernel`).
+    Candidates lie in the segment's bounding box, so a cover voxel is inside the
+    grid whenever both ends are. Cached: lattice moves repeat, and an RRT* or
+    smoothed path's long chords are looked up again by every conflict check.
     """
-    dv = np.asarray(d, dtype=np.float64)
-    ll = float(dv @ dv)
+    out = _cover_kernel(int(d[0]), int(d[1]), int(d[2]))
+    out.flags.writeable = False  # shared by the cache
+    return out
+
+
+@njit
+def _cover_kernel(dx, dy, dz):
+    """:func:`segment_cover` of ``(dx, dy, dz)``, in linear time in the segment's length.
+
+    Candidates: a centre ``c`` within ``rho = sqrt(3)/2`` of a point ``p = s d`` is
+    within 1 cell, per axis, of the voxel nearest a sample ``s = k / (2 L)``
+    (``L = max |d_i|``): ``|c_i - p_i| <= rho``, ``|p_i - p'_i| <= 1/4`` for the
+    nearest sample ``p'`` and ``|p'_i - round(p'_i)| <= 1/2``, so the integer
+    ``|c_i - round(p'_i)| <= 1.62`` is at most 1. They are deduplicated and sorted
+    (x, then y, then z), and the greedy takes, among the candidates whose interval
+    starts by the covered prefix, the first one reaching farthest -- the order and
+    rule of an exhaustive scan of the bounding box, so the cover is the same.
+    """
+    ll = float(dx * dx + dy * dy + dz * dz)
     if ll == 0.0:
         return np.zeros((0, 3), np.int64)
     rho2 = 0.75  # (sqrt(3)/2)^2: a voxel corner is exactly that far from the centres around it
-    lo = np.minimum(d, 0)
-    hi = np.maximum(d, 0)
-    cands = []
-    for cx in range(lo[0], hi[0] + 1):
-        for cy in range(lo[1], hi[1] + 1):
-            for cz in range(lo[2], hi[2] + 1):
-                c = np.array([cx, cy, cz], dtype=np.float64)
-                # |s d - c|^2 <= rho^2  <=>  ll s^2 - 2 (d.c) s + |c|^2 - rho^2 <= 0
-                b = float(dv @ c)
-                disc = b * b - ll * (float(c @ c) - rho2)
-                if disc < 0:
+    lx, hx = min(dx, 0), max(dx, 0)
+    ly, hy = min(dy, 0), max(dy, 0)
+    lz, hz = min(dz, 0), max(dz, 0)
+    big = max(abs(dx), abs(dy), abs(dz))
+    ns = 2 * big
+    # candidate keys in the bounding box, as one integer (lexicographic order = key order)
+    wy, wz = hy - ly + 1, hz - lz + 1
+    keys = np.empty(27 * (ns + 1), np.int64)
+    nk = 0
+    for k in range(ns + 1):
+        f = k / ns
+        rx, ry, rz = int(np.floor(f * dx + 0.5)), int(np.floor(f * dy + 0.5)), int(np.floor(f * dz + 0.5))
+        for ox in range(-1, 2):
+            cx = rx + ox
+            if cx < lx or cx > hx:
+                continue
+            for oy in range(-1, 2):
+                cy = ry + oy
+                if cy < ly or cy > hy:
                     continue
-                r = math.sqrt(disc)
-                s0, s1 = max(0.0, (b - r) / ll), min(1.0, (b + r) / ll)
-                if s0 <= s1:
-                    cands.append((s0, s1, (cx, cy, cz)))
-    ends = {(0, 0, 0), tuple(int(e) for e in d)}
+                for oz in range(-1, 2):
+                    cz = rz + oz
+                    if cz < lz or cz > hz:
+                        continue
+                    keys[nk] = ((cx - lx) * wy + (cy - ly)) * wz + (cz - lz)
+                    nk += 1
+    keys = np.unique(keys[:nk])  # sorted
+    n = keys.size
+    cs = np.empty((n, 3), np.int64)
+    s0 = np.empty(n)
+    s1 = np.empty(n)
+    m = 0
+    for i in range(n):
+        key = keys[i]
+        cz = key % wz + lz
+        cy = (key // wz) % wy + ly
+        cx = key // (wz * wy) + lx
+        # |s d - c|^2 <= rho^2  <=>  ll s^2 - 2 (d.c) s + |c|^2 - rho^2 <= 0
+        b = float(dx * cx + dy * cy + dz * cz)
+        disc = b * b - ll * (float(cx * cx + cy * cy + cz * cz) - rho2)
+        if disc < 0:
+            continue
+        r = math.sqrt(disc)
+        a0, a1 = max(0.0, (b - r) / ll), min(1.0, (b + r) / ll)
+        if a0 <= a1 and not (cx == 0 and cy == 0 and cz == 0) and not (cx == dx and cy == dy and cz == dz):
+            cs[m, 0], cs[m, 1], cs[m, 2] = cx, cy, cz
+            s0[m], s1[m] = a0, a1
+            m += 1
     reach = math.sqrt(rho2 / ll)
     cur, goal = reach, 1.0 - reach  # covered by the start up to cur; the end covers from goal on
-    out = []
+    used = np.zeros(m, np.bool_)
+    pick = np.empty(m, np.int64)
+    np_ = 0
     while cur < goal:
-        best = max((c for c in cands if c[0] <= cur and c[2] not in ends), key=lambda c: c[1], default=None)
-        if best is None or best[1] <= cur:
-            raise AssertionError(f"segment {d} cannot be covered")  # cannot happen: voxels tile space
-        out.append(best[2])
-        ends.add(best[2])
-        cur = best[1]
-    return np.asarray(sorted(out), dtype=np.int64).reshape(-1, 3)
+        best = -1
+        for i in range(m):
+            if not used[i] and s0[i] <= cur and (best < 0 or s1[i] > s1[best]):
+                best = i
+        if best < 0 or s1[best] <= cur:
+            raise AssertionError("segment cannot be covered")  # cannot happen: voxels tile space
+        used[best] = True
+        pick[np_] = best
+        np_ += 1
+        cur = s1[best]
+    out = cs[np.sort(pick[:np_])]  # candidate order is lexicographic: sorted offsets
+    return out
 
 
 def _padded_index(grid: VoxelGrid, vox: np.ndarray) -> np.ndarray:
