@@ -307,3 +307,62 @@ def test_retiming_of_a_level_curve_is_length_over_cruise():
     r = smooth_path(grid, vox, UAV)
     assert r.after.duration_s == pytest.approx(path_length_m(r.points_m) / UAV.cruise_mps, rel=1e-9)
     assert r.after.max_yaw_deg < r.before.max_yaw_deg
+
+
+def _naive_keys(occ, pts_m, origin_m, cell_m, pitch_lim_deg):
+    """Line-of-sight pruning the slow way: every chord sampled at 0.1 cells, each sample's
+    distance to every non-free voxel box (and to the outside of the grid) compared with half
+    a cell; the pitch of a non-vertical chord with the limit."""
+    nz, ny, nx = occ.shape
+    blocked = np.argwhere(occ != 0)[:, ::-1].astype(float)  # (x, y, z) of each non-free voxel
+
+    def clear(a, b):
+        qa, qb = (a - origin_m) / cell_m, (b - origin_m) / cell_m
+        m = max(1, int(np.ceil(np.linalg.norm(qb - qa) / 0.1)))
+        for s in range(m + 1):
+            q = qa + (s / m) * (qb - qa)
+            inside = np.minimum(q, np.array([nx, ny, nz]) - q).min()  # distance to the grid's outside
+            if inside < 0.5 - 1e-9:
+                return False
+            if len(blocked):
+                gap = np.maximum(np.maximum(blocked - q, q - (blocked + 1)), 0.0)
+                if (np.sqrt((gap ** 2).sum(axis=1)) < 0.5 - 1e-9).any():
+                    return False
+        return True
+
+    def ok(a, b):
+        d = b - a
+        horiz = np.hypot(d[0], d[1])
+        if horiz >= 1e-6 and abs(np.degrees(np.arctan2(d[2], horiz))) > pitch_lim_deg + 1e-9:
+            return False
+        return clear(a, b)
+
+    out, i, n = [0], 0, len(pts_m)
+    while i < n - 1:
+        j = i + 1
+        while j + 1 < n and ok(pts_m[i], pts_m[j + 1]):
+            j += 1
+        out.append(j)
+        i = j
+    return out
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_key_points_are_the_line_of_sight_pruning_of_the_reference(seed):
+    """The key-point kernel keeps, from each key, the farthest point it sees within the pitch
+    limit and half a cell of clearance: the same keys as the slow reference."""
+    from uavfire.smoothing import _Smoother
+
+    rng = np.random.default_rng(seed)
+    occ = (rng.random((5, 10, 10)) < 0.12).astype(np.uint8)  # (nz, ny, nx)
+    grid = VoxelGrid(occ, 5.0, origin_m=(-10.0, 3.0, 0.0))
+    free = np.argwhere(occ == 0)[:, ::-1]
+    walk = [free[rng.integers(len(free))]]
+    while len(walk) < 25:  # a random walk of free voxels, some steps long
+        step = walk[-1] + rng.integers(-2, 3, size=3)
+        if (step >= 0).all() and (step < occ.shape[::-1]).all() and occ[step[2], step[1], step[0]] == 0:
+            walk.append(step)
+    pts = grid.origin_m + (np.asarray(walk, float) + 0.5) * grid.cell_m
+    sm = _Smoother(grid, UAVSpec(), 1.0, 3)
+    for lim in (30.0, 60.0):
+        assert sm.keys(pts, lim) == _naive_keys(occ, pts, np.asarray(grid.origin_m), grid.cell_m, lim)

@@ -30,6 +30,7 @@ Pipeline for one timed grid path:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,7 +39,7 @@ from uavfire._numba import njit
 from uavfire.grid import VoxelGrid
 from uavfire.metrics import path_length_m
 from uavfire.uav import UAVSpec
-from uavfire.validity import box_gap2, max_pitch_deg, max_yaw_deg, pitch_deg, turns_deg, vertical_segments
+from uavfire.validity import VERTICAL_TOL_M, box_gap2, max_pitch_deg, max_yaw_deg, pitch_deg, turns_deg, vertical_segments
 
 #: uniform cubic B-spline basis matrix of eq. 17 (rows: powers 1, x, x^2, x^3)
 BSPLINE_M = np.array([[1.0, 4.0, 1.0, 0.0], [-3.0, 0.0, 3.0, 0.0], [3.0, -6.0, 3.0, 0.0], [-1.0, 3.0, -3.0, 1.0]]) / 6.0
@@ -77,6 +78,42 @@ def _clear_kernel(occ, nx, ny, nz, pts, step, r):
             if d2 < r2:
                 return k
     return -1
+
+
+@njit
+def _keys_kernel(occ, nx, ny, nz, pts_m, q, pitch_lim_deg, vertical_tol_m):
+    """Key points of a run by line-of-sight pruning: from each key, the farthest next
+    point whose chord keeps the pitch limit (eq. 13; a vertical chord is exempt, as in
+    :func:`uavfire.validity.max_pitch_deg`) and half a cell of clearance (:func:`_clear_kernel`).
+
+    ``pts_m`` are the run's world points, ``q`` the same in cell units from the grid
+    origin. Returns the key indices, the ends included. One kernel, because the greedy
+    asks ~n chords per key: in Python that was a third of a large-city run.
+    """
+    n = pts_m.shape[0]
+    out = np.empty(n, np.int64)
+    out[0] = 0
+    no = 1
+    seg = np.empty((2, 3))
+    i = 0
+    while i < n - 1:
+        j = i + 1
+        while j + 1 < n:
+            dx = pts_m[j + 1, 0] - pts_m[i, 0]
+            dy = pts_m[j + 1, 1] - pts_m[i, 1]
+            dz = pts_m[j + 1, 2] - pts_m[i, 2]
+            horiz = math.hypot(dx, dy)
+            if horiz >= vertical_tol_m and abs(math.degrees(math.atan2(dz, horiz))) > pitch_lim_deg + 1e-9:
+                break
+            seg[0] = q[i]
+            seg[1] = q[j + 1]
+            if _clear_kernel(occ, nx, ny, nz, seg, 0.1, 0.5 - 1e-9) >= 0:
+                break
+            j += 1
+        out[no] = j
+        no += 1
+        i = j
+    return out[:no]
 
 
 @dataclass
@@ -198,24 +235,11 @@ class _Smoother:
         q = np.ascontiguousarray((pts_m - self.origin) / self.grid.cell_m)
         return int(_clear_kernel(self.occ, self.grid.nx, self.grid.ny, self.grid.nz, q, 0.1, 0.5 - 1e-9))
 
-    def chord_ok(self, a: np.ndarray, b: np.ndarray, pitch_lim: float) -> bool:
-        seg = np.stack([a, b])
-        if max_pitch_deg(seg) > pitch_lim + 1e-9:
-            return False
-        return self.first_unclear(seg) < 0
-
     def keys(self, pts: np.ndarray, pitch_lim: float) -> list[int]:
-        """Line-of-sight pruning: indices of key points of a run (ends included)."""
-        out = [0]
-        i = 0
-        n = len(pts)
-        while i < n - 1:
-            j = i + 1
-            while j + 1 < n and self.chord_ok(pts[i], pts[j + 1], pitch_lim):
-                j += 1
-            out.append(j)
-            i = j
-        return out
+        """Line-of-sight pruning: indices of key points of a run (ends included, :func:`_keys_kernel`)."""
+        q = np.ascontiguousarray((pts - self.origin) / self.grid.cell_m)
+        return _keys_kernel(self.occ, self.grid.nx, self.grid.ny, self.grid.nz, np.ascontiguousarray(pts), q,
+                            float(pitch_lim), VERTICAL_TOL_M).tolist()
 
     def run(self, pts: np.ndarray, depth: int = 0) -> np.ndarray:
         """Smoothed samples of one run of grid points (no vertical segment inside)."""
