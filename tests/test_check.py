@@ -49,6 +49,41 @@ def test_a_head_on_pass_is_caught_even_between_samples():
     assert len(viol) == 1 and viol[0].kind == "separation" and viol[0].value_m < 2.5
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_obstacle_contact_time_and_place_match_a_sampled_walk(seed):
+    """A random polyline through a random city: the checker reports its first sample (every
+    tenth of a cell along each segment) in a non-free voxel, at the time interpolated along
+    the arc -- as a plain walk over the segments finds it."""
+    rng = np.random.default_rng(seed)
+    occ = (rng.random((4, 8, 8)) < 0.1).astype(np.uint8)
+    grid = VoxelGrid(occ, 5.0)
+    p = rng.uniform(0.5, 39.5, (12, 3))
+    p[:, 2] = rng.uniform(0.5, 19.5, 12)
+    t = np.cumsum(rng.uniform(0.5, 2.0, 12))
+    first = None
+    arc = 0.0
+    for k in range(len(p) - 1):
+        seg = p[k + 1] - p[k]
+        m = max(1, int(np.ceil(np.linalg.norm(seg) / 0.5)))
+        for i in range(0 if k == 0 else 1, m + 1):
+            q = p[k] + (i / m) * seg
+            x, y, z = (int(c) for c in np.floor(q / 5.0))
+            if occ[z, y, x] != 0:
+                first = (q, t[k] + (t[k + 1] - t[k]) * (i / m))
+                break
+        if first is not None:
+            break
+        arc += np.linalg.norm(seg)
+    viol = check_separation([(t, p)], 5.0, grid)
+    if first is None:
+        assert viol == []
+    else:
+        (v,) = viol
+        assert v.kind == "obstacle"
+        np.testing.assert_allclose([v.x_m, v.y_m, v.z_m], first[0], atol=1e-9)
+        assert v.t_s == pytest.approx(first[1], abs=1e-6)
+
+
 def test_obstacle_contact_is_caught():
     occ = np.zeros((3, 5, 5), np.uint8)
     occ[:, 2, 2] = 1

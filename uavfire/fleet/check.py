@@ -141,13 +141,13 @@ def check_separation(trajectories, d_min_m: float, grid: VoxelGrid | None = None
 
 def _obstacle_violation(a: int, t: np.ndarray, p: np.ndarray, grid: VoxelGrid):
     step = grid.cell_m / 10.0
-    samples = [p[:1]]
-    for k in range(len(p) - 1):
-        seg = p[k + 1] - p[k]
-        m = max(1, int(np.ceil(np.sqrt((seg**2).sum()) / step)))
-        s = (np.arange(1, m + 1) / m)[:, None]
-        samples.append(p[k] + s * seg)
-    q = np.vstack(samples)
+    # each segment k sampled at p[k] + (i / m_k) seg_k, i = 1..m_k, m_k = ceil(length / step),
+    # all segments at once (a smoothed sortie has thousands of 1 m segments)
+    seg = np.diff(p, axis=0)
+    m = np.maximum(1, np.ceil(np.sqrt((seg**2).sum(axis=1)) / step)).astype(np.int64)
+    k = np.repeat(np.arange(len(seg)), m)
+    i = np.arange(len(k)) - np.repeat(np.cumsum(m) - m, m) + 1
+    q = np.vstack([p[:1], p[k] + (i / m[k])[:, None] * seg[k]])
     v = grid.world_to_voxel(q)
     inside = (v >= 0).all(axis=1) & (v < np.array([grid.nx, grid.ny, grid.nz])).all(axis=1)
     occ = np.full(len(q), 2, np.int64)
