@@ -80,6 +80,25 @@ def test_segment_cover_kernel_matches_the_exhaustive_scan(d):
     assert segment_cover(d).tolist() == naive_segment_cover(d)
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_covers_of_a_path_are_each_segments_cover_in_padded_indices(seed):
+    """Reservations.covers: segment k owns the padded indices of its start plus each offset
+    of the exhaustive cover, in order; unit moves own none."""
+    rng = np.random.default_rng(seed)
+    grid = VoxelGrid(np.zeros((12, 20, 30), np.uint8), 5.0)
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    vox = np.cumsum(rng.integers(-3, 4, size=(15, 3)), axis=0)
+    vox = np.clip(vox - vox.min(axis=0), 0, np.array([29, 19, 11]))
+    px, py = grid.nx + 2, grid.ny + 2
+    padded = (vox[:, 0] + 1) + px * ((vox[:, 1] + 1) + py * (vox[:, 2] + 1))
+    ptr, cvox = res.covers(padded)
+    assert len(ptr) == len(vox) and ptr[0] == 0
+    for k in range(len(vox) - 1):
+        want = [(vox[k, 0] + c[0] + 1) + px * ((vox[k, 1] + c[1] + 1) + py * (vox[k, 2] + c[2] + 1))
+                for c in naive_segment_cover(tuple(int(e) for e in vox[k + 1] - vox[k]))]
+        assert cvox[ptr[k]:ptr[k + 1]].tolist() == want
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_a_lattice_segment_near_a_flight_is_always_a_conflict(seed):
     """Whenever a timed lattice move comes closer than D_min to a reserved flight, the

@@ -35,6 +35,7 @@ read once per expansion.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 from functools import lru_cache
 from math import gcd
@@ -138,6 +139,10 @@ def _pitch_limited_moves(max_pitch_deg: float, reach: int) -> np.ndarray:
     return np.asarray(out, dtype=np.int64).reshape(-1, 3)
 
 
+#: :meth:`MoveSet.required_words` per move set (identity-hashed, eq=False)
+_REQUIRED_WORDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 @dataclass(frozen=True, eq=False)
 class MoveSet:
     """A motion model's legal moves and what each one sweeps.
@@ -196,12 +201,17 @@ class MoveSet:
         return (bz * by * bx + 63) // 64
 
     def required_words(self) -> np.ndarray:
-        """``uint64[m, words]``: the block bits each move needs free."""
-        req = np.zeros((self.n, self.n_words), dtype=np.uint64)
-        for m, sw in enumerate(self.sweep):
-            for d in sw:
-                b = self.block_bit(d)
-                req[m, b // 64] |= np.uint64(1) << np.uint64(b % 64)
+        """``uint64[m, words]``: the block bits each move needs free (read-only, worked out
+        once per move set: altitude-shift ramps build a lattice search per ramp)."""
+        req = _REQUIRED_WORDS.get(self)
+        if req is None:
+            req = np.zeros((self.n, self.n_words), dtype=np.uint64)
+            for m, sw in enumerate(self.sweep):
+                for d in sw:
+                    b = self.block_bit(d)
+                    req[m, b // 64] |= np.uint64(1) << np.uint64(b % 64)
+            req.flags.writeable = False
+            _REQUIRED_WORDS[self] = req
         return req
 
     def block_offsets(self, px: int, py: int) -> np.ndarray:

@@ -370,28 +370,9 @@ class Reservations:
         Segment ``k`` of the sequence owns ``vox[ptr[k]:ptr[k + 1]]``; ``ptr`` has one
         entry per point (the last closes the last segment).
         """
-        v = np.asarray(vox_padded, dtype=np.int64).reshape(-1)
-        ptr = np.zeros(len(v), np.int64)
-        if len(v) < 2:
-            return ptr, np.zeros(0, np.int64)
+        v = np.ascontiguousarray(vox_padded, dtype=np.int64).reshape(-1)
         g = self.grid
-        px, py = g.nx + 2, g.ny + 2
-        r = v // px
-        xyz = np.stack([v % px, r % py, r // py], axis=1)
-        d = np.diff(xyz, axis=0)
-        long = np.flatnonzero(np.abs(d).max(axis=1) > 1)
-        if not len(long):
-            return ptr, np.zeros(0, np.int64)
-        parts = []
-        counts = np.zeros(len(v) - 1, np.int64)
-        for k in long:
-            c = segment_cover(tuple(int(e) for e in d[k]))
-            if len(c):
-                w = xyz[k] + c
-                parts.append(w[:, 0] + px * (w[:, 1] + py * w[:, 2]))
-                counts[k] = len(c)
-        ptr[1:] = np.cumsum(counts)
-        return ptr, (np.concatenate(parts) if parts else np.zeros(0, np.int64))
+        return _covers_kernel(v, g.nx + 2, g.ny + 2)
 
     def intervals(self, voxel) -> list[tuple[float, float, int]]:
         """``(lo_s, hi_s, owner)`` reserved at an (unpadded) voxel, oldest first (plain Python)."""
@@ -529,6 +510,36 @@ def _cover_kernel(dx, dy, dz):
         cur = s1[best]
     out = cs[np.sort(pick[:np_])]  # candidate order is lexicographic: sorted offsets
     return out
+
+
+@njit
+def _covers_kernel(v, px, py):
+    """:meth:`Reservations.covers` of padded voxels ``v`` on a padded grid ``px`` x ``py``
+    wide: each segment longer than one cell in some axis gets :func:`_cover_kernel`'s voxels.
+    Two passes (count, then fill), so the output is allocated once."""
+    n = v.shape[0]
+    ptr = np.zeros(n, np.int64)
+    if n < 2:
+        return ptr, np.zeros(0, np.int64)
+    xs = np.empty(n, np.int64)
+    ys = np.empty(n, np.int64)
+    zs = np.empty(n, np.int64)
+    for i in range(n):
+        r = v[i] // px
+        xs[i], ys[i], zs[i] = v[i] % px, r % py, r // py
+    for k in range(n - 1):
+        dx, dy, dz = xs[k + 1] - xs[k], ys[k + 1] - ys[k], zs[k + 1] - zs[k]
+        c = 0
+        if max(abs(dx), abs(dy), abs(dz)) > 1:
+            c = _cover_kernel(dx, dy, dz).shape[0]
+        ptr[k + 1] = ptr[k] + c
+    out = np.empty(ptr[n - 1], np.int64)
+    for k in range(n - 1):
+        if ptr[k + 1] > ptr[k]:
+            c = _cover_kernel(xs[k + 1] - xs[k], ys[k + 1] - ys[k], zs[k + 1] - zs[k])
+            for j in range(c.shape[0]):
+                out[ptr[k] + j] = (xs[k] + c[j, 0]) + px * ((ys[k] + c[j, 1]) + py * (zs[k] + c[j, 2]))
+    return ptr, out
 
 
 def _padded_index(grid: VoxelGrid, vox: np.ndarray) -> np.ndarray:
