@@ -72,6 +72,48 @@ def test_reservation_queries_match_naive(seed):
             assert naive.reserved(v, lo + 1e-9, min(hi, lo + 1e-3), ignore=())
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_forgetting_ended_flights_changes_no_later_answer(seed):
+    """After forget_before(t) the table answers every query that starts at t or later as
+    before (conflict, owner, lo, hi), keeps each voxel's live intervals in order, and
+    drops exactly the intervals that ended by t; snapshots of it restore alike."""
+    rng = np.random.default_rng(seed)
+    grid = open_grid(10, 9, 5)
+    radius = required_radius_m(D_MIN, grid.cell_m)
+    full = Reservations(grid, radius, capacity=16)
+    pruned = Reservations(grid, radius, capacity=16)
+    for owner in range(60):  # flights spread over time, some holding their station for good
+        t0 = owner * 2.0
+        walk = [rng.integers(0, [10, 9, 5])]
+        for _ in range(8):
+            walk.append(np.clip(walk[-1] + rng.integers(-1, 2, 3), 0, [9, 8, 4]))
+        pts = grid.voxel_to_world(np.array(walk))
+        t = t0 + np.concatenate([[0.0], np.cumsum(rng.uniform(0.2, 2.0, len(walk) - 1))])
+        hold = np.inf if owner % 17 == 0 else t[-1] + 3.0
+        for r in (full, pruned):
+            r.insert(pts, t, owner, hold)
+    cut = 80.0
+    dead = sum(hi <= cut for v in np.ndindex(5, 9, 10) for (_lo, hi, _o) in full.intervals(v[::-1]))
+    before = pruned.n_intervals
+    snap = pruned.copy()
+    assert pruned.forget_before(cut) == dead > 0
+    assert pruned.n_intervals == before - dead
+    for v in np.ndindex(5, 9, 10):
+        x = v[::-1]
+        assert pruned.intervals(x) == [iv for iv in full.intervals(x) if iv[1] > cut]
+    for table in (pruned, snap):
+        for _ in range(300):
+            q = [rng.integers(0, [10, 9, 5])]
+            for _ in range(int(rng.integers(1, 6))):
+                q.append(np.clip(q[-1] + rng.integers(-1, 2, 3), 0, [9, 8, 4]))
+            qt = np.sort(rng.uniform(cut, 140.0, len(q)))
+            vq = table.padded_of_points(grid.voxel_to_world(np.array(q)))
+            ign = int(rng.integers(-1, 60))
+            assert table.first_conflict(vq, qt, ignore=(ign, ign)) == full.first_conflict(vq, qt, ignore=(ign, ign))
+    pruned.restore(snap)  # the snapshot from before the compaction
+    assert pruned.n_intervals == before
+
+
 def test_reservation_radius_guarantees_separation():
     """A segment passing just outside the reserved tube is at least D_min from the flight."""
     grid = open_grid()

@@ -167,6 +167,8 @@ def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_has
     for m in bar:
         if not sc.shared_airspace:  # independent queries: each flies alone
             air = air.fresh()
+        else:  # missions come in fire-time order: flights that ended before this fire never conflict again
+            air.reservations.forget_before(m.time_s)
         row, leg_rows, traj = run_mission(air, planner, m.fire_id, m.time_s, m.goal, info, m.optimal_m, m.start)
         if row["status"] != "ok":
             bar.failed()

@@ -43,6 +43,9 @@ import numpy as np
 from uavfire._numba import njit
 from uavfire.grid import VoxelGrid
 
+#: the node pool's arrays (used up to ``meta[1]``)
+_NODE_ARRAYS = ("nxt", "lo_s", "hi_s", "owner")
+
 #: hash multiplier (Fibonacci hashing: 2**64 / golden ratio)
 _HASH_MUL = np.uint64(11400714819323198485)
 
@@ -87,6 +90,61 @@ def _rehash_kernel(old_keys, old_heads, keys, heads, shift):
             h = _hash_slot(keys, k, shift)
             keys[h] = k
             heads[h] = old_heads[i]
+
+
+@njit
+def _count_live_kernel(keys, heads, nxt, hi_s, t_cut):
+    """Voxels with an interval ending after ``t_cut``, and such intervals."""
+    nk = 0
+    nn = 0
+    for h in range(keys.size):
+        if keys[h] == -1:
+            continue
+        node = heads[h]
+        any_live = False
+        while node >= 0:
+            if hi_s[node] > t_cut:
+                nn += 1
+                any_live = True
+            node = nxt[node]
+        if any_live:
+            nk += 1
+    return nk, nn
+
+
+@njit
+def _compact_kernel(keys, heads, nxt, lo_s, hi_s, own, t_cut, new_keys, new_heads, new_nxt, new_lo, new_hi,
+                    new_own, new_shift):
+    """Copy the intervals ending after ``t_cut`` into empty new arrays, each voxel's list
+    in its order (newest first); returns ``(voxels, intervals)`` kept."""
+    nk = 0
+    nn = 0
+    for h in range(keys.size):
+        key = keys[h]
+        if key == -1:
+            continue
+        node = heads[h]
+        first = -1
+        prev = -1
+        while node >= 0:
+            if hi_s[node] > t_cut:
+                new_lo[nn] = lo_s[node]
+                new_hi[nn] = hi_s[node]
+                new_own[nn] = own[node]
+                new_nxt[nn] = -1
+                if prev >= 0:
+                    new_nxt[prev] = nn
+                else:
+                    first = nn
+                prev = nn
+                nn += 1
+            node = nxt[node]
+        if first >= 0:
+            s = _hash_slot(new_keys, key, new_shift)
+            new_keys[s] = key
+            new_heads[s] = first
+            nk += 1
+    return nk, nn
 
 
 @njit
@@ -288,9 +346,47 @@ class Reservations:
 
     def copy(self) -> "Reservations":
         other = Reservations.__new__(Reservations)
-        other.__dict__.update({k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()})
+        other.__dict__.update({k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()
+                               if k not in _NODE_ARRAYS})
+        n = int(self.meta[1])
+        for name in _NODE_ARRAYS:  # the pool beyond the used nodes is never read: not copied
+            a = getattr(self, name)
+            b = np.empty_like(a)
+            b[:n] = a[:n]
+            setattr(other, name, b)
         other.labels = dict(self.labels)
         return other
+
+    def forget_before(self, t_s: float) -> int:
+        """Drop every interval that ends by ``t_s``; returns how many were dropped.
+
+        A query of a segment starting at ``t_a >= t_s`` conflicts only with intervals
+        ``hi > t_a``, so those that end by ``t_s`` can never matter again once every
+        later query starts at ``t_s`` or after -- as in a run, whose missions are planned
+        in fire-time order (:func:`uavfire.experiment.run_rows`). Without it the table
+        keeps every flight of the whole period, and each snapshot (:meth:`copy`) copies
+        them all. The table is compacted only when at least half of its intervals are
+        dead (amortised linear); each voxel's intervals keep their order.
+        """
+        n = int(self.meta[1])
+        if n < 1024:
+            return 0
+        live_keys, live = _count_live_kernel(self.keys, self.heads, self.nxt, self.hi_s, float(t_s))
+        if 2 * live > n:
+            return 0
+        kcap = 1 << max(12, int(2 * live_keys * 2 - 1).bit_length())
+        ncap = 1 << max(12, int(live * 2 - 1).bit_length())
+        keys = np.full(kcap, -1, np.int64)
+        heads = np.full(kcap, -1, np.int64)
+        arrs = {name: np.empty(ncap, getattr(self, name).dtype) for name in ("nxt", "lo_s", "hi_s", "owner")}
+        nk, nn = _compact_kernel(self.keys, self.heads, self.nxt, self.lo_s, self.hi_s, self.owner, float(t_s), keys,
+                                 heads, arrs["nxt"], arrs["lo_s"], arrs["hi_s"], arrs["owner"],
+                                 64 - (kcap.bit_length() - 1))
+        self.keys, self.heads = keys, heads
+        for name, a in arrs.items():
+            setattr(self, name, a)
+        self.meta[0], self.meta[1] = nk, nn
+        return n - nn
 
     def _reserve(self, extra_keys: int, extra_nodes: int) -> None:
         need_nodes = int(self.meta[1]) + extra_nodes
