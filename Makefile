@@ -15,7 +15,7 @@ JOBS   ?= $(shell nproc)
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
 .DEFAULT_GOAL := help
-.PHONY: help install install-ray lock test sweep weights contested bench bench-check bench-baseline report check movingai clean
+.PHONY: help install install-ray lock test sweep weights contested bench bench-check bench-baseline bench-peers report check movingai clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-15s %s\n", $$1, $$2}'
@@ -61,6 +61,17 @@ bench-check: install ## the CI performance gate: the gate benchmarks against ben
 
 bench-baseline: install ## re-record benchmarks/baseline.json on purpose (docs/benchmarks.md says when)
 	$(PY) benchmarks/gate.py baseline
+
+# the peers extra (pathfinding3d, python-motion-planning, ompl; about 0.7 GB, mostly the VTK that
+# python-motion-planning pulls in): only
+# bench-peers installs it, constrained by the lock so the main dependencies stay as locked
+PEERS_STAMP := $(VENV)/.peers-stamp
+$(PEERS_STAMP): $(STAMP) pyproject.toml
+	$(PY) -m pip install --quiet -c requirements.lock -e '.[test,osm,peers]'
+	touch $(PEERS_STAMP)
+
+bench-peers: $(PEERS_STAMP) ## optional: exact A* and RRT* beside pathfinding3d, python-motion-planning and OMPL -> results/peers/peers.md
+	$(PY) benchmarks/peers/run.py --out results/peers
 
 movingai: install ## exact A* on every shipped MovingAI scenario
 	$(PY) -m uavfire.movingai ../shared/data/movingai/arena.map ../shared/data/movingai/arena.map.scen

@@ -1,0 +1,125 @@
+"""The peers benchmark (``make bench-peers``): uavfire's planners beside other packages'.
+
+(a) exact A* against pathfinding3d's and python-motion-planning's A* on MovingAI maps
+(``astar_peers.py``); (b) RRT* against OMPL's RRTstar and InformedRRTstar on city
+problems at an equal wall-clock budget (``rrt_peers.py``). Writes ``OUT/peers.md`` (the
+two Markdown tables, which the README quotes) and ``OUT/peers.json`` (every row; the
+row format is ``table.py``'s docstring). An optional extra: not part of ``make test``,
+``make bench`` or CI; a peer that does not install or work is a row saying so.
+
+Run from the repository root: ``python benchmarks/peers/run.py [--out results/peers]``.
+Bad options exit 2 before any work, naming the option, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from table import astar_markdown, rrt_markdown  # noqa: E402
+
+SHARED = Path(os.environ.get("UAVFIRE_SHARED", HERE.parents[2] / "shared"))
+MAPS = (("Simple.3dmap", "Simple.3dmap.3dscen", "queries_3d"), ("arena.map", "arena.map.scen", "queries_2d"))
+
+
+def parse(argv=None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="benchmarks/peers/run.py", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default="results/peers", help="output directory (default results/peers)")
+    ap.add_argument("--movingai", default=str(SHARED / "data" / "movingai"),
+                    help="directory with Simple.3dmap, arena.map and their scenarios")
+    ap.add_argument("--only", choices=("all", "astar", "rrt"), default="all", help="which half to run")
+    ap.add_argument("--queries-3d", type=int, default=30, help="Simple.3dmap queries (evenly spaced lengths)")
+    ap.add_argument("--queries-2d", type=int, default=40, help="arena.map queries (evenly spaced lengths)")
+    ap.add_argument("--repeats", type=int, default=3, help="timed runs per A* query (the median is kept)")
+    ap.add_argument("--city", default="small", help="city preset of the RRT* problems (default small)")
+    ap.add_argument("--problems", type=int, default=10, help="RRT* problems: the city's first N missions")
+    ap.add_argument("--seeds", type=int, default=3, help="RRT* runs per problem, planner and budget")
+    ap.add_argument("--budgets", default="1.0,0.2", help="wall-clock budgets per query, seconds, comma-separated")
+    a = ap.parse_args(argv)
+
+    def bad(opt, value, allowed):
+        print(f"benchmarks/peers/run.py: {opt} = {value!r}: {allowed}", file=sys.stderr)
+        raise SystemExit(2)
+
+    for opt in ("queries_3d", "queries_2d", "repeats", "problems", "seeds"):
+        v = getattr(a, opt)
+        if not 1 <= v <= 100_000:
+            bad("--" + opt.replace("_", "-"), v, "allowed an integer from 1 to 100000")
+    try:
+        a.budgets = [float(x) for x in a.budgets.split(",")]
+    except ValueError:
+        bad("--budgets", a.budgets, "allowed comma-separated seconds, e.g. 1.0,0.2")
+    for b in a.budgets:
+        if not 0 < b <= 3600:
+            bad("--budgets", b, "each budget must be > 0 and <= 3600 seconds")
+    if a.only in ("all", "astar"):
+        for m, s, _n in MAPS:
+            for f in (m, s):
+                if not (Path(a.movingai) / f).is_file():
+                    bad("--movingai", a.movingai, f"must hold {f} (set UAVFIRE_SHARED or pass --movingai)")
+    if a.only in ("all", "rrt"):
+        from uavfire.config import CONF_DIR
+
+        presets = sorted(p.stem for p in (Path(CONF_DIR) / "city").glob("*.yaml"))
+        if a.city not in presets:
+            bad("--city", a.city, f"allowed {presets}")
+    return a
+
+
+def machine() -> str:
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    return (f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python "
+            f"{platform.python_version()}, load average {load[0]:.1f} at the start")
+
+
+def main(argv=None) -> int:
+    a = parse(argv)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    head = [f"# Peers benchmark ({started})", "", f"Machine: {machine()}.", ""]
+    astar_rows, rrt_rows = [], []
+    if a.only in ("all", "astar"):
+        import astar_peers
+        from uavfire.io.movingai import read_benchmark
+
+        head += ["## Exact A* on MovingAI maps", "",
+                 f"CPU time of the search call per query, median of {a.repeats} runs; queries at evenly "
+                 "spaced ranks of MovingAI's optimal length; each planner's own expansion count.", ""]
+        for map_file, scen_file, n_opt in MAPS:
+            grid, scen = read_benchmark(Path(a.movingai) / map_file, Path(a.movingai) / scen_file)
+            queries = astar_peers.pick_queries(scen, getattr(a, n_opt))
+            print(f"{map_file}: {len(queries)} queries, optimal {queries[0].optimal:.1f}-{queries[-1].optimal:.1f}")
+            astar_rows += astar_peers.run_map(map_file, grid, queries, astar_peers.peers(), a.repeats)
+    if a.only in ("all", "rrt"):
+        import rrt_peers
+
+        problems = rrt_peers.city_problems(a.problems, a.city)
+        print(f"{a.city} city: {len(problems)} problems, budgets {a.budgets} s, {a.seeds} seeds")
+        rrt_rows = rrt_peers.run_problems(problems, a.budgets, a.seeds)
+    md = head[:]
+    if astar_rows:
+        md += [astar_markdown(astar_rows)]
+    if rrt_rows:
+        md += ["## RRT* on city problems", "",
+               f"{a.city} city, its first {a.problems} missions (base to fire, the pitch-limited move set on the "
+               f"inflated planning grid), {a.seeds} seeds each; cost over exact A*'s length on the same problem "
+               "and move set, over the solved runs.", "", rrt_markdown(rrt_rows)]
+    (out / "peers.md").write_text("\n".join(md))
+    (out / "peers.json").write_text(json.dumps({"started": started, "machine": machine(), "options": {
+        k: v for k, v in vars(a).items()}, "astar": astar_rows, "rrt": rrt_rows}, indent=1, default=str))
+    print("\n".join(md))
+    print(f"wrote {out / 'peers.md'} and {out / 'peers.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

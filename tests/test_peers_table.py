@@ -1,0 +1,94 @@
+"""The peers benchmark's table writer and option checks (benchmarks/peers/), without the peers.
+
+No peer package is needed: the rows are fabricated with known numbers, so every column
+of both tables (speed-up per query, optimal-length count, cost ratios over the solved
+runs, unavailable peers, failures) is checked against a hand computation.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+PEERS = Path(__file__).resolve().parents[1] / "benchmarks" / "peers"
+_spec = importlib.util.spec_from_file_location("peers_table", PEERS / "table.py")
+table = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(table)
+
+
+def astar_row(planner, query, cpu_s, length=10.0, optimal=10.0, status="ok", message="", expansions=100):
+    return {"map": "m.3dmap", "voxels": 1000, "planner": planner, "move_rule": "grid26", "query": query,
+            "status": status, "message": message, "length_cells": length, "optimal_cells": optimal,
+            "expansions": expansions, "cpu_s": cpu_s}
+
+
+def rrt_row(planner, problem, seed, cost_m, astar_m=100.0, status="ok", flown_m=None, iterations=1000):
+    return {"budget_s": 1.0, "planner": planner, "problem": problem, "seed": seed, "status": status,
+            "message": "", "cost_m": cost_m, "flown_m": cost_m if flown_m is None else flown_m,
+            "astar_m": astar_m, "iterations": iterations, "wall_s": 1.0, "yaw_ok": status == "ok"}
+
+
+def test_astar_speedup_is_per_query_against_ours_and_wrong_lengths_are_named():
+    ours = table.OURS_ASTAR
+    rows = [astar_row(ours, 0, 0.001), astar_row(ours, 1, 0.002), astar_row(ours, 2, 0.004),
+            astar_row("peer", 0, 0.1), astar_row("peer", 1, 0.3, length=10.5),
+            astar_row("peer", 2, math.nan, status="error", message="RuntimeError('boom')")]
+    s = {x["planner"]: x for x in table.astar_summary(rows)}
+    assert s[ours]["speedup"] == [] and s[ours]["optimal"] == 3
+    assert s["peer"]["speedup"] == pytest.approx([100.0, 150.0])
+    assert (s["peer"]["queries"], s["peer"]["solved"], s["peer"]["optimal"]) == (3, 2, 1)
+    assert s["peer"]["not_optimal"] == [(1, 10.5, 10.0)]
+    assert s["peer"]["cpu_ms"] == pytest.approx(200.0)  # the median over the solved queries
+    md = table.astar_markdown(rows)
+    assert "| 2/3 | 1/2 |" in md and "125x (100-150x)" in md and "1 (reference)" in md
+    assert "query 1: length 10.500000 cells, MovingAI optimum 10.000000" in md
+    assert "query 2: error: RuntimeError('boom')" in md
+
+
+def test_an_unavailable_peer_is_a_row_saying_why():
+    rows = [astar_row(table.OURS_ASTAR, 0, 0.001),
+            astar_row("peer", -1, 0.0, status="unavailable", message="peer does not import: ImportError()")]
+    md = table.astar_markdown(rows)
+    assert "| peer | grid26 | not run: peer does not import: ImportError() |" in md
+    rmd = table.rrt_markdown([rrt_row("ompl", "-", -1, math.nan, status="unavailable")
+                              | {"message": "ompl does not import"}])
+    assert "not run: ompl does not import" in rmd
+
+
+def test_rrt_cost_ratios_are_over_the_solved_runs_only():
+    rows = [rrt_row("a", "p0", 0, 110.0), rrt_row("a", "p1", 0, 300.0, astar_m=200.0),
+            rrt_row("a", "p2", 0, math.nan, status="no_path"), rrt_row("b", "p0", 0, 100.0, flown_m=90.0)]
+    s = {x["planner"]: x for x in table.rrt_summary(rows)}
+    assert (s["a"]["runs"], s["a"]["solved"], s["a"]["problems"]) == (3, 2, 3)
+    assert s["a"]["cost_mean"] == pytest.approx(1.3) and s["a"]["cost_median"] == pytest.approx(1.3)
+    assert s["b"]["flown_mean"] == pytest.approx(0.9) and s["b"]["cost_mean"] == pytest.approx(1.0)
+    md = table.rrt_markdown(rows)
+    assert "| 1 s | a | 2/3 | 1.300, 1.300 |" in md and "problem p2, seed 0: no_path" in md
+
+
+def test_rows_missing_a_key_or_with_an_unknown_status_are_refused():
+    bad = astar_row("p", 0, 0.1)
+    del bad["cpu_s"]
+    with pytest.raises(ValueError, match=r"row 0 \(p\) lacks \['cpu_s'\]"):
+        table.astar_summary([bad])
+    with pytest.raises(ValueError, match="status 'fine'; allowed"):
+        table.rrt_summary([rrt_row("a", "p", 0, 1.0, status="fine")])
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--budgets", "0"], "--budgets = 0.0: each budget must be > 0"),
+    (["--budgets", "one"], "--budgets = 'one': allowed comma-separated seconds"),
+    (["--seeds", "0"], "--seeds = 0: allowed an integer from 1"),
+    (["--only", "astar", "--movingai", "/nonexistent"], "--movingai = '/nonexistent': must hold Simple.3dmap"),
+])
+def test_bad_options_exit_2_naming_the_option_before_any_work(args, says, tmp_path):
+    p = subprocess.run([sys.executable, str(PEERS / "run.py"), "--out", str(tmp_path / "out"), *args],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2, p.stderr
+    assert says in p.stderr
+    assert not (tmp_path / "out").exists()
