@@ -28,7 +28,7 @@ def astar_row(planner, query, cpu_s, length=10.0, optimal=10.0, status="ok", mes
 
 
 def rrt_row(planner, problem, seed, cost_m, astar_m=100.0, status="ok", flown_m=None, iterations=1000):
-    return {"budget_s": 1.0, "planner": planner, "problem": problem, "seed": seed, "status": status,
+    return {"motion": "pitch_limited", "budget_s": 1.0, "planner": planner, "problem": problem, "seed": seed, "status": status,
             "message": "", "cost_m": cost_m, "flown_m": cost_m if flown_m is None else flown_m,
             "astar_m": astar_m, "iterations": iterations, "wall_s": 1.0, "yaw_ok": status == "ok"}
 
@@ -62,13 +62,15 @@ def test_an_unavailable_peer_is_a_row_saying_why():
 
 def test_rrt_cost_ratios_are_over_the_solved_runs_only():
     rows = [rrt_row("a", "p0", 0, 110.0), rrt_row("a", "p1", 0, 300.0, astar_m=200.0),
-            rrt_row("a", "p2", 0, math.nan, status="no_path"), rrt_row("b", "p0", 0, 100.0, flown_m=90.0)]
+            rrt_row("a", "p2", 0, math.nan, status="no_path"), rrt_row("a", "p3", 0, math.nan, status="error")
+            | {"message": "RuntimeError('boom')"}, rrt_row("b", "p0", 0, 100.0, flown_m=90.0)]
     s = {x["planner"]: x for x in table.rrt_summary(rows)}
-    assert (s["a"]["runs"], s["a"]["solved"], s["a"]["problems"]) == (3, 2, 3)
+    assert (s["a"]["runs"], s["a"]["solved"], s["a"]["problems"]) == (4, 2, 4)
     assert s["a"]["cost_mean"] == pytest.approx(1.3) and s["a"]["cost_median"] == pytest.approx(1.3)
     assert s["b"]["flown_mean"] == pytest.approx(0.9) and s["b"]["cost_mean"] == pytest.approx(1.0)
     md = table.rrt_markdown(rows)
-    assert "| 1 s | a | 2/3 | 1.300, 1.300 |" in md and "problem p2, seed 0: no_path" in md
+    assert "| pitch_limited | 1 s | a | 2/4 | 1.300, 1.300 |" in md
+    assert "problem p3, seed 0: error: RuntimeError('boom')" in md and "p2" not in md  # no path: counted, not listed
 
 
 def test_rows_missing_a_key_or_with_an_unknown_status_are_refused():
@@ -92,3 +94,10 @@ def test_bad_options_exit_2_naming_the_option_before_any_work(args, says, tmp_pa
     assert p.returncode == 2, p.stderr
     assert says in p.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_yaw_column_counts_kept_limits_and_says_when_the_move_set_has_none():
+    kept = [rrt_row("a", "p0", 0, 100.0), rrt_row("a", "p1", 0, 100.0) | {"yaw_ok": False}]
+    assert "| 1/2 |" in table.rrt_markdown(kept)
+    free = [rrt_row("a", "p0", 0, 100.0) | {"motion": "grid26", "yaw_ok": None}]
+    assert "| no yaw rule |" in table.rrt_markdown(free)

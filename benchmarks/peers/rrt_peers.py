@@ -55,8 +55,18 @@ def _motion_ok(occ, px, py, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, ax,
     return _segment_free(occ, px, py, ax, ay, az, bx, by, bz, nochain)
 
 
-def city_problems(n: int, city: str = "small", seed: int = 0, days: int = 7):
-    """``[(label, Problem)]``: the first ``n`` missions of the city, as the runs plan them."""
+#: the move sets the problems are posed with: the missions' own (eq. 13) and the 26 unit moves
+MOTIONS = ("pitch_limited", "grid26")
+
+
+def city_problems(n: int, city: str = "small", motion: str = "pitch_limited", seed: int = 0, days: int = 7):
+    """``[(label, Problem)]``: the first ``n`` missions of the city, as the runs plan them.
+
+    ``motion="grid26"`` poses the same flights with the 26 unit moves (vertical flight
+    anywhere, no pitch limit): the rule OMPL's planners need no help with (below).
+    """
+    if motion not in MOTIONS:
+        raise ValueError(f"motion {motion!r}: allowed {list(MOTIONS)}")
     from uavfire.config import compose, resolve
     from uavfire.experiment import airspace, city_scenario
     from uavfire.problem import Problem
@@ -64,15 +74,22 @@ def city_problems(n: int, city: str = "small", seed: int = 0, days: int = 7):
     cfg = resolve(compose([f"city={city}", f"seed={seed}", f"days={days}"]))
     sc = city_scenario(cfg, seed)
     air = airspace(cfg, sc)
+    moves = air.motion if motion == "pitch_limited" else None
     return [(f"{city} city seed {seed}, fire {m.fire_id}",
-             Problem(air.plan_grid, m.start, m.goal, air.uav, motion=air.motion, takeoff_top_z=air.takeoff_top_z))
+             Problem(air.plan_grid, m.start, m.goal, air.uav, motion=moves, takeoff_top_z=air.takeoff_top_z))
             for m in sc.missions[:n]]
 
 
-def yaw_kept(problem, points_cells) -> bool:
-    """Whether a polyline (cell units) keeps the UAV's yaw limit (eq. 14), checked as the missions check it."""
+def yaw_kept(problem, points_cells) -> bool | None:
+    """Whether a polyline (cell units) keeps the UAV's yaw limit (eq. 14), checked as the missions check it.
+
+    None on the 26 unit moves, whose problems have no yaw rule (the planners do not keep one there).
+    """
+    from uavfire.problem import is_lattice
     from uavfire.validity import max_yaw_deg
 
+    if not is_lattice(problem):
+        return None
     pts = np.asarray(problem.grid.origin_m) + np.asarray(points_cells, np.float64) * problem.grid.cell_m
     return max_yaw_deg(pts) <= problem.uav.max_yaw_deg + 1e-6
 
@@ -225,7 +242,7 @@ def ompl_status() -> str | None:
     return None
 
 
-def run_problems(problems, budgets, seeds: int, log=print) -> list[dict]:
+def run_problems(problems, budgets, seeds: int, motion: str, log=print) -> list[dict]:
     """Rows (``table.RRT_KEYS``) of every planner on every problem, budget and seed.
 
     The planners alternate within each (budget, problem, seed), so load on the machine
@@ -245,7 +262,7 @@ def run_problems(problems, budgets, seeds: int, log=print) -> list[dict]:
     for b in budgets:
         for p in ps:
             if ompl_why and isinstance(p, OmplRRT):
-                rows.append({"budget_s": b, "planner": p.name, "problem": "-", "seed": -1, "status": "unavailable",
+                rows.append({"motion": motion, "budget_s": b, "planner": p.name, "problem": "-", "seed": -1, "status": "unavailable",
                              "message": ompl_why, "cost_m": math.nan, "flown_m": math.nan, "astar_m": math.nan,
                              "iterations": 0, "wall_s": 0.0, "yaw_ok": False})
         for label, prob in problems:
@@ -254,14 +271,14 @@ def run_problems(problems, budgets, seeds: int, log=print) -> list[dict]:
                 for p in ps:
                     if ompl_why and isinstance(p, OmplRRT):
                         continue
-                    base = {"budget_s": b, "planner": p.name, "problem": label, "seed": seed, "astar_m": refs[label]}
+                    base = {"motion": motion, "budget_s": b, "planner": p.name, "problem": label, "seed": seed, "astar_m": refs[label]}
                     try:
                         added.append({**base, **p.run(prob, b, seed)})
                     except Exception as exc:  # noqa: BLE001 - recorded as a row, never a crash
                         added.append({**base, "status": "error", "message": repr(exc), "cost_m": math.nan,
                                       "flown_m": math.nan, "iterations": 0, "wall_s": math.nan, "yaw_ok": False})
             rows += added
-            log(f"  budget {b:g} s, {label}: "
+            log(f"  {motion}, budget {b:g} s, {label}: "
                 + ", ".join(f"{r['planner']} {r['cost_m'] / r['astar_m']:.3f}" if r["status"] == "ok"
                             else f"{r['planner']} {r['status']}" for r in added))
     return rows

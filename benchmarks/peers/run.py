@@ -43,6 +43,8 @@ def parse(argv=None) -> argparse.Namespace:
     ap.add_argument("--problems", type=int, default=10, help="RRT* problems: the city's first N missions")
     ap.add_argument("--seeds", type=int, default=3, help="RRT* runs per problem, planner and budget")
     ap.add_argument("--budgets", default="1.0,0.2", help="wall-clock budgets per query, seconds, comma-separated")
+    ap.add_argument("--motions", default="pitch_limited,grid26",
+                    help="move sets of the RRT* problems, comma-separated (pitch_limited: the missions' rule)")
     a = ap.parse_args(argv)
 
     def bad(opt, value, allowed):
@@ -60,6 +62,10 @@ def parse(argv=None) -> argparse.Namespace:
     for b in a.budgets:
         if not 0 < b <= 3600:
             bad("--budgets", b, "each budget must be > 0 and <= 3600 seconds")
+    a.motions = a.motions.split(",")
+    for mo in a.motions:
+        if mo not in ("pitch_limited", "grid26"):
+            bad("--motions", mo, "allowed pitch_limited, grid26 (comma-separated)")
     if a.only in ("all", "astar"):
         for m, s, _n in MAPS:
             for f in (m, s):
@@ -102,17 +108,19 @@ def main(argv=None) -> int:
     if a.only in ("all", "rrt"):
         import rrt_peers
 
-        problems = rrt_peers.city_problems(a.problems, a.city)
-        print(f"{a.city} city: {len(problems)} problems, budgets {a.budgets} s, {a.seeds} seeds")
-        rrt_rows = rrt_peers.run_problems(problems, a.budgets, a.seeds)
+        for mo in a.motions:
+            problems = rrt_peers.city_problems(a.problems, a.city, mo)
+            print(f"{a.city} city, {mo}: {len(problems)} problems, budgets {a.budgets} s, {a.seeds} seeds")
+            rrt_rows += rrt_peers.run_problems(problems, a.budgets, a.seeds, mo)
     md = head[:]
     if astar_rows:
         md += [astar_markdown(astar_rows)]
     if rrt_rows:
         md += ["## RRT* on city problems", "",
-               f"{a.city} city, its first {a.problems} missions (base to fire, the pitch-limited move set on the "
-               f"inflated planning grid), {a.seeds} seeds each; cost over exact A*'s length on the same problem "
-               "and move set, over the solved runs.", "", rrt_markdown(rrt_rows)]
+               f"{a.city} city, its first {a.problems} missions (base to fire on the inflated planning grid; "
+               "pitch_limited: the missions' move set, eq. 13; grid26: the 26 unit moves), "
+               f"{a.seeds} seeds each; cost over exact A*'s length on the same problem and move set, over "
+               "the solved runs.", "", rrt_markdown(rrt_rows)]
     (out / "peers.md").write_text("\n".join(md))
     (out / "peers.json").write_text(json.dumps({"started": started, "machine": machine(), "options": {
         k: v for k, v in vars(a).items()}, "astar": astar_rows, "rrt": rrt_rows}, indent=1, default=str))

@@ -6,11 +6,12 @@ Two row kinds, one dict per query and planner (``run.py`` writes them to ``peers
   ``query`` (the scenario's index in its file), ``status``, ``message``,
   ``length_cells`` (NaN without a path), ``optimal_cells`` (MovingAI's),
   ``expansions`` (the planner's own count), ``cpu_s`` (CPU time of the search call);
-- an RRT* row (:data:`RRT_KEYS`): ``budget_s``, ``planner``, ``problem``, ``seed``,
+- an RRT* row (:data:`RRT_KEYS`): ``motion`` (the move set: ``pitch_limited``, the
+  missions' rule, or ``grid26``), ``budget_s``, ``planner``, ``problem``, ``seed``,
   ``status``, ``message``, ``cost_m`` (the planner's best tree cost at its stop),
   ``flown_m`` (the length of the path it delivers), ``astar_m`` (exact A*'s length on
   the same problem and move rule), ``iterations``, ``wall_s``, ``yaw_ok`` (whether the
-  delivered path keeps the UAV's yaw limit, eq. 14).
+  delivered path keeps the UAV's yaw limit, eq. 14; None where the move set has no yaw rule).
 
 Statuses: ``ok``; ``no_path`` (the planner ended without a path: a failure, counted as
 unsolved); ``error`` (the planner raised: the message holds the exception);
@@ -33,7 +34,7 @@ OURS_RRT = "uavfire rrt_star"
 STATUSES = ("ok", "no_path", "error", "unavailable")
 ASTAR_KEYS = ("map", "voxels", "planner", "move_rule", "query", "status", "message", "length_cells",
               "optimal_cells", "expansions", "cpu_s")
-RRT_KEYS = ("budget_s", "planner", "problem", "seed", "status", "message", "cost_m", "flown_m", "astar_m",
+RRT_KEYS = ("motion", "budget_s", "planner", "problem", "seed", "status", "message", "cost_m", "flown_m", "astar_m",
             "iterations", "wall_s", "yaw_ok")
 #: a length within this many cells of MovingAI's optimum is optimal (the files print 8 digits)
 OPTIMAL_TOL_CELLS = 1e-3
@@ -93,7 +94,7 @@ def astar_summary(rows: list[dict]) -> list[dict]:
 
 
 def rrt_summary(rows: list[dict]) -> list[dict]:
-    """One dict per (budget, planner), in first-seen order.
+    """One dict per (move set, budget, planner), in first-seen order.
 
     Cost ratios are over the solved runs only (an unsolved run has no cost; the
     ``solved`` share says how many there are), each run's cost divided by exact A*'s
@@ -102,25 +103,27 @@ def rrt_summary(rows: list[dict]) -> list[dict]:
     check_rows(rows, RRT_KEYS)
     groups: dict = defaultdict(list)
     for r in rows:
-        groups[(r["budget_s"], r["planner"])].append(r)
+        groups[(r["motion"], r["budget_s"], r["planner"])].append(r)
     out = []
-    for (b, p), rs in groups.items():
+    for (mo, b, p), rs in groups.items():
         runs = [r for r in rs if r["status"] != "unavailable"]
         ok = [r for r in runs if r["status"] == "ok"]
         cost = [r["cost_m"] / r["astar_m"] for r in ok]
         flown = [r["flown_m"] / r["astar_m"] for r in ok]
         out.append({
-            "budget_s": b, "planner": p, "runs": len(runs), "solved": len(ok),
+            "motion": mo, "budget_s": b, "planner": p, "runs": len(runs), "solved": len(ok),
             "cost_mean": float(np.mean(cost)) if cost else float("nan"),
             "cost_median": float(np.median(cost)) if cost else float("nan"),
             "flown_mean": float(np.mean(flown)) if flown else float("nan"),
             "flown_median": float(np.median(flown)) if flown else float("nan"),
             "iterations": float(np.median([r["iterations"] for r in runs])) if runs else float("nan"),
             "wall_s": float(np.median([r["wall_s"] for r in runs])) if runs else float("nan"),
-            "yaw_ok": sum(bool(r["yaw_ok"]) for r in ok),
+            "yaw_ok": sum(r["yaw_ok"] is True for r in ok),
+            "yaw_rule": any(r["yaw_ok"] is not None for r in ok),
             "problems": len({r["problem"] for r in runs}),
             "unavailable": sorted({r["message"] for r in rs if r["status"] == "unavailable"}),
-            "errors": [(r["problem"], r["seed"], r["status"], r["message"]) for r in runs if r["status"] != "ok"],
+            # runs without a path count in ``solved``; only a planner that raised is listed
+            "errors": [(r["problem"], r["seed"], r["status"], r["message"]) for r in runs if r["status"] == "error"],
         })
     return out
 
@@ -150,22 +153,25 @@ def astar_markdown(rows: list[dict]) -> str:
 
 
 def rrt_markdown(rows: list[dict]) -> str:
-    """The RRT* table: per budget and planner, solved share, cost over exact A* (mean, median), iterations."""
-    lines = ["| budget per query | planner | solved | tree cost / A* (mean, median) "
+    """The RRT* table: per move set, budget and planner, solved share, cost over exact A* (mean, median),
+    iterations."""
+    lines = ["| move set | budget per query | planner | solved | tree cost / A* (mean, median) "
              "| flown length / A* (mean, median) | iterations (median) | wall s (median) "
              "| yaw limit kept (solved) |",
-             "|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|"]
     notes = []
     for s in rrt_summary(rows):
         b = f"{s['budget_s']:g} s"
         if s["unavailable"]:
-            lines.append(f"| {b} | {s['planner']} | not run: {'; '.join(s['unavailable'])} | - | - | - | - | - |")
+            lines.append(f"| {s['motion']} | {b} | {s['planner']} | not run: {'; '.join(s['unavailable'])} "
+                         "| - | - | - | - | - |")
             continue
         lines.append(
-            f"| {b} | {s['planner']} | {s['solved']}/{s['runs']} "
+            f"| {s['motion']} | {b} | {s['planner']} | {s['solved']}/{s['runs']} "
             f"| {_fmt(s['cost_mean'], 3)}, {_fmt(s['cost_median'], 3)} "
             f"| {_fmt(s['flown_mean'], 3)}, {_fmt(s['flown_median'], 3)} "
-            f"| {_fmt(s['iterations'], 0)} | {_fmt(s['wall_s'], 2)} | {s['yaw_ok']}/{s['solved']} |")
+            f"| {_fmt(s['iterations'], 0)} | {_fmt(s['wall_s'], 2)} "
+            f"| {str(s['yaw_ok']) + '/' + str(s['solved']) if s['yaw_rule'] or not s['solved'] else 'no yaw rule'} |")
         for prob, seed, status, msg in s["errors"]:
-            notes.append(f"- {s['planner']} at {b}, problem {prob}, seed {seed}: {status}: {msg}")
+            notes.append(f"- {s['planner']} ({s['motion']}, {b}), problem {prob}, seed {seed}: {status}: {msg}")
     return "\n".join(lines + ([""] + notes if notes else [])) + "\n"
