@@ -62,16 +62,17 @@ bench-check: install ## the CI performance gate: the gate benchmarks against ben
 bench-baseline: install ## re-record benchmarks/baseline.json on purpose (docs/benchmarks.md says when)
 	$(PY) benchmarks/gate.py baseline
 
-# the peers extra (pathfinding3d, python-motion-planning, ompl; about 0.7 GB, mostly the VTK that
-# python-motion-planning pulls in): only
-# bench-peers installs it, constrained by the lock so the main dependencies stay as locked
+# the peers extra (pathfinding3d, python-motion-planning, ompl; about 0.7 GB, mostly the VTK
+# that python-motion-planning pulls in): only bench-peers installs it, constrained by the lock
+# so the main dependencies stay as locked. PEERS_ARGS: options of benchmarks/peers/run.py
 PEERS_STAMP := $(VENV)/.peers-stamp
+PEERS_ARGS  ?=
 $(PEERS_STAMP): $(STAMP) pyproject.toml
 	$(PY) -m pip install --quiet -c requirements.lock -e '.[test,osm,peers]'
 	touch $(PEERS_STAMP)
 
 bench-peers: $(PEERS_STAMP) ## optional: exact A* and RRT* beside pathfinding3d, python-motion-planning and OMPL -> results/peers/peers.md
-	$(PY) benchmarks/peers/run.py --out results/peers
+	$(PY) benchmarks/peers/run.py --out results/peers $(PEERS_ARGS)
 
 movingai: install ## exact A* on every shipped MovingAI scenario
 	$(PY) -m uavfire.movingai ../shared/data/movingai/arena.map ../shared/data/movingai/arena.map.scen

@@ -28,8 +28,8 @@ def astar_row(planner, query, cpu_s, length=10.0, optimal=10.0, status="ok", mes
 
 
 def rrt_row(planner, problem, seed, cost_m, astar_m=100.0, status="ok", flown_m=None, iterations=1000):
-    return {"motion": "pitch_limited", "budget_s": 1.0, "planner": planner, "problem": problem, "seed": seed, "status": status,
-            "message": "", "cost_m": cost_m, "flown_m": cost_m if flown_m is None else flown_m,
+    return {"motion": "pitch_limited", "budget_s": 1.0, "planner": planner, "problem": problem, "seed": seed,
+            "status": status, "message": "", "cost_m": cost_m, "flown_m": cost_m if flown_m is None else flown_m,
             "astar_m": astar_m, "iterations": iterations, "wall_s": 1.0, "yaw_ok": status == "ok"}
 
 

@@ -20,11 +20,17 @@ same functions:
 - the steering range is ours (``step_cells``), the goal bias ours (0.05), the rewire
   factor OMPL's default (1.1, ours is 1.1 too), the objective path length.
 
+Budgets: ours runs first on each (problem, seed) with ``time_budget_s = budget``; its
+``plan()`` can overrun that (the clock is read between chunks of 2048 iterations, and the
+voxel path is built after the growth), so each OMPL planner then gets
+``max(budget, ours' wall time)`` on the same problem and seed: never less time than ours.
+
 What OMPL cannot be given: the yaw limit (eq. 14) depends on the parent edge's heading,
 which a motion validator does not see, so OMPL's paths are checked for it afterwards
-(``yaw_ok``) and its problem is the easier one. Each planner gets the same wall-clock
-budget per query (``solve(budget)`` for OMPL, ``time_budget_s`` for ours, which may stop
-earlier when its cost has converged).
+(``yaw_ok``) and its problem is the easier one. Nor the goal links ours makes: every new
+node of ours tries a straight edge to the goal, and on the pitch-limited moves a climb at the
+limit into the goal's column (where vertical flight is legal) then down or up it; OMPL reaches
+the goal only through goal-biased samples (5 %), and the column only by chance.
 
 Seeds: ours takes ``seed`` (mixed with the start and goal); OMPL's generator is seeded once
 per process (``RNG.setSeed``, before any planner exists), so its run ``k`` is the k-th
@@ -231,14 +237,19 @@ def planners() -> list:
     return [OursRRT(), OmplRRT("RRTstar"), OmplRRT("InformedRRTstar")]
 
 
+_SEEDED = []
+
+
 def ompl_status() -> str | None:
-    """None when OMPL imports and its generator is seeded, else why it cannot run."""
+    """None when OMPL imports and its generator is seeded (once per process), else why it cannot run."""
     try:
         _ob, _og, ou = OmplRRT.load()
     except RuntimeError as exc:
         return str(exc)
-    ou.setLogLevel(ou.LogLevel.LOG_WARN)
-    ou.RNG.setSeed(OMPL_SEED)
+    if not _SEEDED:  # OMPL refuses a second seed once its generator has started
+        ou.setLogLevel(ou.LogLevel.LOG_WARN)
+        ou.RNG.setSeed(OMPL_SEED)
+        _SEEDED.append(OMPL_SEED)
     return None
 
 
@@ -262,18 +273,25 @@ def run_problems(problems, budgets, seeds: int, motion: str, log=print) -> list[
     for b in budgets:
         for p in ps:
             if ompl_why and isinstance(p, OmplRRT):
-                rows.append({"motion": motion, "budget_s": b, "planner": p.name, "problem": "-", "seed": -1, "status": "unavailable",
-                             "message": ompl_why, "cost_m": math.nan, "flown_m": math.nan, "astar_m": math.nan,
-                             "iterations": 0, "wall_s": 0.0, "yaw_ok": False})
+                rows.append({"motion": motion, "budget_s": b, "planner": p.name, "problem": "-", "seed": -1,
+                             "status": "unavailable", "message": ompl_why, "cost_m": math.nan, "flown_m": math.nan,
+                             "astar_m": math.nan, "iterations": 0, "wall_s": 0.0, "yaw_ok": False})
         for label, prob in problems:
             added = []
             for seed in range(seeds):
+                ours_wall = b
                 for p in ps:
                     if ompl_why and isinstance(p, OmplRRT):
                         continue
-                    base = {"motion": motion, "budget_s": b, "planner": p.name, "problem": label, "seed": seed, "astar_m": refs[label]}
+                    base = {"motion": motion, "budget_s": b, "planner": p.name, "problem": label, "seed": seed,
+                            "astar_m": refs[label]}
+                    # ours runs first; its plan() may overrun the budget (its clock is read between
+                    # chunks, and the path is built after it): OMPL gets as long as ours took
+                    give = b if isinstance(p, OursRRT) else max(b, ours_wall)
                     try:
-                        added.append({**base, **p.run(prob, b, seed)})
+                        added.append({**base, **p.run(prob, give, seed)})
+                        if isinstance(p, OursRRT):
+                            ours_wall = added[-1]["wall_s"]
                     except Exception as exc:  # noqa: BLE001 - recorded as a row, never a crash
                         added.append({**base, "status": "error", "message": repr(exc), "cost_m": math.nan,
                                       "flown_m": math.nan, "iterations": 0, "wall_s": math.nan, "yaw_ok": False})
