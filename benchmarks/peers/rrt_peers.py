@@ -105,14 +105,14 @@ def _polyline_m(points_cells, cell_m: float) -> float:
     return float(np.linalg.norm(d, axis=1).sum() * cell_m)
 
 
-def exact_astar_m(problem) -> float:
-    """Exact A*'s length (m) on the problem's own move set: the reference cost."""
+def exact_astar_m(problem) -> tuple[float, str]:
+    """Exact A*'s length (m) on the problem's own move set, the reference cost, and why it is NaN."""
     from uavfire.planners.astar import AStar
 
     r = AStar().plan(problem)
     if not r.ok:
-        raise RuntimeError(f"exact A* found no path for the reference: {r.status}: {r.message}")
-    return float(r.length_m)
+        return math.nan, f"exact A* found no reference path: {r.status}: {r.message}"
+    return float(r.length_m), ""
 
 
 class OursRRT:
@@ -284,7 +284,11 @@ def run_problems(problems, budgets, seeds: int, motion: str, log=print) -> list[
                     if ompl_why and isinstance(p, OmplRRT):
                         continue
                     base = {"motion": motion, "budget_s": b, "planner": p.name, "problem": label, "seed": seed,
-                            "astar_m": refs[label]}
+                            "astar_m": refs[label][0]}
+                    if refs[label][1]:  # no reference cost: a row saying so, not a silent drop
+                        added.append({**base, "status": "error", "message": refs[label][1], "cost_m": math.nan,
+                                      "flown_m": math.nan, "iterations": 0, "wall_s": math.nan, "yaw_ok": False})
+                        continue
                     # ours runs first; its plan() may overrun the budget (its clock is read between
                     # chunks, and the path is built after it): OMPL gets as long as ours took
                     give = b if isinstance(p, OursRRT) else max(b, ours_wall)
