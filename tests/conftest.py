@@ -3,6 +3,14 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Property tests draw their examples from a fixed seed: the suite gives the same verdict on
+# every run and machine (CI included); HYPOTHESIS_PROFILE=explore draws fresh examples to hunt
+# for new counterexamples (then pin what it finds as an explicit example).
+settings.register_profile("repeatable", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 
 # tests import their references (tests/reference.py) as top-level modules
 sys.path.insert(0, str(Path(__file__).parent))
