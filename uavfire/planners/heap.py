@@ -207,3 +207,121 @@ def entry_heap_pop(h, size):
         h[a + _ONE] = lg
         h[a + _TWO] = lv
     return v, f, g, size
+
+
+# ---------------------------------------------------------------------------
+# The indexed entry heap (decrease-key), used by the exact lattice search: the same
+# ``(f, g, node)`` triples and order as the entry heap, but each node is in the heap at
+# most once. The low :data:`POS_BITS` bits of ``word[node]`` (the caller's per-voxel
+# state word, uint64) hold the node's position in the heap; every sift step that moves
+# an entry rewrites them, and an improved node is sifted up in place
+# (:func:`ix_heap_decrease`) instead of being pushed again. On the large city, lazy
+# deletion kept 5.3 stale copies per expansion (a heap 20x the open set, mostly out of
+# cache); with decrease-key the heap is the open set.
+
+#: Bits of a state word that hold the heap position (up to 2**30 open nodes).
+POS_BITS = 30
+POS_MASK = np.uint64((1 << POS_BITS) - 1)
+_NOT_POS = ~POS_MASK
+
+
+@njit
+def _ix_sift_up(h, word, i, v, f, g):
+    """Place ``(f, g, v)`` at ``i`` or above, moving the parents it beats down; returns its slot."""
+    fv = np.float64(np.int64(v))
+    while i > 0:
+        p = (i - _ONE) >> _ONE
+        b = p * _THREE
+        pf = h[b]
+        pg = h[b + _ONE]
+        if f < pf or (f == pf and g > pg):
+            a = i * _THREE
+            h[a] = pf
+            h[a + _ONE] = pg
+            pv = h[b + _TWO]
+            h[a + _TWO] = pv
+            w = np.uint64(np.int64(pv))
+            word[w] = (word[w] & _NOT_POS) | i
+            i = p
+        else:
+            break
+    a = i * _THREE
+    h[a] = f
+    h[a + _ONE] = g
+    h[a + _TWO] = fv
+    word[v] = (word[v] & _NOT_POS) | i
+    return i
+
+
+@njit
+def ix_heap_push(h, word, size, v, f, g):
+    """Insert node ``v`` with key ``(f, g)`` (room must be reserved; ``v`` not in the heap).
+    Writes its position into ``word[v]``; returns the new size."""
+    _ix_sift_up(h, word, np.uint64(size), np.uint64(v), f, g)
+    return size + 1
+
+
+@njit
+def ix_heap_decrease(h, word, v, f, g):
+    """Lower the key of node ``v`` (in the heap, at ``word[v] & POS_MASK``) to ``(f, g)``,
+    which must come before its old key."""
+    _ix_sift_up(h, word, word[v] & POS_MASK, np.uint64(v), f, g)
+
+
+@njit
+def ix_heap_g(h, word, v):
+    """The ``g`` stored with node ``v`` (in the heap)."""
+    return h[(word[v] & POS_MASK) * _THREE + _ONE]
+
+
+@njit
+def ix_heap_pop(h, word, size):
+    """Remove the minimum; returns ``(v, f, g, new_size)``. ``size`` must be > 0.
+
+    The sift steps are those of :func:`entry_heap_pop`; the moved nodes' positions
+    are rewritten in ``word`` (the popped node's are left as they were).
+    """
+    f = h[0]
+    g = h[1]
+    v = np.uint64(np.int64(h[2]))
+    size -= 1
+    if size > 0:
+        n = np.uint64(size)
+        a = n * _THREE
+        lf = h[a]
+        lg = h[a + _ONE]
+        lv = h[a + _TWO]
+        i = np.uint64(0)
+        while True:
+            c = (i << _ONE) + _ONE
+            if c >= n:
+                break
+            b = c * _THREE
+            cf = h[b]
+            cg = h[b + _ONE]
+            if c + _ONE < n:
+                df = h[b + _THREE]
+                dg = h[b + np.uint64(4)]
+                if df < cf or (df == cf and dg > cg):
+                    c += _ONE
+                    b += _THREE
+                    cf = df
+                    cg = dg
+            if cf < lf or (cf == lf and cg > lg):
+                a = i * _THREE
+                h[a] = cf
+                h[a + _ONE] = cg
+                cv = h[b + _TWO]
+                h[a + _TWO] = cv
+                w = np.uint64(np.int64(cv))
+                word[w] = (word[w] & _NOT_POS) | i
+                i = c
+            else:
+                break
+        a = i * _THREE
+        h[a] = lf
+        h[a + _ONE] = lg
+        h[a + _TWO] = lv
+        w = np.uint64(np.int64(lv))
+        word[w] = (word[w] & _NOT_POS) | i
+    return v, f, g, size

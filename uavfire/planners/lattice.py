@@ -32,7 +32,8 @@ import numpy as np
 
 from uavfire._numba import njit
 from uavfire.planners.common import KernelCode, StampedBuffers, trace_back
-from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
+from uavfire.planners.heap import (POS_BITS, POS_MASK, entry_heap_grow, entry_heap_new, heap_new, heap_pop, heap_push,
+                                  heap_reserve, ix_heap_decrease, ix_heap_g, ix_heap_pop, ix_heap_push)
 
 #: heap entries with this bit set are deferred (rest-of-neighbourhood) expansions
 DEFER = np.uint64(1) << np.uint64(63)
@@ -352,6 +353,202 @@ def lattice_kernel(occ, px, py, s, t, max_exp, g, pmove, state, gen,
     return KernelCode.UNREACHABLE, expansions, deferred, np.inf
 
 
+#: The exact kernel's per-voxel state word (uint64): ``tag << TAG_SHIFT | move << POS_BITS | pos``,
+#: ``tag = 2 gen + closed`` (any other tag: unseen in this query), ``move`` the move that
+#: reached the voxel (255 at the start), ``pos`` its heap position while it is open.
+TAG_SHIFT = POS_BITS + 8
+_TAG_SHIFT = np.uint64(TAG_SHIFT)
+_MOVE_SHIFT = np.uint64(POS_BITS)
+_MOVE_FIELD = np.uint64(255) << _MOVE_SHIFT
+#: generations the word's 26-bit tag can tell apart before the words are cleared
+WORD_GENS = (1 << (64 - TAG_SHIFT - 1)) - 1
+
+
+@njit
+def trace_word(t, word, offsets):
+    """Padded indices from the start to ``t``, following the move field of each state word."""
+    n = 1
+    v = t
+    m = (word[v] >> _MOVE_SHIFT) & np.uint64(255)
+    while m != 255:
+        v -= offsets[m]
+        m = (word[v] >> _MOVE_SHIFT) & np.uint64(255)
+        n += 1
+    out = np.empty(n, np.int64)
+    v = t
+    for k in range(n - 1, -1, -1):
+        out[k] = v
+        if k:
+            v -= offsets[(word[v] >> _MOVE_SHIFT) & np.uint64(255)]
+    return out
+
+
+@njit
+def lattice_exact_kernel(occ, px, py, s, t, max_exp, word, gen, h, size, expansions,
+                         offsets, req, block_off, block_bit, len_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
+                         W, succ, nsucc):
+    """Exact A* (length costs, eq. 6) from padded index ``s`` to ``t`` over a move set, resumable.
+
+    The search :func:`lattice_kernel` makes with ``a = 1, b = 0``, full neighbourhood,
+    with an indexed heap (decrease-key, :func:`~uavfire.planners.heap.ix_heap_push`):
+    each voxel is in the heap at most once, so the heap is the open set (on the large
+    city lazy deletion kept 5.3 stale copies per expansion), and one 8-byte state word
+    per voxel (tag, move, heap position) is all a neighbour touches; an open
+    neighbour's ``g`` is read from its heap entry. Entries are ordered by ``f``, ties
+    by the larger ``g``, as in every kernel here; which of several equal-key entries
+    comes out first depends on the heap's layout, so at equal cost the path may differ
+    from :func:`lattice_kernel`'s.
+
+    Parameters
+    ----------
+    occ : uint8[:]
+        Padded occupancy (nonzero = blocked), border at least the move set's pad.
+    px, py : int
+        Padded x and y extents.
+    s, t : int
+        Start and goal padded indices.
+    max_exp : int
+        Expansion budget.
+    word : uint64[:]
+        Per-voxel state words (:data:`TAG_SHIFT`); words of other generations are unseen.
+    gen : int
+        This query's generation (below :data:`WORD_GENS`).
+    h : float64[:]
+        The heap, ``(f, g, node)`` triples, never grown here: when fewer than one
+        expansion's worth of entries is left the kernel returns ``RUNNING``; the caller
+        grows it (:func:`~uavfire.planners.heap.entry_heap_grow`) and calls again.
+    size, expansions : int
+        0, 0 to start; the returned values to resume after ``RUNNING``.
+    offsets : uint64[m]
+        Flat offset of each move (two's complement).
+    req : uint64[m, w]
+        Block bits each move needs free.
+    block_off : uint64[k]
+        Flat offset of each block bit (two's complement).
+    block_bit : uint64[k]
+        ``1 << (b % 64)`` for block bit ``b`` (data, not a constant: see :mod:`uavfire.planners.astar`).
+    len_c : float64[m]
+        Length of each move (cells).
+    mdx, mdy, mdz : int64[m]
+        Move components.
+    vert : bool[m]
+        Pure vertical moves.
+    vert_anywhere : bool
+        Vertical moves legal everywhere (hover-climb option).
+    take_top_z : int
+        Highest padded layer a vertical move may reach in the start's column.
+    W : float64[k, 3]
+        Folded vertices of the length gauge (:func:`gauge`, ``fold_z``), times the
+        heuristic weight.
+    succ : int64[m + 1, m], nsucc : int64[m + 1]
+        The moves that may follow move ``k`` under the yaw limit (eq. 14), in move
+        order: ``succ[k, :nsucc[k]]`` (:meth:`LatticeTables.successors`); row ``m``
+        is the start's (every move). A list, not a test per move: at 90 deg the
+        limit drops 21 of 50 moves.
+
+    Returns
+    -------
+    code, expansions, cost, size
+        ``cost`` in cells; ``size`` the heap entries in use (to resume after ``RUNNING``).
+
+    Notes
+    -----
+    eq. 6 (length), eq. 13 (pitch, by the move set), eq. 14 (yaw, by ``turn_ok``).
+    """
+    nm = offsets.shape[0]
+    nw = req.shape[1]
+    nb = block_off.shape[0]
+    open_t = np.uint64(2 * gen)
+    closed_t = open_t + np.uint64(1)
+    open_w = open_t << _TAG_SHIFT
+    closed_w = closed_t << _TAG_SHIFT
+    pxu = np.uint64(px)
+    pyu = np.uint64(py)
+    s = np.uint64(s)
+    t = np.uint64(t)
+    tx = np.int64(t % pxu)
+    r = t // pxu
+    ty = np.int64(r % pyu)
+    tz = np.int64(r // pyu)
+    sx = np.int64(s % pxu)
+    r = s // pxu
+    sy = np.int64(r % pyu)
+    sz = np.int64(r // pyu)
+    blocked = np.zeros(nw, np.uint64)
+    room = h.shape[0] // 3 - nm
+    if size == 0 and expansions == 0:
+        word[s] = open_w | (np.uint64(255) << _MOVE_SHIFT)
+        size = ix_heap_push(h, word, 0, s, gauge_h(tx - sx, ty - sy, tz - sz, W, True), 0.0)
+
+    while size > 0:
+        if size > room:  # checked before the pop, so a resumed call continues exactly here
+            return KernelCode.RUNNING, expansions, np.inf, size
+        u, _fu, gu, size = ix_heap_pop(h, word, size)
+        wu = word[u]
+        word[u] = closed_w | (wu & _MOVE_FIELD)
+        if u == t:
+            return KernelCode.OK, expansions + 1, gu, size
+        expansions += 1
+        if expansions >= max_exp:
+            return KernelCode.BUDGET, expansions, np.inf, size
+
+        for w in range(nw):
+            blocked[w] = 0
+        any_blocked = False
+        for b in range(nb):
+            if occ[u + block_off[b]] != 0:
+                blocked[b >> 6] |= block_bit[b]
+                any_blocked = True
+        ux = np.int64(u % pxu)
+        r = u // pxu
+        uy = np.int64(r % pyu)
+        uz = np.int64(r // pyu)
+        in_start_col = ux == sx and uy == sy
+        in_goal_col = ux == tx and uy == ty
+        pm = (wu >> _MOVE_SHIFT) & np.uint64(255)
+        row = nm if pm == 255 else np.int64(pm)
+        # in open air (most of a city's airspace) no sweep needs testing
+        nwt = nw if any_blocked else 0
+        # offsets to the goal from u: the heuristic of a target is W . (these minus the move)
+        ddx = tx - ux
+        ddy = ty - uy
+        ddz = tz - uz
+
+        for k in range(nsucc[row]):
+            m = succ[row, k]
+            if vert[m] and not vert_anywhere:
+                if in_goal_col:
+                    pass
+                elif in_start_col and max(uz, uz + mdz[m]) <= take_top_z:
+                    pass
+                else:
+                    continue
+            bad = False
+            for w in range(nwt):
+                if blocked[w] & req[m, w]:
+                    bad = True
+                    break
+            if bad:
+                continue
+            v = u + offsets[m]
+            wv = word[v]
+            tv = wv >> _TAG_SHIFT
+            if tv == closed_t:
+                continue
+            ng = gu + len_c[m]
+            mw = np.uint64(m) << _MOVE_SHIFT
+            if tv == open_t:
+                if ng >= ix_heap_g(h, word, v):
+                    continue
+                word[v] = open_w | mw | (wv & POS_MASK)
+                ix_heap_decrease(h, word, v, ng + gauge_h(ddx - mdx[m], ddy - mdy[m], ddz - mdz[m], W, True), ng)
+            else:
+                word[v] = open_w | mw
+                size = ix_heap_push(h, word, size, v, ng + gauge_h(ddx - mdx[m], ddy - mdy[m], ddz - mdz[m], W, True),
+                                    ng)
+    return KernelCode.UNREACHABLE, expansions, np.inf, size
+
+
 class LatticeTables:
     """The kernel's view of one (grid, move set): padded occupancy and per-move tables."""
 
@@ -364,6 +561,7 @@ class LatticeTables:
         self.offsets_u = self.offsets.view(np.uint64)
         self.req = ms.required_words()
         self.block_off_u = ms.block_offsets(pg.px, pg.py).view(np.uint64)
+        self.block_bit = np.uint64(1) << (np.arange(self.block_off_u.size, dtype=np.uint64) % np.uint64(64))
         self.mdx, self.mdy, self.mdz = (np.ascontiguousarray(ms.moves[:, k]) for k in range(3))
         self.vert = np.ascontiguousarray(ms.vertical)
         self._turns: dict = {}
@@ -389,6 +587,19 @@ class LatticeTables:
                 ok[norm == 0, :] = True
                 ok[:, norm == 0] = True
                 self._turns[key] = np.ascontiguousarray(ok)
+        return self._turns[key]
+
+    def successors(self, max_yaw_deg):
+        """``(succ, nsucc)``: :meth:`turn_table` as lists, ``succ[k, :nsucc[k]]`` the moves that may
+        follow move ``k`` in move order; the extra last row (every move) is the start's."""
+        key = ("succ", None if max_yaw_deg is None or max_yaw_deg >= 180.0 else float(max_yaw_deg))
+        if key not in self._turns:
+            ok = np.vstack([self.turn_table(max_yaw_deg), np.ones((1, self.ms.n), np.bool_)])
+            succ = np.zeros(ok.shape, np.int64)
+            nsucc = ok.sum(axis=1).astype(np.int64)
+            for k in range(ok.shape[0]):
+                succ[k, : nsucc[k]] = np.flatnonzero(ok[k])
+            self._turns[key] = (succ, nsucc)
         return self._turns[key]
 
 
@@ -448,6 +659,11 @@ def lattice_search(tables: LatticeTables, buf: StampedBuffers, start, goal, uav,
     ms = tables.ms
     pg = tables.pg
     cell = tables.grid.cell_m
+    top = (pg.pz - 1) if takeoff_top_z is None else int(takeoff_top_z) + pg.pad
+    if (a0 == 1.0 and b0 == 0.0 and a1 is None and b1 is None and h_weight == 1.0 and not reduced and not h_now):
+        # exact A* (length costs): the decrease-key kernel
+        code, exp, cost, path = _exact_search(tables, buf, start, goal, top, int(max_expansions), max_yaw_deg)
+        return code, exp, 0, cost * cell, path
     linear = a1 is not None or b1 is not None
     a1 = a0 if a1 is None else a1
     b1 = b0 if b1 is None else b1
@@ -479,7 +695,6 @@ def lattice_search(tables: LatticeTables, buf: StampedBuffers, start, goal, uav,
     gt = buf.lazy("gt", np.float64) if coupled else np.zeros(1)
     # one level cell of cost at the cheaper end of the schedule
     penalty = penalty_cells * h_weight * min(a0 + b0 / uav.cruise_mps, a1 + b1 / uav.cruise_mps)
-    top = (pg.pz - 1) if takeoff_top_z is None else int(takeoff_top_z) + pg.pad
     gen = buf.next_gen()
     code, exp, deferred, cost = lattice_kernel(
         pg.occ, pg.px, pg.py, pg.index(start), pg.index(goal), int(max_expansions), buf.g, buf.pmove, buf.state, gen,
@@ -491,6 +706,53 @@ def lattice_search(tables: LatticeTables, buf: StampedBuffers, start, goal, uav,
     code = KernelCode(code)
     path = pg.unravel(trace_back(pg.index(goal), buf.pmove, tables.offsets)) if code == KernelCode.OK else None
     return code, exp, deferred, cost * cell, path
+
+
+#: Heap entries an exact search starts with; doubled (outside the kernel) when a query needs more.
+EXACT_HEAP_START = 1 << 16
+
+
+def exact_words(buf: StampedBuffers):
+    """The exact kernel's state words on ``buf`` (uint64, zero-allocated on first use) and this
+    query's generation. The words have their own generations (:data:`WORD_GENS`), cleared
+    before they would wrap."""
+    word = getattr(buf, "word", None)
+    if word is None:
+        word = buf.word = np.zeros(buf.state.size, np.uint64)  # calloc: pages mapped on first touch
+        buf.word_gen = 0
+    buf.word_gen += 1
+    if buf.word_gen >= WORD_GENS:
+        word[:] = 0
+        buf.word_gen = 1
+    return word, buf.word_gen
+
+
+_RUNNING = int(KernelCode.RUNNING)
+
+
+def _exact_search(tables: LatticeTables, buf: StampedBuffers, start, goal, top: int, max_exp: int, max_yaw_deg):
+    """:func:`lattice_exact_kernel` on ``tables``; returns ``(code, expansions, cost_cells, path_voxels)``."""
+    ms, pg = tables.ms, tables.pg
+    word, gen = exact_words(buf)
+    h = getattr(buf, "heap", None)
+    if h is None:
+        h = entry_heap_new(EXACT_HEAP_START)
+    W = cached_gauge(ms, ms.cells, True)
+    succ, nsucc = tables.successors(max_yaw_deg)
+    s, t = pg.index(start), pg.index(goal)
+    size = exp = 0
+    while True:
+        code, exp, cost, size = lattice_exact_kernel(
+            pg.occ, pg.px, pg.py, s, t, max_exp, word, gen, h, size, exp, tables.offsets_u, tables.req,
+            tables.block_off_u, tables.block_bit, ms.cells, tables.mdx, tables.mdy, tables.mdz, tables.vert,
+            bool(ms.vertical_anywhere), top, W, succ, nsucc)
+        if code != _RUNNING:
+            break
+        h = entry_heap_grow(h, size, h.shape[0] // 3)  # heap full: double it, resume
+    buf.heap = h
+    code = KernelCode(code)
+    path = pg.unravel(trace_word(np.uint64(t), word, tables.offsets_u)) if code == KernelCode.OK else None
+    return code, exp, cost, path
 
 
 class LatticeSearcher:
