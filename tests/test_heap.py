@@ -8,8 +8,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uavfire.planners.heap import (entry_heap_grow, entry_heap_new, entry_heap_pop, entry_heap_push, heap_new, heap_pop,
-                                  heap_push, heap_reserve)
+from uavfire.planners.heap import (POS_BITS, POS_MASK, entry_heap_grow, entry_heap_new, entry_heap_pop, entry_heap_push,
+                                  heap_new, heap_pop, heap_push, heap_reserve, ix_heap_decrease, ix_heap_g, ix_heap_pop,
+                                  ix_heap_push)
 
 
 @settings(max_examples=60, deadline=None)
@@ -68,3 +69,39 @@ def test_entry_heap_keeps_large_node_ids_exact():
     size = entry_heap_push(h, size, np.uint64(7), 2.0, 0.0)
     v, f, g, size = entry_heap_pop(h, size)
     assert (v, f, g, size) == (big, 1.0, 0.0, 1)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 2), st.integers(0, 40), st.integers(0, 9), st.integers(0, 9)),
+                min_size=1, max_size=400))
+def test_indexed_heap_pops_the_least_key_with_decrease_key_and_tracks_positions(ops):
+    # a plain dict of node -> (f, g) is the reference: pop takes the least (f, -g)
+    # (equal keys in any order); push inserts a new node, decrease lowers a node's key
+    word = np.zeros(64, np.uint64)
+    tag = np.uint64(7) << np.uint64(POS_BITS + 8)  # the bits above the position must survive
+    h = entry_heap_new(64)
+    size = 0
+    ref = {}
+    for op, v, f, g in ops:
+        if op == 0 and v not in ref:
+            word[v] = tag
+            size = ix_heap_push(h, word, size, np.uint64(v), float(f), float(g))
+            ref[v] = (f, g)
+        elif op == 1 and v in ref and (f, -g) < (ref[v][0], -ref[v][1]):
+            assert ix_heap_g(h, word, np.uint64(v)) == ref[v][1]
+            ix_heap_decrease(h, word, np.uint64(v), float(f), float(g))
+            ref[v] = (f, g)
+        elif op == 2 and ref:
+            u, pf, pg, size = ix_heap_pop(h, word, size)
+            best = min((rf, -rg) for rf, rg in ref.values())
+            assert (pf, -pg) == best and ref.pop(int(u)) == (pf, pg)
+        assert size == len(ref)
+        for node in ref:  # every position points at its node's entry, the tag untouched
+            pos = int(word[node] & POS_MASK)
+            assert h[3 * pos + 2] == node and tuple(h[3 * pos: 3 * pos + 2]) == ref[node]
+            assert word[node] & ~POS_MASK == tag
+    out = []
+    while size:
+        _, pf, pg, size = ix_heap_pop(h, word, size)
+        out.append((pf, -pg))
+    assert out == sorted((f, -g) for f, g in ref.values())

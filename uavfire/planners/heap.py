@@ -210,27 +210,37 @@ def entry_heap_pop(h, size):
 
 
 # ---------------------------------------------------------------------------
-# The indexed entry heap (decrease-key), used by the exact lattice search: the same
-# ``(f, g, node)`` triples and order as the entry heap, but each node is in the heap at
-# most once. The low :data:`POS_BITS` bits of ``word[node]`` (the caller's per-voxel
-# state word, uint64) hold the node's position in the heap; every sift step that moves
-# an entry rewrites them, and an improved node is sifted up in place
-# (:func:`ix_heap_decrease`) instead of being pushed again. On the large city, lazy
-# deletion kept 5.3 stale copies per expansion (a heap 20x the open set, mostly out of
-# cache); with decrease-key the heap is the open set.
+# The indexed 8-ary entry heap (decrease-key), used by the exact lattice search: the
+# same ``(f, g, node)`` triples and order (f, ties to the larger g) as the entry heap,
+# but each node is in the heap at most once and a node has 8 children
+# (``8 i + 1 .. 8 i + 8``, parent ``(i - 1) >> 3``). The low :data:`POS_BITS` bits of
+# ``word[node]`` (the caller's per-voxel state word, uint64) hold the node's position
+# in the heap; every sift step that moves an entry rewrites them, and an improved node
+# is sifted up in place (:func:`ix_heap_decrease`) instead of being pushed again.
+#
+# Why (large city, one run, docs/benchmarks.md): lazy deletion kept 5.3 stale copies
+# per expansion, a heap of 1.7 M entries for 0.1 M open voxels, mostly out of cache;
+# with decrease-key the heap is the open set. With 5.3 decrease-keys and one pop per
+# expansion, a shallow heap pays: 8 children measured ~20 % faster than 2 (4: ~10 %,
+# 16: the same as 8). Which of several equal-key entries comes out first depends on
+# the layout, so this heap does not pop in the order of the binary ones.
 
 #: Bits of a state word that hold the heap position (up to 2**30 open nodes).
 POS_BITS = 30
 POS_MASK = np.uint64((1 << POS_BITS) - 1)
 _NOT_POS = ~POS_MASK
+#: children per node, and its log2
+ARITY = 8
+_ARITY = np.uint64(ARITY)
+_LOG_ARITY = np.uint64(3)
 
 
 @njit
 def _ix_sift_up(h, word, i, v, f, g):
-    """Place ``(f, g, v)`` at ``i`` or above, moving the parents it beats down; returns its slot."""
+    """Place ``(f, g, v)`` at slot ``i`` or above, moving the parents it beats down; returns its slot."""
     fv = np.float64(np.int64(v))
     while i > 0:
-        p = (i - _ONE) >> _ONE
+        p = (i - _ONE) >> _LOG_ARITY
         b = p * _THREE
         pf = h[b]
         pg = h[b + _ONE]
@@ -264,7 +274,7 @@ def ix_heap_push(h, word, size, v, f, g):
 @njit
 def ix_heap_decrease(h, word, v, f, g):
     """Lower the key of node ``v`` (in the heap, at ``word[v] & POS_MASK``) to ``(f, g)``,
-    which must come before its old key."""
+    which must not come after its old key."""
     _ix_sift_up(h, word, word[v] & POS_MASK, np.uint64(v), f, g)
 
 
@@ -278,8 +288,8 @@ def ix_heap_g(h, word, v):
 def ix_heap_pop(h, word, size):
     """Remove the minimum; returns ``(v, f, g, new_size)``. ``size`` must be > 0.
 
-    The sift steps are those of :func:`entry_heap_pop`; the moved nodes' positions
-    are rewritten in ``word`` (the popped node's are left as they were).
+    The moved nodes' positions are rewritten in ``word`` (the popped node's bits
+    are left as they were).
     """
     f = h[0]
     g = h[1]
@@ -293,20 +303,26 @@ def ix_heap_pop(h, word, size):
         lv = h[a + _TWO]
         i = np.uint64(0)
         while True:
-            c = (i << _ONE) + _ONE
-            if c >= n:
+            c0 = (i << _LOG_ARITY) + _ONE
+            if c0 >= n:
                 break
+            # the best of the (up to 8, contiguous) children
+            c = c0
             b = c * _THREE
             cf = h[b]
             cg = h[b + _ONE]
-            if c + _ONE < n:
-                df = h[b + _THREE]
-                dg = h[b + np.uint64(4)]
+            j = c0 + _ONE
+            e = min(c0 + _ARITY, n)
+            while j < e:
+                bj = j * _THREE
+                df = h[bj]
+                dg = h[bj + _ONE]
                 if df < cf or (df == cf and dg > cg):
-                    c += _ONE
-                    b += _THREE
+                    c = j
+                    b = bj
                     cf = df
                     cg = dg
+                j += _ONE
             if cf < lf or (cf == lf and cg > lg):
                 a = i * _THREE
                 h[a] = cf
