@@ -198,3 +198,59 @@ def test_fleet_coupled_time_term_limits(seed):
     # in between: never cheaper than the distance part alone, never dearer than uncoupled
     mid = _search(occ, s, t, ms, a0=1.0, b0=10.0, last_arrival_s=5.0)
     assert length_only[3] - 1e-9 <= mid[3] <= plain[3] + 1e-9
+
+
+def _check_against_dijkstra(occ, s, t, ms, result, top=None):
+    code, _exp, _d, cost_m, path = result
+    ref = dijkstra_cost(occ, s, t, {tuple(int(c) for c in d) for d in ms.moves}, "columns", top)
+    if math.isinf(ref):
+        assert code == KernelCode.UNREACHABLE
+        return
+    assert code == KernelCode.OK
+    assert cost_m == pytest.approx(ref * 5.0, abs=1e-9)
+    assert tuple(path[0]) == s and tuple(path[-1]) == t
+    for v, d in zip(path[:-1], np.diff(path, axis=0)):
+        assert legal(occ, v, tuple(int(c) for c in d))
+
+
+def test_exact_search_resumes_when_its_heap_fills_and_its_words_wrap(monkeypatch):
+    # exact A* (a = 1, b = 0) runs the decrease-key kernel: a heap that starts with one
+    # entry must grow (the kernel stops, the caller doubles it and resumes) without
+    # changing the result; queries on one set of buffers are told apart by generations,
+    # and when the word tags would wrap the words are cleared, not misread
+    import uavfire.planners.lattice as lattice
+
+    monkeypatch.setattr(lattice, "EXACT_HEAP_START", 1)
+    rng = np.random.default_rng(11)
+    occ, _s, _t = _random_case(rng, shape=(6, 16, 16), density=0.2)
+    ms = move_set("pitch_limited", 30.0, 2)
+    tables = LatticeTables(VoxelGrid(occ), ms)
+    buf = lattice_buffers(tables)
+    free = np.argwhere(occ == 0)
+    for k in range(6):
+        a, b = free[rng.choice(len(free), 2, replace=False)]
+        s, t = (int(a[2]), int(a[1]), int(a[0])), (int(b[2]), int(b[1]), int(b[0]))
+        if k == 3:
+            buf.word_gen = lattice.WORD_GENS - 1  # the next query clears the words first
+        _check_against_dijkstra(occ, s, t, ms, lattice_search(tables, buf, s, t, UAVSpec()))
+        if k == 3:
+            assert buf.word_gen == 1
+    assert buf.heap.size // 3 > 1  # it did grow
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_exact_search_on_larger_grids_equals_dijkstra(seed):
+    # open sets of hundreds of voxels: a heap several levels deep (8 children a node)
+    rng = np.random.default_rng(300 + seed)
+    occ, s, t = _random_case(rng, shape=(6, 28, 28), density=0.15)
+    ms = move_set("pitch_limited", 30.0, 2)
+    _check_against_dijkstra(occ, s, t, ms, _search(occ, s, t, ms))
+
+
+def test_exact_search_stops_at_its_expansion_budget():
+    occ = np.zeros((3, 5, 30), np.uint8)
+    ms = move_set("pitch_limited", 30.0, 2)
+    code, exp, _d, cost, path = _search(occ, (0, 2, 1), (29, 2, 1), ms, max_expansions=4)
+    assert code == KernelCode.BUDGET and exp == 4 and math.isinf(cost) and path is None
+    code, *_ = _search(occ, (0, 2, 1), (29, 2, 1), ms, max_expansions=10_000)
+    assert code == KernelCode.OK
