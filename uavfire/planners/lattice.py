@@ -27,6 +27,7 @@ the bound holds in every vertical mode.
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 
@@ -549,6 +550,10 @@ def lattice_exact_kernel(occ, px, py, s, t, max_exp, word, gen, h, size, expansi
     return KernelCode.UNREACHABLE, expansions, np.inf, size
 
 
+#: :meth:`LatticeTables.successors` per move set (identity-keyed: MoveSet has eq=False) and yaw limit
+_SUCCESSORS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 class LatticeTables:
     """The kernel's view of one (grid, move set): padded occupancy and per-move tables."""
 
@@ -591,16 +596,20 @@ class LatticeTables:
 
     def successors(self, max_yaw_deg):
         """``(succ, nsucc)``: :meth:`turn_table` as lists, ``succ[k, :nsucc[k]]`` the moves that may
-        follow move ``k`` in move order; the extra last row (every move) is the start's."""
-        key = ("succ", None if max_yaw_deg is None or max_yaw_deg >= 180.0 else float(max_yaw_deg))
-        if key not in self._turns:
+        follow move ``k`` in move order; the extra last row (every move) is the start's.
+
+        Worked out once per (move set, limit), not per tables: an altitude-shift ramp
+        builds tables for its own small box each time."""
+        key = None if max_yaw_deg is None or max_yaw_deg >= 180.0 else float(max_yaw_deg)
+        per_set = _SUCCESSORS.setdefault(self.ms, {})
+        if key not in per_set:
             ok = np.vstack([self.turn_table(max_yaw_deg), np.ones((1, self.ms.n), np.bool_)])
             succ = np.zeros(ok.shape, np.int64)
             nsucc = ok.sum(axis=1).astype(np.int64)
             for k in range(ok.shape[0]):
                 succ[k, : nsucc[k]] = np.flatnonzero(ok[k])
-            self._turns[key] = (succ, nsucc)
-        return self._turns[key]
+            per_set[key] = (succ, nsucc)
+        return per_set[key]
 
 
 def lattice_buffers(tables: LatticeTables) -> StampedBuffers:
@@ -735,8 +744,8 @@ def _exact_search(tables: LatticeTables, buf: StampedBuffers, start, goal, top: 
     ms, pg = tables.ms, tables.pg
     word, gen = exact_words(buf)
     h = getattr(buf, "heap", None)
-    if h is None:
-        h = entry_heap_new(EXACT_HEAP_START)
+    if h is None:  # a small box (an altitude-shift ramp) needs no 64k entries
+        h = entry_heap_new(min(EXACT_HEAP_START, max(ms.n + 1, buf.state.size)))
     W = cached_gauge(ms, ms.cells, True)
     succ, nsucc = tables.successors(max_yaw_deg)
     s, t = pg.index(start), pg.index(goal)
