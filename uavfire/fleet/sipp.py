@@ -27,7 +27,6 @@ grown inside the kernel, so memory follows the search, not the grid.
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -35,15 +34,20 @@ import numpy as np
 from uavfire._numba import njit
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
 from uavfire.planners.common import KernelCode, octile_cells
-from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
+from uavfire.planners.heap import entry_heap_grow, entry_heap_new, entry_heap_pop, entry_heap_push
 from uavfire.planners.lattice import cached_gauge, gauge_h
 from uavfire.uav import UAVSpec
 from uavfire.fleet.reservations import Reservations, _hash_slot, segment_cover
 
 #: safe intervals kept per voxel (the state key holds the interval in 8 bits)
 MAX_INTERVALS = 256
-_REQ = MOVE_REQUIRED.copy()
-_DX, _DY, _DZ = (np.ascontiguousarray(MOVES[:, k]) for k in range(3))
+#: the 26 unit moves as a move set of the kernel: one block word, no covers, no vertical limits
+_REQ_WORDS = np.ascontiguousarray(MOVE_REQUIRED.astype(np.uint64).reshape(-1, 1))
+_DZ = np.ascontiguousarray(MOVES[:, 2], dtype=np.int64)
+_NO_COVER_PTR = np.zeros(len(MOVES) + 1, np.int64)
+_NO_COVER = np.zeros(0, np.int64)
+_NOT_VERTICAL = np.zeros(len(MOVES), np.bool_)
+_NO_GAUGE = np.zeros((1, 3), np.float64)
 _EPS = 1e-6
 
 
@@ -111,191 +115,67 @@ def _h_s(x, y, z, tx, ty, tz, hc, hv):
     return max(octile_cells(abs(x - tx), abs(y - ty), az) * hc, az * hv)
 
 
-@njit
-def _grow_states(skey, sg, send, spar, smove, sclosed, cap, sshift, ncap, hn, hsize, slot):
-    """Rehash the visited states into ``ncap`` slots; remaps the heap and ``slot`` in place of the old ones."""
-    nshift = sshift - int(math.log2(ncap // cap))
-    k2 = np.full(ncap, -1, np.int64)
-    g2 = np.empty(ncap, np.float64)
-    e2 = np.empty(ncap, np.float64)
-    p2 = np.empty(ncap, np.int64)
-    m2 = np.empty(ncap, np.int64)
-    c2 = np.zeros(ncap, np.uint8)
-    remap = np.full(cap, -1, np.int64)
-    for q in range(cap):
-        if skey[q] != -1:
-            z = _hash_slot(k2, skey[q], nshift)
-            k2[z] = skey[q]
-            g2[z] = sg[q]
-            e2[z] = send[q]
-            m2[z] = smove[q]
-            c2[z] = sclosed[q]
-            remap[q] = z
-    for q in range(cap):
-        if skey[q] != -1:
-            p2[remap[q]] = remap[spar[q]] if spar[q] >= 0 else -1
-    for q in range(hsize):
-        hn[q] = np.uint64(remap[np.int64(hn[q])])
-    return k2, g2, e2, p2, m2, c2, nshift, remap[slot]
+# -- the search ---------------------------------------------------------------------------------
+#
+# A search keeps one *record* per (voxel, safe interval) it has seen: 8 float64 slots, one cache
+# line, the integer fields stored through an int64 view of the same buffer. A voxel's records
+# are created together the first time a move reaches it (or its cover), with its safe intervals
+# (computed once per search from the reservations, not once per visit) and its heuristic;
+# ``vmap`` (uint32, one per reservation-index voxel, zero-allocated by the caller so that only
+# the pages the search touches are mapped) holds ``first record + 1``. Records are appended in
+# the order they are first seen, so a voxel's neighbours, created together, lie together. The
+# former layout, a hash from ``voxel * 256 + interval`` into six separate arrays and the safe
+# intervals recomputed at every visit, cost several cache misses per move (docs/fleet.md).
+
+#: float64 slots of a record: interval lo, interval hi, earliest arrival g, heuristic h (seconds)
+_LO, _HI, _G, _H = 0, 1, 2, 3
+#: int64 slots: voxel (reservation index), parent record (-1: none), move + 1 (0: none) | _CLOSED,
+#: and, in a voxel's first record, its number of safe intervals
+_VOX, _PAR, _MOVE, _NINT = 4, 5, 6, 7
+_REC = 8
+_CLOSED = 1 << 20
+#: ``vmap`` bits beside ``first record + 1`` (bits 0-29): the voxel holds a reservation of another
+#: owner (it is not one safe interval ``(-inf, inf)``); its one and only state is closed. Both
+#: answer a move from ``vmap`` alone, without reading the voxel's record.
+_VM_BUSY = 1 << 31
+_VM_CLOSED = 1 << 30
+_VM_INDEX = (1 << 30) - 1
 
 
 @njit
-def _sipp_kernel(occ, px, py, offsets, block_off, tau, s, t, ready_s, max_exp, hc, hv,
-                 keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi):
-    """SIPP from padded index ``s`` (on the ground at ``ready_s``) to ``t``.
+def _touch(v, rpx, rpy, vmap, vg, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi,
+           buf_lo, buf_hi, ilo, ihi, tx, ty, tz, hmode, hc, hv, W):
+    """Create the records of voxel ``v`` (reservation index, not seen yet); returns ``(first, ns)``.
 
-    Parameters
-    ----------
-    occ : uint8[:]
-        Padded occupancy (nonzero = blocked).
-    px, py : int
-        Padded extents.
-    offsets : int64[26], block_off : int64[27]
-        Move and 3x3x3 block offsets (:class:`~uavfire.grid.PaddedGrid`).
-    tau : float64[26]
-        Duration of each move (eq. 8-9).
-    s, t : int
-    ready_s : float
-        Earliest take-off.
-    max_exp : int
-        Expansion budget.
-    hc, hv : float
-        Heuristic factors: ``cell / v_cruise`` and ``cell / max(v_ascent, v_descent)``.
-    keys .. shift : reservation arrays (:class:`~uavfire.fleet.reservations.Reservations`)
-    ign_lo, ign_hi : int
-        Owner range to ignore (this flight's own).
-
-    Returns
-    -------
-    status, expansions, path_vox (int64[:]), path_arrival_s (float64[:]), path_move (int64[:])
+    Computes its safe intervals (:func:`_safe_intervals`) and its heuristic (``hmode``
+    0: :func:`_h_s` with ``hc, hv``; 1: the gauge ``W``) and appends one unvisited record
+    (``g = inf``) per interval, at least one (a voxel never safe keeps its count, 0, in
+    it). The caller guarantees capacity.
     """
-    cap = 1 << 16
-    skey = np.full(cap, -1, np.int64)
-    sg = np.empty(cap, np.float64)
-    send = np.empty(cap, np.float64)
-    spar = np.empty(cap, np.int64)
-    smove = np.empty(cap, np.int64)
-    sclosed = np.zeros(cap, np.uint8)
-    sshift = 64 - 16
-    nstates = 0
-    hn, hk = heap_new(4096)  # (f, arrival, slot), ties to the later arrival (uavfire.planners.heap)
-    hsize = 0
-    buf_lo = np.empty(1024, np.float64)
-    buf_hi = np.empty(1024, np.float64)
-    ilo = np.empty(MAX_INTERVALS, np.float64)
-    ihi = np.empty(MAX_INTERVALS, np.float64)
-    jlo = np.empty(MAX_INTERVALS, np.float64)
-    jhi = np.empty(MAX_INTERVALS, np.float64)
-
-    tx = t % px
-    r = t // px
-    ty = r % py
-    tz = r // py
-
-    # ground hold: the UAV may take off into any safe interval of the base voxel
-    ni = _safe_intervals(s, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, buf_lo, buf_hi, ilo, ihi)
-    sx = s % px
-    r = s // px
-    h0 = _h_s(sx, r % py, r // py, tx, ty, tz, hc, hv)
-    for i in range(ni):
-        if ihi[i] <= ready_s:
-            continue
-        g0 = max(ready_s, ilo[i] + _EPS)
-        key = s * 256 + i
-        slot = _hash_slot(skey, key, sshift)
-        skey[slot] = key
-        sg[slot] = g0
-        send[slot] = ihi[i]
-        spar[slot] = -1
-        smove[slot] = -1
-        nstates += 1
-        hn, hk = heap_reserve(hn, hk, hsize, 1)
-        hsize = heap_push(hn, hk, hsize, np.uint64(slot), g0 + h0, g0)
-
-    expansions = 0
-    goal_slot = -1
-    while hsize > 0:
-        top, _f, gu, hsize = heap_pop(hn, hk, hsize)
-        slot = np.int64(top)
-        if sclosed[slot] or gu > sg[slot]:
-            continue
-        sclosed[slot] = 1
-        expansions += 1
-        u = skey[slot] // 256
-        end_u = send[slot]
-        if u == t and end_u == np.inf:
-            goal_slot = slot
-            break
-        if expansions >= max_exp:
-            return KernelCode.BUDGET, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
-        blocked = 0
-        for b in range(27):
-            if occ[u + block_off[b]] != 0:
-                blocked |= 1 << b
-        ux = u % px
-        r = u // px
-        uy = r % py
-        uz = r // py
-        # grow the visited hash (load <= 1/2) and the heap before this expansion's pushes
-        if 2 * (nstates + 26 * MAX_INTERVALS) > cap:
-            ncap = cap * 2
-            while 2 * (nstates + 26 * MAX_INTERVALS) > ncap:
-                ncap *= 2
-            skey, sg, send, spar, smove, sclosed, sshift, slot = _grow_states(
-                skey, sg, send, spar, smove, sclosed, cap, sshift, ncap, hn, hsize, slot)
-            cap = ncap
-        if hsize + 26 * MAX_INTERVALS > hn.shape[0]:
-            hn, hk = heap_reserve(hn, hk, hsize, 26 * MAX_INTERVALS)
-        for m in range(26):
-            if blocked & _REQ[m]:
-                continue
-            w = u + offsets[m]
-            dur = tau[m]
-            latest = end_u - dur - _EPS  # leave u before its interval closes
-            if latest < gu:
-                continue
-            nj = _safe_intervals(w, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, buf_lo, buf_hi,
-                                 jlo, jhi)
-            hw = _h_s(ux + _DX[m], uy + _DY[m], uz + _DZ[m], tx, ty, tz, hc, hv)
-            for j in range(nj):
-                dep = max(gu, jlo[j] + _EPS)
-                if dep > latest:
-                    break  # intervals are sorted: later ones start later still
-                arr = dep + dur
-                if arr > jhi[j] - _EPS:
-                    continue
-                key = w * 256 + j
-                z = _hash_slot(skey, key, sshift)
-                if skey[z] == -1:
-                    skey[z] = key
-                    nstates += 1
-                elif sclosed[z] or arr >= sg[z]:
-                    continue
-                sg[z] = arr
-                send[z] = jhi[j]
-                spar[z] = slot
-                smove[z] = m
-                hsize = heap_push(hn, hk, hsize, np.uint64(z), arr + hw, arr)
-    if goal_slot < 0:
-        return KernelCode.UNREACHABLE, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
-    n = 0
-    q = goal_slot
-    while q >= 0:
-        n += 1
-        q = spar[q]
-    pv = np.empty(n, np.int64)
-    pa = np.empty(n, np.float64)
-    pm = np.empty(n, np.int64)
-    q = goal_slot
-    for k in range(n - 1, -1, -1):
-        pv[k] = skey[q] // 256
-        pa[k] = sg[q]
-        pm[k] = smove[q]
-        q = spar[q]
-    return KernelCode.OK, expansions, pv, pa, pm
-
-
-# -- the pitch-limited move set ------------------------------------------------------------------
+    n = _safe_intervals(v, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, buf_lo, buf_hi, ilo, ihi)
+    x = v % rpx - 1
+    r = v // rpx
+    y = r % rpy - 1
+    z = r // rpy - 1
+    if hmode == 0:
+        h = _h_s(x, y, z, tx, ty, tz, hc, hv)
+    else:
+        h = gauge_h(tx - x, ty - y, tz - z, W, False)
+    si = st.view(np.int64)
+    for j in range(max(n, 1)):
+        a = _REC * (ns + j)
+        st[a + _LO] = ilo[j] if j < n else np.inf
+        st[a + _HI] = ihi[j] if j < n else np.inf
+        st[a + _G] = np.inf
+        st[a + _H] = h
+        si[a + _VOX] = v
+        si[a + _PAR] = -1
+        si[a + _MOVE] = 0
+        si[a + _NINT] = n
+    busy = n != 1 or ilo[0] != -np.inf or ihi[0] != np.inf
+    vmap[v] = (ns + 1) | (_VM_BUSY if busy else 0)
+    vg[v] = np.inf
+    return ns, ns + max(n, 1)
 
 
 @njit
@@ -310,22 +190,49 @@ def _earliest_clear(dep, dur, n, buf_lo, buf_hi):
 
 
 @njit
-def _sipp_lattice_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, cptr, coff, vert, vert_anywhere,
-                         sx, sy, top_z, tau, W, s, t, ready_s, max_exp,
-                         keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi):
-    """SIPP over a generated move set (:mod:`uavfire.motion`) from ``s`` to ``t``.
+def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, cptr, coff, vert, vert_anywhere,
+                 sx, sy, top_z, tau, hmode, hc, hv, W, s, t, ready_s, max_exp, vmap, vg,
+                 keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi):
+    """SIPP over a move set from ``s`` to ``t`` (reservation indices), on the ground at ``ready_s``.
 
     States are keyed by the *reservation* index (one-voxel padding, that of
     :class:`~uavfire.fleet.reservations.Reservations`); occupancy is read on the
-    move set's padded grid (border ``pad``). A move ``m`` from ``u`` is legal when
-    none of its block bits ``req[m]`` is blocked and, if vertical, it lies in the
-    take-off column (``sx, sy``, up to layer ``top_z``) or in the goal's column (or
-    ``vert_anywhere``). Its departure ``d`` must keep ``[d, d + tau[m]]`` inside the
+    move set's padded grid (border ``pad``, extents ``px, py``). A move ``m`` from ``u``
+    is legal when none of its block bits ``req[m]`` is blocked and, if vertical, it lies
+    in the take-off column (``sx, sy``, up to layer ``top_z``) or in the goal's column
+    (or ``vert_anywhere``). Its departure ``d`` must keep ``[d, d + tau[m]]`` inside the
     current safe interval of ``u``, a safe interval of the target, and clear of the
     reservations of the further voxels of its cover (``coff[cptr[m]:cptr[m + 1]]``,
     reservation-index offsets): the conflict rule of
-    :mod:`uavfire.fleet.reservations`. Heuristic: the relaxed-lattice time bound
-    ``max_k W[k] . offset`` (seconds, consistent; :func:`uavfire.planners.lattice.gauge`).
+    :mod:`uavfire.fleet.reservations`. The 26 unit moves are the case ``pad = 1``,
+    no covers, ``vert_anywhere``.
+
+    Parameters
+    ----------
+    occ : uint8[:]
+        Padded occupancy (nonzero = blocked).
+    roff, mdz : int64[nm]
+        Move offsets in the reservation index, and their height change (layers).
+    req : uint64[nm, nw]
+        Block bits each move needs free (over ``block_off``, occupancy offsets).
+    tau : float64[nm]
+        Duration of each move (eq. 8-9).
+    hmode, hc, hv, W
+        Heuristic (seconds, consistent): 0: the 26-move bound of the module docstring
+        (``hc = cell / v_cruise``, ``hv = cell / max(v_ascent, v_descent)``); 1: the
+        relaxed-lattice time bound ``max_k W[k] . offset``
+        (:func:`uavfire.planners.lattice.gauge`).
+    max_exp : int
+        Expansion budget.
+    vmap : uint32[:]
+        Zeros, one per reservation-index voxel (the search's voxel map; see above).
+    vg : float64[:]
+        One per reservation-index voxel, uninitialised: the earliest arrival of the voxel's
+        first state, valid where ``vmap`` is set (read instead of the record by a move into
+        a voxel of one safe interval, the common case).
+    keys .. shift : reservation arrays (:class:`~uavfire.fleet.reservations.Reservations`)
+    ign_lo, ign_hi : int
+        Owner range to ignore (this flight's own).
 
     Returns
     -------
@@ -334,16 +241,13 @@ def _sipp_lattice_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, 
     nm = roff.shape[0]
     nw = req.shape[1]
     nb = block_off.shape[0]
-    cap = 1 << 16
-    skey = np.full(cap, -1, np.int64)
-    sg = np.empty(cap, np.float64)
-    send = np.empty(cap, np.float64)
-    spar = np.empty(cap, np.int64)
-    smove = np.empty(cap, np.int64)
-    sclosed = np.zeros(cap, np.uint8)
-    sshift = 64 - 16
-    nstates = 0
-    hn, hk = heap_new(4096)
+    # at most this many records are created in one expansion (targets and cover voxels)
+    new_per_exp = (nm + cptr[nm]) * MAX_INTERVALS
+    cap = 1 << 15
+    st = np.empty(_REC * cap, np.float64)
+    si = st.view(np.int64)
+    ns = 0
+    hp = entry_heap_new(4096)  # (f, arrival, record), ties to the later arrival (uavfire.planners.heap)
     hsize = 0
     buf_lo = np.empty(1024, np.float64)
     buf_hi = np.empty(1024, np.float64)
@@ -351,8 +255,6 @@ def _sipp_lattice_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, 
     cov_hi = np.empty(4096, np.float64)
     ilo = np.empty(MAX_INTERVALS, np.float64)
     ihi = np.empty(MAX_INTERVALS, np.float64)
-    jlo = np.empty(MAX_INTERVALS, np.float64)
-    jhi = np.empty(MAX_INTERVALS, np.float64)
     blocked = np.zeros(nw, np.uint64)
     one = np.uint64(1)
 
@@ -360,41 +262,37 @@ def _sipp_lattice_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, 
     r = t // rpx
     ty = r % rpy - 1
     tz = r // rpy - 1
-    x0 = s % rpx - 1
-    r = s // rpx
-    y0 = r % rpy - 1
-    z0 = r // rpy - 1
 
-    ni = _safe_intervals(s, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, buf_lo, buf_hi, ilo, ihi)
-    h0 = gauge_h(tx - x0, ty - y0, tz - z0, W, False)
-    for i in range(ni):
-        if ihi[i] <= ready_s:
+    # ground hold: the UAV may take off into any safe interval of the base voxel
+    k0, ns = _touch(s, rpx, rpy, vmap, vg, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift,
+                    ign_lo, ign_hi, buf_lo, buf_hi, ilo, ihi, tx, ty, tz, hmode, hc, hv, W)
+    for i in range(si[_REC * k0 + _NINT]):
+        a = _REC * (k0 + i)
+        if st[a + _HI] <= ready_s:
             continue
-        g0 = max(ready_s, ilo[i] + _EPS)
-        key = s * 256 + i
-        slot = _hash_slot(skey, key, sshift)
-        skey[slot] = key
-        sg[slot] = g0
-        send[slot] = ihi[i]
-        spar[slot] = -1
-        smove[slot] = -1
-        nstates += 1
-        hn, hk = heap_reserve(hn, hk, hsize, 1)
-        hsize = heap_push(hn, hk, hsize, np.uint64(slot), g0 + h0, g0)
+        g0 = max(ready_s, st[a + _LO] + _EPS)
+        st[a + _G] = g0
+        if i == 0:
+            vg[s] = g0
+        hp = entry_heap_grow(hp, hsize, 1)
+        hsize = entry_heap_push(hp, hsize, np.uint64(k0 + i), g0 + st[a + _H], g0)
 
     expansions = 0
-    goal_slot = -1
+    goal = -1
     while hsize > 0:
-        top, _f, gu, hsize = heap_pop(hn, hk, hsize)
-        slot = np.int64(top)
-        if sclosed[slot] or gu > sg[slot]:
-            continue
-        sclosed[slot] = 1
+        top, _f, gu, hsize = entry_heap_pop(hp, hsize)
+        k = np.int64(top)
+        a = _REC * k
+        if si[a + _MOVE] >= _CLOSED or gu > st[a + _G]:
+            continue  # a stale heap entry (lazy deletion)
+        si[a + _MOVE] += _CLOSED
         expansions += 1
-        u = skey[slot] // 256
-        end_u = send[slot]
+        u = si[a + _VOX]
+        if si[a + _NINT] == 1:
+            vmap[u] |= _VM_CLOSED
+        end_u = st[a + _HI]
         if u == t and end_u == np.inf:
-            goal_slot = slot
+            goal = k
             break
         if expansions >= max_exp:
             return KernelCode.BUDGET, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
@@ -405,20 +303,22 @@ def _sipp_lattice_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, 
         uo = (ux + pad) + px * ((uy + pad) + py * (uz + pad))
         for w in range(nw):
             blocked[w] = 0
-        for b in range(nb):
-            if occ[uo + block_off[b]] != 0:
-                blocked[b >> 6] |= one << np.uint64(b & 63)
+        for bb in range(nb):
+            if occ[uo + block_off[bb]] != 0:
+                blocked[bb >> 6] |= one << np.uint64(bb & 63)
         in_start = ux == sx and uy == sy
         in_goal = ux == tx and uy == ty
-        if 2 * (nstates + nm * MAX_INTERVALS) > cap:
-            ncap = cap * 2
-            while 2 * (nstates + nm * MAX_INTERVALS) > ncap:
+        # room for this expansion's new records and pushes, before any of them
+        if _REC * (ns + new_per_exp) > st.shape[0]:
+            ncap = st.shape[0] // _REC
+            while ncap < ns + new_per_exp:
                 ncap *= 2
-            skey, sg, send, spar, smove, sclosed, sshift, slot = _grow_states(
-                skey, sg, send, spar, smove, sclosed, cap, sshift, ncap, hn, hsize, slot)
-            cap = ncap
-        if hsize + nm * MAX_INTERVALS > hn.shape[0]:
-            hn, hk = heap_reserve(hn, hk, hsize, nm * MAX_INTERVALS)
+            st2 = np.empty(_REC * ncap, np.float64)
+            st2[: _REC * ns] = st[: _REC * ns]
+            st = st2
+            si = st.view(np.int64)
+        if hsize + nm * MAX_INTERVALS > hp.shape[0] // 3:
+            hp = entry_heap_grow(hp, hsize, nm * MAX_INTERVALS)
         for m in range(nm):
             if vert[m] and not vert_anywhere:
                 if not (in_goal or (in_start and max(uz, uz + mdz[m]) <= top_z)):
@@ -431,83 +331,108 @@ def _sipp_lattice_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, 
             if bad:
                 continue
             dur = tau[m]
-            latest = end_u - dur - _EPS
+            latest = end_u - dur - _EPS  # leave u before its interval closes
             if latest < gu:
                 continue
-            # reservations on the rest of the move's cover (sorted by lo)
-            nc = 0
+            # the rest of the move's cover: most voxels have no reservation of another owner (one
+            # safe interval, (-inf, inf)); only when one does are the reservations gathered
+            busy = False
             for c in range(cptr[m], cptr[m + 1]):
                 v = u + coff[c]
-                h = _hash_slot(keys, v, shift)
-                if keys[h] == -1:
-                    continue
-                node = heads[h]
-                while node >= 0:
-                    o = own[node]
-                    if (o < ign_lo or o > ign_hi) and hi_s[node] > gu:
-                        if nc == cov_lo.size:
-                            nc = -1
-                            break
-                        a = lo_s[node]
-                        b2 = hi_s[node]
-                        i = nc
-                        while i > 0 and cov_lo[i - 1] > a:
-                            cov_lo[i] = cov_lo[i - 1]
-                            cov_hi[i] = cov_hi[i - 1]
-                            i -= 1
-                        cov_lo[i] = a
-                        cov_hi[i] = b2
-                        nc += 1
-                    node = nxt[node]
+                if vmap[v] == 0:
+                    _q, ns = _touch(v, rpx, rpy, vmap, vg, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo,
+                                    ign_hi, buf_lo, buf_hi, ilo, ihi, tx, ty, tz, hmode, hc, hv, W)
+                if np.int64(vmap[v]) & _VM_BUSY:
+                    busy = True
+            nc = 0
+            if busy:
+                # reservations on the cover (sorted by lo)
+                for c in range(cptr[m], cptr[m + 1]):
+                    v = u + coff[c]
+                    h = _hash_slot(keys, v, shift)
+                    if keys[h] == -1:
+                        continue
+                    node = heads[h]
+                    while node >= 0:
+                        o = own[node]
+                        if (o < ign_lo or o > ign_hi) and hi_s[node] > gu:
+                            if nc == cov_lo.size:
+                                nc = -1
+                                break
+                            lo = lo_s[node]
+                            hi = hi_s[node]
+                            i = nc
+                            while i > 0 and cov_lo[i - 1] > lo:
+                                cov_lo[i] = cov_lo[i - 1]
+                                cov_hi[i] = cov_hi[i - 1]
+                                i -= 1
+                            cov_lo[i] = lo
+                            cov_hi[i] = hi
+                            nc += 1
+                        node = nxt[node]
+                    if nc < 0:
+                        break
                 if nc < 0:
-                    break
-            if nc < 0:
-                continue  # more reservations than the buffer: treat the move as blocked (conservative)
+                    continue  # more reservations than the buffer: treat the move as blocked (conservative)
             wv = u + roff[m]
-            nj = _safe_intervals(wv, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, buf_lo, buf_hi,
-                                 jlo, jhi)
-            wx = wv % rpx - 1
-            r = wv // rpx
-            wy = r % rpy - 1
-            wz = r // rpy - 1
-            hw = gauge_h(tx - wx, ty - wy, tz - wz, W, False)
-            for j in range(nj):
-                dep = max(gu, jlo[j] + _EPS)
+            e = np.int64(vmap[wv])
+            if e & _VM_CLOSED:
+                continue  # its only state is closed: nothing to improve
+            if e == 0:  # first sight of this voxel in this search
+                q0, ns = _touch(wv, rpx, rpy, vmap, vg, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo,
+                                ign_hi, buf_lo, buf_hi, ilo, ihi, tx, ty, tz, hmode, hc, hv, W)
+            else:
+                q0 = (e & _VM_INDEX) - 1
+            if nc == 0 and not (np.int64(vmap[wv]) & _VM_BUSY):
+                # one safe interval, (-inf, inf), and a clear cover: leave now (the loop below, read from vg)
+                if gu > latest:
+                    continue
+                arr = gu + dur
+                if arr >= vg[wv]:
+                    continue
+                vg[wv] = arr
+                aq = _REC * q0
+                st[aq + _G] = arr
+                si[aq + _PAR] = k
+                si[aq + _MOVE] = m + 1
+                hsize = entry_heap_push(hp, hsize, np.uint64(q0), arr + st[aq + _H], arr)
+                continue
+            for j in range(si[_REC * q0 + _NINT]):
+                q = q0 + j
+                aq = _REC * q
+                dep = max(gu, st[aq + _LO] + _EPS)
                 if nc > 0:
                     dep = _earliest_clear(dep, dur, nc, cov_lo, cov_hi)
                 if dep > latest:
                     break  # intervals are sorted and dep only grows with them: later ones start later still
                 arr = dep + dur
-                if arr > jhi[j] - _EPS:
+                if arr > st[aq + _HI] - _EPS:
                     continue
-                key = wv * 256 + j
-                z = _hash_slot(skey, key, sshift)
-                if skey[z] == -1:
-                    skey[z] = key
-                    nstates += 1
-                elif sclosed[z] or arr >= sg[z]:
+                if arr >= st[aq + _G] or si[aq + _MOVE] >= _CLOSED:
                     continue
-                sg[z] = arr
-                send[z] = jhi[j]
-                spar[z] = slot
-                smove[z] = m
-                hsize = heap_push(hn, hk, hsize, np.uint64(z), arr + hw, arr)
-    if goal_slot < 0:
+                st[aq + _G] = arr
+                si[aq + _PAR] = k
+                si[aq + _MOVE] = m + 1
+                if j == 0:
+                    vg[wv] = arr
+                hsize = entry_heap_push(hp, hsize, np.uint64(q), arr + st[aq + _H], arr)
+    if goal < 0:
         return KernelCode.UNREACHABLE, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
     n = 0
-    q = goal_slot
+    q = goal
     while q >= 0:
         n += 1
-        q = spar[q]
+        q = si[_REC * q + _PAR]
     pv = np.empty(n, np.int64)
     pa = np.empty(n, np.float64)
     pm = np.empty(n, np.int64)
-    q = goal_slot
-    for k in range(n - 1, -1, -1):
-        pv[k] = skey[q] // 256
-        pa[k] = sg[q]
-        pm[k] = smove[q]
-        q = spar[q]
+    q = goal
+    for i in range(n - 1, -1, -1):
+        a = _REC * q
+        pv[i] = si[a + _VOX]
+        pa[i] = st[a + _G]
+        pm[i] = (si[a + _MOVE] & (_CLOSED - 1)) - 1
+        q = si[a + _PAR]
     return KernelCode.OK, expansions, pv, pa, pm
 
 
@@ -553,7 +478,7 @@ def sipp_plan(grid: VoxelGrid, start, goal, uav: UAVSpec, res: Reservations, own
     """Earliest-arrival flight from ``start`` to ``goal`` against ``res``.
 
     ``motion`` (a :class:`~uavfire.motion.MoveSet`): a ``pitch_limited`` set is
-    searched by :func:`_sipp_lattice_kernel` (its moves, sweeps and exempt vertical
+    searched with its moves, sweeps and exempt vertical
     columns, ``takeoff_top_z`` the top of the take-off column); None or ``grid26``:
     the 26 unit moves.
 
@@ -567,35 +492,30 @@ def sipp_plan(grid: VoxelGrid, start, goal, uav: UAVSpec, res: Reservations, own
     runtime_s : float
     """
     t0 = time.perf_counter()
-    if motion is not None and motion.name != "grid26":
-        return _sipp_lattice(grid, start, goal, uav, res, owner, ready_s, max_expansions, motion, takeoff_top_z, t0)
-    pg = grid.padded
-    tau = move_durations_s(grid.cell_m, uav)
-    hc = grid.cell_m / uav.cruise_mps
-    hv = grid.cell_m / max(uav.ascent_mps, uav.descent_mps)
-    code, exp, pv, pa, pm = _sipp_kernel(
-        pg.occ, pg.px, pg.py, pg.offsets, pg.block_offsets, tau, pg.index(start), pg.index(goal), float(ready_s),
-        int(max_expansions), hc, hv, res.keys, res.heads, res.nxt, res.lo_s, res.hi_s, res.owner, res.shift,
-        int(owner), int(owner),
-    )
-    code = KernelCode(code)
-    tp = _timed(pg.unravel(pv), pa, pm, tau, ready_s) if code == KernelCode.OK else None
-    return code, int(exp), tp, time.perf_counter() - t0
-
-
-def _sipp_lattice(grid, start, goal, uav, res, owner, ready_s, max_expansions, ms, takeoff_top_z, t0):
-    tb = _lattice_tables(grid, ms)
-    pg = tb.pg
-    tau = lattice_durations_s(grid.cell_m, uav, ms)
-    W = cached_gauge(ms, tau, False)
     rpx, rpy = grid.nx + 2, grid.ny + 2
     rindex = lambda v: (int(v[0]) + 1) + rpx * ((int(v[1]) + 1) + rpy * (int(v[2]) + 1))  # noqa: E731
-    top = grid.nz if takeoff_top_z is None else int(takeoff_top_z)
-    code, exp, pv, pa, pm = _sipp_lattice_kernel(
-        pg.occ, pg.px, pg.py, pg.pad, rpx, rpy, tb.roff, tb.mdz, tb.req, tb.block_off, tb.cptr, tb.coff, tb.vert,
-        bool(ms.vertical_anywhere), int(start[0]), int(start[1]), top, tau, W, rindex(start), rindex(goal),
-        float(ready_s), int(max_expansions), res.keys, res.heads, res.nxt, res.lo_s, res.hi_s, res.owner, res.shift,
-        int(owner), int(owner),
+    if motion is not None and motion.name != "grid26":
+        tb = _lattice_tables(grid, motion)
+        pg = tb.pg
+        tau = lattice_durations_s(grid.cell_m, uav, motion)
+        W = cached_gauge(motion, tau, False)
+        top = grid.nz if takeoff_top_z is None else int(takeoff_top_z)
+        tables = (pg.occ, pg.px, pg.py, pg.pad, rpx, rpy, tb.roff, tb.mdz, tb.req, tb.block_off, tb.cptr, tb.coff,
+                  tb.vert, bool(motion.vertical_anywhere), int(start[0]), int(start[1]), top, tau, 1, 0.0, 0.0, W)
+    else:
+        pg = grid.padded  # border 1: its flat index is the reservation index
+        tau = move_durations_s(grid.cell_m, uav)
+        hc = grid.cell_m / uav.cruise_mps
+        hv = grid.cell_m / max(uav.ascent_mps, uav.descent_mps)
+        tables = (pg.occ, pg.px, pg.py, 1, rpx, rpy, pg.offsets, _DZ, _REQ_WORDS, pg.block_offsets, _NO_COVER_PTR,
+                  _NO_COVER, _NOT_VERTICAL, True, int(start[0]), int(start[1]), grid.nz, tau, 0, hc, hv, _NO_GAUGE)
+    # the search's voxel map: zero pages, mapped only where the search goes (freed on return)
+    n_vox = rpx * rpy * (grid.nz + 2)
+    vmap = np.zeros(n_vox, np.uint32)
+    vg = np.empty(n_vox, np.float64)
+    code, exp, pv, pa, pm = _sipp_kernel(
+        *tables, rindex(start), rindex(goal), float(ready_s), int(max_expansions), vmap, vg,
+        res.keys, res.heads, res.nxt, res.lo_s, res.hi_s, res.owner, res.shift, int(owner), int(owner),
     )
     code = KernelCode(code)
     tp = None
