@@ -43,7 +43,7 @@ from uavfire.fleet.reservations import Reservations, _hash_slot, segment_cover
 MAX_INTERVALS = 256
 #: the 26 unit moves as a move set of the kernel: one block word, no covers, no vertical limits
 _REQ_WORDS = np.ascontiguousarray(MOVE_REQUIRED.astype(np.uint64).reshape(-1, 1))
-_DZ = np.ascontiguousarray(MOVES[:, 2], dtype=np.int64)
+_DX, _DY, _DZ = (np.ascontiguousarray(MOVES[:, k], dtype=np.int64) for k in range(3))
 _NO_COVER_PTR = np.zeros(len(MOVES) + 1, np.int64)
 _NO_COVER = np.zeros(0, np.int64)
 _NOT_VERTICAL = np.zeros(len(MOVES), np.bool_)
@@ -117,50 +117,50 @@ def _h_s(x, y, z, tx, ty, tz, hc, hv):
 
 # -- the search ---------------------------------------------------------------------------------
 #
-# A search keeps one *record* per (voxel, safe interval) it has seen: 8 float64 slots, one cache
-# line, the integer fields stored through an int64 view of the same buffer. A voxel's records
-# are created together the first time a move reaches it (or its cover), with its safe intervals
-# (computed once per search from the reservations, not once per visit) and its heuristic;
-# ``vmap`` (uint32, one per reservation-index voxel, zero-allocated by the caller so that only
-# the pages the search touches are mapped) holds ``first record + 1``. Records are appended in
-# the order they are first seen, so a voxel's neighbours, created together, lie together. The
-# former layout, a hash from ``voxel * 256 + interval`` into six separate arrays and the safe
-# intervals recomputed at every visit, cost several cache misses per move (docs/fleet.md).
+# Most voxels hold no reservation of another owner: one safe interval, (-inf, inf), one state.
+# Such a *free* voxel keeps its state in per-voxel arrays, as a plain A* does: ``vg`` (earliest
+# arrival) and ``vmv`` (move + 1 | parent's interval << 8; the parent voxel is the target minus
+# the move). A *busy* voxel (reservations of another owner) gets one *record* per safe interval:
+# 8 float64 slots, one cache line, the integer fields through an int64 view of the same buffer,
+# appended when the search first reaches the voxel. ``vmap`` (uint32 per voxel) says whether the
+# search has seen the voxel, whether it is busy (then the index of its first record) and whether
+# its only state is closed. A voxel's safe intervals are computed once per search (when first
+# seen), not once per visit. The per-voxel arrays cover the whole grid but are zero-allocated
+# (``vmap``) or left uninitialised (read only where ``vmap`` says seen), so only the pages the
+# search touches are mapped, and they are freed when it returns.
+#
+# A heap entry or a parent names a state as a *node*: the voxel (free) or ``_REC_NODE | record``.
 
 #: float64 slots of a record: interval lo, interval hi, earliest arrival g, heuristic h (seconds)
 _LO, _HI, _G, _H = 0, 1, 2, 3
-#: int64 slots: voxel (reservation index), parent record (-1: none), move + 1 (0: none) | _CLOSED,
-#: and, in a voxel's first record, its number of safe intervals
+#: int64 slots: voxel (reservation index), parent node (-1: none), move + 1 (0: none) | _CLOSED,
+#: the voxel's number of safe intervals
 _VOX, _PAR, _MOVE, _NINT = 4, 5, 6, 7
 _REC = 8
 _CLOSED = 1 << 20
-#: ``vmap`` bits beside ``first record + 1`` (bits 0-29): the voxel holds a reservation of another
-#: owner (it is not one safe interval ``(-inf, inf)``); its one and only state is closed. Both
-#: answer a move from ``vmap`` alone, without reading the voxel's record.
+#: a node that is a record (below 2**53: the heap keeps nodes in float64)
+_REC_NODE = 1 << 50
+#: ``vmap`` bits: seen in this search; busy (bits 0-28: its first record + 1); only state closed
+_VM_SEEN = 1 << 29
 _VM_BUSY = 1 << 31
 _VM_CLOSED = 1 << 30
-_VM_INDEX = (1 << 30) - 1
+_VM_INDEX = (1 << 29) - 1
 
 
 @njit
-def _touch(v, rpx, rpy, vmap, vg, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi,
-           buf_lo, buf_hi, ilo, ihi, tx, ty, tz, hmode, hc, hv, W):
-    """Create the records of voxel ``v`` (reservation index, not seen yet); returns ``(first, ns)``.
+def _touch(v, vmap, vg, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, buf_lo, buf_hi, ilo, ihi,
+           h):
+    """Mark voxel ``v`` (reservation index, not seen yet) seen; returns its ``vmap`` value and ``ns``.
 
-    Computes its safe intervals (:func:`_safe_intervals`) and its heuristic (``hmode``
-    0: :func:`_h_s` with ``hc, hv``; 1: the gauge ``W``) and appends one unvisited record
-    (``g = inf``) per interval, at least one (a voxel never safe keeps its count, 0, in
-    it). The caller guarantees capacity.
+    A busy voxel (:func:`_safe_intervals` is not one interval ``(-inf, inf)``) gets one
+    unvisited record (``g = inf``) per safe interval, at least one (a voxel never safe
+    keeps its count, 0, in it), with heuristic ``h``. The caller guarantees capacity.
     """
     n = _safe_intervals(v, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, buf_lo, buf_hi, ilo, ihi)
-    x = v % rpx - 1
-    r = v // rpx
-    y = r % rpy - 1
-    z = r // rpy - 1
-    if hmode == 0:
-        h = _h_s(x, y, z, tx, ty, tz, hc, hv)
-    else:
-        h = gauge_h(tx - x, ty - y, tz - z, W, False)
+    vg[v] = np.inf
+    if n == 1 and ilo[0] == -np.inf and ihi[0] == np.inf:
+        vmap[v] = _VM_SEEN
+        return np.int64(_VM_SEEN), ns
     si = st.view(np.int64)
     for j in range(max(n, 1)):
         a = _REC * (ns + j)
@@ -172,10 +172,17 @@ def _touch(v, rpx, rpy, vmap, vg, st, ns, keys, heads, nxt, lo_s, hi_s, own, shi
         si[a + _PAR] = -1
         si[a + _MOVE] = 0
         si[a + _NINT] = n
-    busy = n != 1 or ilo[0] != -np.inf or ihi[0] != np.inf
-    vmap[v] = (ns + 1) | (_VM_BUSY if busy else 0)
-    vg[v] = np.inf
-    return ns, ns + max(n, 1)
+    e = (ns + 1) | _VM_SEEN | _VM_BUSY
+    vmap[v] = e
+    return np.int64(e), ns + max(n, 1)
+
+
+@njit
+def _h_at(x, y, z, tx, ty, tz, hmode, hc, hv, W):
+    """Heuristic at voxel ``(x, y, z)``: ``hmode`` 0: :func:`_h_s`; 1: the gauge ``W``."""
+    if hmode == 0:
+        return _h_s(x, y, z, tx, ty, tz, hc, hv)
+    return gauge_h(tx - x, ty - y, tz - z, W, False)
 
 
 @njit
@@ -190,8 +197,8 @@ def _earliest_clear(dep, dur, n, buf_lo, buf_hi):
 
 
 @njit
-def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, cptr, coff, vert, vert_anywhere,
-                 sx, sy, top_z, tau, hmode, hc, hv, W, s, t, ready_s, max_exp, vmap, vg,
+def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdx, mdy, mdz, req, block_off, cptr, coff, vert, vert_anywhere,
+                 sx, sy, top_z, tau, hmode, hc, hv, W, s, t, ready_s, max_exp, vmap, vg, vmv,
                  keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi):
     """SIPP over a move set from ``s`` to ``t`` (reservation indices), on the ground at ``ready_s``.
 
@@ -211,8 +218,10 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, cptr, co
     ----------
     occ : uint8[:]
         Padded occupancy (nonzero = blocked).
-    roff, mdz : int64[nm]
-        Move offsets in the reservation index, and their height change (layers).
+    roff : int64[nm]
+        Move offsets in the reservation index.
+    mdx, mdy, mdz : int64[nm]
+        The moves' components (cells).
     req : uint64[nm, nw]
         Block bits each move needs free (over ``block_off``, occupancy offsets).
     tau : float64[nm]
@@ -225,11 +234,9 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, cptr, co
     max_exp : int
         Expansion budget.
     vmap : uint32[:]
-        Zeros, one per reservation-index voxel (the search's voxel map; see above).
-    vg : float64[:]
-        One per reservation-index voxel, uninitialised: the earliest arrival of the voxel's
-        first state, valid where ``vmap`` is set (read instead of the record by a move into
-        a voxel of one safe interval, the common case).
+        Zeros, one per reservation-index voxel (see the comment above the kernel).
+    vg : float64[:], vmv : uint16[:]
+        One per reservation-index voxel, uninitialised: a free voxel's state.
     keys .. shift : reservation arrays (:class:`~uavfire.fleet.reservations.Reservations`)
     ign_lo, ign_hi : int
         Owner range to ignore (this flight's own).
@@ -243,11 +250,11 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, cptr, co
     nb = block_off.shape[0]
     # at most this many records are created in one expansion (targets and cover voxels)
     new_per_exp = (nm + cptr[nm]) * MAX_INTERVALS
-    cap = 1 << 15
+    cap = 1 << 12
     st = np.empty(_REC * cap, np.float64)
     si = st.view(np.int64)
     ns = 0
-    hp = entry_heap_new(4096)  # (f, arrival, record), ties to the later arrival (uavfire.planners.heap)
+    hp = entry_heap_new(4096)  # (f, arrival, node), ties to the later arrival (uavfire.planners.heap)
     hsize = 0
     buf_lo = np.empty(1024, np.float64)
     buf_hi = np.empty(1024, np.float64)
@@ -264,35 +271,52 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, cptr, co
     tz = r // rpy - 1
 
     # ground hold: the UAV may take off into any safe interval of the base voxel
-    k0, ns = _touch(s, rpx, rpy, vmap, vg, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift,
-                    ign_lo, ign_hi, buf_lo, buf_hi, ilo, ihi, tx, ty, tz, hmode, hc, hv, W)
-    for i in range(si[_REC * k0 + _NINT]):
-        a = _REC * (k0 + i)
-        if st[a + _HI] <= ready_s:
-            continue
-        g0 = max(ready_s, st[a + _LO] + _EPS)
-        st[a + _G] = g0
-        if i == 0:
-            vg[s] = g0
-        hp = entry_heap_grow(hp, hsize, 1)
-        hsize = entry_heap_push(hp, hsize, np.uint64(k0 + i), g0 + st[a + _H], g0)
+    x0 = s % rpx - 1
+    r = s // rpx
+    e, ns = _touch(s, vmap, vg, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, buf_lo, buf_hi,
+                   ilo, ihi, _h_at(x0, r % rpy - 1, r // rpy - 1, tx, ty, tz, hmode, hc, hv, W))
+    h0 = _h_at(x0, r % rpy - 1, r // rpy - 1, tx, ty, tz, hmode, hc, hv, W)
+    if e & _VM_BUSY:
+        k0 = (e & _VM_INDEX) - 1
+        for i in range(si[_REC * k0 + _NINT]):
+            a = _REC * (k0 + i)
+            if st[a + _HI] <= ready_s:
+                continue
+            g0 = max(ready_s, st[a + _LO] + _EPS)
+            st[a + _G] = g0
+            hp = entry_heap_grow(hp, hsize, 1)
+            hsize = entry_heap_push(hp, hsize, np.uint64(_REC_NODE | (k0 + i)), g0 + h0, g0)
+    else:
+        g0 = max(ready_s, -np.inf + _EPS)
+        vg[s] = g0
+        vmv[s] = 0
+        hsize = entry_heap_push(hp, hsize, np.uint64(s), g0 + h0, g0)
 
     expansions = 0
     goal = -1
     while hsize > 0:
         top, _f, gu, hsize = entry_heap_pop(hp, hsize)
-        k = np.int64(top)
-        a = _REC * k
-        if si[a + _MOVE] >= _CLOSED or gu > st[a + _G]:
-            continue  # a stale heap entry (lazy deletion)
-        si[a + _MOVE] += _CLOSED
-        expansions += 1
-        u = si[a + _VOX]
-        if si[a + _NINT] == 1:
+        node = np.int64(top)
+        if node & _REC_NODE:
+            a = _REC * (node - _REC_NODE)
+            if si[a + _MOVE] >= _CLOSED or gu > st[a + _G]:
+                continue  # a stale heap entry (lazy deletion)
+            si[a + _MOVE] += _CLOSED
+            u = si[a + _VOX]
+            end_u = st[a + _HI]
+            uj = node - _REC_NODE - ((np.int64(vmap[u]) & _VM_INDEX) - 1)  # its interval
+            if si[a + _NINT] == 1:
+                vmap[u] |= _VM_CLOSED
+        else:
+            u = node
+            if np.int64(vmap[u]) & _VM_CLOSED or gu > vg[u]:
+                continue
             vmap[u] |= _VM_CLOSED
-        end_u = st[a + _HI]
+            end_u = np.inf
+            uj = 0
+        expansions += 1
         if u == t and end_u == np.inf:
-            goal = k
+            goal = node
             break
         if expansions >= max_exp:
             return KernelCode.BUDGET, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
@@ -334,15 +358,22 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, cptr, co
             latest = end_u - dur - _EPS  # leave u before its interval closes
             if latest < gu:
                 continue
-            # the rest of the move's cover: most voxels have no reservation of another owner (one
-            # safe interval, (-inf, inf)); only when one does are the reservations gathered
+            wv = u + roff[m]
+            e = np.int64(vmap[wv])
+            if e & _VM_CLOSED:
+                continue  # its only state is closed: nothing to improve
+            # the rest of the move's cover: most voxels have no reservation of another owner;
+            # only when one does are the reservations gathered
             busy = False
             for c in range(cptr[m], cptr[m + 1]):
                 v = u + coff[c]
-                if vmap[v] == 0:
-                    _q, ns = _touch(v, rpx, rpy, vmap, vg, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo,
-                                    ign_hi, buf_lo, buf_hi, ilo, ihi, tx, ty, tz, hmode, hc, hv, W)
-                if np.int64(vmap[v]) & _VM_BUSY:
+                ec = np.int64(vmap[v])
+                if ec == 0:
+                    r = v // rpx
+                    hc_v = _h_at(v % rpx - 1, r % rpy - 1, r // rpy - 1, tx, ty, tz, hmode, hc, hv, W)
+                    ec, ns = _touch(v, vmap, vg, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi,
+                                    buf_lo, buf_hi, ilo, ihi, hc_v)
+                if ec & _VM_BUSY:
                     busy = True
             nc = 0
             if busy:
@@ -352,15 +383,15 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, cptr, co
                     h = _hash_slot(keys, v, shift)
                     if keys[h] == -1:
                         continue
-                    node = heads[h]
-                    while node >= 0:
-                        o = own[node]
-                        if (o < ign_lo or o > ign_hi) and hi_s[node] > gu:
+                    rn = heads[h]
+                    while rn >= 0:
+                        o = own[rn]
+                        if (o < ign_lo or o > ign_hi) and hi_s[rn] > gu:
                             if nc == cov_lo.size:
                                 nc = -1
                                 break
-                            lo = lo_s[node]
-                            hi = hi_s[node]
+                            lo = lo_s[rn]
+                            hi = hi_s[rn]
                             i = nc
                             while i > 0 and cov_lo[i - 1] > lo:
                                 cov_lo[i] = cov_lo[i - 1]
@@ -369,34 +400,31 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, cptr, co
                             cov_lo[i] = lo
                             cov_hi[i] = hi
                             nc += 1
-                        node = nxt[node]
+                        rn = nxt[rn]
                     if nc < 0:
                         break
                 if nc < 0:
                     continue  # more reservations than the buffer: treat the move as blocked (conservative)
-            wv = u + roff[m]
-            e = np.int64(vmap[wv])
-            if e & _VM_CLOSED:
-                continue  # its only state is closed: nothing to improve
             if e == 0:  # first sight of this voxel in this search
-                q0, ns = _touch(wv, rpx, rpy, vmap, vg, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo,
-                                ign_hi, buf_lo, buf_hi, ilo, ihi, tx, ty, tz, hmode, hc, hv, W)
-            else:
-                q0 = (e & _VM_INDEX) - 1
-            if nc == 0 and not (np.int64(vmap[wv]) & _VM_BUSY):
-                # one safe interval, (-inf, inf), and a clear cover: leave now (the loop below, read from vg)
-                if gu > latest:
+                e, ns = _touch(wv, vmap, vg, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi,
+                               buf_lo, buf_hi, ilo, ihi,
+                               _h_at(ux + mdx[m], uy + mdy[m], uz + mdz[m], tx, ty, tz, hmode, hc, hv, W))
+            if not (e & _VM_BUSY):
+                # one safe interval, (-inf, inf): the loop below with dep = max(gu, -inf + eps)
+                dep = gu
+                if nc > 0:
+                    dep = _earliest_clear(dep, dur, nc, cov_lo, cov_hi)
+                if dep > latest:
                     continue
-                arr = gu + dur
+                arr = dep + dur
                 if arr >= vg[wv]:
                     continue
                 vg[wv] = arr
-                aq = _REC * q0
-                st[aq + _G] = arr
-                si[aq + _PAR] = k
-                si[aq + _MOVE] = m + 1
-                hsize = entry_heap_push(hp, hsize, np.uint64(q0), arr + st[aq + _H], arr)
+                vmv[wv] = (m + 1) | (uj << 8)
+                hw = _h_at(ux + mdx[m], uy + mdy[m], uz + mdz[m], tx, ty, tz, hmode, hc, hv, W)
+                hsize = entry_heap_push(hp, hsize, np.uint64(wv), arr + hw, arr)
                 continue
+            q0 = (e & _VM_INDEX) - 1
             for j in range(si[_REC * q0 + _NINT]):
                 q = q0 + j
                 aq = _REC * q
@@ -411,29 +439,49 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdz, req, block_off, cptr, co
                 if arr >= st[aq + _G] or si[aq + _MOVE] >= _CLOSED:
                     continue
                 st[aq + _G] = arr
-                si[aq + _PAR] = k
+                si[aq + _PAR] = node
                 si[aq + _MOVE] = m + 1
-                if j == 0:
-                    vg[wv] = arr
-                hsize = entry_heap_push(hp, hsize, np.uint64(q), arr + st[aq + _H], arr)
+                hsize = entry_heap_push(hp, hsize, np.uint64(_REC_NODE | q), arr + st[aq + _H], arr)
     if goal < 0:
         return KernelCode.UNREACHABLE, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
+    # trace back from the goal's node
     n = 0
     q = goal
     while q >= 0:
         n += 1
-        q = si[_REC * q + _PAR]
+        q = _parent(q, vmap, vmv, si, roff)
     pv = np.empty(n, np.int64)
     pa = np.empty(n, np.float64)
     pm = np.empty(n, np.int64)
     q = goal
     for i in range(n - 1, -1, -1):
-        a = _REC * q
-        pv[i] = si[a + _VOX]
-        pa[i] = st[a + _G]
-        pm[i] = (si[a + _MOVE] & (_CLOSED - 1)) - 1
-        q = si[a + _PAR]
+        if q & _REC_NODE:
+            a = _REC * (q - _REC_NODE)
+            pv[i] = si[a + _VOX]
+            pa[i] = st[a + _G]
+            pm[i] = (si[a + _MOVE] & (_CLOSED - 1)) - 1
+        else:
+            pv[i] = q
+            pa[i] = vg[q]
+            pm[i] = np.int64(vmv[q] & 255) - 1
+        q = _parent(q, vmap, vmv, si, roff)
     return KernelCode.OK, expansions, pv, pa, pm
+
+
+@njit
+def _parent(q, vmap, vmv, si, roff):
+    """The parent node of node ``q`` (-1 for a start state)."""
+    if q & _REC_NODE:
+        return si[_REC * (q - _REC_NODE) + _PAR]
+    mv = np.int64(vmv[q])
+    m = (mv & 255) - 1
+    if m < 0:
+        return np.int64(-1)
+    p = q - roff[m]
+    e = np.int64(vmap[p])
+    if e & _VM_BUSY:
+        return _REC_NODE | ((e & _VM_INDEX) - 1 + (mv >> 8))
+    return p
 
 
 def move_durations_s(cell_m: float, uav: UAVSpec) -> np.ndarray:
@@ -450,7 +498,7 @@ class _LatticeTables:
         rpx, rpy = grid.nx + 2, grid.ny + 2
         m = ms.moves
         self.roff = np.ascontiguousarray(m[:, 0] + rpx * (m[:, 1] + rpy * m[:, 2]), dtype=np.int64)
-        self.mdz = np.ascontiguousarray(m[:, 2], dtype=np.int64)
+        self.mdx, self.mdy, self.mdz = (np.ascontiguousarray(m[:, k], dtype=np.int64) for k in range(3))
         self.req = ms.required_words()
         self.block_off = ms.block_offsets(pg.px, pg.py)
         covers = [segment_cover(tuple(int(c) for c in d)) for d in m]
@@ -500,21 +548,22 @@ def sipp_plan(grid: VoxelGrid, start, goal, uav: UAVSpec, res: Reservations, own
         tau = lattice_durations_s(grid.cell_m, uav, motion)
         W = cached_gauge(motion, tau, False)
         top = grid.nz if takeoff_top_z is None else int(takeoff_top_z)
-        tables = (pg.occ, pg.px, pg.py, pg.pad, rpx, rpy, tb.roff, tb.mdz, tb.req, tb.block_off, tb.cptr, tb.coff,
+        tables = (pg.occ, pg.px, pg.py, pg.pad, rpx, rpy, tb.roff, tb.mdx, tb.mdy, tb.mdz, tb.req, tb.block_off, tb.cptr, tb.coff,
                   tb.vert, bool(motion.vertical_anywhere), int(start[0]), int(start[1]), top, tau, 1, 0.0, 0.0, W)
     else:
         pg = grid.padded  # border 1: its flat index is the reservation index
         tau = move_durations_s(grid.cell_m, uav)
         hc = grid.cell_m / uav.cruise_mps
         hv = grid.cell_m / max(uav.ascent_mps, uav.descent_mps)
-        tables = (pg.occ, pg.px, pg.py, 1, rpx, rpy, pg.offsets, _DZ, _REQ_WORDS, pg.block_offsets, _NO_COVER_PTR,
+        tables = (pg.occ, pg.px, pg.py, 1, rpx, rpy, pg.offsets, _DX, _DY, _DZ, _REQ_WORDS, pg.block_offsets, _NO_COVER_PTR,
                   _NO_COVER, _NOT_VERTICAL, True, int(start[0]), int(start[1]), grid.nz, tau, 0, hc, hv, _NO_GAUGE)
     # the search's voxel map: zero pages, mapped only where the search goes (freed on return)
     n_vox = rpx * rpy * (grid.nz + 2)
     vmap = np.zeros(n_vox, np.uint32)
     vg = np.empty(n_vox, np.float64)
+    vmv = np.empty(n_vox, np.uint16)
     code, exp, pv, pa, pm = _sipp_kernel(
-        *tables, rindex(start), rindex(goal), float(ready_s), int(max_expansions), vmap, vg,
+        *tables, rindex(start), rindex(goal), float(ready_s), int(max_expansions), vmap, vg, vmv,
         res.keys, res.heads, res.nxt, res.lo_s, res.hi_s, res.owner, res.shift, int(owner), int(owner),
     )
     code = KernelCode(code)
