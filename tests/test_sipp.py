@@ -1,5 +1,7 @@
 """SIPP: optimal without reservations (vs naive_fleet.min_flight_time_s, heapq Dijkstra over eq. 9 move times), waits
-when a window is reserved, conflict-free, statuses."""
+when a window is reserved, conflict-free, statuses; with random traffic, the earliest arrival of the slow SIPP of
+naive_sipp.py (both move sets; the lattice's conflict cover is reservations.segment_cover, the rule itself, tested on
+its own in test_fleet_motion.py)."""
 
 from __future__ import annotations
 
@@ -7,9 +9,13 @@ import numpy as np
 import pytest
 
 from naive_fleet import NaiveReservations, min_flight_time_s, naive_first_conflict, naive_min_separation
-from reference import path_is_legal
+from naive_motion import legal
+from naive_sipp import sipp_earliest_arrival
+from reference import GRID26, box_free, move_time_s, path_is_legal
 from uavfire.fleet import Reservations, TimedPath, check_separation, required_radius_m, sipp_plan
+from uavfire.fleet.reservations import segment_cover
 from uavfire.grid import VoxelGrid
+from uavfire.motion import move_set
 from uavfire.planners.common import KernelCode
 from uavfire.uav import UAVSpec
 
@@ -78,3 +84,95 @@ def test_sipp_statuses():
     res = Reservations(walled, required_radius_m(D_MIN, walled.cell_m))
     code, _, tp, _ = sipp_plan(walled, (0, 0, 0), (9, 9, 2), UAV, res, 0, 0.0)
     assert code == KernelCode.UNREACHABLE and tp is None
+
+
+# -- against the slow reference, with reservations (tests/naive_sipp.py) ------------------------
+
+PITCH = 30.0
+MS = move_set("pitch_limited", PITCH, 2)
+
+
+def _random_traffic(grid, rng, n_flights, owner0=0):
+    """A few other flights: hovers and straight legs at random places and times, in both tables."""
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    naive = NaiveReservations(grid.shape, grid.cell_m, res.radius_m)
+    nz, ny, nx = grid.shape
+    for k in range(n_flights):
+        a = [rng.integers(0, nx), rng.integers(0, ny), rng.integers(0, nz)]
+        t0 = float(rng.uniform(0.0, 20.0))
+        if rng.random() < 0.5:  # hover for a while
+            pts = grid.voxel_to_world(np.array([a]))
+            times = [t0]
+            hold = t0 + float(rng.uniform(2.0, 30.0))
+        else:  # a straight leg, then a short hover
+            b = [rng.integers(0, nx), rng.integers(0, ny), rng.integers(0, nz)]
+            pts = grid.voxel_to_world(np.array([a, b]))
+            times = [t0, t0 + float(np.linalg.norm(pts[1] - pts[0])) / UAV.cruise_mps + 0.1]
+            hold = times[-1] + float(rng.uniform(0.0, 10.0))
+        res.insert(pts, times, owner0 + k, hold_end_s=hold)
+        naive.insert(pts.tolist(), list(times), owner0 + k, hold_end=hold)
+    return res, naive
+
+
+def _windows(naive):
+    by_voxel = {}
+    for v, lo, hi, _owner in naive.items:
+        by_voxel.setdefault(tuple(int(c) for c in v), []).append((lo, hi))
+    return lambda v: by_voxel.get(tuple(v), [])
+
+
+def _tau(d):
+    return move_time_s(d, 5.0, UAV.cruise_mps, UAV.ascent_mps, UAV.descent_mps)
+
+
+@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("model", ["grid26", "pitch_limited"])
+def test_sipp_earliest_arrival_matches_the_reference_with_traffic(seed, model):
+    """Random city blocks and random traffic: the kernel's arrival is the reference's earliest
+    arrival (up to the kernel's 1e-6 s margins), and its flight conflicts with nothing."""
+    rng = np.random.default_rng(100 + seed)
+    occ = (rng.random((3, 9, 9)) < 0.2).astype(np.uint8)
+    start, goal = (0, 0, 0), (8, 8, 2)
+    occ[:, 0, 0] = 0  # the take-off column
+    occ[:, 8, 8] = 0  # the goal's column
+    grid = VoxelGrid(occ, 5.0)
+    res, naive = _random_traffic(grid, rng, n_flights=int(rng.integers(1, 6)))
+    me = 50
+    ready = float(rng.uniform(0.0, 10.0))
+    if model == "grid26":
+        code, _, tp, _ = sipp_plan(grid, start, goal, UAV, res, me, ready)
+        best = sipp_earliest_arrival(occ, start, goal, GRID26, _tau, _windows(naive), ready, box_free)
+    else:
+        code, _, tp, _ = sipp_plan(grid, start, goal, UAV, res, me, ready, motion=MS, takeoff_top_z=2)
+        moves = [tuple(int(c) for c in d) for d in MS.moves]
+        best = sipp_earliest_arrival(
+            occ, start, goal, moves, _tau, _windows(naive), ready, lambda o, v, d: legal(o, v, d),
+            cover=lambda d: [tuple(int(c) for c in e) for e in segment_cover(d)],
+            vertical_ok=lambda v, d: v[:2] == goal[:2] or (v[:2] == start[:2] and max(v[2], v[2] + d[2]) <= 2))
+    if not np.isfinite(best):
+        assert code == KernelCode.UNREACHABLE and tp is None
+        return
+    assert code == KernelCode.OK
+    arr = tp.arrival_times_s(grid, UAV)[-1]
+    assert arr == pytest.approx(best, abs=1e-3)
+    pv, t, wp = tp.expanded(grid, UAV)
+    assert res.first_conflict(pv, t, ignore=(me, me)) is None
+    assert naive_first_conflict(naive, [tuple(v) for v in tp.vox[wp]], t.tolist(), ignore=(me,)) == -1
+
+
+def test_sipp_goal_held_until_late_waits_without_searching_everything():
+    """The goal is held by another UAV for 500 s: the earliest arrival is right after it leaves;
+    the search need not expand every state reachable in those 500 s (docs/fleet.md)."""
+    occ = np.zeros((4, 60, 60), np.uint8)
+    grid = VoxelGrid(occ, 5.0)
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    goal = (40, 40, 2)
+    pts = grid.voxel_to_world(np.array([goal]))
+    res.insert(pts, [0.0], owner=0, hold_end_s=500.0)
+    code, exp, tp, _ = sipp_plan(grid, (0, 0, 0), goal, UAV, res, 1, 0.0)
+    assert code == KernelCode.OK
+    arr = tp.arrival_times_s(grid, UAV)[-1]
+    assert 500.0 < arr < 500.0 + 10.0
+    pv, t, _ = tp.expanded(grid, UAV)
+    assert res.first_conflict(pv, t, ignore=(1, 1)) is None
+    assert exp < 0.05 * grid.occ.size, f"{exp} expansions for a {grid.occ.size}-voxel grid"

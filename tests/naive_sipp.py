@@ -1,0 +1,107 @@
+"""A slow, obvious SIPP: the earliest arrival against reserved time windows (never imports uavfire).
+
+States are ``(voxel, safe interval)``, the safe intervals being the gaps between the
+merged reserved windows of other flights at that voxel (a plain list, e.g.
+:class:`naive_fleet.NaiveReservations` items). A move ``d`` of duration ``tau(d)`` from
+``u`` (reached at ``g`` in its interval ``I``) to ``w`` may leave at any ``dep >= g`` with
+``[dep, dep + tau]`` inside ``I``, inside a safe interval of ``w`` and overlapping no
+reserved window of the move's further cover voxels (``cover(d)``: offsets from ``u``);
+touching ends are allowed. Take-off may be held on the ground. The goal state needs the
+interval that lasts for ever. A heapq Dijkstra over these states by arrival time (the
+earliest arrival dominates: a UAV may always wait) gives the earliest arrival.
+
+The kernel keeps 1e-6 s margins at every interval end, so its arrivals may be a few
+microseconds later than these.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+
+def safe_intervals(windows) -> list[tuple[float, float]]:
+    """The gaps between the merged closed windows ``[(lo, hi), ...]`` (sorted)."""
+    out = []
+    start = -math.inf
+    for lo, hi in sorted(windows):
+        if lo > start:
+            out.append((start, lo))
+        start = max(start, hi)
+    if start < math.inf:
+        out.append((start, math.inf))
+    return out
+
+
+def earliest_clear(dep, tau, windows) -> float:
+    """Earliest ``d >= dep`` with ``[d, d + tau]`` overlapping no window (touching allowed)."""
+    moved = True
+    while moved:
+        moved = False
+        for lo, hi in windows:
+            if lo < dep + tau and hi > dep:
+                dep = hi
+                moved = True
+    return dep
+
+
+def sipp_earliest_arrival(occ, start, goal, moves, tau, windows_at, ready_s, allowed, cover=lambda d: (),
+                          vertical_ok=lambda v, d: True) -> float:
+    """Earliest arrival at ``goal`` (for ever safe from then on); ``inf`` if there is none.
+
+    Parameters
+    ----------
+    occ : ndarray (nz, ny, nx)
+    moves : iterable of (dx, dy, dz)
+    tau : callable d -> seconds
+    windows_at : callable (x, y, z) -> list of (lo, hi), the other flights' reserved windows
+    allowed : callable (occ, v, d) -> bool, the static move rule
+    cover : callable d -> offsets of the further voxels the conflict rule checks
+    vertical_ok : callable (v, d) -> bool, where a pure vertical move is allowed
+    """
+    nz, ny, nx = occ.shape
+    safe = {}
+
+    def intervals(v):
+        if v not in safe:
+            safe[v] = safe_intervals(windows_at(v))
+        return safe[v]
+
+    best = {}
+    heap = []
+    for i, (lo, hi) in enumerate(intervals(tuple(start))):
+        if hi > ready_s:
+            g0 = max(ready_s, lo)
+            best[(tuple(start), i)] = g0
+            heapq.heappush(heap, (g0, tuple(start), i))
+    done = set()
+    while heap:
+        g, u, i = heapq.heappop(heap)
+        if (u, i) in done or g > best[(u, i)]:
+            continue
+        done.add((u, i))
+        hi_u = intervals(u)[i][1]
+        if u == tuple(goal) and hi_u == math.inf:
+            return g
+        for d in moves:
+            if d[0] == 0 and d[1] == 0 and not vertical_ok(u, d):
+                continue
+            if not allowed(occ, u, d):
+                continue
+            w = (u[0] + d[0], u[1] + d[1], u[2] + d[2])
+            t = tau(d)
+            cov = [win for c in cover(d) for win in windows_at((u[0] + c[0], u[1] + c[1], u[2] + c[2]))]
+            for j, (lo, hi) in enumerate(intervals(w)):
+                dep = max(g, lo)
+                while True:  # clear of the cover and still inside w's interval
+                    d2 = earliest_clear(dep, t, cov)
+                    if d2 == dep:
+                        break
+                    dep = d2
+                arr = dep + t
+                if arr > hi or arr > hi_u:
+                    continue
+                if arr < best.get((w, j), math.inf):
+                    best[(w, j)] = arr
+                    heapq.heappush(heap, (arr, w, j))
+    return math.inf
