@@ -160,19 +160,21 @@ def test_sipp_earliest_arrival_matches_the_reference_with_traffic(seed, model):
     assert naive_first_conflict(naive, [tuple(v) for v in tp.vox[wp]], t.tolist(), ignore=(me,)) == -1
 
 
-def test_sipp_goal_held_until_late_waits_without_searching_everything():
-    """The goal is held by another UAV for 500 s: the earliest arrival is right after it leaves;
-    the search need not expand every state reachable in those 500 s (docs/fleet.md)."""
+def test_sipp_goal_held_until_late_arrives_right_after_it_is_free():
+    """The goal is held by another UAV for 500 s (the contested experiment's slow legs: returning
+    UAVs cross the stand-off voxel): the earliest arrival is just after the hold ends, the flight
+    waits out of the way and conflicts with nothing. (A*-ordered SIPP must expand every state
+    whose bound g + h is below that arrival to prove it: here nearly the whole grid; docs/fleet.md.)"""
     occ = np.zeros((4, 60, 60), np.uint8)
     grid = VoxelGrid(occ, 5.0)
     res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
     goal = (40, 40, 2)
-    pts = grid.voxel_to_world(np.array([goal]))
-    res.insert(pts, [0.0], owner=0, hold_end_s=500.0)
+    res.insert(grid.voxel_to_world(np.array([goal])), [0.0], owner=0, hold_end_s=500.0)
     code, exp, tp, _ = sipp_plan(grid, (0, 0, 0), goal, UAV, res, 1, 0.0)
     assert code == KernelCode.OK
     arr = tp.arrival_times_s(grid, UAV)[-1]
-    assert 500.0 < arr < 500.0 + 10.0
+    # the goal's neighbours within the radius open at 500 s too: two unit moves after it
+    assert 500.0 < arr <= 500.0 + 2 * grid.cell_m / UAV.cruise_mps + 1e-3
+    assert tp.total_wait_s > 400.0
     pv, t, _ = tp.expanded(grid, UAV)
     assert res.first_conflict(pv, t, ignore=(1, 1)) is None
-    assert exp < 0.05 * grid.occ.size, f"{exp} expansions for a {grid.occ.size}-voxel grid"
