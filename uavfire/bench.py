@@ -32,6 +32,8 @@ log = logging.getLogger(__name__)
 
 #: set once Hydra has composed the config and handed it to us (see :func:`cli`)
 _composed = False
+#: the stages of a run's ``timings_s`` (docs/results.md), in the summary's column order
+STAGES = ("city_s", "airspace_s", "warmup_s", "planning_s", "deconfliction_s", "smoothing_checks_s", "write_s")
 
 
 def run(cfg: DictConfig) -> list[dict]:
@@ -126,8 +128,9 @@ class SweepReport(Callback):
 
     One failing job never stops the others: :func:`main` records its error in
     ``<sweep dir>/_failures/<job>.json`` and returns. Every job that ends logs how far
-    the sweep is (jobs done / total, failures, ETA; :func:`sweep_progress`). At the end
-    of the multirun the failures are listed and the process exits 1.
+    the sweep is (jobs done / total, failures, ETA; :func:`sweep_progress`) and which runs
+    it wrote. At the end of the multirun the time per planner and stage is logged
+    (:func:`sweep_time_summary`), then the failures are listed and the process exits 1.
     """
 
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
@@ -157,6 +160,9 @@ class SweepReport(Callback):
         log.info("%s", sweep_progress(hc.sweep.dir))
 
     def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
+        summary = sweep_time_summary(config.hydra.sweep.dir)
+        if summary:
+            log.info("%s", summary)
         failures = sorted(Path(config.hydra.sweep.dir, "_failures").glob("*.json"))
         if not failures:
             log.info("sweep: every job completed")
@@ -167,6 +173,57 @@ class SweepReport(Callback):
             lines.append(f"  job {rec['job']} [{' '.join(rec['overrides'])}]: {rec['error']}")
         log.error("%s", "\n".join(lines))
         sys.exit(1)
+
+
+def sweep_time_summary(sweep_dir) -> str:
+    """Where a sweep's time went, per planner and per stage, from its runs' manifests.
+
+    Each job's ``_timings/<job>.json`` (written by :func:`main`) names the runs it wrote
+    (runs already present cost nothing and are left out); each run's manifest holds its ``timings_s``
+    (docs/results.md). Seconds are summed over the runs of a planner (wall time inside
+    the jobs: with parallel jobs their sum exceeds the sweep's elapsed time); ``share``
+    is each planner's part of the total. Empty when no job wrote a run with timings.
+    """
+    from uavfire.results import ResultStore
+
+    rows: dict[str, dict[str, float]] = {}
+    counts: dict[str, int] = {}
+    for f in sorted(Path(sweep_dir, "_timings").glob("*.json")):
+        try:
+            runs = json.loads(f.read_text()).get("runs", [])
+        except (OSError, ValueError):
+            continue
+        for r in runs:
+            try:
+                man = json.loads(ResultStore(r["out"]).manifest_path(r["run_id"]).read_text())
+            except (OSError, ValueError, KeyError):
+                continue
+            t = man.get("timings_s")
+            if not isinstance(t, dict):
+                continue
+            label = str(man.get("planner", "?"))
+            acc = rows.setdefault(label, dict.fromkeys(STAGES, 0.0))
+            for k in STAGES:
+                acc[k] += float(t.get(k, 0.0))
+            counts[label] = counts.get(label, 0) + 1
+    if not rows:
+        return ""
+    total = {k: sum(r[k] for r in rows.values()) for k in STAGES}
+    grand = sum(total.values())
+    names = [k[:-2] for k in STAGES]
+    head = f"{'planner':<16}{'runs':>5}" + "".join(f"{n:>{max(9, len(n) + 1)}}" for n in names) + f"{'total':>9}{'share':>7}"
+    lines = ["sweep time by planner and stage (seconds summed over the runs this sweep wrote):", head]
+
+    def line(label, n, r):
+        tot = sum(r.values())
+        cells = "".join(f"{r[k]:>{max(9, len(k[:-2]) + 1)}.1f}" for k in STAGES)
+        share = f"{100 * tot / grand:>6.0f}%" if grand > 0 else f"{'-':>7}"
+        return f"{label:<16}{n:>5}{cells}{tot:>9.1f}{share}"
+
+    for label in sorted(rows):
+        lines.append(line(label, counts[label], rows[label]))
+    lines.append(line("all", sum(counts.values()), total))
+    return "\n".join(lines)
 
 
 def record_failure(sweep_dir, job: int, overrides: list, exc: BaseException) -> Path:
@@ -204,6 +261,10 @@ def main(cfg: DictConfig) -> None:
             return _record_failure(exc)
         raise
     skipped = sum(s["skipped"] for s in summaries)
+    if multirun:  # for the sweep's time summary: which runs this job wrote
+        hc = HydraConfig.get()
+        runs = [{"out": str(Path(cfg.out).resolve()), "run_id": s["run_id"]} for s in summaries if not s["skipped"]]
+        write_text(json.dumps({"job": hc.job.num, "runs": runs}), Path(hc.sweep.dir, "_timings", f"{hc.job.num}.json"))
     log.info("done: %d run(s) written, %d already present, out=%s", len(summaries) - skipped, skipped, cfg.out)
 
 

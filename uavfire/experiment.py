@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,7 +38,7 @@ from uavfire.config import Config
 from uavfire.errors import ConfigError, check
 from uavfire.log import Progress
 from uavfire.mission import Airspace, run_mission
-from uavfire.resources import peak_rss_mb, reset_peak_rss
+from uavfire.resources import peak_rss_mb, process_age_s, reset_peak_rss
 from uavfire.results import ResultStore, config_hash, experiment_hash
 
 log = logging.getLogger(__name__)
@@ -147,17 +148,30 @@ def planner_info(cfg: Config) -> dict:
 TRAJ_ROW = ["fire_id", "uav", "smoothed", "t_s", "x_m", "y_m", "z_m"]
 
 
-def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_hash: str = ""):
+def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_hash: str = "", timings=None):
     """Every mission of a scenario, in time order; returns the three run tables (without partitions).
 
     ``cfg_hash`` is the experiment's :func:`~uavfire.results.experiment_hash` (the
     config without its seed), the same for every seed of one planner config.
+    ``timings`` (a dict), if given, receives ``airspace_s``, ``warmup_s`` (the untimed
+    first mission: kernel compiles or cache loads), ``first_plan_s`` and
+    ``first_plan_cpu_s`` (process start to the end of that first mission, wall and CPU)
+    and ``missions_s`` (the timed missions, wall).
     """
+    t0 = time.perf_counter()
     air = airspace(cfg, sc)
     info = planner_info(cfg)
+    t1 = time.perf_counter()
     if sc.missions:  # compile / load kernels and fault in buffers outside the timed missions
         m = sc.missions[0]
         run_mission(air.fresh(), planner, m.fire_id, m.time_s, m.goal, info, start=m.start)
+    t2 = time.perf_counter()
+    if timings is not None:
+        timings.update(airspace_s=t1 - t0, warmup_s=t2 - t1)
+        age = process_age_s()
+        if age is not None and sc.missions:
+            timings["first_plan_s"] = age
+            timings["first_plan_cpu_s"] = time.process_time()  # the same span in CPU seconds
     missions, legs, trajs = [], [], []
     log.debug("%s seed %d: %d missions on a %s grid, planner %s", sc.label, seed, len(sc.missions),
               "x".join(map(str, sc.grid.shape)), planner.name)
@@ -175,12 +189,35 @@ def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_has
         missions.append({**row, **m.fire})
         legs.extend(leg_rows)
         trajs.append(traj)
+    if timings is not None:
+        timings["missions_s"] = time.perf_counter() - t2
     keys = {"run_id": run_id, "config_hash": cfg_hash, "seed": seed}
     trajs = [t for t in trajs if len(t)]
     t_df = pd.concat(trajs, ignore_index=True) if trajs else None
     return (schema.assign_run("missions", schema.frame("missions", missions), **keys),
             schema.assign_run("legs", schema.frame("legs", legs), **keys),
             schema.assign_run("trajectories", schema.frame("trajectories", t_df, only=TRAJ_ROW), **keys))
+
+
+def stage_timings(timings: dict, legs: pd.DataFrame) -> dict:
+    """Where one run's time went, seconds (the manifest's ``timings_s``; docs/results.md).
+
+    ``planning_s`` and ``deconfliction_s`` sum the legs' ``plan_runtime_s`` and
+    ``deconflict_runtime_s`` (SIPP's search counts as deconfliction);
+    ``smoothing_checks_s`` is the rest of the timed missions (smoothing, eq. 11-14
+    checks, separation, returns, rows). :meth:`ResultStore.write_run` adds ``write_s``.
+    """
+    plan = float(np.nansum(legs["plan_runtime_s"])) if len(legs) else 0.0
+    deconf = float(np.nansum(legs["deconflict_runtime_s"])) if len(legs) else 0.0
+    missions = timings.get("missions_s", 0.0)
+    out = {"city_s": timings["city_s"], "airspace_s": timings.get("airspace_s", 0.0),
+           "warmup_s": timings.get("warmup_s", 0.0), "planning_s": plan, "deconfliction_s": deconf,
+           "smoothing_checks_s": max(0.0, missions - plan - deconf)}
+    if "startup_s" in timings:  # the cold start: only the first run of a process
+        for k in ("startup_s", "first_plan_s", "first_plan_cpu_s"):
+            if k in timings:
+                out[k] = timings[k]
+    return {k: round(float(v), 4) for k, v in out.items()}
 
 
 def seed_config(config: dict, seed: int) -> dict:
@@ -201,6 +238,7 @@ def run_experiment(cfg: Config, config: dict, store: ResultStore, progress=None)
         raise ConfigError(f"map={cfg.map!r} is not a file; give a MovingAI .map or .3dmap file")
     check(cfg.fleet is not None, "fleet", cfg.fleet, "give a fleet config (fleet=default)")
     planner = make_planner(cfg.planner)
+    startup_s = process_age_s()  # interpreter, imports, config: before the first run's work
     out = []
     for seed in range(cfg.seed, cfg.seed + cfg.reps):
         sconf = seed_config(config, seed)
@@ -209,13 +247,18 @@ def run_experiment(cfg: Config, config: dict, store: ResultStore, progress=None)
             out.append({"seed": seed, "run_id": run_id, "skipped": True, "missions": None})
             continue
         per_run = reset_peak_rss()  # this run's peak, not an earlier run's in the same worker
+        t0 = time.perf_counter()
         sc = map_scenario(cfg, seed) if cfg.map else city_scenario(cfg, seed)
         if sc.buildings is not None:
             store.write_city(sc.label, seed, sc.city_id, sc.buildings, sconf)
-        missions, legs, traj = run_rows(cfg, sc, planner, seed, run_id, experiment_hash(sconf))
+        timings = {"city_s": time.perf_counter() - t0}
+        if startup_s is not None and seed == cfg.seed:
+            timings["startup_s"] = startup_s
+        missions, legs, traj = run_rows(cfg, sc, planner, seed, run_id, experiment_hash(sconf), timings)
         store.write_run(run_id, sconf, sc.label, planner.name,
                         {"missions": missions, "legs": legs, "trajectories": traj},
-                        resources={"peak_rss_mb": round(peak_rss_mb(), 1), "peak_rss_scope": "run" if per_run else "process"})
+                        resources={"peak_rss_mb": round(peak_rss_mb(), 1), "peak_rss_scope": "run" if per_run else "process",
+                                   "timings_s": stage_timings(timings, legs)})
         ok = int((missions["status"] == "ok").sum())
         out.append({"seed": seed, "run_id": run_id, "skipped": False, "missions": len(missions), "ok": ok})
         if progress is not None:

@@ -29,6 +29,7 @@ import hashlib
 import json
 import os
 import subprocess
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -167,12 +168,14 @@ class ResultStore:
         """Write one run's tables, then its manifest (with each file's size and SHA-256).
 
         ``resources`` (e.g. ``peak_rss_mb``, :mod:`uavfire.resources`) goes into the manifest
-        as it is: what the run cost, not part of its results.
+        as it is: what the run cost, not part of its results. A ``timings_s`` dict in it gets
+        ``write_s``: the seconds spent here on the tables (conversion, Parquet, digests).
 
         ``tables`` maps each of :data:`RUN_TABLES` to a DataFrame with exactly the
         columns of its :mod:`uavfire.schema` schema (partition columns, if present,
         are dropped: they are taken from ``city`` and ``planner``).
         """
+        t_write = time.perf_counter()
         missing = set(RUN_TABLES) - set(tables)
         if missing:
             raise ValueError(f"write_run needs every table of {RUN_TABLES}; missing {sorted(missing)}")
@@ -185,6 +188,9 @@ class ResultStore:
             _atomic_parquet(arrow[name].replace_schema_metadata({**(arrow[name].schema.metadata or {}), **meta}), path)
             files[name] = str(path.relative_to(self.root))
             digests[name] = file_digest(path)
+        if resources and isinstance(resources.get("timings_s"), dict):
+            resources = {**resources, "timings_s": {**resources["timings_s"],
+                                                    "write_s": round(time.perf_counter() - t_write, 4)}}
         manifest = {"run_id": run_id, "config_hash": experiment_hash(config), "city": city, "planner": planner,
                     "files": files, "digests": digests, "config": config,
                     **{k: prov[k] for k in ("uavfire.version", "uavfire.git_revision")}, **(resources or {})}
