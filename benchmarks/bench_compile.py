@@ -140,3 +140,35 @@ def test_compile_time_per_hot_path(benchmark, movingai_dir):
 
 if __name__ == "__main__":
     print(json.dumps(stages(Path(sys.argv[1]))))
+
+
+#: issue 12: with a warm numba cache, a one-run command reaches its first plan in under this
+COLD_START_TARGET_S = 3.0
+COLD_START_ARGS = ["planner=improved_astar", "city=dual", "reps=1", "days=1"]
+
+
+def test_cold_start_to_first_plan(benchmark, tmp_path):
+    """``python -m uavfire.bench planner=improved_astar city=dual reps=1 days=1`` from process
+    start to its first plan, with a warm numba cache (the environment's ``NUMBA_CACHE_DIR``,
+    filled by an untimed first run). Read from the run's manifest (``timings_s``,
+    docs/results.md): ``first_plan_s`` (wall, process start to the end of the first, untimed
+    mission), ``first_plan_cpu_s`` (the same span in CPU seconds: what a loaded machine does not
+    inflate), and the stages before it: ``startup_s`` (interpreter, imports, config), ``city_s``,
+    ``airspace_s``, ``warmup_s`` (numba cache loads and the first mission)."""
+    def once(k):
+        out = tmp_path / f"run{k}"
+        p = subprocess.run([sys.executable, "-m", "uavfire.bench", *COLD_START_ARGS, f"out={out}"],
+                           capture_output=True, text=True, cwd=tmp_path)
+        assert p.returncode == 0, p.stderr
+        (man,) = [json.loads(f.read_text()) for f in (out / "_runs").glob("*.json")]
+        return man["timings_s"]
+
+    once(0)  # fills the numba cache (and the OS file cache) like any earlier run would
+    runs = []
+    benchmark.pedantic(lambda: runs.append(once(len(runs) + 1)), rounds=3, iterations=1)
+    keys = ("first_plan_s", "first_plan_cpu_s", "startup_s", "city_s", "airspace_s", "warmup_s")
+    med = {k: float(sorted(r[k] for r in runs)[len(runs) // 2]) for k in keys}
+    benchmark.extra_info.update(**med, target_s=COLD_START_TARGET_S, args=COLD_START_ARGS)
+    print(f"\ncold start to the first plan (median of {len(runs)}): {med['first_plan_s']:.2f} s wall, "
+          f"{med['first_plan_cpu_s']:.2f} s CPU (target < {COLD_START_TARGET_S} s); startup {med['startup_s']:.2f} s, "
+          f"city {med['city_s']:.2f} s, airspace {med['airspace_s']:.2f} s, first mission {med['warmup_s']:.2f} s")
