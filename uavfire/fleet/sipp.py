@@ -21,8 +21,9 @@ max(v_ascent, v_descent))``; every move costs at least its length over the
 cruise speed, and a move that changes z by one layer at least one cell over the
 faster vertical speed.
 
-The visited set is a hash from ``voxel * 256 + interval`` to the state's slot,
-grown inside the kernel, so memory follows the search, not the grid.
+The states live in per-voxel arrays (free voxels) and records (voxels with
+reservations), allocated per search so that only the pages it touches are mapped
+(the comment above :func:`_sipp_kernel`; docs/fleet.md, "State layout").
 """
 
 from __future__ import annotations
