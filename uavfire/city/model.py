@@ -17,7 +17,6 @@ import pandas as pd
 
 from uavfire.city.config import CityConfig, OSMCityConfig
 from uavfire.city.layout import generate_buildings
-from uavfire.city.osm import read_osm_city
 from uavfire.city.table import COLUMNS, validate_buildings
 from uavfire.city.voxel import footprint_voxels, grid_from_tops, voxelise_full
 from uavfire.grid import VoxelGrid
@@ -150,6 +149,10 @@ def osm_city(cfg: OSMCityConfig, seed: int) -> City:
     ``(city type, seed)`` as for any city. ``City.cfg`` is the derived config (extent
     and origin filled in).
     """
+    # imported here: only an OSM city needs the reader (and its geometry libraries); the
+    # Monte Carlo cities' runs start faster without them (issue 12: cold start)
+    from uavfire.city.osm import read_osm_city
+
     if int(seed) < 0:
         raise ValueError(f"seed={seed!r} is not allowed; must be >= 0")
     buildings, derived, top = read_osm_city(cfg)
