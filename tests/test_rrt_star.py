@@ -66,23 +66,29 @@ def test_segment_check_matches_closed_box_reference(seed, x0, y0, z0, x1, y1, z1
 
 
 @settings(max_examples=100, deadline=None)
-@given(st.integers(0, 10_000), st.integers(1, 60), st.floats(0.6, 9.0))
-def test_spatial_hash_nearest_matches_brute_force(seed, n, bs):
+@given(st.integers(0, 10_000), st.integers(1, 60), st.floats(0.6, 9.0), st.booleans())
+def test_spatial_hash_nearest_matches_brute_force(seed, n, bs, clustered):
     rng = np.random.default_rng(seed)
     dims = np.array([23.0, 17.0, 9.0])
-    pos = rng.random((n, 3)) * dims
+    # clustered: a young tree in one corner, queried from everywhere (rings before the
+    # occupied-bucket box are skipped, rings beyond it clipped)
+    pos = rng.random((n, 3)) * (dims * 0.3 if clustered else dims)
     nb = [max(1, math.ceil(d / bs)) for d in dims]
     bhead = np.full(nb[0] * nb[1] * nb[2], -1, np.int64)
     bnext = np.full(n, -1, np.int64)
+    bbox = np.array([10**9] * 3 + [-1] * 3, np.int64)
     for k in range(n):
         b = [min(int(pos[k, a] / bs), nb[a] - 1) for a in range(3)]
         i = b[0] + nb[0] * (b[1] + nb[1] * b[2])
         bnext[k] = bhead[i]
         bhead[i] = k
+        bbox[:3] = np.minimum(bbox[:3], b)
+        bbox[3:] = np.maximum(bbox[3:], b)
     for q in rng.random((10, 3)) * dims:
-        j, d = _nearest(pos, bhead, bnext, nb[0], nb[1], nb[2], bs, q[0], q[1], q[2])
+        j, d = _nearest(pos, bhead, bnext, nb[0], nb[1], nb[2], bs, q[0], q[1], q[2], bbox)
         dd = np.sqrt(((pos - q) ** 2).sum(axis=1))
         assert d == pytest.approx(dd.min(), abs=1e-12)
+        assert dd[j] == pytest.approx(d, abs=1e-12)
 
 
 def assert_delivered(grid, p, r, opt_cells):
@@ -181,8 +187,12 @@ def test_budgets_end_the_search():
     p = Problem(grid, (2, 15, 1), (27, 15, 1))
     r = RRTStar(max_iterations=1, time_budget_s=10.0).plan(p)
     assert r.status is Status.TIMEOUT and r.iterations == 1 and "iteration budget" in r.message
-    r = RRTStar(max_iterations=10**6, time_budget_s=1e-6).plan(p)
+    r = RRTStar(max_iterations=10**6, time_budget_s=1e-6, connect=False).plan(p)
     assert r.iterations == RRTStar.chunk and r.iterations < 10**6  # one chunk, then the clock stops it
+    # RRT-Connect: at most one chunk of cost-bounded samples; the clock, read when the trees
+    # met or the chunk ended, leaves nothing for the refinement
+    r = RRTStar(max_iterations=10**6, time_budget_s=1e-6).plan(p)
+    assert 1 <= r.iterations <= RRTStar.bound_chunk and "stopped by time" in r.message
 
 
 def test_unreachable_and_bad_problem():

@@ -177,36 +177,83 @@ def _segment_free(occ, px, py, x0, y0, z0, x1, y1, z1, nochain):
 
 
 @njit
-def _nearest(pos, bhead, bnext, nbx, nby, nbz, bs, qx, qy, qz):
-    """Nearest tree node to ``q`` by rings of buckets around q's bucket."""
-    cx = min(max(np.int64(qx / bs), 0), nbx - 1)
-    cy = min(max(np.int64(qy / bs), 0), nby - 1)
-    cz = min(max(np.int64(qz / bs), 0), nbz - 1)
+def _bucket(bs, nbx, nby, nbz, x, y, z):
+    """Bucket coordinates ``(bx, by, bz)`` of point ``(x, y, z)`` (cells), clamped into the grid."""
+    return (min(max(np.int64(x / bs), 0), nbx - 1), min(max(np.int64(y / bs), 0), nby - 1),
+            min(max(np.int64(z / bs), 0), nbz - 1))
+
+
+@njit
+def _hash_insert(bhead, bnext, bbox, nbx, nby, nbz, bs, k, x, y, z):
+    """Put node ``k`` at ``(x, y, z)`` into its bucket's list and grow the occupied-bucket box ``bbox``.
+
+    ``bbox = [xlo, ylo, zlo, xhi, yhi, zhi]`` (bucket coordinates, inclusive) bounds every
+    bucket holding a node, so a nearest query never reads rings outside it.
+    """
+    bx, by, bz = _bucket(bs, nbx, nby, nbz, x, y, z)
+    b = bx + nbx * (by + nby * bz)
+    bnext[k] = bhead[b]
+    bhead[b] = k
+    bbox[0] = min(bbox[0], bx)
+    bbox[1] = min(bbox[1], by)
+    bbox[2] = min(bbox[2], bz)
+    bbox[3] = max(bbox[3], bx)
+    bbox[4] = max(bbox[4], by)
+    bbox[5] = max(bbox[5], bz)
+
+
+def empty_bbox() -> np.ndarray:
+    """An occupied-bucket box holding no bucket (:func:`_hash_insert` grows it)."""
+    return np.array([2**62, 2**62, 2**62, -1, -1, -1], np.int64)
+
+
+@njit
+def _scan_bucket(pos, bhead, bnext, b, qx, qy, qz, best, bd2):
+    j = bhead[b]
+    while j >= 0:
+        ex = pos[j, 0] - qx
+        ey = pos[j, 1] - qy
+        ez = pos[j, 2] - qz
+        d2 = ex * ex + ey * ey + ez * ez
+        if d2 < bd2:
+            bd2 = d2
+            best = j
+        j = bnext[j]
+    return best, bd2
+
+
+@njit
+def _nearest(pos, bhead, bnext, nbx, nby, nbz, bs, qx, qy, qz, bbox):
+    """Nearest tree node to ``q`` by rings of buckets around q's bucket.
+
+    Ring ``k`` is the buckets at Chebyshev bucket distance ``k`` from q's; only its part
+    inside the occupied-bucket box ``bbox`` (:func:`_hash_insert`) is read, and the rings
+    before the box are skipped, so a query far from a young tree costs the box's face,
+    not every empty bucket of a 100 M voxel city. After ring ``k`` the search stops once
+    the best distance is at most ``k`` bucket edges: every node in ring ``k + 1`` or
+    beyond is farther. Returns ``(-1, inf)`` for an empty tree.
+    """
+    if bbox[3] < 0:
+        return -1, np.inf
+    cx, cy, cz = _bucket(bs, nbx, nby, nbz, qx, qy, qz)
+    x0, y0, z0, x1, y1, z1 = bbox[0], bbox[1], bbox[2], bbox[3], bbox[4], bbox[5]
+    # Chebyshev distance from q's bucket to the box (first ring that meets it) and to its far corner
+    k0 = max(max(x0 - cx, cx - x1), max(max(y0 - cy, cy - y1), max(max(z0 - cz, cz - z1), 0)))
+    kmax = max(max(cx - x0, x1 - cx), max(max(cy - y0, y1 - cy), max(cz - z0, z1 - cz)))
     best = -1
     bd2 = _BIG
-    kmax = max(nbx, max(nby, nbz))
-    for k in range(kmax + 1):
-        for bz in range(max(cz - k, 0), min(cz + k, nbz - 1) + 1):
-            for by in range(max(cy - k, 0), min(cy + k, nby - 1) + 1):
-                on_face = abs(bz - cz) == k or abs(by - cy) == k
-                bx = max(cx - k, 0)
-                bxe = min(cx + k, nbx - 1)
-                while bx <= bxe:
-                    j = bhead[bx + nbx * (by + nby * bz)]
-                    while j >= 0:
-                        ex = pos[j, 0] - qx
-                        ey = pos[j, 1] - qy
-                        ez = pos[j, 2] - qz
-                        d2 = ex * ex + ey * ey + ez * ez
-                        if d2 < bd2:
-                            bd2 = d2
-                            best = j
-                        j = bnext[j]
-                    # interior of the ring was read at smaller k: only its surface
-                    if on_face or bx == cx + k or k == 0:
-                        bx += 1
-                    else:
-                        bx = cx + k if cx + k <= bxe else bxe + 1
+    for k in range(k0, kmax + 1):
+        for bz in range(max(cz - k, z0), min(cz + k, z1) + 1):
+            for by in range(max(cy - k, y0), min(cy + k, y1) + 1):
+                row = nbx * (by + nby * bz)
+                if abs(bz - cz) == k or abs(by - cy) == k:
+                    for bx in range(max(cx - k, x0), min(cx + k, x1) + 1):
+                        best, bd2 = _scan_bucket(pos, bhead, bnext, bx + row, qx, qy, qz, best, bd2)
+                else:  # the ring's surface in this row: its two ends
+                    if x0 <= cx - k <= x1:
+                        best, bd2 = _scan_bucket(pos, bhead, bnext, cx - k + row, qx, qy, qz, best, bd2)
+                    if k > 0 and x0 <= cx + k <= x1:
+                        best, bd2 = _scan_bucket(pos, bhead, bnext, cx + k + row, qx, qy, qz, best, bd2)
         # a node in ring k + 1 is farther than k bucket edges from q
         if best >= 0 and bd2 <= (k * bs) * (k * bs):
             break
@@ -329,8 +376,123 @@ def _subtree_turns_ok(j, hx, hy, pos, child, sib_next, dgoal, gx, gy, cos_yaw, s
 
 
 @njit
+def _steer_add(occ, px, py, nx, ny, nz, eta, pos, parent, head, bhead, bnext, bbox, nn, t, nbx, nby, nbz, bs,
+               ni, qx, qy, qz, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, cos_yaw, nochain):
+    """One RRT steering step of tree ``t`` from its node ``ni`` toward ``q``; the new node, or -1.
+
+    The same edge rules as :func:`_rrt_chunk`'s steering: at most ``eta`` toward ``q``; on
+    a lattice model snapped to a voxel centre with the climb clamped to the pitch limit
+    (:func:`_pitch_ok`); the turn at ``ni`` from its heading within the yaw limit; the
+    closed-box segment test. ``nn[t]`` counts tree ``t``'s nodes.
+    """
+    if nn[t] >= pos.shape[1]:
+        return -1
+    ax = pos[t, ni, 0]
+    ay = pos[t, ni, 1]
+    az = pos[t, ni, 2]
+    ex = qx - ax
+    ey = qy - ay
+    ez = qz - az
+    nd = math.sqrt(ex * ex + ey * ey + ez * ez)
+    if nd < 1e-9:
+        return -1
+    sc = min(1.0, eta / nd)
+    x = ax + ex * sc
+    y = ay + ey * sc
+    z = az + ez * sc
+    if sc == 1.0:
+        x, y, z = qx, qy, qz  # reach q exactly (the connect step's test for the junction)
+    if lat:
+        x = min(math.floor(x), nx - 1) + 0.5
+        y = min(math.floor(y), ny - 1) + 0.5
+        z = min(math.floor(z), nz - 1) + 0.5
+        if not _pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, ax, ay, az, x, y, z):
+            h = math.sqrt((x - ax) ** 2 + (y - ay) ** 2)
+            dzmax = math.floor(h * tan_max + 1e-9)
+            z = az + (dzmax if z > az else -dzmax)
+        if abs(x - ax) + abs(y - ay) + abs(z - az) < 1e-9:
+            return -1
+    if not turn_ok(head[t, ni, 0], head[t, ni, 1], x - ax, y - ay, cos_yaw):
+        return -1
+    if not _segment_free(occ, px, py, ax, ay, az, x, y, z, nochain):
+        return -1
+    k = nn[t]
+    nn[t] += 1
+    pos[t, k, 0] = x
+    pos[t, k, 1] = y
+    pos[t, k, 2] = z
+    parent[t, k] = ni
+    _set_heading(head[t], k, ni, ax, ay, x, y)
+    _hash_insert(bhead[t], bnext[t], bbox[t], nbx, nby, nbz, bs, k, x, y, z)
+    return k
+
+
+@njit
+def _connect_chunk(occ, px, py, nx, ny, nz, eta, rng, pos, parent, head, bhead, bnext, bbox, nn, nbx, nby, nbz, bs,
+                   join, it0, it1, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, gz, zlo, zhi, cos_yaw, nochain,
+                   bound, sx, sy, sz, c_focal, cx, cy, cz, rot):
+    """RRT-Connect (Kuffner & LaValle 2000) iterations ``it0 .. it1 - 1``: the first solution.
+
+    Tree 0 grows from the start, tree 1 from the goal; in iteration ``it`` tree
+    ``a = it % 2`` extends one step toward a uniform sample of the sampling box
+    (:func:`_steer_add`), then the other tree steps greedily toward the new node until it
+    reaches it exactly or is blocked. Every edge of either tree obeys the same rules as an
+    RRT* edge (swept voxels, pitch or an exempt vertical, yaw), and they are symmetric:
+    tree 1 stores, as heading, the direction of the edge from its parent (the reverse of
+    the flight direction), and a turn's angle is the same flown either way. Where the
+    trees meet, the turn from tree 0's heading into the reverse of tree 1's must keep the
+    yaw limit too, so the joined path is legal at every node.
+
+    Samples are uniform over the informed set of cost ``bound`` (cells,
+    :func:`_informed_sample`): only there can a path of cost at most ``bound`` run, so
+    the trees meet on such a path first if one exists; ``bound = inf`` samples the whole
+    box. The caller raises the bound between chunks (:meth:`RRTStar.first_solution`).
+
+    ``join = [node of tree 0, node of tree 1]`` at the meeting point (both -1 until then).
+    Returns the iterations done (fewer than ``it1 - it0`` once the trees met, or when a
+    tree's arrays are full).
+    """
+    for it in range(it0, it1):
+        a = it & 1
+        b = 1 - a
+        if bound < _BIG:
+            qx, qy, qz = _informed_sample(rng, bound, c_focal, cx, cy, cz, rot, sx, sy, sz, gx, gy, gz, nx, ny, zlo,
+                                          zhi)
+        else:
+            qx = _rand(rng) * nx
+            qy = _rand(rng) * ny
+            qz = zlo + _rand(rng) * (zhi - zlo)
+        ni, _d = _nearest(pos[a], bhead[a], bnext[a], nbx, nby, nbz, bs, qx, qy, qz, bbox[a])
+        k = _steer_add(occ, px, py, nx, ny, nz, eta, pos, parent, head, bhead, bnext, bbox, nn, a, nbx, nby, nbz, bs,
+                       ni, qx, qy, qz, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, cos_yaw, nochain)
+        if k < 0:
+            if nn[a] >= pos.shape[1]:
+                return it + 1
+            continue
+        tx = pos[a, k, 0]
+        ty = pos[a, k, 1]
+        tz = pos[a, k, 2]
+        j, _d = _nearest(pos[b], bhead[b], bnext[b], nbx, nby, nbz, bs, tx, ty, tz, bbox[b])
+        while True:
+            m = _steer_add(occ, px, py, nx, ny, nz, eta, pos, parent, head, bhead, bnext, bbox, nn, b, nbx, nby, nbz,
+                           bs, j, tx, ty, tz, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, cos_yaw, nochain)
+            if m < 0:
+                break
+            if abs(pos[b, m, 0] - tx) + abs(pos[b, m, 1] - ty) + abs(pos[b, m, 2] - tz) < 1e-9:
+                n0 = k if a == 0 else m
+                n1 = m if a == 0 else k
+                if turn_ok(head[0, n0, 0], head[0, n0, 1], -head[1, n1, 0], -head[1, n1, 1], cos_yaw):
+                    join[0] = n0
+                    join[1] = n1
+                    return it + 1
+                break
+            j = m
+    return it1
+
+
+@njit
 def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
-               pos, parent, cost, child, sib_next, sib_prev, dgoal, head, bhead, bnext, nbx, nby, nbz, bs,
+               pos, parent, cost, child, sib_next, sib_prev, dgoal, head, bhead, bnext, bbox, nbx, nby, nbz, bs,
                meta, best_cost, trace, it0, it1, near_idx, near_d, near_ok, stack, stack2, nochain,
                lat, tan_max, vert_any, scx, scy, top_c, zlo, zhi, cos_yaw,
                informed, sx, sy, sz, c_focal, cx, cy, cz, rot, conv_k, conv_rtol):
@@ -386,7 +548,7 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
             qx = _rand(rng) * nx
             qy = _rand(rng) * ny
             qz = zlo + _rand(rng) * (zhi - zlo)
-        ni, nd = _nearest(pos, bhead, bnext, nbx, nby, nbz, bs, qx, qy, qz)
+        ni, nd = _nearest(pos, bhead, bnext, nbx, nby, nbz, bs, qx, qy, qz, bbox)
         if nd < 1e-9:
             trace[it] = best
             continue
@@ -476,9 +638,7 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
             sib_prev[child[par]] = k
         child[par] = k
         dgoal[k] = _BIG
-        b = min(np.int64(x / bs), nbx - 1) + nbx * (min(np.int64(y / bs), nby - 1) + nby * min(np.int64(z / bs), nbz - 1))
-        bnext[k] = bhead[b]
-        bhead[b] = k
+        _hash_insert(bhead, bnext, bbox, nbx, nby, nbz, bs, k, x, y, z)
         # goal link
         ex = gx - x
         ey = gy - y
@@ -520,10 +680,7 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
                         sib_prev[child[k]] = c
                     child[k] = c
                     dgoal[c] = abs(gz - zc)
-                    bc = (min(np.int64(gx / bs), nbx - 1)
-                          + nbx * (min(np.int64(gy / bs), nby - 1) + nby * min(np.int64(zc / bs), nbz - 1)))
-                    bnext[c] = bhead[bc]
-                    bhead[bc] = c
+                    _hash_insert(bhead, bnext, bbox, nbx, nby, nbz, bs, c, gx, gy, zc)
                     if cost[c] + dgoal[c] < best:
                         best = cost[c] + dgoal[c]
                         best_node = c
@@ -745,6 +902,8 @@ class RRTStarConfig:
     converge_rtol: float = 1e-3
     #: sample the informed set (Gammell et al. 2014) once a solution exists
     informed: bool = True
+    #: find the first solution with RRT-Connect (two trees, greedy connection), then refine it with RRT*
+    connect: bool = True
     #: steering step eta in cells (also the spatial-hash bucket edge and the radius cap)
     step_cells: float = 12.0
     #: probability of sampling the goal
@@ -762,6 +921,7 @@ class RRTStarConfig:
         check_int("planner.converge_window", self.converge_window, 0, MAX_ITERATIONS)
         check_range("planner.converge_rtol", self.converge_rtol, 0.0, 1.0)
         check(isinstance(self.informed, bool), "planner.informed", self.informed, "must be true or false")
+        check(isinstance(self.connect, bool), "planner.connect", self.connect, "must be true or false")
         check_range("planner.step_cells", self.step_cells, 0.5, 1000.0)
         check_range("planner.goal_bias", self.goal_bias, 0.0, 1.0, hi_open=True)
         check_range("planner.gamma_factor", self.gamma_factor, 0.0, 100.0, lo_open=True)
@@ -844,6 +1004,9 @@ class RRTStar:
     chunk = 2048
     #: bucket-count target of the spatial hash on large grids
     max_buckets = 32768
+    #: RRT-Connect iterations per cost bound of the first-solution search, and bounds tried before the whole box
+    bound_chunk = 1024
+    bound_levels = 8
 
     def __init__(self, cfg: RRTStarConfig | None = None, **kw):
         self.cfg = config_or_kwargs(RRTStarConfig, cfg, kw)
@@ -878,9 +1041,13 @@ class RRTStar:
     def grow(self, problem: Problem, t_start: float | None = None):
         """Grow the tree; returns ``(iterations, trace_cells, trace_s, node_path_cells or None, stop)``.
 
-        ``stop`` is ``"time"`` (the clock ran out), ``"converged"`` (the early stop) or
-        ``"iterations"`` (the cap); ``trace_s[i]`` is the time since ``t_start`` after
-        iteration ``i`` (interpolated linearly within each kernel chunk).
+        With ``connect`` (the default) the first solution comes from RRT-Connect
+        (:meth:`first_solution`); its path, shortcut, seeds the RRT* tree, which then
+        refines it with informed sampling (:func:`_rrt_chunk`). ``stop`` is ``"time"``
+        (the clock ran out), ``"converged"`` (the early stop) or ``"iterations"`` (the
+        cap); ``trace_s[i]`` is the time since ``t_start`` after iteration ``i``
+        (interpolated linearly within each kernel chunk); both phases count iterations
+        and share the one budget.
         """
         c = self.cfg
         t_start = time.perf_counter() if t_start is None else t_start
@@ -890,8 +1057,31 @@ class RRTStar:
         eta = float(c.step_cells)
         free = grid_facts(grid)[0]
         gamma = kf_gamma(free, c.gamma_factor)
-        # per iteration a node and perhaps its goal-column point; the root and the shaft top
-        cap = 2 * c.max_iterations + 2
+        lat, tan_max, vert_any, _scx, _scy, top_c, cos_yaw = self.rules(problem)
+        zlo, zhi = sampling_band(problem)
+        s = np.asarray(problem.start, np.float64) + 0.5
+        gpt = np.asarray(problem.goal, np.float64) + 0.5
+        # bucket edge: eta, but coarse enough that a grid has at most ~32k buckets, so a
+        # nearest query on a huge grid does not scan millions of empty buckets
+        bs = max(eta, (nx * ny * nz / self.max_buckets) ** (1.0 / 3.0))
+        nbx, nby, nbz = (max(1, math.ceil(n / bs)) for n in (nx, ny, nz))
+        hashing = (nbx, nby, nbz, bs)
+        rng = np.array([problem_seed(c.seed, problem.start, problem.goal)], np.uint64)
+        trace = np.full(c.max_iterations, np.inf)
+        it = 0
+        timed_out = False
+        # (iterations done, elapsed s) at every chunk boundary: the trace's clock
+        clock_it, clock_s = [0], [time.perf_counter() - t_start]
+        chain = None
+        if c.connect and problem.start != problem.goal:
+            it, timed_out, chain = self.first_solution(problem, rng, hashing, clock_it, clock_s, t_start)
+            if chain is None:
+                trace_s = np.interp(np.arange(1, it + 1, dtype=np.float64), np.asarray(clock_it, np.float64),
+                                    np.asarray(clock_s))
+                return it, trace[:it], trace_s, None, "time" if timed_out else "iterations"
+            chain = self.shortcut(problem, chain)
+        # the RRT* tree: per iteration a node and perhaps its goal-column point; the seed
+        cap = 2 * c.max_iterations + 2 + (0 if chain is None else len(chain))
         pos = np.empty((cap, 3), np.float64)
         parent = np.empty(cap, np.int64)
         cost = np.empty(cap, np.float64)
@@ -901,62 +1091,57 @@ class RRTStar:
         dgoal = np.empty(cap, np.float64)
         head = np.zeros((cap, 2), np.float64)
         bnext = np.empty(cap, np.int64)
-        # bucket edge: eta, but coarse enough that a grid has at most ~32k buckets, so a
-        # nearest query on a huge grid does not scan millions of empty buckets
-        bs = max(eta, (nx * ny * nz / self.max_buckets) ** (1.0 / 3.0))
-        nbx, nby, nbz = (max(1, math.ceil(n / bs)) for n in (nx, ny, nz))
         bhead = np.full(nbx * nby * nbz, -1, np.int64)
+        bbox = empty_bbox()
         near_idx = np.empty(cap, np.int64)
         near_d = np.empty(cap, np.float64)
         near_ok = np.empty(cap, np.uint8)
         stack = np.empty(cap, np.int64)
         stack2 = np.empty(cap, np.int64)
-        trace = np.full(c.max_iterations, np.inf)
-        s = np.asarray(problem.start, np.float64) + 0.5
-        gpt = np.asarray(problem.goal, np.float64) + 0.5
-        pos[0] = s
-        parent[0] = -1
-        cost[0] = 0.0
-        child[0] = sib_next[0] = sib_prev[0] = -1
-        dgoal[0] = np.inf
-        bnext[0] = -1
-        bhead[min(int(s[0] / bs), nbx - 1) + nbx * (min(int(s[1] / bs), nby - 1) + nby * min(int(s[2] / bs), nbz - 1))] = 0
-        meta = np.array([1, -1, -1, 0], np.int64)
         best = np.array([np.inf])
-        if problem.start == problem.goal:
-            meta[1] = 0
-            dgoal[0] = best[0] = 0.0
-        lat, tan_max, vert_any, _scx, _scy, top_c, cos_yaw = self.rules(problem)
-        zlo, zhi = sampling_band(problem)
-        if lat and problem.start != problem.goal and top_c > s[2] and cap > 1 and not vert_any:
-            # the take-off shaft: climb the start's column first (below the band it is
-            # the only free column), then grow from its top
-            top_pt = np.array([s[0], s[1], min(top_c, nz - 0.5)])
-            if top_pt[2] > s[2] and _segment_free(pg.occ, pg.px, pg.py, *s, *top_pt, _NOCHAIN):
-                pos[1] = top_pt
-                parent[1] = 0
-                cost[1] = top_pt[2] - s[2]
-                child[0] = 1
-                child[1] = sib_next[1] = sib_prev[1] = -1
-                dgoal[1] = np.inf
-                b = (min(int(top_pt[0] / bs), nbx - 1)
-                     + nbx * (min(int(top_pt[1] / bs), nby - 1) + nby * min(int(top_pt[2] / bs), nbz - 1)))
-                bnext[1] = bhead[b]
-                bhead[b] = 1
-                meta[0] = 2
-        rng = np.array([problem_seed(c.seed, problem.start, problem.goal)], np.uint64)
+        meta = np.array([0, -1, -1, 0], np.int64)
+        if chain is not None:
+            # the first solution as a chain of tree nodes, the goal its last (goal link 0)
+            seed_nodes = chain
+        else:
+            seed_nodes = [s]
+            if lat and problem.start != problem.goal and top_c > s[2] and not vert_any:
+                # the take-off shaft: climb the start's column first (below the band it is
+                # the only free column), then grow from its top
+                top_pt = np.array([s[0], s[1], min(top_c, nz - 0.5)])
+                if top_pt[2] > s[2] and _segment_free(pg.occ, pg.px, pg.py, *s, *top_pt, _NOCHAIN):
+                    seed_nodes.append(top_pt)
+        for k, p in enumerate(seed_nodes):
+            pos[k] = p
+            parent[k] = k - 1
+            child[k] = sib_next[k] = sib_prev[k] = -1
+            dgoal[k] = np.inf
+            if k:
+                child[k - 1] = k
+                cost[k] = cost[k - 1] + float(np.linalg.norm(pos[k] - pos[k - 1]))
+                _set_heading(head, k, k - 1, pos[k - 1, 0], pos[k - 1, 1], pos[k, 0], pos[k, 1])
+            else:
+                cost[k] = 0.0
+            _hash_insert(bhead, bnext, bbox, nbx, nby, nbz, bs, k, *pos[k])
+        meta[0] = len(seed_nodes)
+        if chain is not None or problem.start == problem.goal:
+            last = len(seed_nodes) - 1
+            meta[1] = last
+            dgoal[last] = 0.0
+            best[0] = cost[last]
+            if it:
+                trace[it - 1] = best[0]  # found in the iteration the trees met
+                meta[2] = it - 1
         cmin, rot = informed_frame(s, gpt)
         ctr = 0.5 * (s + gpt)
-        it = 0
-        timed_out = False
-        # (iterations done, elapsed s) at every chunk boundary: the trace's clock
-        clock_it, clock_s = [0], [time.perf_counter() - t_start]
-        while it < c.max_iterations:
+        # the budget is shared: a first solution found at its end leaves no refinement
+        timed_out = timed_out or (it > 0 and time.perf_counter() - t_start >= c.time_budget_s)
+        while it < c.max_iterations and not timed_out:
             end = min(it + self.chunk, c.max_iterations)
             it = _rrt_chunk(pg.occ, pg.px, pg.py, nx, ny, nz, gpt[0], gpt[1], gpt[2], eta, gamma, float(c.goal_bias),
-                            rng, pos, parent, cost, child, sib_next, sib_prev, dgoal, head, bhead, bnext, nbx, nby, nbz,
-                            bs, meta, best, trace, it, end, near_idx, near_d, near_ok, stack, stack2, _NOCHAIN,
-                            lat, tan_max, vert_any, float(s[0]), float(s[1]), top_c, zlo, zhi, cos_yaw,
+                            rng, pos, parent, cost, child, sib_next, sib_prev, dgoal, head, bhead, bnext, bbox,
+                            nbx, nby, nbz, bs, meta, best, trace, it, end, near_idx, near_d, near_ok, stack, stack2,
+                            _NOCHAIN, lat, tan_max, vert_any, float(s[0]), float(s[1]), top_c, zlo, zhi, cos_yaw,
                             bool(c.informed), float(s[0]), float(s[1]), float(s[2]), cmin,
                             float(ctr[0]), float(ctr[1]), float(ctr[2]), rot, int(c.converge_window),
                             float(c.converge_rtol))
@@ -984,6 +1169,96 @@ class RRTStar:
         if problem.start != problem.goal and not np.array_equal(nodes[-1], gpt):
             nodes.append(gpt)  # (a snapped node may sit on the goal itself)
         return it, trace, trace_s, np.array(nodes), stop
+
+    def first_solution(self, problem: Problem, rng, hashing, clock_it: list, clock_s: list, t_start: float):
+        """RRT-Connect from the start and the goal (:func:`_connect_chunk`) until the trees meet.
+
+        Tree 0 starts with the take-off shaft (root and the top of the start's column),
+        tree 1 with the goal's column (the goal and the free voxels straight above and
+        below it inside the sampling band, where vertical flight is exempt from eq. 13),
+        so neither has to find those columns by chance. Returns ``(iterations, timed_out,
+        path_cells or None)``; the path runs start to goal, every segment a legal edge.
+        """
+        c = self.cfg
+        nbx, nby, nbz, bs = hashing
+        grid = problem.grid
+        pg = grid.padded
+        nz, ny, nx = grid.shape
+        lat, tan_max, vert_any, scx, scy, top_c, cos_yaw = self.rules(problem)
+        zlo, zhi = sampling_band(problem)
+        s = np.asarray(problem.start, np.float64) + 0.5
+        g = np.asarray(problem.goal, np.float64) + 0.5
+        cap = c.max_iterations + 2 * nz + 2
+        pos = np.empty((2, cap, 3), np.float64)
+        parent = np.empty((2, cap), np.int64)
+        head = np.zeros((2, cap, 2), np.float64)
+        bhead = np.full((2, nbx * nby * nbz), -1, np.int64)
+        bnext = np.empty((2, cap), np.int64)
+        bbox = np.stack([empty_bbox(), empty_bbox()])
+        nn = np.zeros(2, np.int64)
+
+        def add(t, p, par):
+            k = int(nn[t])
+            pos[t, k] = p
+            parent[t, k] = par
+            if par >= 0:
+                _set_heading(head[t], k, par, pos[t, par, 0], pos[t, par, 1], p[0], p[1])
+            _hash_insert(bhead[t], bnext[t], bbox[t], nbx, nby, nbz, bs, k, *p)
+            nn[t] += 1
+            return k
+
+        add(0, s, -1)
+        add(1, g, -1)
+        if lat and not vert_any:
+            top = np.array([s[0], s[1], min(top_c, nz - 0.5)])
+            if top[2] > s[2] and _segment_free(pg.occ, pg.px, pg.py, *s, *top, _NOCHAIN):
+                add(0, top, 0)
+            for step in (1.0, -1.0):  # the goal column, up and down, one layer per node
+                par, p = 0, g.copy()
+                while zlo + 0.5 <= p[2] + step < zhi:
+                    q = p + np.array([0.0, 0.0, step])
+                    if not _segment_free(pg.occ, pg.px, pg.py, *p, *q, _NOCHAIN):
+                        break
+                    par, p = add(1, q, par), q
+        join = np.array([-1, -1], np.int64)
+        cmin, rot = informed_frame(s, g)
+        ctr = 0.5 * (s + g)
+        it = 0
+        level = 0
+        timed_out = False
+        while it < c.max_iterations:
+            end = min(it + self.bound_chunk, c.max_iterations)
+            # the cost bound of this chunk's samples: 1.25, 1.5, 2, 3, 5, 9, ... x the straight line
+            bound = cmin * (1.0 + 0.25 * 2.0 ** level) if level < self.bound_levels and cmin > 0 else np.inf
+            level += 1
+            done = _connect_chunk(pg.occ, pg.px, pg.py, nx, ny, nz, float(c.step_cells), rng, pos, parent, head,
+                                  bhead, bnext, bbox, nn, nbx, nby, nbz, bs, join, it, end, lat, tan_max, vert_any,
+                                  scx, scy, top_c, float(g[0]), float(g[1]), float(g[2]), zlo, zhi, cos_yaw, _NOCHAIN,
+                                  bound, float(s[0]), float(s[1]), float(s[2]), cmin, float(ctr[0]), float(ctr[1]),
+                                  float(ctr[2]), rot)
+            full = done < end and join[0] < 0
+            it = done
+            elapsed = time.perf_counter() - t_start
+            clock_it.append(it)
+            clock_s.append(elapsed)
+            if join[0] >= 0 or full:
+                break
+            if it < c.max_iterations and elapsed >= c.time_budget_s:
+                timed_out = True
+                break
+        if join[0] < 0:
+            return it, timed_out, None
+        out = []
+        k = int(join[0])
+        while k >= 0:
+            out.append(pos[0, k].copy())
+            k = int(parent[0, k])
+        out.reverse()
+        k = int(parent[1, join[1]])
+        while k >= 0:
+            out.append(pos[1, k].copy())
+            k = int(parent[1, k])
+        return it, timed_out, np.array(out)
 
     def voxel_path(self, grid: VoxelGrid, pts_cells: np.ndarray) -> np.ndarray:
         """Legal 26-move voxel path (unpadded, (n, 3)) along a collision-free polyline."""
