@@ -102,6 +102,7 @@ def _store(tmp_path, trajectories: pd.DataFrame, d_min=5.0, returns=False):
         "missions": schema.frame("missions", {"fire_id": [0]}, fill=True),
         "legs": schema.frame("legs", {"fire_id": [0]}, fill=True),
         "trajectories": schema.frame("trajectories", trajectories, fill=True),
+        "leg_traces": schema.frame("leg_traces"),
     })
     return tmp_path
 
@@ -165,6 +166,7 @@ def test_cli_rebuilds_the_grid_for_obstacle_contact(tmp_path, movingai_dir):
             "missions": schema.frame("missions", {"fire_id": [0]}, fill=True),
             "legs": schema.frame("legs", {"fire_id": [0]}, fill=True),
             "trajectories": schema.frame("trajectories", _frame([(t, pts)]), fill=True),
+            "leg_traces": schema.frame("leg_traces"),
         })
         assert main([str(root)]) == expect
 
@@ -188,7 +190,7 @@ def test_cli_checks_missions_that_overlap_in_time_together(tmp_path, capsys):
     store.write_run("r", cfg, "small", "astar", {
         "missions": schema.frame("missions", {"run_id": ["r"], "fire_id": [0]}, fill=True),
         "legs": schema.frame("legs", {"run_id": ["r"], "fire_id": [0]}, fill=True),
-        "trajectories": schema.frame("trajectories", traj, fill=True)})
+        "trajectories": schema.frame("trajectories", traj, fill=True), "leg_traces": schema.frame("leg_traces")})
     assert main([str(tmp_path), "--no-obstacles"]) == 1
     out = capsys.readouterr().out
     # fire 1 arrives while fire 0's UAV is still on station; fire 2 comes long after it left

@@ -294,6 +294,7 @@ def test_check_cli_lets_a_landed_uav_leave_the_airspace(tmp_path):
         cfg = {"fleet": {"d_min_m": 5.0, "on_station_s": 10.0, "reserve_returns": returns}}
         tables = {t: schema.frame(t, [{"run_id": "r", "fire_id": 0}], fill=True) for t in ("missions", "legs")}
         tables["trajectories"] = schema.frame("trajectories", pd.concat(rows), fill=True)
+        tables["leg_traces"] = schema.frame("leg_traces")
         ResultStore(root).write_run("r", cfg, "small", "astar", tables)
         assert main([str(root), "--no-obstacles"]) == expect
 

@@ -139,7 +139,7 @@ def test_city_base_keeps_its_clearance_and_every_fire_gets_rows():
     assert np.hypot(gap_x, gap_y).min() >= cfg.city.base_clearance_m
     from uavfire.planners import make_planner
 
-    m, legs, traj = run_rows(cfg, sc, make_planner(cfg.planner), 1, "r", "h")
+    m, legs, traj, _traces = run_rows(cfg, sc, make_planner(cfg.planner), 1, "r", "h")
     assert len(m) == len(sc.missions) > 0 and len(legs) == 2 * len(m)
     # legs join their missions on (run, fire): each fire's legs carry its id, not a default
     j = legs.merge(m, on=["run_id", "seed", "fire_id"], suffixes=("_leg", ""), validate="many_to_one")

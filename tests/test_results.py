@@ -17,8 +17,11 @@ def tables(n=3, seed=0):
     m = pd.DataFrame({"run_id": ["r"] * n, "seed": [seed] * n, "fire_id": range(n), "length_m": [1.0, 2.0, 3.0][:n]})
     legs = m.assign(uav=0)
     traj = pd.DataFrame({"run_id": ["r"] * 2, "fire_id": [0, 0], "t_s": [0.0, 1.0]})
+    trace = pd.DataFrame({"run_id": ["r"] * 2, "fire_id": [0, 0], "iteration": [5, 9], "elapsed_s": [0.01, 0.02],
+                          "cost_m": [12.0, 10.5]})
     return {"missions": schema.frame("missions", m, fill=True), "legs": schema.frame("legs", legs, fill=True),
-            "trajectories": schema.frame("trajectories", traj, fill=True)}
+            "trajectories": schema.frame("trajectories", traj, fill=True),
+            "leg_traces": schema.frame("leg_traces", trace, fill=True)}
 
 
 def test_write_and_load_a_run(tmp_path):

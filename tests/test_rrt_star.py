@@ -400,3 +400,102 @@ def test_anytime_planners_share_one_default_budget():
     assert RRTStarConfig().time_budget_s == APFConfig().time_budget_s == ANYTIME_TIME_BUDGET_S
     for name in ("rrt_star", "apf"):
         assert OmegaConf.load(CONF_DIR / "planner" / f"{name}.yaml").time_budget_s == ANYTIME_TIME_BUDGET_S
+
+
+# -- first solution by RRT-Connect; the leg_traces rows --------------------------------
+
+
+def test_connect_finds_the_first_solution_sooner_on_a_wide_city():
+    """Start and goal 20 cells apart behind a wall in a 240 x 240 city (the large city's
+    failure mode: a tree grown toward uniform samples of the whole box reaches a nearby
+    goal late and by a detour). The cost-bounded RRT-Connect finds its first solution in
+    fewer iterations, and after the same iteration budget its path is legal and within
+    10 % of the grid optimum (26-connected Dijkstra: any-angle segments may beat it)."""
+    occ = np.zeros((10, 240, 240), np.uint8)
+    occ[:8, 100:141, 120] = 1
+    grid = VoxelGrid(occ, cell_m=5.0)
+    p = Problem(grid, (110, 120, 1), (130, 120, 1))
+    opt = grid.cell_m * shortest_path(occ, p.start, p.goal)[0]
+    first = {}
+    for connect in (True, False):
+        r = RRTStar(max_iterations=20_000, time_budget_s=600.0, converge_window=0, connect=connect).plan(p)
+        assert r.ok and path_is_legal(occ, r.path)
+        first[connect] = int(np.argmax(np.isfinite(r.trace)))
+        if connect:
+            assert r.length_m <= 1.10 * opt
+            assert r.iterations == 20_000  # the two phases share the iteration cap
+    assert first[True] < first[False]
+
+
+@settings(max_examples=10, deadline=None)
+@given(CITY_SEEDS)
+def test_connect_joins_legal_paths_on_pitch_and_yaw_limited_cities(seed):
+    """The trees of RRT-Connect meet only where the joined path keeps every limit: with a
+    tight yaw limit (60 deg) and no refinement budget (the first solution, shortcut, is
+    what is delivered) every segment is legal, turns included."""
+    occ, start, goal, top = shaft_city(seed)
+    grid = VoxelGrid(occ, cell_m=5.0)
+    from uavfire.uav import UAVSpec
+
+    p = Problem(grid, start, goal, uav=UAVSpec(max_yaw_deg=60.0), motion=move_set("pitch_limited", 30.0, 2),
+                takeoff_top_z=top)
+    r = RRTStar(max_iterations=CITY_ITERATIONS, step_cells=3.0, time_budget_s=60.0, converge_window=1).plan(p)
+    if r.ok:
+        assert_legal_segments(occ, r.path, start, goal, top, max_yaw=60.0)
+
+
+def trace_points_ref(trace):
+    """Indices kept by the leg_traces table, by a plain loop: each strict fall of the best
+    cost (the first finite value included) and the last entry."""
+    out, prev = [], math.inf
+    for i, c in enumerate(trace):
+        if c < prev or i == len(trace) - 1:
+            out.append(i)
+        prev = c
+    return out
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.sampled_from([math.inf, 9.0, 7.5, 7.5, 7.0, 3.0]), min_size=1, max_size=40))
+def test_trace_points_keep_every_change_and_the_last(values):
+    from uavfire.mission import trace_points
+
+    trace = np.array(sorted(values, reverse=True))  # a best-cost trace never rises
+    idx = trace_points(trace, np.arange(trace.size) * 0.1)
+    assert idx.tolist() == trace_points_ref(trace)
+    # the kept rows are the whole step function: the cost at any iteration is the last kept
+    # one's (inf before the first)
+    for i in range(trace.size):
+        before = idx[idx <= i]
+        assert (trace[before[-1]] if before.size else math.inf) == trace[i]
+    assert trace_points(trace, np.zeros(0)).size == 0  # a trace without its clock (APF's walk): no rows
+
+
+def test_leg_traces_rows_of_a_mission():
+    """run_mission with RRT* appends each leg's thinned trace; A* appends nothing."""
+    from uavfire.fleet import FleetConfig
+    from uavfire.mission import Airspace, run_mission
+    from uavfire.planners.astar import AStar
+    from uavfire.uav import UAVSpec
+
+    grid = VoxelGrid(np.zeros((8, 40, 40), np.uint8), cell_m=5.0)  # open air: eq. 12 holds anywhere
+    uav = UAVSpec()
+    air = Airspace(grid, grid, (2, 2, 0), FleetConfig(smooth=False), uav, band_m=None,
+                   motion=move_set("pitch_limited", uav.max_pitch_deg, 2))
+    info = {"a": math.nan, "b": math.nan, "fleet_method": "resolve"}
+    traces = []
+    planner = RRTStar(max_iterations=4000, time_budget_s=600.0, converge_window=0)
+    row, legs, _ = run_mission(air.fresh(), planner, 7, 0.0, (35, 30, 4), info, traces=traces)
+    assert row["status"] == "ok" and len(traces) == len(legs) == 2
+    for lg, t in zip(legs, traces):
+        assert list(t.columns) == ["fire_id", "uav", "iteration", "elapsed_s", "cost_m"]
+        assert (t["fire_id"] == 7).all() and (t["uav"] == lg["uav"]).all()
+        assert t["iteration"].is_monotonic_increasing and t["iteration"].iloc[-1] == lg["iterations"] == 4000
+        assert t["elapsed_s"].is_monotonic_increasing and (t["elapsed_s"] > 0).all()
+        c = t["cost_m"].to_numpy()
+        assert np.isfinite(c).all() and np.all(np.diff(c[:-1]) < 0) and (len(c) < 2 or c[-1] <= c[-2])
+        # the tree's best cost bounds the delivered (shortcut) path
+        assert lg["initial_length_m"] <= c[-1] * (1 + 1e-9)
+    none = []
+    run_mission(air.fresh(), AStar(), 7, 0.0, (35, 30, 4), info, traces=none)
+    assert none == []

@@ -37,7 +37,7 @@ from uavfire import schema
 from uavfire.config import Config
 from uavfire.errors import ConfigError, check
 from uavfire.log import Progress
-from uavfire.mission import Airspace, run_mission
+from uavfire.mission import TRACE_ROW, Airspace, run_mission
 from uavfire.resources import peak_rss_mb, process_age_s, reset_peak_rss
 from uavfire.results import ResultStore, config_hash, experiment_hash
 
@@ -149,7 +149,8 @@ TRAJ_ROW = ["fire_id", "uav", "smoothed", "t_s", "x_m", "y_m", "z_m"]
 
 
 def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_hash: str = "", timings=None):
-    """Every mission of a scenario, in time order; returns the three run tables (without partitions).
+    """Every mission of a scenario, in time order; returns the run tables (without partitions):
+    missions, legs, trajectories and leg_traces (:data:`~uavfire.schema.RUN_TABLES`).
 
     ``cfg_hash`` is the experiment's :func:`~uavfire.results.experiment_hash` (the
     config without its seed), the same for every seed of one planner config.
@@ -172,7 +173,7 @@ def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_has
         if age is not None and sc.missions:
             timings["first_plan_s"] = age
             timings["first_plan_cpu_s"] = time.process_time()  # the same span in CPU seconds
-    missions, legs, trajs = [], [], []
+    missions, legs, trajs, traces = [], [], [], []
     log.debug("%s seed %d: %d missions on a %s grid, planner %s", sc.label, seed, len(sc.missions),
               "x".join(map(str, sc.grid.shape)), planner.name)
     # a bar on a terminal, a line every 30 s in a log file or CI
@@ -183,7 +184,8 @@ def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_has
             air = air.fresh()
         else:  # missions come in fire-time order: flights that ended before this fire never conflict again
             air.reservations.forget_before(m.time_s)
-        row, leg_rows, traj = run_mission(air, planner, m.fire_id, m.time_s, m.goal, info, m.optimal_m, m.start)
+        row, leg_rows, traj = run_mission(air, planner, m.fire_id, m.time_s, m.goal, info, m.optimal_m, m.start,
+                                          traces=traces)
         if row["status"] != "ok":
             bar.failed()
         missions.append({**row, **m.fire})
@@ -194,9 +196,11 @@ def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_has
     keys = {"run_id": run_id, "config_hash": cfg_hash, "seed": seed}
     trajs = [t for t in trajs if len(t)]
     t_df = pd.concat(trajs, ignore_index=True) if trajs else None
+    tr_df = pd.concat(traces, ignore_index=True) if traces else None
     return (schema.assign_run("missions", schema.frame("missions", missions), **keys),
             schema.assign_run("legs", schema.frame("legs", legs), **keys),
-            schema.assign_run("trajectories", schema.frame("trajectories", t_df, only=TRAJ_ROW), **keys))
+            schema.assign_run("trajectories", schema.frame("trajectories", t_df, only=TRAJ_ROW), **keys),
+            schema.assign_run("leg_traces", schema.frame("leg_traces", tr_df, only=TRACE_ROW), **keys))
 
 
 def stage_timings(timings: dict, legs: pd.DataFrame) -> dict:
@@ -254,9 +258,9 @@ def run_experiment(cfg: Config, config: dict, store: ResultStore, progress=None)
         timings = {"city_s": time.perf_counter() - t0}
         if startup_s is not None and seed == cfg.seed:
             timings["startup_s"] = startup_s
-        missions, legs, traj = run_rows(cfg, sc, planner, seed, run_id, experiment_hash(sconf), timings)
+        missions, legs, traj, traces = run_rows(cfg, sc, planner, seed, run_id, experiment_hash(sconf), timings)
         store.write_run(run_id, sconf, sc.label, planner.name,
-                        {"missions": missions, "legs": legs, "trajectories": traj},
+                        {"missions": missions, "legs": legs, "trajectories": traj, "leg_traces": traces},
                         resources={"peak_rss_mb": round(peak_rss_mb(), 1), "peak_rss_scope": "run" if per_run else "process",
                                    "timings_s": stage_timings(timings, legs)})
         ok = int((missions["status"] == "ok").sum())

@@ -221,11 +221,44 @@ def leg_row(lg) -> dict:
     return schema.row("legs", **schema.coerce("legs", values))
 
 
+def trace_points(trace, trace_s) -> np.ndarray:
+    """The entries of an anytime trace that the ``leg_traces`` table keeps.
+
+    Where the best cost first becomes finite and wherever it falls, and the last entry
+    (how long the search went on, and its final cost: ``inf`` when it found nothing);
+    none for a trace without its clock (``trace_s`` of another length, e.g. APF's walk,
+    which is not the cost of a solution). Between two kept entries the best cost is the
+    earlier one's, so the thinned trace is the whole step function.
+    """
+    trace = np.asarray(trace, np.float64)
+    if trace.size == 0 or np.asarray(trace_s).shape != trace.shape:
+        return np.zeros(0, np.int64)
+    prev = np.concatenate([[np.inf], trace[:-1]])
+    keep = trace < prev
+    keep[-1] = True
+    return np.flatnonzero(keep)
+
+
+def trace_rows(lg, fire_id: int) -> pd.DataFrame:
+    """The ``leg_traces`` rows of one leg (without the run keys): :func:`trace_points` of its trace."""
+    idx = trace_points(lg.trace, lg.trace_s)
+    return schema.frame("leg_traces", {"fire_id": np.full(idx.size, int(fire_id), np.int64),
+                                       "uav": np.full(idx.size, int(lg.uav), np.int64),
+                                       "iteration": idx + 1, "elapsed_s": np.asarray(lg.trace_s, np.float64)[idx],
+                                       "cost_m": np.asarray(lg.trace, np.float64)[idx]}, only=TRACE_ROW)
+
+
+#: the leg_traces columns a mission provides (the run adds run_id, config_hash and seed)
+TRACE_ROW = ["fire_id", "uav", "iteration", "elapsed_s", "cost_m"]
+
+
 def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, planner_info: dict,
-                optimal_m: float = NAN, start=None) -> tuple[dict, list[dict], pd.DataFrame]:
+                optimal_m: float = NAN, start=None, traces: list | None = None) -> tuple[dict, list[dict], pd.DataFrame]:
     """Plan one fire; returns its mission row, one row per UAV and its trajectories.
 
-    ``start`` overrides the airspace's base (MovingAI scenarios start anywhere).
+    ``start`` overrides the airspace's base (MovingAI scenarios start anywhere). With a
+    list ``traces``, each leg's anytime cost trace (:func:`trace_rows`; none for a planner
+    without one) is appended to it as a frame.
     Never raises for a planning failure or a planner bug: the row's ``status`` and
     ``message`` say what happened.
     """
@@ -245,6 +278,8 @@ def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, plann
                    message=f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=3)}")
         air.release(pick, np.full(len(pick), launch_s))
         return row, [], _empty_traj()
+    if traces is not None:
+        traces.extend(t for t in (trace_rows(lg, fire_id) for lg in fr.legs) if len(t))
     legs, back_s, flown_viol = _leg_rows(air, fr)
     air.release(pick, back_s if len(back_s) == len(pick) else np.full(len(pick), launch_s))
     bad = [lg for lg in legs if lg["status"] != "ok"]

@@ -5,6 +5,7 @@ Layout under the results directory ``out/`` (docs/results.md documents every col
     out/missions/city=<city>/planner=<planner>/run-<run_id>.parquet
     out/legs/...          same partitioning
     out/trajectories/...  same partitioning
+    out/leg_traces/...    same partitioning (an anytime planner's cost trace per leg; empty files otherwise)
     out/cities/city=<city>/seed-<seed>-<city_id>.parquet     buildings table, once per (city, seed)
     out/_runs/<run_id>.json                                  manifest: a run is complete
 

@@ -58,6 +58,12 @@ TRAJECTORIES = pa.schema(RUN_KEYS + [
     ("fire_id", I), ("uav", I), ("smoothed", B), ("t_s", F), ("x_m", F), ("y_m", F), ("z_m", F),
 ])
 
+#: an anytime planner's best cost over its search, one leg at a time (RRT*; docs/results.md
+#: "leg_traces"): the points where the best cost fell, and the last point
+LEG_TRACES = pa.schema(RUN_KEYS + [
+    ("fire_id", I), ("uav", I), ("iteration", I), ("elapsed_s", F), ("cost_m", F),
+])
+
 #: the buildings table of one (city, seed) (uavfire.city.table), the extra columns of a real
 #: city (uavfire.city.osm; empty for a Monte Carlo city), then where it came from
 CITIES = pa.schema([
@@ -65,9 +71,11 @@ CITIES = pa.schema([
     ("cluster", I), ("osm_id", S), ("height_source", S), ("footprint_wkt", S), ("seed", I), ("config_hash", S),
 ])
 
-SCHEMAS: dict[str, pa.Schema] = {"missions": MISSIONS, "legs": LEGS, "trajectories": TRAJECTORIES, "cities": CITIES}
-#: the tables every run writes (cities are written once per (city, seed))
-RUN_TABLES = ("missions", "legs", "trajectories")
+SCHEMAS: dict[str, pa.Schema] = {"missions": MISSIONS, "legs": LEGS, "trajectories": TRAJECTORIES,
+                                  "leg_traces": LEG_TRACES, "cities": CITIES}
+#: the tables every run writes (cities are written once per (city, seed)); a run whose
+#: planner keeps no trace writes an empty ``leg_traces`` file
+RUN_TABLES = ("missions", "legs", "trajectories", "leg_traces")
 #: partition columns of each table (directory names, not file columns)
 PARTITIONS: dict[str, tuple[str, ...]] = {**{t: ("city", "planner") for t in RUN_TABLES}, "cities": ("city",)}
 
@@ -171,5 +179,5 @@ def assign_run(table: str, df: pd.DataFrame, **keys) -> pd.DataFrame:
     return frame(table, out[[c for c in columns(table) if c in out.columns]])
 
 
-__all__ = ["MISSIONS", "LEGS", "TRAJECTORIES", "CITIES", "SCHEMAS", "RUN_TABLES", "PARTITIONS", "schema", "columns",
+__all__ = ["MISSIONS", "LEGS", "TRAJECTORIES", "LEG_TRACES", "CITIES", "SCHEMAS", "RUN_TABLES", "PARTITIONS", "schema", "columns",
            "dataset_schema", "doc_type", "row", "coerce", "frame", "to_arrow", "assign_run"]

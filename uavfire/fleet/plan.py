@@ -75,6 +75,10 @@ class LegResult:
         Its conflict resolution.
     depart_s : float
         When the return leaves the station.
+    trace, trace_s : ndarray
+        The planner's anytime trace of this leg (best cost in m, and wall time since the
+        query began, after each iteration; ``PlanResult.trace`` / ``trace_s``), empty
+        for a planner that keeps none (and for SIPP).
     """
 
     uav: int
@@ -109,6 +113,8 @@ class LegResult:
     back: TimedPath | None = None
     back_stats: ResolveStats | None = None
     depart_s: float = float("nan")
+    trace: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    trace_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def ok(self) -> bool:
@@ -365,6 +371,7 @@ def _resolve_leg(leg: LegResult, grid, base, uav, res: Reservations, cfg: FleetC
     leg.plan_runtime_s = pr.runtime_s
     leg.iterations = pr.iterations
     leg.converge_iter = pr.converge_iter
+    leg.trace, leg.trace_s = pr.trace, pr.trace_s
     if not pr.ok:
         leg.status, leg.message = pr.status, pr.message
         return None
