@@ -90,19 +90,31 @@ def _axis_init(p, d):
 
 
 @njit
-def _box_free(occ, px, py, x0, x1, y0, y1, z0, z1):
-    """Whether every voxel of the inclusive (unpadded) index box is free."""
+def _held(blk, v):
+    """Whether padded voxel index ``v`` is in the sorted array ``blk`` (binary search)."""
+    if blk.size == 0 or v < blk[0] or v > blk[-1]:
+        return False
+    i = np.searchsorted(blk, v)
+    return i < blk.size and blk[i] == v
+
+
+@njit
+def _box_free(occ, px, py, x0, x1, y0, y1, z0, z1, blk):
+    """Whether every voxel of the inclusive (unpadded) index box is free and not in ``blk``
+    (sorted padded indices of voxels held by other UAVs, :func:`held_voxels`; empty: none)."""
     for z in range(z0, z1 + 1):
         for y in range(y0, y1 + 1):
             base = px * ((y + 1) + py * (z + 1))
             for x in range(x0, x1 + 1):
                 if occ[base + x + 1] != 0:
                     return False
+                if blk.size and _held(blk, base + x + 1):
+                    return False
     return True
 
 
 @njit
-def _traverse(occ, px, py, x0, y0, z0, x1, y1, z1, chain, n):
+def _traverse(occ, px, py, x0, y0, z0, x1, y1, z1, chain, n, blk):
     """Check segment ``p0 -> p1`` (cell units) and optionally record its voxels.
 
     Parameters
@@ -118,6 +130,8 @@ def _traverse(occ, px, py, x0, y0, z0, x1, y1, z1, chain, n):
         Output buffer of padded voxel indices (size 0: do not record).
     n : int
         Entries already in ``chain``.
+    blk : int64[:]
+        Sorted padded indices of further voxels to treat as blocked (:func:`held_voxels`).
 
     Returns
     -------
@@ -131,7 +145,7 @@ def _traverse(occ, px, py, x0, y0, z0, x1, y1, z1, chain, n):
     xl, xh, sx, tx, dx = _axis_init(x0, x1 - x0)
     yl, yh, sy, ty, dy = _axis_init(y0, y1 - y0)
     zl, zh, sz, tz, dz = _axis_init(z0, z1 - z0)
-    if not _box_free(occ, px, py, xl, xh, yl, yh, zl, zh):
+    if not _box_free(occ, px, py, xl, xh, yl, yh, zl, zh, blk):
         return False, n
     if record:
         chain[n] = (xl + 1) + px * ((yl + 1) + py * (zl + 1))
@@ -160,7 +174,7 @@ def _traverse(occ, px, py, x0, y0, z0, x1, y1, z1, chain, n):
             zl += sz
             zh += sz
             tz += dz
-        if not _box_free(occ, px, py, bx0, bx1, by0, by1, bz0, bz1):
+        if not _box_free(occ, px, py, bx0, bx1, by0, by1, bz0, bz1, blk):
             return False, n
         if record:
             chain[n] = (xl + 1) + px * ((yl + 1) + py * (zl + 1))
@@ -168,12 +182,11 @@ def _traverse(occ, px, py, x0, y0, z0, x1, y1, z1, chain, n):
 
 
 @njit
-def _segment_free(occ, px, py, x0, y0, z0, x1, y1, z1, nochain):
-    """Whether segment ``p0 -> p1`` (cell units) touches no blocked voxel.
-
-    ``nochain`` is an empty int64 array (passed in so that no call allocates).
+def _segment_free(occ, px, py, x0, y0, z0, x1, y1, z1, blk):
+    """Whether segment ``p0 -> p1`` (cell units) touches no blocked voxel and no voxel of
+    ``blk`` (sorted padded indices, :func:`held_voxels`; an empty array: none).
     """
-    return _traverse(occ, px, py, x0, y0, z0, x1, y1, z1, nochain, 0)[0]
+    return _traverse(occ, px, py, x0, y0, z0, x1, y1, z1, blk[:0], 0, blk)[0]
 
 
 @njit
@@ -377,7 +390,7 @@ def _subtree_turns_ok(j, hx, hy, pos, child, sib_next, dgoal, gx, gy, cos_yaw, s
 
 @njit
 def _steer_add(occ, px, py, nx, ny, nz, eta, pos, parent, head, bhead, bnext, bbox, nn, t, nbx, nby, nbz, bs,
-               ni, qx, qy, qz, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, cos_yaw, nochain):
+               ni, qx, qy, qz, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, cos_yaw, blk):
     """One RRT steering step of tree ``t`` from its node ``ni`` toward ``q``; the new node, or -1.
 
     The same edge rules as :func:`_rrt_chunk`'s steering: at most ``eta`` toward ``q``; on
@@ -414,7 +427,7 @@ def _steer_add(occ, px, py, nx, ny, nz, eta, pos, parent, head, bhead, bnext, bb
             return -1
     if not turn_ok(head[t, ni, 0], head[t, ni, 1], x - ax, y - ay, cos_yaw):
         return -1
-    if not _segment_free(occ, px, py, ax, ay, az, x, y, z, nochain):
+    if not _segment_free(occ, px, py, ax, ay, az, x, y, z, blk):
         return -1
     k = nn[t]
     nn[t] += 1
@@ -429,7 +442,7 @@ def _steer_add(occ, px, py, nx, ny, nz, eta, pos, parent, head, bhead, bnext, bb
 
 @njit
 def _connect_chunk(occ, px, py, nx, ny, nz, eta, rng, pos, parent, head, bhead, bnext, bbox, nn, nbx, nby, nbz, bs,
-                   join, it0, it1, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, gz, zlo, zhi, cos_yaw, nochain,
+                   join, it0, it1, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, gz, zlo, zhi, cos_yaw, blk,
                    bound, sx, sy, sz, c_focal, cx, cy, cz, rot):
     """RRT-Connect (Kuffner & LaValle 2000) iterations ``it0 .. it1 - 1``: the first solution.
 
@@ -464,7 +477,7 @@ def _connect_chunk(occ, px, py, nx, ny, nz, eta, rng, pos, parent, head, bhead, 
             qz = zlo + _rand(rng) * (zhi - zlo)
         ni, _d = _nearest(pos[a], bhead[a], bnext[a], nbx, nby, nbz, bs, qx, qy, qz, bbox[a])
         k = _steer_add(occ, px, py, nx, ny, nz, eta, pos, parent, head, bhead, bnext, bbox, nn, a, nbx, nby, nbz, bs,
-                       ni, qx, qy, qz, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, cos_yaw, nochain)
+                       ni, qx, qy, qz, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, cos_yaw, blk)
         if k < 0:
             if nn[a] >= pos.shape[1]:
                 return it + 1
@@ -475,7 +488,7 @@ def _connect_chunk(occ, px, py, nx, ny, nz, eta, rng, pos, parent, head, bhead, 
         j, _d = _nearest(pos[b], bhead[b], bnext[b], nbx, nby, nbz, bs, tx, ty, tz, bbox[b])
         while True:
             m = _steer_add(occ, px, py, nx, ny, nz, eta, pos, parent, head, bhead, bnext, bbox, nn, b, nbx, nby, nbz,
-                           bs, j, tx, ty, tz, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, cos_yaw, nochain)
+                           bs, j, tx, ty, tz, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, cos_yaw, blk)
             if m < 0:
                 break
             if abs(pos[b, m, 0] - tx) + abs(pos[b, m, 1] - ty) + abs(pos[b, m, 2] - tz) < 1e-9:
@@ -493,7 +506,7 @@ def _connect_chunk(occ, px, py, nx, ny, nz, eta, rng, pos, parent, head, bhead, 
 @njit
 def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
                pos, parent, cost, child, sib_next, sib_prev, dgoal, head, bhead, bnext, bbox, nbx, nby, nbz, bs,
-               meta, best_cost, trace, it0, it1, near_idx, near_d, near_ok, stack, stack2, nochain,
+               meta, best_cost, trace, it0, it1, near_idx, near_d, near_ok, stack, stack2, blk,
                lat, tan_max, vert_any, scx, scy, top_c, zlo, zhi, cos_yaw,
                informed, sx, sy, sz, c_focal, cx, cy, cz, rot, conv_k, conv_rtol):
     """Run RRT* iterations ``it0 .. it1 - 1`` on the tree held in the arrays.
@@ -574,7 +587,7 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
                 trace[it] = best
                 continue
             sc = 1.0
-        if not _segment_free(occ, px, py, pos[ni, 0], pos[ni, 1], pos[ni, 2], x, y, z, nochain):
+        if not _segment_free(occ, px, py, pos[ni, 0], pos[ni, 1], pos[ni, 2], x, y, z, blk):
             trace[it] = best
             continue
         # near set within the Karaman-Frazzoli radius (<= eta = bucket edge: <= 8 buckets)
@@ -615,7 +628,7 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
             c = cost[j] + near_d[q]
             if c < cmin - 1e-12 and turn_ok(head[j, 0], head[j, 1], x - pos[j, 0], y - pos[j, 1], cos_yaw):
                 free = (_pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, pos[j, 0], pos[j, 1], pos[j, 2], x, y, z)
-                        and _segment_free(occ, px, py, pos[j, 0], pos[j, 1], pos[j, 2], x, y, z, nochain))
+                        and _segment_free(occ, px, py, pos[j, 0], pos[j, 1], pos[j, 2], x, y, z, blk))
                 near_ok[q] = 1 if free else 2
                 if free:
                     cmin = c
@@ -646,7 +659,7 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
         dg = math.sqrt(ex * ex + ey * ey + ez * ez)
         if (dg <= eta and turn_ok(head[k, 0], head[k, 1], ex, ey, cos_yaw)
                 and _pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, x, y, z, gx, gy, gz)
-                and _segment_free(occ, px, py, x, y, z, gx, gy, gz, nochain)):
+                and _segment_free(occ, px, py, x, y, z, gx, gy, gz, blk)):
             dgoal[k] = dg
             if cmin + dg < best:
                 best = cmin + dg
@@ -662,8 +675,8 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
                 dzmax = math.floor(h * tan_max + 1e-9)
                 zc = z + max(-dzmax, min(dzmax, gz - z))
                 if (abs(zc - gz) > 1e-9 and turn_ok(head[k, 0], head[k, 1], ex, ey, cos_yaw)
-                        and _segment_free(occ, px, py, x, y, z, gx, gy, zc, nochain)
-                        and _segment_free(occ, px, py, gx, gy, zc, gx, gy, gz, nochain)):
+                        and _segment_free(occ, px, py, x, y, z, gx, gy, zc, blk)
+                        and _segment_free(occ, px, py, gx, gy, zc, gx, gy, gz, blk)):
                     c = n_nodes
                     n_nodes += 1
                     pos[c, 0] = gx
@@ -704,7 +717,7 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
                 continue
             if near_ok[q] == 0:
                 free = (_pitch_ok(lat, tan_max, vert_any, scx, scy, top_c, gx, gy, x, y, z, pos[j, 0], pos[j, 1], pos[j, 2])
-                        and _segment_free(occ, px, py, x, y, z, pos[j, 0], pos[j, 1], pos[j, 2], nochain))
+                        and _segment_free(occ, px, py, x, y, z, pos[j, 0], pos[j, 1], pos[j, 2], blk))
                 near_ok[q] = 1 if free else 2
             if near_ok[q] != 1:
                 continue
@@ -757,7 +770,7 @@ def _rrt_chunk(occ, px, py, nx, ny, nz, gx, gy, gz, eta, gamma, goal_bias, rng,
 
 
 @njit
-def _shortcut(occ, px, py, pts, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, cos_yaw, nochain):
+def _shortcut(occ, px, py, pts, lat, tan_max, vert_any, scx, scy, top_c, gx, gy, cos_yaw, blk):
     """Greedy shortcutting of a legal polyline (cell units) that keeps it legal.
 
     From each kept point ``i`` (heading ``H`` on arrival) jump to the farthest later
@@ -798,7 +811,7 @@ def _shortcut(occ, px, py, pts, lat, tan_max, vert_any, scx, scy, top_c, gx, gy,
                              pts[j, 0], pts[j, 1], pts[j, 2]):
                 continue
             if not _segment_free(occ, px, py, pts[i, 0], pts[i, 1], pts[i, 2], pts[j, 0], pts[j, 1], pts[j, 2],
-                                 nochain):
+                                 blk):
                 continue
             pick = j
             phx = nhx
@@ -833,7 +846,8 @@ def _polyline_voxels(occ, px, py, pts, req, block_off):
     n = 0
     for i in range(pts.shape[0] - 1):
         m0 = n
-        _, n = _traverse(occ, px, py, pts[i, 0], pts[i, 1], pts[i, 2], pts[i + 1, 0], pts[i + 1, 1], pts[i + 1, 2], raw, n)
+        _, n = _traverse(occ, px, py, pts[i, 0], pts[i, 1], pts[i, 2], pts[i + 1, 0], pts[i + 1, 1], pts[i + 1, 2], raw, n,
+                         raw[:0])
         if m0 > 0 and raw[m0] == raw[m0 - 1]:  # the join voxel is shared
             raw[m0:n - 1] = raw[m0 + 1:n]
             n -= 1
@@ -877,6 +891,61 @@ def _polyline_voxels(occ, px, py, pts, req, block_off):
         out[m] = raw[nxt]
         i = nxt
     return out[:m + 1], ok[:m]
+
+
+@njit
+def _held_keys(keys, heads, nxt, lo_s, hi_s, min_dur_s, t0_s):
+    """Padded voxel indices of a reservation table that hold an interval of at least
+    ``min_dur_s`` seconds still open at ``t0_s`` (``hi_s > t0_s``): a UAV standing there."""
+    out = np.empty(keys.size, np.int64)
+    m = 0
+    for h in range(keys.size):
+        if keys[h] < 0:
+            continue
+        node = heads[h]
+        while node >= 0:
+            if hi_s[node] > t0_s and hi_s[node] - lo_s[node] >= min_dur_s:
+                out[m] = keys[h]
+                m += 1
+                break
+            node = nxt[node]
+    return out[:m]
+
+
+def held_voxels(problem: Problem, min_dur_s: float) -> np.ndarray:
+    """Voxels RRT* treats as blocked: where other UAVs stand still (sorted padded indices).
+
+    A reservation interval of at least ``min_dur_s`` still open at launch is a UAV
+    holding its station (``fleet.on_station_s``) or waiting, not one passing by: a
+    flight through it would conflict for longer than any wait can cover, and resolution
+    would make the leg ``infeasible``. The held voxels and their 26 neighbours are
+    blocked (a segment touching none of them has no voxel of the conflict rule's cover
+    among the held ones: a cover voxel's centre is within ``sqrt(3)/2`` cells of the
+    segment, so it is a touched voxel or a neighbour of one,
+    :mod:`uavfire.fleet.reservations`), except in the take-off column below the band,
+    where waiting is resolution's job. Empty without reservations.
+    """
+    res = problem.reservations
+    if res is None or not hasattr(res, "keys") or getattr(res, "grid", None) is None \
+            or res.grid.shape != problem.grid.shape:
+        return _NOCHAIN
+    keys = _held_keys(res.keys, res.heads, res.nxt, res.lo_s, res.hi_s, float(min_dur_s), float(problem.t0_s))
+    if keys.size == 0:
+        return _NOCHAIN
+    pg = problem.grid.padded
+    px, py = pg.px, pg.py
+    d = np.array([dx + px * (dy + py * dz) for dz in (-1, 0, 1) for dy in (-1, 0, 1) for dx in (-1, 0, 1)],
+                 np.int64)
+    v = np.unique((keys[:, None] + d[None, :]).ravel())
+    x, y, z = v % px - 1, (v // px) % py - 1, v // (px * py) - 1
+    sx, sy, _sz = problem.start
+    top = problem.grid.nz if problem.takeoff_top_z is None else int(problem.takeoff_top_z)
+    shaft = (np.abs(x - sx) <= 1) & (np.abs(y - sy) <= 1) & (z <= top)
+    v = np.ascontiguousarray(v[~shaft])
+    ends = np.array([pg.index(problem.start), pg.index(problem.goal)], np.int64)
+    if np.isin(ends, v).any():  # a held goal is resolution's to report, not a reason to find nothing
+        return _NOCHAIN
+    return v
 
 
 # -- planner ----------------------------------------------------------------------
@@ -1007,6 +1076,8 @@ class RRTStar:
     #: RRT-Connect iterations per cost bound of the first-solution search, and bounds tried before the whole box
     bound_chunk = 1024
     bound_levels = 8
+    #: a reservation interval at least this long (s) is a UAV standing still (:func:`held_voxels`)
+    hold_min_s = 60.0
 
     def __init__(self, cfg: RRTStarConfig | None = None, **kw):
         self.cfg = config_or_kwargs(RRTStarConfig, cfg, kw)
@@ -1028,17 +1099,17 @@ class RRTStar:
         cos_yaw = yaw_cos(problem.uav.max_yaw_deg) if lat else -2.0
         return lat, tan_max, vert_any, problem.start[0] + 0.5, problem.start[1] + 0.5, top_c, cos_yaw
 
-    def shortcut(self, problem: Problem, pts_cells: np.ndarray) -> np.ndarray:
+    def shortcut(self, problem: Problem, pts_cells: np.ndarray, blk: np.ndarray = _NOCHAIN) -> np.ndarray:
         """The node path with greedy legal shortcuts (:func:`_shortcut`): pitch, swept voxels and yaw kept."""
         lat, tan_max, vert_any, scx, scy, top_c, cos_yaw = self.rules(problem)
         pg = problem.grid.padded
         g = np.asarray(problem.goal, np.float64) + 0.5
         pts = np.ascontiguousarray(pts_cells, dtype=np.float64)
         keep = _shortcut(pg.occ, pg.px, pg.py, pts, lat, tan_max, vert_any, scx, scy, top_c, g[0], g[1], cos_yaw,
-                         _NOCHAIN)
+                         blk)
         return pts[keep]
 
-    def grow(self, problem: Problem, t_start: float | None = None):
+    def grow(self, problem: Problem, t_start: float | None = None, blk: np.ndarray = _NOCHAIN):
         """Grow the tree; returns ``(iterations, trace_cells, trace_s, node_path_cells or None, stop)``.
 
         With ``connect`` (the default) the first solution comes from RRT-Connect
@@ -1047,7 +1118,7 @@ class RRTStar:
         (the clock ran out), ``"converged"`` (the early stop) or ``"iterations"`` (the
         cap); ``trace_s[i]`` is the time since ``t_start`` after iteration ``i``
         (interpolated linearly within each kernel chunk); both phases count iterations
-        and share the one budget.
+        and share the one budget. ``blk``: further voxels to avoid (:func:`held_voxels`).
         """
         c = self.cfg
         t_start = time.perf_counter() if t_start is None else t_start
@@ -1074,12 +1145,12 @@ class RRTStar:
         clock_it, clock_s = [0], [time.perf_counter() - t_start]
         chain = None
         if c.connect and problem.start != problem.goal:
-            it, timed_out, chain = self.first_solution(problem, rng, hashing, clock_it, clock_s, t_start)
+            it, timed_out, chain = self.first_solution(problem, rng, hashing, clock_it, clock_s, t_start, blk)
             if chain is None:
                 trace_s = np.interp(np.arange(1, it + 1, dtype=np.float64), np.asarray(clock_it, np.float64),
                                     np.asarray(clock_s))
                 return it, trace[:it], trace_s, None, "time" if timed_out else "iterations"
-            chain = self.shortcut(problem, chain)
+            chain = self.shortcut(problem, chain, blk)
         # the RRT* tree: per iteration a node and perhaps its goal-column point; the seed
         cap = 2 * c.max_iterations + 2 + (0 if chain is None else len(chain))
         pos = np.empty((cap, 3), np.float64)
@@ -1109,7 +1180,7 @@ class RRTStar:
                 # the take-off shaft: climb the start's column first (below the band it is
                 # the only free column), then grow from its top
                 top_pt = np.array([s[0], s[1], min(top_c, nz - 0.5)])
-                if top_pt[2] > s[2] and _segment_free(pg.occ, pg.px, pg.py, *s, *top_pt, _NOCHAIN):
+                if top_pt[2] > s[2] and _segment_free(pg.occ, pg.px, pg.py, *s, *top_pt, blk):
                     seed_nodes.append(top_pt)
         for k, p in enumerate(seed_nodes):
             pos[k] = p
@@ -1141,7 +1212,7 @@ class RRTStar:
             it = _rrt_chunk(pg.occ, pg.px, pg.py, nx, ny, nz, gpt[0], gpt[1], gpt[2], eta, gamma, float(c.goal_bias),
                             rng, pos, parent, cost, child, sib_next, sib_prev, dgoal, head, bhead, bnext, bbox,
                             nbx, nby, nbz, bs, meta, best, trace, it, end, near_idx, near_d, near_ok, stack, stack2,
-                            _NOCHAIN, lat, tan_max, vert_any, float(s[0]), float(s[1]), top_c, zlo, zhi, cos_yaw,
+                            blk, lat, tan_max, vert_any, float(s[0]), float(s[1]), top_c, zlo, zhi, cos_yaw,
                             bool(c.informed), float(s[0]), float(s[1]), float(s[2]), cmin,
                             float(ctr[0]), float(ctr[1]), float(ctr[2]), rot, int(c.converge_window),
                             float(c.converge_rtol))
@@ -1170,7 +1241,8 @@ class RRTStar:
             nodes.append(gpt)  # (a snapped node may sit on the goal itself)
         return it, trace, trace_s, np.array(nodes), stop
 
-    def first_solution(self, problem: Problem, rng, hashing, clock_it: list, clock_s: list, t_start: float):
+    def first_solution(self, problem: Problem, rng, hashing, clock_it: list, clock_s: list, t_start: float,
+                       blk: np.ndarray = _NOCHAIN):
         """RRT-Connect from the start and the goal (:func:`_connect_chunk`) until the trees meet.
 
         Tree 0 starts with the take-off shaft (root and the top of the start's column),
@@ -1211,13 +1283,13 @@ class RRTStar:
         add(1, g, -1)
         if lat and not vert_any:
             top = np.array([s[0], s[1], min(top_c, nz - 0.5)])
-            if top[2] > s[2] and _segment_free(pg.occ, pg.px, pg.py, *s, *top, _NOCHAIN):
+            if top[2] > s[2] and _segment_free(pg.occ, pg.px, pg.py, *s, *top, blk):
                 add(0, top, 0)
             for step in (1.0, -1.0):  # the goal column, up and down, one layer per node
                 par, p = 0, g.copy()
                 while zlo + 0.5 <= p[2] + step < zhi:
                     q = p + np.array([0.0, 0.0, step])
-                    if not _segment_free(pg.occ, pg.px, pg.py, *p, *q, _NOCHAIN):
+                    if not _segment_free(pg.occ, pg.px, pg.py, *p, *q, blk):
                         break
                     par, p = add(1, q, par), q
         join = np.array([-1, -1], np.int64)
@@ -1233,7 +1305,7 @@ class RRTStar:
             level += 1
             done = _connect_chunk(pg.occ, pg.px, pg.py, nx, ny, nz, float(c.step_cells), rng, pos, parent, head,
                                   bhead, bnext, bbox, nn, nbx, nby, nbz, bs, join, it, end, lat, tan_max, vert_any,
-                                  scx, scy, top_c, float(g[0]), float(g[1]), float(g[2]), zlo, zhi, cos_yaw, _NOCHAIN,
+                                  scx, scy, top_c, float(g[0]), float(g[1]), float(g[2]), zlo, zhi, cos_yaw, blk,
                                   bound, float(s[0]), float(s[1]), float(s[2]), cmin, float(ctr[0]), float(ctr[1]),
                                   float(ctr[2]), rot)
             full = done < end and join[0] < 0
@@ -1288,7 +1360,9 @@ class RRTStar:
         if not connected(problem.grid, problem.start, problem.goal):
             return PlanResult(Status.UNREACHABLE, runtime_s=time.perf_counter() - t0,
                               message=f"goal {problem.goal} is not face-connected to start {problem.start}")
-        it, trace, trace_s, pts, stop = self.grow(problem, t0)
+        # stations (and waits) of other UAVs are obstacles for this flight (held_voxels)
+        blk = held_voxels(problem, self.hold_min_s)
+        it, trace, trace_s, pts, stop = self.grow(problem, t0, blk)
         cell = problem.grid.cell_m
         trace_m = trace * cell
         if pts is None:
@@ -1300,7 +1374,7 @@ class RRTStar:
             # nodes sit at voxel centres and every edge is a legal straight segment of
             # the motion model whose turns keep the yaw limit: the path is the node
             # voxels, shortened by legal shortcuts
-            pts = self.shortcut(problem, pts)
+            pts = self.shortcut(problem, pts, blk)
             path = np.floor(pts).astype(np.int64)
         else:
             path = self.voxel_path(problem.grid, pts)
