@@ -91,3 +91,64 @@ def test_report_markdown_and_latex(tmp_path):
     tex = _latex(df, "Table 2")
     assert "\\toprule" in tex and "\\bottomrule" in tex and "Improved A* b=0.5" in tex
     assert "share\\_\\%" in tex  # LaTeX specials escaped
+
+
+def trace_tables():
+    """leg_traces, legs and groups of two cities: RRT* legs that improve from 2x to 1.1x exact
+    A* (small, with exact A* legs) and, on dual (no exact A*), against their own final cost."""
+    groups = pd.DataFrame({"config_hash": ["A", "R", "D"], "group": [0, 0, 1], "group_label": ["small", "small", "dual"],
+                           "label": ["astar", "rrt_star", "rrt_star"]})
+    rows, legs = [], []
+    for city, h in (("small", "R"), ("dual", "D")):
+        for fire in range(4):
+            for uav in (0, 1):
+                ref = 100.0 + 10 * fire
+                # a first solution at iteration 10 * (fire + 1), then one improvement, then the end
+                for it, t, c in ((10 * (fire + 1), 0.01 * (fire + 1), 2.0 * ref), (500, 0.05, 1.1 * ref),
+                                 (1000, 0.2, 1.1 * ref)):
+                    rows.append({"run_id": h, "config_hash": h, "seed": 0, "fire_id": fire, "uav": uav,
+                                 "iteration": it, "elapsed_s": t, "cost_m": c, "city": city, "planner": "rrt_star"})
+                if city == "small":
+                    legs.append({"config_hash": "A", "seed": 0, "fire_id": fire, "uav": uav, "status": "ok",
+                                 "initial_length_m": ref, "city": "small", "planner": "astar"})
+    return pd.DataFrame(rows), pd.DataFrame(legs), groups
+
+
+def test_convergence_curves_are_the_quartiles_of_the_step_functions():
+    traces, legs, groups = trace_tables()
+    cur = figures.convergence_curves(traces, legs, groups, points=40)
+    assert list(cur.columns) == figures.CURVE_COLUMNS
+    small = cur[cur.group == "small"]
+    assert (small.reference == "exact A*").all() and (cur[cur.group == "dual"].reference == "final").all()
+    it = small[small.axis == "iterations"]
+    assert (it.legs == 8).all() and it.x.iloc[0] == pytest.approx(10) and it.x.iloc[-1] == pytest.approx(1000)
+    # before any first solution nothing is solved; at iteration 25 the legs of fires 0 and 1 are
+    at = lambda d, x: d.iloc[int(np.argmin(np.abs(np.log(d.x) - np.log(x))))]  # noqa: E731
+    assert at(it, 10).solved == pytest.approx(2 / 8)
+    row = it[(it.x >= 20) & (it.x < 30)].iloc[0]
+    assert row.solved == pytest.approx(4 / 8) and row.q25 == pytest.approx(2.0) and not np.isfinite(row.q75)
+    end = it.iloc[-1]
+    assert end.solved == 1.0 and end.q25 == end["median"] == end.q75 == pytest.approx(1.1)
+    dual = cur[(cur.group == "dual") & (cur.axis == "time_s")].iloc[-1]
+    assert dual["median"] == pytest.approx(1.0)  # the final cost over itself
+    # an A* group's leg without an ok exact A* counterpart is left out, not divided by NaN
+    fewer = figures.convergence_curves(traces, legs[legs.fire_id != 3], groups)
+    assert (fewer[fewer.group == "small"].legs == 6).all()
+    assert figures.convergence_curves(traces.iloc[:0], legs, groups).empty
+
+
+def test_fig5_plots_median_and_quartiles_per_city_against_iterations_and_time(tmp_path, captured):
+    traces, legs, groups = trace_tables()
+    figures.fig5_convergence(figures.convergence_curves(traces, legs, groups), tmp_path / "f5.png")
+    fig = captured[0]
+    axes = np.array(fig.axes).reshape(3, 2)
+    assert [ax.get_title() for ax in axes[0]] == ["small", "dual"]
+    assert "exact A*" in axes[0][0].get_ylabel() and "final cost" in axes[0][1].get_ylabel()
+    assert axes[0][0].get_xlabel() == "iterations" and "(s)" in axes[1][0].get_xlabel()
+    for ax in axes[:2].ravel():
+        assert len(ax.collections) == 1 and len([ln for ln in ax.get_lines() if ln.get_label()[0] != "_"]) == 1
+    assert "RRT* (n = 8 legs)" in [t.get_text() for t in axes[0][0].get_legend().get_texts()]
+    assert (tmp_path / "f5.pdf").is_file()
+    # no trace at all (A* only): a figure that says so, still written
+    figures.fig5_convergence(figures.convergence_curves(None, None, groups), tmp_path / "empty.png")
+    assert "no anytime cost trace" in captured[1].axes[0].texts[0].get_text()

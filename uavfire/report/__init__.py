@@ -101,13 +101,20 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
              "the mean difference; positive = costs more than exact A*)", tables.paired_comparison(missions))
         fires = tables.fires_per_city(missions, tables.run_seeds(runs, groups))
         emit("fig4_fires", "Fires per repetition (Fig. 4)", fires, index=True)
-        emit("fig5_convergence", "Iterations to converge (Fig. 5)", tables.convergence_table(missions))
+        legs = store.load("legs")
+        curves = figures.convergence_curves(store.load("leg_traces"), legs, groups)
+        emit("fig5_convergence", "Anytime convergence (Fig. 5)", curves, markdown=False, note=(
+            "From the `leg_traces` table (docs/results.md): each leg's best cost so far over exact A*'s planned "
+            "length on the same leg (or over the leg's final cost in a group without exact A*), against "
+            "iterations and wall time; median and quartiles over the legs per planner config and group, and the "
+            "share of legs solved. Only planners that keep a cost trace (RRT*) appear. "))
+        emit("convergence", "Iterations to converge", tables.convergence_table(missions))
         emit("repetitions", "Total cost per repetition (Fig. 6)", rep, markdown=False)
         emit("violations", "Share of ok missions with constraint violations", tables.violation_rates(missions))
         emit("resources", "Peak resident memory per run (MiB; docs/results.md, \"What a run cost\")",
              tables.resources(runs, groups))
         emit("airspace", "Airspace: conflicts, waits and altitude shifts per mission, per fleet method",
-             tables.airspace_table(missions, store.load("legs")), note=(
+             tables.airspace_table(missions, legs), note=(
                  "Means per mission over every mission: conflicts resolved on the way out, hover / ground waits "
                  "and their seconds, altitude shifts; the wait for free pool UAVs (`fleet.availability=shared`); "
                  "the separation violations the mission's own check found when it was planned (0 expected); "
@@ -117,7 +124,7 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
             emit("damaged", "Damaged runs (left out; the next bench over this directory reruns them)",
                  pd.DataFrame([vars(d) for d in damaged]))
         figures.fig4_fires(fires, tmp / "fig4_fires.png")
-        figures.fig5_convergence(missions, tmp / "fig5_convergence.png")
+        figures.fig5_convergence(curves, tmp / "fig5_convergence.png")
         figures.fig6_boxplots(rep, tmp / "fig6_total_cost.png")
         pictures = _city_picture(store, tmp)
         header = (f"# uavfire report\n\nResults: `{root}`; intact runs: {len(runs)}; missions: {len(missions)}; "

@@ -88,21 +88,133 @@ def fig4_fires(fires: pd.DataFrame, path: Path) -> Path:
     return save(fig, path)
 
 
-def fig5_convergence(m: pd.DataFrame, path: Path) -> Path:
-    """Fig. 5: iterations to converge (expansions for A* variants) per planner config and group."""
-    ok = m[m["status"] == "ok"]
-    groups = ordered(ok["group_label"], CITY_ORDER)
-    labels = ordered(ok["label"], PLANNER_ORDER)
-    fig, ax = plt.subplots(figsize=(7, 4))
-    width = 0.8 / max(len(labels), 1)
-    for k, p in enumerate(labels):
-        vals = [ok[(ok.group_label == g) & (ok.label == p)]["converge_iter"].mean() for g in groups]
-        ax.bar(np.arange(len(groups)) + k * width, vals, width, label=p)
-    ax.set_xticks(np.arange(len(groups)) + width * (len(labels) - 1) / 2, groups)
-    ax.set_yscale("log")
-    ax.set_ylabel("mean iterations to converge")
-    ax.set_title("Iterations to converge")
-    ax.legend(fontsize=8)
+#: points of the common x grids of Fig. 5 (log-spaced iterations and seconds)
+CURVE_POINTS = 60
+#: the columns of :func:`convergence_curves` (and of ``fig5_convergence.csv``)
+CURVE_COLUMNS = ["group", "label", "reference", "axis", "x", "legs", "solved", "q25", "median", "q75"]
+
+
+def _leg_reference(traces: pd.DataFrame, legs: pd.DataFrame | None, groups: pd.DataFrame) -> pd.DataFrame:
+    """``traces`` with ``group, group_label, label`` and ``ref_m``, the cost each leg's trace is divided by.
+
+    ``ref_m`` is exact A*'s planned length on the same leg (``initial_length_m`` of the
+    group's reference config, :func:`uavfire.report.tables.reference_hashes`, joined on
+    ``city, seed, fire_id, uav``) when the group holds exact A* legs, and ``reference``
+    says ``exact A*``; otherwise it is the leg's own final cost (``reference = final``).
+    A leg of an A* group without an ok exact A* counterpart gets ``ref_m = NaN`` (left out).
+    """
+    from uavfire.report.tables import EXACT
+
+    g = groups[["config_hash", "group", "group_label", "label"]]
+    t = traces.merge(g, on="config_hash", how="inner", validate="many_to_one")
+    leg = ["city", "seed", "fire_id", "uav"]
+    final = t.sort_values("iteration").groupby(["group", "config_hash", *leg])["cost_m"].last().rename("final_m")
+    t = t.merge(final.reset_index(), on=["group", "config_hash", *leg], how="left")
+    t["reference"], t["ref_m"] = "final", t["final_m"]
+    if legs is not None and len(legs):
+        lg = legs.merge(g, on="config_hash", how="inner", validate="many_to_one")
+        lg = lg[(lg["planner"] == EXACT) & (lg["status"] == "ok")]
+        if len(lg):
+            ref_hash = lg.groupby("group")["config_hash"].min()  # as tables.reference_hashes picks it
+            lg = lg[lg["config_hash"].isin(ref_hash.values)]
+            ref = lg[["group", *leg, "initial_length_m"]].rename(columns={"initial_length_m": "astar_m"})
+            t = t.merge(ref, on=["group", *leg], how="left", validate="many_to_one")
+            has = t["group"].isin(ref_hash.index)
+            t.loc[has, "reference"] = "exact A*"
+            t.loc[has, "ref_m"] = t.loc[has, "astar_m"]
+    return t
+
+
+def _step_values(it: np.ndarray, cost: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The best cost of one leg at each ``x`` (its rows are the step function: the last row at
+    or before ``x``; ``inf`` before the first solution; the final cost after the search ended)."""
+    k = np.searchsorted(it, x, side="right") - 1
+    out = np.full(x.shape, np.inf)
+    out[k >= 0] = cost[k[k >= 0]]
+    return out
+
+
+def convergence_curves(traces: pd.DataFrame, legs: pd.DataFrame | None, groups: pd.DataFrame,
+                       points: int = CURVE_POINTS) -> pd.DataFrame:
+    """Fig. 5's data: the best cost of every leg relative to its reference, against iterations and time.
+
+    For each group (city), planner config and axis (``iterations``, ``time_s``), on a common
+    log-spaced grid from the smallest to the largest value of any leg's rows, each leg's
+    best cost so far (:func:`_step_values`) over its reference (:func:`_leg_reference`);
+    ``solved`` is the share of legs with a solution by then, ``q25, median, q75`` the
+    quartiles over the legs (a leg not yet solved counts as ``inf``, so a quartile is
+    ``inf`` until that share of legs is solved). Columns :data:`CURVE_COLUMNS`.
+    """
+    if traces is None or traces.empty:
+        return pd.DataFrame(columns=CURVE_COLUMNS)
+    t = _leg_reference(traces, legs, groups)
+    t = t[np.isfinite(t["ref_m"]) & (t["ref_m"] > 0)]
+    rows = []
+    leg = ["city", "seed", "fire_id", "uav"]
+    for (group, label), sub in t.groupby(["group_label", "label"], sort=False):
+        reference = sub["reference"].iloc[0]
+        per_leg = [(g["iteration"].to_numpy(np.float64), g["elapsed_s"].to_numpy(np.float64),
+                    g["cost_m"].to_numpy(np.float64) / g["ref_m"].iloc[0])
+                   for _, g in sub.sort_values("iteration").groupby(["config_hash", *leg])]
+        for axis, col in (("iterations", 0), ("time_s", 1)):
+            xs = np.concatenate([p[col] for p in per_leg])
+            lo, hi = max(xs.min(), 1.0 if axis == "iterations" else 1e-6), max(xs.max(), 1e-6)
+            grid = np.geomspace(lo, hi, points) if hi > lo else np.array([hi])
+            vals = np.vstack([_step_values(p[col], p[2], grid) for p in per_leg])
+            q = np.percentile(vals, [25, 50, 75], axis=0, method="lower")
+            for i, x in enumerate(grid):
+                rows.append({"group": group, "label": label, "reference": reference, "axis": axis, "x": float(x),
+                             "legs": len(per_leg), "solved": float(np.isfinite(vals[:, i]).mean()),
+                             "q25": q[0, i], "median": q[1, i], "q75": q[2, i]})
+    return pd.DataFrame(rows, columns=CURVE_COLUMNS)
+
+
+def fig5_convergence(curves: pd.DataFrame, path: Path) -> Path:
+    """Fig. 5: anytime convergence, from the ``leg_traces`` table (:func:`convergence_curves`).
+
+    One column per group (city), never pooled; rows: best cost over the reference against
+    iterations, the same against wall time, and the share of legs solved against time.
+    A line per planner config with a trace (RRT*): the median over the legs, the band
+    between the quartiles. Planners without a trace (A* variants, APF) have no line.
+    """
+    groups = ordered(curves["group"], CITY_ORDER) if len(curves) else []
+    ncol = max(len(groups), 1)
+    fig, axes = plt.subplots(3, ncol, figsize=(3.6 * ncol, 8.4), squeeze=False)
+    if not groups:
+        for ax in axes[:, 0]:
+            ax.set_axis_off()
+        axes[0][0].text(0.5, 0.5, "no anytime cost trace in these results\n(leg_traces is empty: no RRT* run)",
+                        ha="center", va="center", transform=axes[0][0].transAxes)
+    for c, g in enumerate(groups):
+        sub = curves[curves["group"] == g]
+        labels = planner_order(sub["label"])
+        ref = sub["reference"].iloc[0]
+        for k, p in enumerate(labels):
+            col = colour(PLANNER_ORDER.index(p.split(" ")[0]) if p.split(" ")[0] in PLANNER_ORDER else k)
+            for r, axis in ((0, "iterations"), (1, "time_s")):
+                d = sub[(sub["label"] == p) & (sub["axis"] == axis)]
+                ax = axes[r][c]
+                lo, med, hi = (np.where(np.isfinite(d[q]), d[q], np.nan) for q in ("q25", "median", "q75"))
+                ax.fill_between(d["x"], lo, hi, color=col, alpha=0.25, linewidth=0)
+                ax.plot(d["x"], med, color=col, label=f"{display_name(p)} (n = {int(d['legs'].iloc[0])} legs)")
+            d = sub[(sub["label"] == p) & (sub["axis"] == "time_s")]
+            axes[2][c].plot(d["x"], 100.0 * d["solved"], color=col, label=display_name(p))
+        for r in range(3):
+            axes[r][c].set_xscale("log")
+            if r < 2:
+                axes[r][c].axhline(1.0, color="grey", linewidth=0.8, linestyle=":")
+        axes[0][c].set_title(g)
+        axes[0][c].set_xlabel("iterations")
+        axes[1][c].set_xlabel("wall time since the leg's query began (s)")
+        axes[2][c].set_xlabel("wall time (s)")
+        what = "exact A* on the same leg" if ref == "exact A*" else "the leg's final cost"
+        for r in (0, 1):
+            axes[r][c].set_ylabel(f"best cost / {what}")
+        axes[2][c].set_ylabel("legs with a solution (%)")
+        axes[2][c].set_ylim(0, 102)
+        axes[0][c].legend(fontsize=7)
+    fig.suptitle("Anytime convergence per leg: median and quartiles over the legs")
+    fig.tight_layout()
     return save(fig, path)
 
 
