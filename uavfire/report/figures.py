@@ -201,6 +201,7 @@ def fig5_convergence(curves: pd.DataFrame, path: Path) -> Path:
             axes[2][c].plot(d["x"], 100.0 * d["solved"], color=col, label=display_name(p))
         for r in range(3):
             axes[r][c].set_xscale("log")
+            axes[r][c].xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # decades only: no overlaps
             if r < 2:
                 axes[r][c].axhline(1.0, color="grey", linewidth=0.8, linestyle=":")
         axes[0][c].set_title(g)
