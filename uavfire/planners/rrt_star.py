@@ -894,9 +894,17 @@ def _polyline_voxels(occ, px, py, pts, req, block_off):
 
 
 @njit
-def _held_keys(keys, heads, nxt, lo_s, hi_s, min_dur_s, t0_s):
-    """Padded voxel indices of a reservation table that hold an interval of at least
-    ``min_dur_s`` seconds still open at ``t0_s`` (``hi_s > t0_s``): a UAV standing there."""
+def _held_keys(keys, heads, nxt, lo_s, hi_s, own, n_nodes, n_owners, min_dur_s, t0_s):
+    """Padded voxel indices of a reservation table where a flight ends holding its last point.
+
+    A flight's last point is reserved until its hold ends, the latest time of any of its
+    intervals: a voxel qualifies when it holds an interval of some owner that ends at
+    that owner's latest time, still open at ``t0_s`` and at least ``min_dur_s`` long (a
+    UAV standing there, not one passing by: a transit interval ends when its segment does).
+    """
+    last = np.full(n_owners, -np.inf)
+    for i in range(n_nodes):
+        last[own[i]] = max(last[own[i]], hi_s[i])
     out = np.empty(keys.size, np.int64)
     m = 0
     for h in range(keys.size):
@@ -904,7 +912,8 @@ def _held_keys(keys, heads, nxt, lo_s, hi_s, min_dur_s, t0_s):
             continue
         node = heads[h]
         while node >= 0:
-            if hi_s[node] > t0_s and hi_s[node] - lo_s[node] >= min_dur_s:
+            o = own[node]
+            if hi_s[node] > t0_s and hi_s[node] >= last[o] - 1e-9 and hi_s[node] - lo_s[node] >= min_dur_s:
                 out[m] = keys[h]
                 m += 1
                 break
@@ -913,12 +922,13 @@ def _held_keys(keys, heads, nxt, lo_s, hi_s, min_dur_s, t0_s):
 
 
 def held_voxels(problem: Problem, min_dur_s: float) -> np.ndarray:
-    """Voxels RRT* treats as blocked: where other UAVs stand still (sorted padded indices).
+    """Voxels RRT* treats as blocked: where other UAVs hold their stations (sorted padded indices).
 
-    A reservation interval of at least ``min_dur_s`` still open at launch is a UAV
-    holding its station (``fleet.on_station_s``) or waiting, not one passing by: a
-    flight through it would conflict for longer than any wait can cover, and resolution
-    would make the leg ``infeasible``. The held voxels and their 26 neighbours are
+    Each earlier flight's last point is reserved until its hold ends (``fleet.on_station_s``
+    after arrival, and the return's exit): the intervals that end at their owner's latest
+    time (:func:`_held_keys`), still open at launch and at least ``min_dur_s`` long. A
+    flight through such a station would conflict for longer than a wait can cover, and
+    resolution would make the leg ``infeasible``. The held voxels and their 26 neighbours are
     blocked (a segment touching none of them has no voxel of the conflict rule's cover
     among the held ones: a cover voxel's centre is within ``sqrt(3)/2`` cells of the
     segment, so it is a touched voxel or a neighbour of one,
@@ -929,7 +939,12 @@ def held_voxels(problem: Problem, min_dur_s: float) -> np.ndarray:
     if res is None or not hasattr(res, "keys") or getattr(res, "grid", None) is None \
             or res.grid.shape != problem.grid.shape:
         return _NOCHAIN
-    keys = _held_keys(res.keys, res.heads, res.nxt, res.lo_s, res.hi_s, float(min_dur_s), float(problem.t0_s))
+    n_nodes = int(res.n_intervals)
+    if n_nodes == 0:
+        return _NOCHAIN
+    n_owners = int(res.owner[:n_nodes].max()) + 1
+    keys = _held_keys(res.keys, res.heads, res.nxt, res.lo_s, res.hi_s, res.owner, n_nodes, n_owners,
+                      float(min_dur_s), float(problem.t0_s))
     if keys.size == 0:
         return _NOCHAIN
     pg = problem.grid.padded
@@ -1076,7 +1091,7 @@ class RRTStar:
     #: RRT-Connect iterations per cost bound of the first-solution search, and bounds tried before the whole box
     bound_chunk = 1024
     bound_levels = 8
-    #: a reservation interval at least this long (s) is a UAV standing still (:func:`held_voxels`)
+    #: a final hold shorter than this (s) is not treated as an obstacle (:func:`held_voxels`)
     hold_min_s = 60.0
 
     def __init__(self, cfg: RRTStarConfig | None = None, **kw):
