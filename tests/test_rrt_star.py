@@ -499,3 +499,38 @@ def test_leg_traces_rows_of_a_mission():
     none = []
     run_mission(air.fresh(), AStar(), 7, 0.0, (35, 30, 4), info, traces=none)
     assert none == []
+
+
+def test_other_uavs_stations_are_obstacles_and_passing_flights_are_not():
+    """A station held after arrival (the reservation of a flight's last point until its hold
+    ends) blocks its voxels and their 26 neighbours for RRT*; the voxels the flight only
+    passed through do not; the path found keeps clear of the station (no voxel it sweeps is
+    within one voxel of a held one, checked here by the tests' own segment sampling)."""
+    from uavfire.fleet import Reservations
+    from uavfire.planners.rrt_star import held_voxels
+
+    grid = VoxelGrid(np.zeros((6, 30, 30), np.uint8), cell_m=5.0)
+    res = Reservations(grid, radius_m=9.0)
+    o = res.new_owner("first")
+    # the first UAV flies from (2, 15) to the station (20, 15) at z = 3, then holds it 600 s
+    pts = (np.array([[2, 15, 3], [20, 15, 3]], np.float64) + 0.5) * grid.cell_m
+    res.insert(pts, np.array([0.0, 4.0]), o, hold_end_s=604.0)
+    p = Problem(grid, (2, 20, 3), (26, 15, 3), reservations=res, t0_s=1.0)
+    blk = held_voxels(p, 60.0)
+    pg = grid.padded
+    held = {tuple(v) for v in pg.unravel(blk)}
+    assert (20, 15, 3) in held and (21, 16, 4) in held  # the station and a neighbour of its tube
+    assert (5, 15, 3) not in held and (10, 15, 3) not in held  # passed by in seconds: not held
+    assert np.all(np.diff(blk) > 0)
+    assert held_voxels(Problem(grid, (2, 20, 3), (26, 15, 3), reservations=res, t0_s=700.0), 60.0).size == 0
+    assert held_voxels(Problem(grid, (2, 20, 3), (26, 15, 3)), 60.0).size == 0
+    r = RRTStar(max_iterations=5000, time_budget_s=600.0, converge_window=0).plan(p)
+    assert r.ok
+    pts = r.path.astype(float) + 0.5
+    for a, b in zip(pts[:-1], pts[1:]):
+        for t in np.linspace(0.0, 1.0, 200):
+            q = a + t * (b - a)
+            assert tuple(np.floor(q).astype(int)) not in held
+    # without the reservations the path runs through the station's surroundings
+    free = RRTStar(max_iterations=5000, time_budget_s=600.0, converge_window=0).plan(Problem(grid, p.start, p.goal))
+    assert free.ok and any(tuple(v) in held for v in free.path)
