@@ -1,4 +1,5 @@
-# RRT* (uavfire/planners/rrt_star.py): continuous tree, voxel-traversal segment checks,
+# RRT* (uavfire/planners/rrt_star.py): first solution by cost-bounded RRT-Connect, then
+# RRT* refinement; continuous tree, voxel-traversal segment checks,
 # bucket-grid neighbour queries, Karaman & Frazzoli rewiring radius, informed sampling in the
 # altitude band, yaw-limited edges, legal shortcuts. Cost = length (eq. 6).
 defaults:

@@ -1,5 +1,11 @@
 """RRT* in continuous coordinates inside the voxel grid, with an anytime cost trace.
 
+The first solution comes from a cost-bounded RRT-Connect (:func:`_connect_chunk`: a tree
+from the start with its take-off shaft, a tree from the goal with its column, samples
+from the informed set of a rising cost bound); its path, shortcut, seeds the RRT* tree,
+which refines it with informed sampling (:func:`_rrt_chunk`). Stations other UAVs hold
+are obstacles (:func:`held_voxels`). docs/planners.md has the measurements.
+
 On a lattice motion model (``pitch_limited``, :mod:`uavfire.motion`) the nodes are
 snapped to voxel centres and every edge must also obey the pitch limit (eq. 13; pure
 vertical edges only in the take-off and goal columns), so the delivered path is the
