@@ -10,7 +10,7 @@ import time
 
 import pandas as pd
 
-from uavfire.results import ResultStore
+from uavfire.results import RUN_TABLES, ResultStore
 
 def untimed(df):
     """Drop the wall-time columns (the only ones allowed to differ between identical runs)."""
@@ -98,7 +98,7 @@ def test_killed_sweep_resumes_without_duplicates(tmp_path):
     assert not m.duplicated(["seed", "fire_id"]).any()
     # every visible file belongs to a complete run
     listed = {f for r in store.runs() for f in r["files"].values()}
-    visible = {str(f.relative_to(out)) for t in ("missions", "legs", "trajectories") for f in (out / t).rglob("*.parquet")
+    visible = {str(f.relative_to(out)) for t in RUN_TABLES for f in (out / t).rglob("*.parquet")
                if not f.name.startswith(".")}
     assert visible == listed
     # and the resumed rows equal an uninterrupted run's
