@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from omegaconf import OmegaConf
 
@@ -353,6 +353,8 @@ def test_trace_clock_is_monotone_and_within_the_query():
 
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 10_000), st.floats(1.0, 4.0), st.booleans())
+@example(870, 2.0, False)  # found by random draws: 64 rejections (the fallback once left the set)
+@example(4114, 4.0, False)
 def test_informed_samples_lie_in_the_prolate_spheroid_and_the_box(seed, stretch, small_box):
     """Every sample of the informed sampler is inside the informed set (|x - s| + |x - g|
     <= c_best) and inside the sampling box, in both of its modes (ellipsoid smaller than

@@ -313,8 +313,10 @@ def _informed_sample(rng, best, cmin, cx, cy, cz, rot, sx, sy, sz, gx, gy, gz, n
     ``rot``'s first column is ``(g - s) / cmin``. Only points inside it can improve the
     solution. It is intersected with the box ``[0, nx) x [0, ny) x [zlo, zhi)`` by
     rejection: from the ellipsoid when it is the smaller of the two, else from the box
-    (their paper's rule for the cheaper of the two); after 64 rejections the last draw
-    is used (clipped into the box).
+    (their paper's rule for the cheaper of the two). After 64 rejections (an ellipsoid
+    mostly outside the box) a uniform point of the segment ``s -> g`` is used: it lies in
+    the informed set (``|x - s| + |x - g| = cmin <= best``) and, when both foci are in the
+    box, in the box (convex); otherwise that point clipped into the box.
     """
     r1 = 0.5 * best
     r2 = 0.5 * math.sqrt(max(best * best - cmin * cmin, 0.0))
@@ -347,6 +349,10 @@ def _informed_sample(rng, best, cmin, cx, cy, cz, rot, sx, sy, sz, gx, gy, gz, n
             d2 = math.sqrt((x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2)
             if d1 + d2 <= best:
                 return x, y, z
+    u = _rand(rng)
+    x = sx + u * (gx - sx)
+    y = sy + u * (gy - sy)
+    z = sz + u * (gz - sz)
     return min(max(x, 0.0), nx - 1e-9), min(max(y, 0.0), ny - 1e-9), min(max(z, zlo), zhi - 1e-9)
 
 
