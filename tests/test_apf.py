@@ -1,6 +1,8 @@
 """APF: goal on a free grid, failure (not a hang) in a U-shaped trap, the basin-filling
-escape, the distance field against brute force, completeness and validity on random
-cities against the heapq Dijkstra of tests/reference.py, config errors."""
+escape, the distance field (dense and hashed) against brute force, the hash table against
+a dict, completeness and validity on random cities against the heapq Dijkstra of
+tests/reference.py, pitch and yaw by construction against a (voxel, heading) Dijkstra
+written out here, dead ends, config errors."""
 
 import math
 import time
@@ -11,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from omegaconf import OmegaConf
 
-from naive_motion import dijkstra_cost, legal, pitch_moves
+from naive_motion import dijkstra_cost, legal, max_turn_deg, pitch_moves
 from naive_planners import corner_touching_pockets, distance_field_ref, random_blocks, random_city, random_free_voxel
 from reference import path_is_legal, path_length_cells, shortest_path
 from uavfire.config import CONF_DIR
@@ -19,8 +21,11 @@ from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid
 from uavfire.motion import move_set
 from uavfire.planners import make_planner
-from uavfire.planners.apf import APF, APFConfig, distance_field_cells, truncated_distance_cells
+from uavfire.metrics import yaw_violations
+from uavfire.planners.apf import (APF, APFConfig, HashTable, cached_distances_cells, distance_field_cells,
+                                  truncated_distance_cells)
 from uavfire.problem import Problem, Status
+from uavfire.uav import UAVSpec
 
 
 def u_trap(depth=20):
@@ -96,7 +101,33 @@ def test_distance_field_matches_brute_force(seed):
         # voxel outside the scanned box is at least reach + 1 cells away
         want = np.minimum(ref, reach + 1)
         assert np.allclose(f[free], want[free])
-    assert (distance_field_cells(grid) == -1).all()  # the planner's cache starts empty
+        # the planner's hashed cache: empty at first, then the same values, computed or looked up
+        fresh = VoxelGrid(occ)
+        assert len(distance_field_cells(fresh, 1, reach)) == 0
+        vox = np.argwhere(free)[:, ::-1]  # (x, y, z)
+        for _ in range(2):
+            got = cached_distances_cells(fresh, vox, 1, reach)
+            assert np.allclose(got, want[vox[:, 2], vox[:, 1], vox[:, 0]])
+        assert len(distance_field_cells(fresh, 1, reach)) == len(vox)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 2**40), st.floats(-1e6, 1e6)), max_size=300))
+def test_hash_table_behaves_like_a_dict(items):
+    """The kernels' open-addressing table (inserts, overwrites, growth) against a dict."""
+    from uavfire.planners.apf import _put
+
+    t = HashTable(2, np.float64)
+    ref = {}
+    for k, v in items:
+        t.reserve(1)
+        _put(t.keys, t.vals, t.count, np.int64(k), v)
+        ref[k] = v
+        assert 2 * len(t) <= t.keys.size
+    assert len(t) == len(ref)
+    for k, v in ref.items():
+        assert t.get(k) == v
+    assert t.get(2**41) is None
 
 
 #: APF's step budget on the 16 x 16 x 6 random cities (seeds 0..1299, all measured): 13x
@@ -189,7 +220,8 @@ def test_pitch_limited_climb_needs_the_exempt_columns():
     assert r.ok
     assert_legal_moves(occ, r.path, pitch_moves(30.0, 2), (1, 1, 0), (3, 1, 5), 5)
     r = APF(max_iterations=2000).plan(Problem(grid, (1, 1, 0), (3, 1, 5), motion=ms, takeoff_top_z=0))
-    assert r.status is Status.TIMEOUT and len(r.path) == 0
+    # every state the walk can reach is a dead end: proven, not a timeout
+    assert r.status is Status.UNREACHABLE and len(r.path) == 0 and "dead end" in r.message
 
 
 @pytest.mark.parametrize("occ, s, g", corner_touching_pockets())
@@ -239,3 +271,148 @@ def test_yaml_builds_the_planner():
     y = OmegaConf.load(CONF_DIR / "planner" / "apf.yaml")
     assert list(y.pop("defaults")) == ["apf_schema"]
     assert isinstance(make_planner(OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(APFConfig), y))), APF)
+
+
+# -- yaw (eq. 14) by construction ----------------------------------------------------------
+
+
+def yaw_dijkstra_ref(occ, start, goal, moves, max_yaw_deg, top):
+    """Least length (cells) from ``start`` to ``goal`` over the move graph in which every turn
+    keeps the yaw limit; inf when there is none. Written out: states are (voxel, heading),
+    the heading being the primitive horizontal direction of the last non-vertical move
+    (None at the start; a vertical move keeps it), a non-vertical move is allowed when the
+    angle between its horizontal part and the heading is at most the limit; plain heapq
+    Dijkstra over those states, moves checked with the move rule of naive_motion."""
+    import heapq
+
+    nz, ny, nx = occ.shape
+
+    def heading(d):
+        g = math.gcd(abs(d[0]), abs(d[1]))
+        return (d[0] // g, d[1] // g)
+
+    def turn_ok(h, d):
+        if h is None or d[:2] == (0, 0):
+            return True
+        cos = (h[0] * d[0] + h[1] * d[1]) / (math.hypot(*h) * math.hypot(d[0], d[1]))
+        return math.degrees(math.acos(max(-1.0, min(1.0, cos)))) <= max_yaw_deg + 1e-9
+
+    moves = sorted(moves)
+    best = {(tuple(start), None): 0.0}
+    heap = [(0.0, 0, tuple(start), None)]
+    tie = 0
+    while heap:
+        g, _, v, h = heapq.heappop(heap)
+        if g > best[(v, h)]:
+            continue
+        if v == tuple(goal):
+            return g
+        for d in moves:
+            w = (v[0] + d[0], v[1] + d[1], v[2] + d[2])
+            if not (0 <= w[0] < nx and 0 <= w[1] < ny and 0 <= w[2] < nz) or not turn_ok(h, d):
+                continue
+            if d[:2] == (0, 0):
+                in_start = v[:2] == tuple(start[:2]) and max(v[2], w[2]) <= top
+                if not (in_start or v[:2] == tuple(goal[:2])):
+                    continue
+            if not legal(occ, v, d):
+                continue
+            hw = h if d[:2] == (0, 0) else heading(d)
+            ng = g + math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+            if ng < best.get((w, hw), np.inf) - 1e-12:
+                best[(w, hw)] = ng
+                tie += 1
+                heapq.heappush(heap, (ng, tie, w, hw))
+    return np.inf
+
+
+def assert_turns_within(grid, path, max_yaw_deg):
+    """Every turn of the voxel path within the limit: by the written-out angle of
+    naive_motion and by the mission's own checker on the flown points (eq. 14)."""
+    assert max_turn_deg(path) <= max_yaw_deg + 1e-9
+    assert not yaw_violations(grid.voxel_to_world(path), max_yaw_deg)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 1299), st.sampled_from([30.0, 45.0, 60.0, 90.0, 135.0]))
+def test_pitch_limited_paths_keep_the_yaw_limit_and_reach_every_reachable_goal(seed, max_yaw):
+    """Pitch (eq. 13) and yaw (eq. 14) by construction: every APF step is a legal move of the
+    pitch-limited set and every turn is within ``uav.max_yaw_deg``; APF reaches the goal
+    whenever the (voxel, heading) Dijkstra does and never claims more, and a goal it
+    proves unreachable is one the reference cannot reach either."""
+    occ = random_city(seed, nx=12, ny=12, nz=5, boxes=8, max_side=4)
+    rng = np.random.default_rng(seed)
+    start = random_free_voxel(occ, rng)
+    start = (start[0], start[1], 0)
+    top = int(rng.integers(1, occ.shape[0]))
+    occ[: top + 1, start[1], start[0]] = 0  # the take-off shaft
+    goal = random_free_voxel(occ, rng)
+    moves = pitch_moves(30.0, 2)
+    grid = VoxelGrid(occ, cell_m=5.0)
+    uav = UAVSpec(max_yaw_deg=max_yaw)
+    p = Problem(grid, start, goal, uav=uav, motion=move_set("pitch_limited", 30.0, 2), takeoff_top_z=top)
+    r = APF(max_iterations=CITY_STEPS, time_budget_s=60.0).plan(p)
+    ref = yaw_dijkstra_ref(occ, start, goal, moves, max_yaw, top)
+    if not np.isfinite(ref):
+        assert r.status in (Status.UNREACHABLE, Status.TIMEOUT) and len(r.path) == 0
+        return
+    assert r.status is not Status.UNREACHABLE, r.message  # never a false proof
+    assert r.ok, f"reachable goal not reached: {r.status} {r.message}"
+    assert tuple(r.path[0]) == start and tuple(r.path[-1]) == goal
+    assert_legal_moves(occ, r.path, moves, start, goal, top)
+    assert_turns_within(grid, r.path, max_yaw)
+    assert r.length_m == pytest.approx(grid.cell_m * path_length_cells(r.path), rel=1e-12, abs=1e-12)
+    assert r.length_m >= grid.cell_m * ref - 1e-9
+
+
+def corridor_with_dead_end(width_cells=1):
+    """One layer: a 1-wide corridor runs from the start straight toward the goal and ends
+    in a wall; the way round leaves it at its mouth. A walk drawn into the corridor
+    cannot turn round inside it under a 90 deg yaw limit: it must be proven a dead end."""
+    occ = np.ones((1, 9, 24), np.uint8)
+    occ[0, 4, 1:16] = 0  # the corridor, x = 1..15 at y = 4 (dead end at x = 15)
+    occ[0, 1:8, 1] = 0  # the start's cross street at x = 1
+    occ[0, 1, 1:23] = 0  # the way round along y = 1
+    occ[0, 1:8, 22] = 0  # down to the goal's street at x = 22
+    occ[0, 4, 17:23] = 0  # the goal's stub, beyond the wall at x = 16
+    return VoxelGrid(occ, cell_m=5.0), (1, 4, 0), (18, 4, 0)
+
+
+def test_dead_end_corridor_is_backed_out_of_and_the_path_keeps_the_limits():
+    grid, s, g = corridor_with_dead_end()
+    ms = move_set("pitch_limited", 30.0, 2)
+    moves = pitch_moves(30.0, 2)
+    assert np.isfinite(yaw_dijkstra_ref(grid.occ, s, g, moves, 90.0, 0))
+    r = APF(max_iterations=CITY_STEPS).plan(Problem(grid, s, g, motion=ms, takeoff_top_z=0))
+    assert r.ok, r.message
+    assert "0 local-minimum escapes" not in r.message
+    assert_legal_moves(grid.occ, r.path, moves, s, g, 0)
+    assert_turns_within(grid, r.path, 90.0)
+    assert all(v[1] != 4 or v[0] in (1, 2) or v[0] >= 17 for v in r.path[1:-1].tolist())  # the dead end is cut
+
+
+def test_goal_behind_a_sharp_corner_is_unreachable_within_a_tight_yaw_limit():
+    """An L of 1-wide corridors: the 90 deg corner can be flown at 90 deg but not at 30;
+    at 30 deg APF proves it (status unreachable) as the (voxel, heading) reference does."""
+    occ = np.ones((1, 8, 8), np.uint8)
+    occ[0, 1, 1:7] = 0
+    occ[0, 1:7, 6] = 0
+    grid = VoxelGrid(occ, cell_m=5.0)
+    s, g = (1, 1, 0), (6, 6, 0)
+    ms = move_set("pitch_limited", 30.0, 2)
+    moves = pitch_moves(30.0, 2)
+    for lim, ok in ((90.0, True), (30.0, False)):
+        assert np.isfinite(yaw_dijkstra_ref(occ, s, g, moves, lim, 0)) == ok
+        r = APF(max_iterations=CITY_STEPS).plan(Problem(grid, s, g, uav=UAVSpec(max_yaw_deg=lim), motion=ms,
+                                                        takeoff_top_z=0))
+        if ok:
+            assert r.ok and max_turn_deg(r.path) <= lim + 1e-9
+        else:
+            assert r.status is Status.UNREACHABLE and "yaw limit" in r.message
+
+
+def test_without_a_motion_model_no_yaw_limit_applies():
+    """The 26 unit moves (MovingAI maps) keep the voxel as the state: as before, as RRT*."""
+    grid, s, g = u_trap(depth=10)
+    r = APF().plan(Problem(grid, s, g, uav=UAVSpec(max_yaw_deg=10.0)))
+    assert r.ok and len({tuple(v) for v in r.path}) == len(r.path)

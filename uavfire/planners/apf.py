@@ -2,29 +2,52 @@
 
 The potential of voxel ``v`` (metres of attraction) is
 
-    U(v) = k_att d(v, goal) + 0.5 k_rep (1 / rho(v) - 1 / rho0)^2  [rho(v) < rho0]  + W(v),
+    U(v) = k_att d(v, goal) + 0.5 k_rep (1 / rho(v) - 1 / rho0)^2  [rho(v) < rho0]  + W(v, h),
 
 with ``d`` the straight-line distance to the goal (m), ``rho`` the distance from the
 voxel centre to the nearest blocked voxel centre (m; exact up to ``rho0``, computed
-lazily per visited voxel and cached per grid, the grid's faces counting as blocked
-so they repel too) and ``W`` the
-learned raise of the escape (below). A step moves to the legal move with the lowest
-``U``: a steepest-descent step of the discrete field. The moves are the problem's
-motion model (:mod:`uavfire.motion`): on ``pitch_limited`` the generated moves whose
-pitch is within eq. 13's limit, legal when the segment's supercover is free, vertical
-ones only in the take-off column (up to ``Problem.takeoff_top_z``) and the goal's
-column, so the climb rate is within the limit by construction; without a motion
-model (``Problem.motion`` None, MovingAI maps) the 26 unit moves, no corner cutting.
+lazily per evaluated voxel and cached per grid, the grid's faces counting as blocked
+so they repel too) and ``W`` the learned raise of the escape (below). A step moves to
+the legal move with the lowest ``U``: a steepest-descent step of the discrete field.
 
-Local minimum: when no neighbour is lower than the current voxel, the current voxel
-is raised to ``min U(neighbour) + delta`` (``delta = raise_cells`` cells of attraction)
-and the walk moves to that lowest neighbour. Raised voxels act as virtual obstacles
-and fill the basin until the walk spills out of it (the learning rule of LRTA*,
-which reaches the goal in a finite connected grid). An oscillation is a move into a
-voxel visited before; both counts are reported. The walk ends at the goal, or when
-the iteration, escape or time budget is exhausted (status ``timeout``); a goal in
-another face-connected component is ``unreachable`` before any step. The delivered
-path is the walk with its loops cut out.
+**Limits by construction.** The moves are the problem's motion model
+(:mod:`uavfire.motion`): on ``pitch_limited`` the generated moves whose pitch is
+within eq. 13's limit, legal when the segment's supercover is free, vertical ones only
+in the take-off column (up to ``Problem.takeoff_top_z``) and the goal's column. With a
+motion model the walk also keeps the yaw limit (eq. 14, ``uav.max_yaw_deg``): its
+state is ``(voxel, heading)``, the heading being the horizontal direction of the last
+non-vertical move (none before the first; a vertical move keeps it, as
+:func:`uavfire.validity.turns_deg` skips vertical segments), and a move is a candidate
+only if the turn from the heading onto it is within the limit, measured by the
+validator's own :func:`uavfire.validity.yaw_deg`. So every step of the walk, and of
+the delivered path, is a legal move whose turn the checker accepts. Without a motion
+model (``Problem.motion`` None, MovingAI maps) the 26 unit moves, no corner cutting
+and no yaw limit (the state is the voxel).
+
+**Local minimum**: when no candidate is lower than the current state, its raise
+``W`` is set so that ``U = min U(candidate) + delta`` (``delta = raise_cells`` cells of
+attraction) and the walk moves to that lowest candidate. Raised states act as
+virtual obstacles and fill the basin until the walk spills out of it (the learning
+rule of LRTA*, which reaches the goal in a finite graph whose states can all reach
+it). **Dead ends**: a state with no candidate left (boxed in, or every turn the yaw
+limit allows leads into a dead state) can never reach the goal: it is marked dead
+(``W = inf``) and the walk steps back to the state it came from. A dead start proves
+the goal unreachable within the limits (status ``unreachable``). An oscillation is a
+move into a state visited before; both counts are reported. The walk ends at the
+goal, or when the iteration, escape or time budget is exhausted (status
+``timeout``); a goal in another face-connected component is ``unreachable`` before
+any step.
+
+**Delivered path**: the walk with its loops cut out: first every loop that returns to
+the same ``(voxel, heading)`` state (the junction then turns exactly as the walk
+did), then every loop that returns to the same voxel with another heading where the
+junction's turn keeps the limit. Each step of the result is a step of the walk.
+
+**Memory**: nothing per voxel of the grid. The distance cache and the learned raises
+(which double as the visited marks) live in open-addressing hash tables holding only
+the voxels (states) a walk evaluated, a few thousand per query, so a 100-million-voxel
+city costs APF kilobytes to megabytes, not the 8-12 bytes per voxel of dense arrays
+(docs/planners.md "apf").
 """
 
 from __future__ import annotations
@@ -38,51 +61,127 @@ import numpy as np
 
 from uavfire._numba import njit
 from uavfire.errors import check_int, check_range
-from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, VoxelGrid
+from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
 from uavfire.planners.common import ANYTIME_TIME_BUDGET_S
-from uavfire.planners.common import (KernelCode, StampedBuffers, buffers_for, config_or_kwargs, connected,
-                                     converge_iteration)
+from uavfire.planners.common import KernelCode, config_or_kwargs, connected, converge_iteration
 from uavfire.planners.lattice import LatticeTables
 from uavfire.problem import PlanResult, Problem, Status, finish_path
+from uavfire.validity import yaw_deg
 
 #: the 26 unit moves as one-word masks and no vertical exemption (``problem.motion`` None)
 _GRID26_REQ = np.ascontiguousarray(MOVE_REQUIRED.astype(np.uint64).reshape(-1, 1))
 _GRID26_VERT = np.zeros(len(MOVE_CELLS), np.bool_)
 
-_FIELDS: "weakref.WeakKeyDictionary[VoxelGrid, dict]" = weakref.WeakKeyDictionary()
+#: Fibonacci hashing multiplier (2^64 / golden ratio)
+_GOLD = np.uint64(0x9E3779B97F4A7C15)
+#: the distance cache of one grid is emptied at the start of a query once it holds more
+#: entries than this (about 50 MB of table at most)
+DIST_CACHE_MAX_ENTRIES = 1 << 21
+#: initial slots of a query's table of learned raises (it doubles when half full)
+LEARNED_SLOTS = 1 << 12
 
 
-def distance_field_cells(grid: VoxelGrid, pad: int = 1) -> np.ndarray:
-    """Flat padded float32 cache of the truncated obstacle distance (cells), filled lazily.
-
-    Indexed like ``grid.padded_by(pad)`` (one cache per border width: the
-    pitch-limited move set needs a border as wide as its reach).
-
-    Entries start at -1 (unknown); the kernel fills an entry the first time the
-    walk evaluates that voxel (:func:`_rho_cells`), and the cache stays valid for
-    every later query on the same grid. A full Euclidean distance transform of a
-    100-million-voxel city took 30 s; a walk evaluates a few thousand voxels.
-    """
-    per_pad = _FIELDS.setdefault(grid, {})
-    f = per_pad.get(pad)
-    if f is None:
-        f = np.full(grid.padded_by(pad).occ.size, -1.0, dtype=np.float32)
-        per_pad[pad] = f
-    return f
+# -- open-addressing hash tables (keys >= 0; -1 marks an empty slot) --------------------------
 
 
 @njit
-def _rho_cells(v, occ, px, py, pz, reach, dist):
-    """Distance (cells) from voxel ``v``'s centre to the nearest blocked voxel centre, capped.
+def _slot(keys, key):
+    """The slot of ``key`` in ``keys`` (linear probing): where it is, or the empty slot where it goes.
+
+    ``keys.shape[0]`` is a power of two and the table is never full (load <= 1/2).
+    """
+    mask = np.uint64(keys.shape[0] - 1)
+    i = ((np.uint64(key) * _GOLD) >> np.uint64(32)) & mask
+    while True:
+        k = keys[np.int64(i)]
+        if k == key or k < 0:
+            return np.int64(i)
+        i = (i + np.uint64(1)) & mask
+
+
+@njit
+def _rehash(keys, vals, new_keys, new_vals):
+    for i in range(keys.shape[0]):
+        k = keys[i]
+        if k >= 0:
+            s = _slot(new_keys, k)
+            new_keys[s] = k
+            new_vals[s] = vals[i]
+
+
+@njit
+def _put(keys, vals, count, key, val):
+    s = _slot(keys, key)
+    if keys[s] != key:
+        keys[s] = key
+        count[0] += 1
+    vals[s] = val
+
+
+@njit
+def _get(keys, vals, key, default):
+    s = _slot(keys, key)
+    return vals[s] if keys[s] == key else default
+
+
+class HashTable:
+    """``int64 -> value`` open-addressing table the kernels read and write in place.
+
+    Parameters
+    ----------
+    slots : int
+        Initial slot count (rounded up to a power of two).
+    dtype : numpy dtype
+        Value type.
+
+    Notes
+    -----
+    A kernel inserts only while the load stays at most 1/2 (it checks
+    :attr:`count` against the slots before a step that may insert and hands control
+    back when the table needs to grow); :meth:`reserve` doubles the table.
+    """
+
+    def __init__(self, slots: int, dtype):
+        n = 1 << max(int(slots) - 1, 1).bit_length()
+        self.keys = np.full(n, -1, np.int64)
+        self.vals = np.zeros(n, dtype)
+        self.count = np.zeros(1, np.int64)
+
+    def reserve(self, extra: int) -> None:
+        """Grow (doubling) until ``extra`` more entries keep the load at most 1/2."""
+        n = self.keys.shape[0]
+        while 2 * (int(self.count[0]) + int(extra)) > n:
+            n *= 2
+        if n != self.keys.shape[0]:
+            keys = np.full(n, -1, np.int64)
+            vals = np.zeros(n, self.vals.dtype)
+            _rehash(self.keys, self.vals, keys, vals)
+            self.keys, self.vals = keys, vals
+
+    def get(self, key: int, default=None):
+        s = int(_slot(self.keys, np.int64(key)))
+        return self.vals[s] if self.keys[s] == key else default
+
+    def __len__(self) -> int:
+        return int(self.count[0])
+
+    @property
+    def nbytes(self) -> int:
+        return self.keys.nbytes + self.vals.nbytes
+
+
+# -- truncated obstacle distance (the repulsion's rho) --------------------------------------
+
+
+@njit
+def _rho_scan(v, occ, px, py, pz, reach):
+    """Distance (cells) from padded voxel ``v``'s centre to the nearest blocked voxel centre, capped.
 
     Returns ``min(true distance, reach + 1)``: a blocked centre outside the
     ``(2 reach + 1)^3`` box around ``v`` is at least ``reach + 1`` cells away, and
-    ``reach + 1`` cells is beyond the repulsion's influence. Outside the padded array counts as blocked, as its
-    border does. Cached in ``dist``.
+    ``reach + 1`` cells is beyond the repulsion's influence. Outside the padded
+    array counts as blocked, as its border does.
     """
-    d = dist[v]
-    if d >= 0.0:
-        return d
     x = v % px
     y = (v // px) % py
     z = v // (px * py)
@@ -100,65 +199,169 @@ def _rho_cells(v, occ, px, py, pz, reach, dist):
                     best2 = r2
                 elif occ[cx + px * (cy + py * cz)] != 0:
                     best2 = r2
-    d = np.float32(math.sqrt(best2))
-    dist[v] = d
+    return np.float32(math.sqrt(best2))
+
+
+@njit
+def _rho_cells(v, occ, px, py, pz, reach, dkeys, dvals, dcount):
+    """:func:`_rho_scan`, cached in the hash table ``dkeys``/``dvals`` (room for one insert assumed)."""
+    s = _slot(dkeys, v)
+    if dkeys[s] == v:
+        return dvals[s]
+    d = _rho_scan(v, occ, px, py, pz, reach)
+    dkeys[s] = v
+    dvals[s] = d
+    dcount[0] += 1
     return d
+
+
+@njit
+def _rho_many(vox, occ, px, py, pz, reach, dkeys, dvals, dcount, out):
+    for i in range(vox.shape[0]):
+        out[i] = _rho_cells(vox[i], occ, px, py, pz, reach, dkeys, dvals, dcount)
 
 
 @njit
 def _fill_field(occ, px, py, pz, reach, dist):
     for v in range(occ.shape[0]):
-        _rho_cells(v, occ, px, py, pz, reach, dist)
+        dist[v] = _rho_scan(v, occ, px, py, pz, reach)
 
 
 def truncated_distance_cells(grid: VoxelGrid, reach: int) -> np.ndarray:
-    """The whole truncated distance field (padded, flat) at once: for tests and pictures."""
+    """The whole truncated distance field (padded by 1, flat) at once: for tests and pictures."""
     pg = grid.padded
-    dist = np.full(pg.occ.size, -1.0, dtype=np.float32)
+    dist = np.empty(pg.occ.size, dtype=np.float32)
     _fill_field(pg.occ, pg.px, pg.py, pg.pz, int(reach), dist)
     return dist
 
 
+_FIELDS: "weakref.WeakKeyDictionary[VoxelGrid, dict]" = weakref.WeakKeyDictionary()
+
+
+def distance_field_cells(grid: VoxelGrid, pad: int = 1, reach: int = 2) -> HashTable:
+    """The lazily filled cache of the truncated obstacle distance (cells, float32), one per grid,
+    border width ``pad`` (keys are ``grid.padded_by(pad)`` flat indices) and ``reach``.
+
+    It starts empty; the kernel adds a voxel the first time a walk evaluates it
+    (:func:`_rho_cells`), and entries stay valid for every later query on the same
+    grid. A full Euclidean distance transform of a 100-million-voxel city took 30 s
+    and a dense float32 cache 400 MB; a walk evaluates a few thousand voxels.
+    """
+    per = _FIELDS.setdefault(grid, {})
+    key = (int(pad), int(reach))
+    f = per.get(key)
+    if f is None:
+        f = per[key] = HashTable(1 << 14, np.float32)
+    return f
+
+
+def cached_distances_cells(grid: VoxelGrid, vox, pad: int = 1, reach: int = 2) -> np.ndarray:
+    """:func:`_rho_cells` of unpadded voxels ``vox`` (n, 3) through the grid's cache (tests)."""
+    pg = grid.padded_by(pad)
+    idx = np.array([pg.index(v) for v in np.asarray(vox).reshape(-1, 3)], np.int64)
+    f = distance_field_cells(grid, pad, reach)
+    f.reserve(len(idx))
+    out = np.empty(len(idx), np.float32)
+    _rho_many(idx, pg.occ, pg.px, pg.py, pg.pz, int(reach), f.keys, f.vals, f.count, out)
+    return out
+
+
+# -- headings and the yaw limit (eq. 14) ---------------------------------------------------
+
+
+def heading_tables(moves: np.ndarray, max_yaw_deg: float | None):
+    """Heading classes of a move set and which move may follow which heading.
+
+    Parameters
+    ----------
+    moves : int array (m, 3)
+    max_yaw_deg : float or None
+        The yaw limit of eq. 14; None (or >= 180) for none.
+
+    Returns
+    -------
+    hm : int64[m]
+        Heading class of each move (its primitive horizontal direction), -1 for a pure
+        vertical move (no heading: it keeps the one before).
+    turn : bool[nh, m]
+        ``turn[c, m]``: move ``m`` may follow heading ``c``, i.e. the turn between the
+        two horizontal directions, as :func:`uavfire.validity.yaw_deg` measures it, is
+        within the limit (with the tolerance of :func:`uavfire.metrics.yaw_violations`);
+        row ``nh - 1`` is "no heading yet" and allows every move; a vertical move is
+        always allowed.
+    nh : int
+        Number of heading states (classes + 1); 1 without a limit (the state is the voxel).
+    """
+    moves = np.asarray(moves, dtype=np.int64)
+    n = len(moves)
+    if max_yaw_deg is None or max_yaw_deg >= 180.0:
+        return np.full(n, -1, np.int64), np.ones((1, n), np.bool_), 1
+    dirs: dict = {}
+    hm = np.full(n, -1, np.int64)
+    for m, (dx, dy, _dz) in enumerate(moves):
+        if dx == 0 and dy == 0:
+            continue
+        g = math.gcd(abs(int(dx)), abs(int(dy)))
+        hm[m] = dirs.setdefault((int(dx) // g, int(dy) // g), len(dirs))
+    nh = len(dirs) + 1
+    turn = np.ones((nh, n), np.bool_)
+    for (hx, hy), c in dirs.items():
+        for m, (dx, dy, dz) in enumerate(moves):
+            if hm[m] >= 0:
+                pts = np.array([[0, 0, 0], [hx, hy, 0], [hx + dx, hy + dy, dz]], np.float64)
+                turn[c, m] = float(yaw_deg(pts).max()) <= max_yaw_deg + 1e-9
+    return hm, turn, nh
+
+
+# -- the walk -------------------------------------------------------------------------------
+
+
 @njit
-def _potential(v, occ, px, py, pz, reach, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, dist, learned, stamp, gen):
-    """``U(v)`` (see the module docstring)."""
+def _potential0(v, occ, px, py, pz, reach, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, dkeys, dvals, dcount):
+    """``U(v)`` without the learned raise (see the module docstring)."""
     pxy = px * py
     ex = np.float64(v % px) - gx
     ey = np.float64((v // px) % py) - gy
     ez = np.float64(v // pxy) - gz
     u = k_att * cell_m * math.sqrt(ex * ex + ey * ey + ez * ez)
-    rho = np.float64(_rho_cells(v, occ, px, py, pz, reach, dist)) * cell_m
+    rho = np.float64(_rho_cells(v, occ, px, py, pz, reach, dkeys, dvals, dcount)) * cell_m
     if rho < rho0_m:
         q = 1.0 / rho - 1.0 / rho0_m
         u += 0.5 * k_rep * q * q
-    if stamp[v] == gen:  # visited in this query: its learned raise is valid
-        u += learned[v]
     return u
 
 
 @njit
-def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywhere, take_top_z, s, t, gx, gy, gz,
-               cell_m, k_att, k_rep, rho0_m, raise_u, dist, learned, stamp, gen, walk, trace, meta, walk_m, step_m,
-               it_end, max_escapes):
-    """Walk until the goal, iteration ``it_end`` or ``max_escapes`` local minima.
+def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywhere, take_top_z, hm, turn, nh,
+               s, t, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, raise_u, dkeys, dvals, dcount, lkeys, lvals, lcount,
+               walk, walk_h, walk_mv, trace, meta, walk_m, step_m, it_end, max_escapes):
+    """Walk until the goal, iteration ``it_end``, ``max_escapes`` local minima or a dead start.
 
     A step chooses among the moves of the motion model (:mod:`uavfire.motion`):
     ``offsets`` their padded flat offsets, ``req[m]`` the block bits (words of 64)
     the segment of move ``m`` sweeps, ``block_off`` the padded offset of each block
     bit. ``vert[m]`` flags pure vertical moves, legal only in the start's column up
     to padded layer ``take_top_z`` and anywhere in the goal's column, unless
-    ``vert_anywhere``. Every step is thus a legal move of the set: on the
-    pitch-limited set its climb rate is within eq. 13's limit by construction.
+    ``vert_anywhere``. A move must also follow the current heading: ``turn[h, m]``
+    (:func:`heading_tables`; ``hm[m]`` the heading it leaves, -1 keeps it). Every step
+    is thus a legal move of the set whose turn keeps the yaw limit: pitch (eq. 13)
+    and yaw (eq. 14) hold by construction.
 
-    ``meta = [iteration, walk_len, escapes, oscillations]``; ``walk`` holds padded
-    indices, ``walk_m[0]`` the walked length (m). ``trace[it]`` is the walked length
-    plus the straight-line distance left (m) after iteration ``it``.
+    State ``(v, h)`` has key ``v nh + h``. ``dkeys``/``dvals``/``dcount`` is the
+    distance cache, ``lkeys``/``lvals``/``lcount`` the learned raises of this query
+    (an entry exists once the state is visited; ``inf`` marks a dead state).
+    ``walk``, ``walk_h``, ``walk_mv`` hold the walk's padded indices, headings and the
+    move that reached each entry. ``meta = [iteration, walk_len, escapes,
+    oscillations, grow]``: ``grow`` is set (and RUNNING returned) when a table needs
+    room before the next step; ``walk_m[0]`` the length of the walk (m).
+    ``trace[it]`` is the walk's length plus the straight-line distance left (m)
+    after iteration ``it``.
 
     Returns
     -------
     KernelCode
-        OK (goal reached), RUNNING (iteration limit of this chunk) or BUDGET
-        (escape budget exhausted, or boxed in).
+        OK (goal reached), RUNNING (iteration limit of this chunk, or a table to
+        grow), BUDGET (escape budget exhausted) or UNREACHABLE (the start is dead).
     """
     it = meta[0]
     n = meta[1]
@@ -178,8 +381,14 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywh
     blocked = np.zeros(nw, np.uint64)
     one = np.uint64(1)
     u = np.uint64(walk[n - 1])
+    hu = walk_h[n - 1]
+    code = KernelCode.RUNNING
     while it < it_end:
         if u == tu:
+            break
+        # room for this step's inserts (the table load stays <= 1/2)
+        if 2 * (dcount[0] + nm + 1) > dkeys.shape[0] or 2 * (lcount[0] + 1) > lkeys.shape[0]:
+            meta[4] = 1
             break
         for w in range(nw):
             blocked[w] = 0
@@ -192,8 +401,11 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywh
         in_start_col = ux == sx and uy == sy
         in_goal_col = ux == tx and uy == ty
         best = -1
+        bh = hu
         bu = np.inf
         for m in range(nm):
+            if not turn[hu, m]:
+                continue
             if vert[m] and not vert_anywhere:
                 v = np.int64(u + offsets[m])
                 vz = v // (px * py)
@@ -206,36 +418,50 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywh
                     break
             if bad:
                 continue
-            pu = _potential(np.int64(u + offsets[m]), occ, px, py, pz, reach, gx, gy, gz, cell_m, k_att, k_rep, rho0_m,
-                            dist, learned, stamp, gen)
+            v = np.int64(u + offsets[m])
+            hv = hu if hm[m] < 0 else hm[m]
+            pu = _potential0(v, occ, px, py, pz, reach, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, dkeys, dvals,
+                             dcount) + _get(lkeys, lvals, v * nh + hv, 0.0)
             if pu < bu:
                 bu = pu
                 best = m
-        if best < 0:  # boxed in: no legal move at all
-            meta[0] = it
-            meta[2] = max_escapes + 1
-            return KernelCode.BUDGET
-        here = _potential(np.int64(u), occ, px, py, pz, reach, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, dist, learned,
-                          stamp, gen)
-        if bu >= here:
-            # local minimum (or plateau): raise this voxel above its lowest neighbour
-            esc += 1
-            if esc > max_escapes:
-                meta[0] = it
-                meta[1] = n
-                meta[2] = esc
-                meta[3] = osc
-                return KernelCode.BUDGET
-            learned[u] += bu + raise_u - here  # u is visited, so its entry is live
-        u = u + offsets[best]
-        if stamp[u] == gen:
-            osc += 1
+                bh = hv
+        su_slot = _slot(lkeys, np.int64(u) * nh + hu)  # the current state: visited, so present
+        if best < 0 or bu == np.inf:
+            # dead end: no candidate, or every candidate dead; this state can never reach the goal
+            lvals[su_slot] = np.inf
+            if n == 1:
+                code = KernelCode.UNREACHABLE
+                break
+            n -= 1  # step back to the state the walk came from
+            walk_m[0] -= step_m[walk_mv[n]]
+            u = np.uint64(walk[n - 1])
+            hu = walk_h[n - 1]
         else:
-            stamp[u] = gen
-            learned[u] = 0.0
-        walk[n] = np.int64(u)
-        n += 1
-        walk_m[0] += step_m[best]
+            here = _potential0(np.int64(u), occ, px, py, pz, reach, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, dkeys,
+                               dvals, dcount) + lvals[su_slot]
+            if bu >= here:
+                # local minimum (or plateau): raise this state above its lowest candidate
+                esc += 1
+                if esc > max_escapes:
+                    code = KernelCode.BUDGET
+                    break
+                lvals[su_slot] += bu + raise_u - here
+            u = u + offsets[best]
+            hu = bh
+            key = np.int64(u) * nh + hu
+            sl = _slot(lkeys, key)
+            if lkeys[sl] == key:
+                osc += 1
+            else:
+                lkeys[sl] = key
+                lvals[sl] = 0.0
+                lcount[0] += 1
+            walk[n] = np.int64(u)
+            walk_h[n] = hu
+            walk_mv[n] = best
+            n += 1
+            walk_m[0] += step_m[best]
         ex = np.float64(u % pxu) - gx
         ey = np.float64((u // pxu) % pyu) - gy
         ez = np.float64(u // (pxu * pyu)) - gz
@@ -245,38 +471,61 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywh
     meta[1] = n
     meta[2] = esc
     meta[3] = osc
-    return KernelCode.OK if u == tu else KernelCode.RUNNING
+    if u == tu:
+        return KernelCode.OK
+    return code
 
 
 @njit
-def _cut_loops(walk):
-    """The walk with every loop removed (a voxel's first visit is kept, later ones cut back)."""
+def _cut_state_loops(keys):
+    """Positions of the walk kept once every loop back to an earlier state is cut
+    (a state's first visit is kept, the walk resumes after its last visit)."""
     first = dict()
-    out = np.empty(walk.shape[0], np.int64)
+    out = np.empty(keys.shape[0], np.int64)
     n = 0
-    for i in range(walk.shape[0]):
-        v = walk[i]
-        if v in first:
-            k = first[v]
-            for j in range(k + 1, n):
-                del first[out[j]]
-            n = k + 1
+    for i in range(keys.shape[0]):
+        k = keys[i]
+        if k in first:
+            j = first[k]
+            for q in range(j + 1, n):
+                del first[keys[out[q]]]
+            n = j + 1  # the first visit stays; the walk resumes after this one
         else:
-            first[v] = n
-            out[n] = v
+            first[k] = n
+            out[n] = i
             n += 1
     return out[:n]
 
 
-def apf_buffers(grid: VoxelGrid) -> StampedBuffers:
-    """APF buffers (8 bytes per voxel): ``state == gen`` marks a voxel visited in this
-    query; ``learned`` (its raise, float32) is valid only then and is zeroed on the first visit."""
-    return StampedBuffers(grid, 1, learned=np.float32)
+@njit
+def _cut_voxel_loops(vox, head, mv, vert, turn):
+    """Positions kept once loops back to the same voxel with another heading are cut where that is legal.
 
-
-def apf_buffers_padded(grid: VoxelGrid, pad: int) -> StampedBuffers:
-    """:func:`apf_buffers` on ``grid.padded_by(pad)`` (a move set's border)."""
-    return StampedBuffers(grid, 1, pad=pad, learned=np.float32)
+    ``vox``, ``head``: the state-cut path; ``mv[i]`` the move from entry ``i - 1`` to
+    ``i``. From entry ``i`` (heading ``H`` on arrival) the walk may jump to the last
+    entry ``j`` on the same voxel and leave along ``mv[j + 1]`` if that move may follow
+    ``H`` (``turn``) and, when it is vertical (it keeps the heading), ``H`` is the
+    heading it had there; every later turn is then the same as before.
+    """
+    n = vox.shape[0]
+    last = dict()
+    for i in range(n):
+        last[vox[i]] = i
+    out = np.empty(n, np.int64)
+    k = 0
+    i = 0
+    while True:
+        out[k] = i
+        k += 1
+        if i >= n - 1:
+            break
+        j = last[vox[i]]
+        if j > i and j < n - 1:
+            m = mv[j + 1]
+            if turn[head[i], m] and (not vert[m] or head[i] == head[j]):
+                i = j  # on the same voxel, heading head[i]; the next entry turns as before
+        i += 1
+    return out[:k]
 
 
 @dataclass
@@ -324,29 +573,24 @@ class APF:
 
     def __init__(self, cfg: APFConfig | None = None, **kw):
         self.cfg = config_or_kwargs(APFConfig, cfg, kw)
-        self._buf: StampedBuffers | None = None
         self._lattice: LatticeTables | None = None
+        self._headings: dict = {}
 
     @classmethod
     def from_config(cls, cfg: APFConfig) -> "APF":
         return cls(cfg)
 
-    def buffers(self, grid: VoxelGrid, pad: int = 1) -> StampedBuffers:
-        if pad == 1:
-            self._buf = buffers_for(self._buf if self._buf is None or self._buf.pad == 1 else None, grid, apf_buffers)
-        elif self._buf is None or self._buf.grid is not grid or self._buf.pad != pad:
-            self._buf = None  # drop the old buffers before allocating new ones
-            self._buf = apf_buffers_padded(grid, pad)
-        return self._buf
-
     def prepare(self, grid: VoxelGrid) -> None:
-        """Build the per-grid caches (distance cache, components, buffers) outside any timing."""
-        distance_field_cells(grid)
+        """Build the per-grid caches (components; the distance cache starts empty) outside any timing."""
+        distance_field_cells(grid, 1, self.reach(grid))
         connected(grid, (0, 0, 0), (0, 0, 0))
-        self.buffers(grid)
+
+    def reach(self, grid: VoxelGrid) -> int:
+        """Cells the repulsion can see (``ceil(rho0 / cell)``)."""
+        return int(math.ceil(self.cfg.influence_m / grid.cell_m))
 
     def tables(self, problem: Problem):
-        """``(padded grid, offsets, req words, block offsets, vertical flags, anywhere, step cells)``.
+        """``(padded grid, offsets, req words, block offsets, vertical flags, anywhere, step cells, moves)``.
 
         ``problem.motion`` None: the 26 unit moves (no corner cutting); otherwise the
         problem's move set, whose segments' supercovers give the required bits.
@@ -354,12 +598,21 @@ class APF:
         grid, ms = problem.grid, problem.motion
         if ms is None:
             pg = grid.padded
-            return (pg, pg.offsets_u, _GRID26_REQ, pg.block_offsets_u, _GRID26_VERT, True, MOVE_CELLS)
+            return (pg, pg.offsets_u, _GRID26_REQ, pg.block_offsets_u, _GRID26_VERT, True, MOVE_CELLS, MOVES)
         lt = self._lattice
         if lt is None or lt.grid is not grid or lt.ms is not ms:
             self._lattice = None  # drop the old tables before building new ones
             lt = self._lattice = LatticeTables(grid, ms)
-        return (lt.pg, lt.offsets_u, lt.req, lt.block_off_u, lt.vert, bool(ms.vertical_anywhere), ms.cells)
+        return (lt.pg, lt.offsets_u, lt.req, lt.block_off_u, lt.vert, bool(ms.vertical_anywhere), ms.cells, ms.moves)
+
+    def headings(self, problem: Problem, moves: np.ndarray):
+        """:func:`heading_tables` of the problem's moves: the yaw limit ``uav.max_yaw_deg``
+        with a motion model, none on the 26 unit moves (MovingAI maps; as RRT*)."""
+        lim = None if problem.motion is None else float(problem.uav.max_yaw_deg)
+        key = (moves.tobytes(), lim)
+        if key not in self._headings:
+            self._headings[key] = heading_tables(moves, lim)
+        return self._headings[key]
 
     def plan(self, problem: Problem) -> PlanResult:
         c = self.cfg
@@ -371,38 +624,53 @@ class APF:
         if not connected(grid, problem.start, problem.goal):
             return PlanResult(Status.UNREACHABLE, runtime_s=time.perf_counter() - t0,
                               message=f"goal {problem.goal} is not face-connected to start {problem.start}")
-        pg, offsets, req, block_off, vert, anywhere, step_cells = self.tables(problem)
-        dist = distance_field_cells(grid, pg.pad)
-        reach = int(math.ceil(c.influence_m / grid.cell_m))  # cells the repulsion can see
-        buf = self.buffers(grid, pg.pad)
-        gen = buf.next_gen()
+        pg, offsets, req, block_off, vert, anywhere, step_cells, moves = self.tables(problem)
+        hm, turn, nh = self.headings(problem, moves)
+        reach = self.reach(grid)
+        dist = distance_field_cells(grid, pg.pad, reach)
+        if len(dist) > DIST_CACHE_MAX_ENTRIES:  # a cache, not a second grid: start it again
+            dist.__init__(1 << 14, np.float32)
+        learned = HashTable(LEARNED_SLOTS, np.float64)
         s = pg.index(problem.start)
         t = pg.index(problem.goal)
         gx, gy, gz = (float(v + pg.pad) for v in problem.goal)  # padded coordinates
         walk = np.empty(c.max_iterations + 1, np.int64)
-        walk[0] = s
-        buf.state[s] = gen
-        buf.learned[s] = 0.0
+        walk_h = np.empty(c.max_iterations + 1, np.int64)
+        walk_mv = np.empty(c.max_iterations + 1, np.int64)
+        walk[0], walk_h[0], walk_mv[0] = s, nh - 1, -1  # no heading yet
+        _put(learned.keys, learned.vals, learned.count, np.int64(s) * nh + nh - 1, 0.0)
         trace = np.empty(c.max_iterations)
-        meta = np.array([0, 1, 0, 0], np.int64)
+        meta = np.array([0, 1, 0, 0, 0], np.int64)
         walk_m = np.zeros(1)
         step_m = step_cells * grid.cell_m
         top = (pg.pz - 1) if problem.takeoff_top_z is None else int(problem.takeoff_top_z) + pg.pad
+        nm = len(offsets)
         code = KernelCode.RUNNING
         timed_out = False
         while code == KernelCode.RUNNING and meta[0] < c.max_iterations:
+            if meta[4]:  # a table needs room for the next step
+                meta[4] = 0
+                dist.reserve(nm + 1)
+                learned.reserve(1)
             end = min(int(meta[0]) + self.chunk, c.max_iterations)
-            code = _apf_chunk(pg.occ, pg.px, pg.py, pg.pz, reach, offsets, req, block_off, vert, anywhere, top, s, t,
-                              gx, gy, gz,
+            code = _apf_chunk(pg.occ, pg.px, pg.py, pg.pz, reach, offsets, req, block_off, vert, anywhere, top, hm,
+                              turn, nh, s, t, gx, gy, gz,
                               float(grid.cell_m), float(c.attract_gain), float(c.repulse_gain), float(c.influence_m),
-                              float(c.raise_cells * c.attract_gain * grid.cell_m), dist, buf.learned, buf.state,
-                              gen, walk, trace, meta, walk_m, step_m, end, c.max_escapes)
+                              float(c.raise_cells * c.attract_gain * grid.cell_m), dist.keys, dist.vals, dist.count,
+                              learned.keys, learned.vals, learned.count, walk, walk_h, walk_mv, trace, meta, walk_m,
+                              step_m, end, c.max_escapes)
+            code = KernelCode(code)
             if code == KernelCode.RUNNING and time.perf_counter() - t0 >= c.time_budget_s:
                 timed_out = True
                 break
-        it, n, esc, osc = (int(v) for v in meta)
+        it, n, esc, osc = (int(v) for v in meta[:4])
         trace = trace[:it].copy()
         detail = f"{it} steps, {esc} local-minimum escapes, {osc} oscillations (revisits)"
+        if code == KernelCode.UNREACHABLE:
+            return PlanResult(Status.UNREACHABLE, iterations=it, converge_iter=converge_iteration(trace),
+                              trace=trace, runtime_s=time.perf_counter() - t0,
+                              message=f"goal {problem.goal} cannot be reached from {problem.start} within the motion "
+                                      f"model and the yaw limit: every state the walk reached is a dead end; {detail}")
         if code != KernelCode.OK:
             if timed_out:
                 why = f"time budget {c.time_budget_s} s"
@@ -413,7 +681,10 @@ class APF:
             return PlanResult(code.status, iterations=it, converge_iter=converge_iteration(trace), trace=trace,
                               runtime_s=time.perf_counter() - t0,
                               message=f"goal not reached within the {why} (APF is incomplete); {detail}")
-        path = pg.unravel(_cut_loops(walk[:n]))
+        keep = _cut_state_loops(walk[:n] * nh + walk_h[:n])
+        vox, head, mv = walk[keep], walk_h[keep], walk_mv[keep]
+        vox = vox[_cut_voxel_loops(vox, head, mv, vert, turn)]
+        path = pg.unravel(vox)
         runtime = time.perf_counter() - t0
         return finish_path(problem, path, iterations=it, converge_iter=converge_iteration(trace), trace=trace,
                            runtime_s=runtime, message=detail)
