@@ -53,8 +53,8 @@ def test_reaches_goal_on_obstacle_free_grid():
     assert "0 local-minimum escapes" in r.message
 
 
-@pytest.mark.parametrize("kw, why", [(dict(max_iterations=300), "iteration budget"),
-                                     (dict(max_escapes=10), "escape budget"),
+@pytest.mark.parametrize("kw, why", [(dict(max_iterations=300, time_budget_s=60.0), "iteration budget"),
+                                     (dict(max_escapes=10, time_budget_s=60.0), "escape budget"),
                                      (dict(time_budget_s=1e-9), "time budget")])
 def test_u_trap_is_reported_as_failure_not_a_loop(kw, why):
     grid, s, g = u_trap()
@@ -416,3 +416,27 @@ def test_without_a_motion_model_no_yaw_limit_applies():
     grid, s, g = u_trap(depth=10)
     r = APF().plan(Problem(grid, s, g, uav=UAVSpec(max_yaw_deg=10.0)))
     assert r.ok and len({tuple(v) for v in r.path}) == len(r.path)
+
+
+def test_a_trap_without_dead_ends_is_proven_and_left():
+    """Random city 32 (12 x 12 x 5): the walk comes back to the take-off column with a heading
+    whose every way on is dead, and the two column states, vertical moves keeping the
+    heading, only reach each other. Neither is a dead end, so basin filling alone bounced
+    between them until the budget ran out (20,000 steps); the trap check proves them dead."""
+    occ = random_city(32, nx=12, ny=12, nz=5, boxes=8, max_side=4)
+    rng = np.random.default_rng(32)
+    start = random_free_voxel(occ, rng)
+    start = (start[0], start[1], 0)
+    top = int(rng.integers(1, occ.shape[0]))
+    occ[: top + 1, start[1], start[0]] = 0
+    goal = random_free_voxel(occ, rng)
+    assert (start, goal, top) == ((7, 6, 0), (9, 5, 4), 1)
+    grid = VoxelGrid(occ, cell_m=5.0)
+    moves = pitch_moves(30.0, 2)
+    assert np.isfinite(yaw_dijkstra_ref(occ, start, goal, moves, 90.0, top))
+    r = APF(max_iterations=CITY_STEPS).plan(Problem(grid, start, goal, motion=move_set("pitch_limited", 30.0, 2),
+                                                     takeoff_top_z=top))
+    assert r.ok, r.message
+    assert r.iterations < 2_000
+    assert_legal_moves(occ, r.path, moves, start, goal, top)
+    assert_turns_within(grid, r.path, 90.0)

@@ -29,10 +29,16 @@ and no yaw limit (the state is the voxel).
 attraction) and the walk moves to that lowest candidate. Raised states act as
 virtual obstacles and fill the basin until the walk spills out of it (the learning
 rule of LRTA*, which reaches the goal in a finite graph whose states can all reach
-it). **Dead ends**: a state with no candidate left (boxed in, or every turn the yaw
-limit allows leads into a dead state) can never reach the goal: it is marked dead
-(``W = inf``) and the walk steps back to the state it came from. A dead start proves
-the goal unreachable within the limits (status ``unreachable``). An oscillation is a
+it). Under a yaw limit some states cannot (a corridor too narrow to turn round in), so
+**dead ends**: a state with no candidate left (boxed in, or every candidate dead) can
+never reach the goal: it is marked dead (``W = inf``) and the walk steps back to the
+state it came from. **Traps**: states that reach only each other (two states of a
+take-off column whose heading points into dead ends) have candidates, so basin filling
+would bounce between them for ever; after 32, 64, 128, ... escapes the walk searches
+the states reachable from where it stands (breadth first, at most 16 per escape, up to
+2^18) and, if the goal is not among them, marks them all dead. Both marks are proofs,
+so a dead start proves the goal unreachable within the limits (status
+``unreachable``). An oscillation is a
 move into a state visited before; both counts are reported. The walk ends at the
 goal, or when the iteration, escape or time budget is exhausted (status
 ``timeout``); a goal in another face-connected component is ``unreachable`` before
@@ -79,6 +85,17 @@ _GOLD = np.uint64(0x9E3779B97F4A7C15)
 DIST_CACHE_MAX_ENTRIES = 1 << 21
 #: initial slots of a query's table of learned raises (it doubles when half full)
 LEARNED_SLOTS = 1 << 12
+#: escapes before the first trap check (:func:`_closure`); the next one at twice as many
+TRAP_CHECK_ESCAPES = 32
+#: largest trap a check can prove (states)
+TRAP_MAX_STATES = 1 << 18
+
+
+@njit
+def trap_cap(esc):
+    """States a trap check explores after ``esc`` escapes: 16 per escape, 1,024 to
+    :data:`TRAP_MAX_STATES`, so the checks' total work stays proportional to the escapes."""
+    return min(max(1024, 16 * esc), TRAP_MAX_STATES)
 
 
 # -- open-addressing hash tables (keys >= 0; -1 marks an empty slot) --------------------------
@@ -332,6 +349,85 @@ def _potential0(v, occ, px, py, pz, reach, gx, gy, gz, cell_m, k_att, k_rep, rho
 
 
 @njit
+def _closure(u0, h0, occ, px, py, offsets, req, block_off, vert, vert_anywhere, take_top_z, hm, turn, nh, s, t,
+             lkeys, lvals, cap):
+    """Whether state ``(u0, h0)`` is in a trap, and the trap's states (keys ``v nh + h``).
+
+    Breadth-first over the states reachable from ``(u0, h0)`` by the walk's candidate
+    moves (the same rules as :func:`_apf_chunk`), skipping states already dead. The
+    state is in a trap when that set is exhausted without reaching the goal voxel:
+    none of its states can reach the goal, so all are dead. ``(False, ...)`` when the
+    goal is reached or more than ``cap`` states are found (nothing is proven).
+    """
+    nm = offsets.shape[0]
+    nw = req.shape[1]
+    nb = block_off.shape[0]
+    slots = 1
+    while slots < 2 * cap:
+        slots *= 2
+    seen = np.full(slots, -1, np.int64)
+    queue = np.empty(cap, np.int64)
+    blocked = np.zeros(nw, np.uint64)
+    one = np.uint64(1)
+    pxu = np.uint64(px)
+    pyu = np.uint64(py)
+    sx = np.uint64(s) % pxu
+    sy = (np.uint64(s) // pxu) % pyu
+    tx = np.uint64(t) % pxu
+    ty = (np.uint64(t) // pxu) % pyu
+    k0 = np.int64(u0) * nh + h0
+    seen[_slot(seen, k0)] = k0
+    queue[0] = k0
+    n = 1
+    head = 0
+    while head < n:
+        key = queue[head]
+        head += 1
+        u = np.uint64(key // nh)
+        hu = key % nh
+        for w in range(nw):
+            blocked[w] = 0
+        for b in range(nb):
+            if occ[u + block_off[b]] != 0:
+                blocked[b >> 6] |= one << np.uint64(b & 63)
+        ux = u % pxu
+        uy = (u // pxu) % pyu
+        uz = np.int64(u // (pxu * pyu))
+        in_start_col = ux == sx and uy == sy
+        in_goal_col = ux == tx and uy == ty
+        for m in range(nm):
+            if not turn[hu, m]:
+                continue
+            v = np.int64(u + offsets[m])
+            if vert[m] and not vert_anywhere:
+                vz = v // (px * py)
+                if not (in_goal_col or (in_start_col and max(uz, vz) <= take_top_z)):
+                    continue
+            bad = False
+            for w in range(nw):
+                if blocked[w] & req[m, w]:
+                    bad = True
+                    break
+            if bad:
+                continue
+            if v == t:
+                return False, queue, n
+            hv = hu if hm[m] < 0 else hm[m]
+            kv = v * nh + hv
+            if _get(lkeys, lvals, kv, 0.0) == np.inf:
+                continue
+            sl = _slot(seen, kv)
+            if seen[sl] == kv:
+                continue
+            if n == cap:
+                return False, queue, n
+            seen[sl] = kv
+            queue[n] = kv
+            n += 1
+    return True, queue, n
+
+
+@njit
 def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywhere, take_top_z, hm, turn, nh,
                s, t, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, raise_u, dkeys, dvals, dcount, lkeys, lvals, lcount,
                walk, walk_h, walk_mv, trace, meta, walk_m, step_m, it_end, max_escapes):
@@ -352,10 +448,16 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywh
     (an entry exists once the state is visited; ``inf`` marks a dead state).
     ``walk``, ``walk_h``, ``walk_mv`` hold the walk's padded indices, headings and the
     move that reached each entry. ``meta = [iteration, walk_len, escapes,
-    oscillations, grow]``: ``grow`` is set (and RUNNING returned) when a table needs
-    room before the next step; ``walk_m[0]`` the length of the walk (m).
+    oscillations, grow, next trap check, room]``: ``grow`` is set (and RUNNING
+    returned) when a table needs room before the next step; ``walk_m[0]`` the length of the walk (m).
     ``trace[it]`` is the walk's length plus the straight-line distance left (m)
     after iteration ``it``.
+
+    Traps: a set of states that can reach each other but not the goal (the walk bouncing
+    inside it would raise them forever, since none is a dead end). Whenever the escape
+    count reaches ``meta[5]`` (which then doubles) the walk checks whether the current
+    state is in one (:func:`_closure`, up to ``trap_cap(esc)`` states) and marks all of
+    its states dead if so; ``meta[6]`` is the room the learned table must have first.
 
     Returns
     -------
@@ -390,6 +492,18 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywh
         if 2 * (dcount[0] + nm + 1) > dkeys.shape[0] or 2 * (lcount[0] + 1) > lkeys.shape[0]:
             meta[4] = 1
             break
+        if esc >= meta[5]:
+            cap = trap_cap(esc)
+            if 2 * (lcount[0] + cap) > lkeys.shape[0]:
+                meta[4] = 1
+                meta[6] = cap
+                break
+            meta[5] *= 2
+            trapped, states, k = _closure(u, hu, occ, px, py, offsets, req, block_off, vert, vert_anywhere,
+                                          take_top_z, hm, turn, nh, s, t, lkeys, lvals, cap)
+            if trapped:  # nothing in it reaches the goal: all dead; the walk backs out below
+                for q in range(k):
+                    _put(lkeys, lvals, lcount, states[q], np.inf)
         for w in range(nw):
             blocked[w] = 0
         for b in range(nb):
@@ -640,7 +754,7 @@ class APF:
         walk[0], walk_h[0], walk_mv[0] = s, nh - 1, -1  # no heading yet
         _put(learned.keys, learned.vals, learned.count, np.int64(s) * nh + nh - 1, 0.0)
         trace = np.empty(c.max_iterations)
-        meta = np.array([0, 1, 0, 0, 0], np.int64)
+        meta = np.array([0, 1, 0, 0, 0, TRAP_CHECK_ESCAPES, 0], np.int64)
         walk_m = np.zeros(1)
         step_m = step_cells * grid.cell_m
         top = (pg.pz - 1) if problem.takeoff_top_z is None else int(problem.takeoff_top_z) + pg.pad
@@ -651,7 +765,8 @@ class APF:
             if meta[4]:  # a table needs room for the next step
                 meta[4] = 0
                 dist.reserve(nm + 1)
-                learned.reserve(1)
+                learned.reserve(max(int(meta[6]), 1))
+                meta[6] = 0
             end = min(int(meta[0]) + self.chunk, c.max_iterations)
             code = _apf_chunk(pg.occ, pg.px, pg.py, pg.pz, reach, offsets, req, block_off, vert, anywhere, top, hm,
                               turn, nh, s, t, gx, gy, gz,
