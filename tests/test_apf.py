@@ -440,3 +440,27 @@ def test_a_trap_without_dead_ends_is_proven_and_left():
     assert r.iterations < 2_000
     assert_legal_moves(occ, r.path, moves, start, goal, top)
     assert_turns_within(grid, r.path, 90.0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 10_000), st.floats(0.2, 0.7))
+def test_sparse_components_match_3d_labelling(seed, density):
+    """The layer-by-layer components against scipy's 3D face-connected labelling: the same
+    partition of the free voxels, and only voxels outside the largest component stored."""
+    from scipy import ndimage
+
+    from uavfire.planners.apf import SparseComponents
+
+    rng = np.random.default_rng(seed)
+    occ = (rng.random((5, 6, 7)) < density).astype(np.uint8)
+    lab, n = ndimage.label(occ == 0)  # 3D default structure: face neighbours
+    sc = SparseComponents(VoxelGrid(occ))
+    free = np.argwhere(occ == 0)[:, ::-1]
+    mine = np.array([sc.component(v) for v in free])
+    theirs = lab[free[:, 2], free[:, 1], free[:, 0]]
+    # a bijection between the labellings
+    pairs = set(zip(mine.tolist(), theirs.tolist()))
+    assert len(pairs) == len(set(mine.tolist())) == len(set(theirs.tolist())) == n
+    if n:
+        biggest = np.bincount(theirs).argmax()
+        assert len(sc.idx) == int((theirs != biggest).sum())

@@ -69,7 +69,7 @@ from uavfire._numba import njit
 from uavfire.errors import check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
 from uavfire.planners.common import ANYTIME_TIME_BUDGET_S
-from uavfire.planners.common import KernelCode, config_or_kwargs, connected, converge_iteration
+from uavfire.planners.common import KernelCode, config_or_kwargs, converge_iteration
 from uavfire.planners.lattice import LatticeTables
 from uavfire.problem import PlanResult, Problem, Status, finish_path
 from uavfire.validity import yaw_deg
@@ -281,6 +281,171 @@ def cached_distances_cells(grid: VoxelGrid, vox, pad: int = 1, reach: int = 2) -
     out = np.empty(len(idx), np.float32)
     _rho_many(idx, pg.occ, pg.px, pg.py, pg.pz, int(reach), f.keys, f.vals, f.count, out)
     return out
+
+
+# -- face-connected components, stored sparsely ---------------------------------------------
+
+
+@njit
+def _find(parent, i):
+    """Root of ``i`` in a union-find forest (path halving); a root is its set's smallest index."""
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@njit
+def _union(parent, a, b):
+    ra = _find(parent, a)
+    rb = _find(parent, b)
+    if ra < rb:
+        parent[rb] = ra
+    elif rb < ra:
+        parent[ra] = rb
+
+
+@njit
+def _layer_labels(occ, off, nx, ny, parent, lab):
+    """4-connected labels ``1..n`` of the free cells of the layer starting at flat ``off``
+    into ``lab`` (0 where blocked); returns ``n``. Raster order, so a set's root (its
+    smallest index) is labelled before the set's other cells."""
+    for i in range(nx * ny):
+        if occ[off + i] != 0:
+            parent[i] = -1
+            continue
+        parent[i] = i
+        if i % nx > 0 and parent[i - 1] >= 0:
+            _union(parent, i - 1, i)
+        if i >= nx and parent[i - nx] >= 0:
+            _union(parent, i - nx, i)
+    n = 0
+    for i in range(nx * ny):
+        if parent[i] < 0:
+            lab[i] = 0
+        else:
+            r = _find(parent, i)
+            if r == i:
+                n += 1
+                lab[i] = n
+            else:
+                lab[i] = lab[r]
+    return n
+
+
+@njit
+def _components_kernel(occ, nx, ny, nz):
+    """Union-find over the layers' labels, joined where free voxels lie on top of each
+    other; returns ``(root of each voxel's layer label as a component id, flat indices
+    of the free voxels outside the largest component, their components, largest id)``."""
+    m = nx * ny
+    parent = np.empty(m, np.int64)
+    lab = np.zeros(m, np.int64)
+    prev = np.zeros(m, np.int64)
+    base = np.zeros(nz + 1, np.int64)
+    gp = np.empty(1024, np.int64)
+    gsize = np.zeros(1024, np.int64)
+    for z in range(nz):
+        n = _layer_labels(occ, z * m, nx, ny, parent, lab)
+        b0 = base[z]
+        base[z + 1] = b0 + n
+        if base[z + 1] > gp.shape[0]:
+            cap = gp.shape[0]
+            while cap < base[z + 1]:
+                cap *= 2
+            g2 = np.empty(cap, np.int64)
+            s2 = np.zeros(cap, np.int64)
+            g2[:b0] = gp[:b0]
+            s2[:b0] = gsize[:b0]
+            gp = g2
+            gsize = s2
+        for k in range(n):
+            gp[b0 + k] = b0 + k
+            gsize[b0 + k] = 0
+        la = -1
+        lb = -1
+        for i in range(m):
+            if lab[i] == 0:
+                continue
+            gsize[b0 + lab[i] - 1] += 1
+            if z > 0 and prev[i] != 0:
+                a = base[z - 1] + prev[i] - 1
+                b = b0 + lab[i] - 1
+                if a != la or b != lb:  # runs of the same pair are common: union once
+                    _union(gp, a, b)
+                    la = a
+                    lb = b
+        prev[:] = lab
+    total = base[nz]
+    size = np.zeros(max(total, 1), np.int64)
+    for k in range(total):
+        size[_find(gp, k)] += gsize[k]
+    main = np.int64(np.argmax(size)) if total else np.int64(-1)
+    nfree = 0
+    for k in range(total):
+        nfree += gsize[k]
+    rest = nfree - (size[main] if total else 0)
+    idx = np.empty(rest, np.int64)
+    comp = np.empty(rest, np.int64)
+    j = 0
+    for z in range(nz):  # second pass: the same labels again, keep what is outside the largest
+        _layer_labels(occ, z * m, nx, ny, parent, lab)
+        for i in range(m):
+            if lab[i] != 0:
+                r = _find(gp, base[z] + lab[i] - 1)
+                if r != main:
+                    idx[j] = z * m + i
+                    comp[j] = r
+                    j += 1
+    return idx, comp, main
+
+
+class SparseComponents:
+    """Face-connected components of a grid's free voxels, holding only the voxels outside
+    the largest one.
+
+    Two free voxels are joined by legal moves only if they are face-connected (every
+    move's supercover is a face-connected chain of free voxels; for the 26 unit moves
+    the no-corner-cutting box), so different components prove a goal unreachable for
+    every motion model. :func:`uavfire.planners.common.free_components` keeps an int32
+    label per voxel (400 MB on a 100-million-voxel city, plus its transient input);
+    here each layer is labelled in 2D (4-connected union-find), the layers' labels are
+    joined in a second union-find where free voxels lie on top of each other (its sets
+    are the 3D components), and only the voxels not in the largest component (sealed
+    courtyards and the like) are kept, as sorted flat indices with their component.
+    The extra memory while building is three layers and the layer labels.
+    """
+
+    def __init__(self, grid: VoxelGrid):
+        nz, ny, nx = grid.occ.shape
+        self.idx, self.comp, main = _components_kernel(grid.occ.reshape(-1), nx, ny, nz)
+        self.main = int(main)
+        self.nx, self.ny = nx, ny
+
+    def component(self, v) -> int:
+        """Component of free voxel ``v = (x, y, z)``."""
+        f = int(v[0]) + self.nx * (int(v[1]) + self.ny * int(v[2]))
+        i = int(np.searchsorted(self.idx, f))
+        return int(self.comp[i]) if i < len(self.idx) and self.idx[i] == f else self.main
+
+    def connected(self, a, b) -> bool:
+        """Whether free voxels ``a`` and ``b`` are face-connected."""
+        return self.component(a) == self.component(b)
+
+    @property
+    def nbytes(self) -> int:
+        return self.idx.nbytes + self.comp.nbytes
+
+
+_COMPONENTS: "weakref.WeakKeyDictionary[VoxelGrid, SparseComponents]" = weakref.WeakKeyDictionary()
+
+
+def sparse_components(grid: VoxelGrid) -> SparseComponents:
+    """:class:`SparseComponents` of ``grid``, cached per grid."""
+    c = _COMPONENTS.get(grid)
+    if c is None:
+        c = _COMPONENTS[grid] = SparseComponents(grid)
+    return c
 
 
 # -- headings and the yaw limit (eq. 14) ---------------------------------------------------
@@ -695,9 +860,9 @@ class APF:
         return cls(cfg)
 
     def prepare(self, grid: VoxelGrid) -> None:
-        """Build the per-grid caches (components; the distance cache starts empty) outside any timing."""
+        """Build the per-grid caches (sparse components; the distance cache starts empty) outside any timing."""
         distance_field_cells(grid, 1, self.reach(grid))
-        connected(grid, (0, 0, 0), (0, 0, 0))
+        sparse_components(grid)
 
     def reach(self, grid: VoxelGrid) -> int:
         """Cells the repulsion can see (``ceil(rho0 / cell)``)."""
@@ -735,7 +900,7 @@ class APF:
         if err:
             return PlanResult(Status.INVALID_INPUT, message=err)
         grid = problem.grid
-        if not connected(grid, problem.start, problem.goal):
+        if not sparse_components(grid).connected(problem.start, problem.goal):
             return PlanResult(Status.UNREACHABLE, runtime_s=time.perf_counter() - t0,
                               message=f"goal {problem.goal} is not face-connected to start {problem.start}")
         pg, offsets, req, block_off, vert, anywhere, step_cells, moves = self.tables(problem)
