@@ -34,8 +34,8 @@ it). Under a yaw limit some states cannot (a corridor too narrow to turn round i
 never reach the goal: it is marked dead (``W = inf``) and the walk steps back to the
 state it came from. **Traps**: states that reach only each other (two states of a
 take-off column whose heading points into dead ends) have candidates, so basin filling
-would bounce between them for ever; after 32, 64, 128, ... escapes the walk searches
-the states reachable from where it stands (breadth first, at most 16 per escape, up to
+would bounce between them for ever; after 64, 128, 256, ... escapes the walk searches
+the states reachable from where it stands (breadth first, at most 2 per escape, 256 to
 2^18) and, if the goal is not among them, marks them all dead. Both marks are proofs,
 so a dead start proves the goal unreachable within the limits (status
 ``unreachable``). An oscillation is a
@@ -85,17 +85,22 @@ _GOLD = np.uint64(0x9E3779B97F4A7C15)
 DIST_CACHE_MAX_ENTRIES = 1 << 21
 #: initial slots of a query's table of learned raises (it doubles when half full)
 LEARNED_SLOTS = 1 << 12
+#: initial length of a query's walk arrays (they double as the walk needs)
+WALK_SLOTS = 1 << 12
 #: escapes before the first trap check (:func:`_closure`); the next one at twice as many
-TRAP_CHECK_ESCAPES = 32
+TRAP_CHECK_ESCAPES = 64
 #: largest trap a check can prove (states)
 TRAP_MAX_STATES = 1 << 18
 
 
 @njit
 def trap_cap(esc):
-    """States a trap check explores after ``esc`` escapes: 16 per escape, 1,024 to
-    :data:`TRAP_MAX_STATES`, so the checks' total work stays proportional to the escapes."""
-    return min(max(1024, 16 * esc), TRAP_MAX_STATES)
+    """States a trap check explores after ``esc`` escapes: 2 per escape, 256 to
+    :data:`TRAP_MAX_STATES`. With the checks at doubling escape counts, all of them
+    together expand at most about 4 states per escape, which is what the walk itself
+    costs where it escapes a lot (open space: the check finds no trap, as the goal is
+    among the first states it reaches or the cap is hit)."""
+    return min(max(256, 2 * esc), TRAP_MAX_STATES)
 
 
 # -- open-addressing hash tables (keys >= 0; -1 marks an empty slot) --------------------------
@@ -756,21 +761,33 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywh
 
 
 @njit
+def _table_for(n):
+    """Empty keys and int64 values of a hash table with room for ``n`` entries (load <= 1/2)."""
+    slots = 2
+    while slots < 2 * n:
+        slots *= 2
+    return np.full(slots, -1, np.int64), np.empty(slots, np.int64)
+
+
+@njit
 def _cut_state_loops(keys):
     """Positions of the walk kept once every loop back to an earlier state is cut
-    (a state's first visit is kept, the walk resumes after its last visit)."""
-    first = dict()
+    (a state's first visit is kept, the walk resumes after its last visit).
+
+    ``at[k]`` is where state ``k`` was put in the output; an entry is current only while
+    that output slot still holds ``k`` (cut entries are overwritten, never deleted).
+    """
+    tk, at = _table_for(keys.shape[0])
     out = np.empty(keys.shape[0], np.int64)
     n = 0
     for i in range(keys.shape[0]):
         k = keys[i]
-        if k in first:
-            j = first[k]
-            for q in range(j + 1, n):
-                del first[keys[out[q]]]
-            n = j + 1  # the first visit stays; the walk resumes after this one
+        sl = _slot(tk, k)
+        if tk[sl] == k and at[sl] < n and keys[out[at[sl]]] == k:
+            n = at[sl] + 1  # the first visit stays; the walk resumes after this one
         else:
-            first[k] = n
+            tk[sl] = k
+            at[sl] = n
             out[n] = i
             n += 1
     return out[:n]
@@ -787,9 +804,11 @@ def _cut_voxel_loops(vox, head, mv, vert, turn):
     heading it had there; every later turn is then the same as before.
     """
     n = vox.shape[0]
-    last = dict()
+    tk, last = _table_for(n)
     for i in range(n):
-        last[vox[i]] = i
+        sl = _slot(tk, vox[i])
+        tk[sl] = vox[i]
+        last[sl] = i
     out = np.empty(n, np.int64)
     k = 0
     i = 0
@@ -798,7 +817,7 @@ def _cut_voxel_loops(vox, head, mv, vert, turn):
         k += 1
         if i >= n - 1:
             break
-        j = last[vox[i]]
+        j = last[_slot(tk, vox[i])]
         if j > i and j < n - 1:
             m = mv[j + 1]
             if turn[head[i], m] and (not vert[m] or head[i] == head[j]):
@@ -913,12 +932,12 @@ class APF:
         s = pg.index(problem.start)
         t = pg.index(problem.goal)
         gx, gy, gz = (float(v + pg.pad) for v in problem.goal)  # padded coordinates
-        walk = np.empty(c.max_iterations + 1, np.int64)
-        walk_h = np.empty(c.max_iterations + 1, np.int64)
-        walk_mv = np.empty(c.max_iterations + 1, np.int64)
+        # the walk's arrays grow with it (doubling between kernel calls), not sized to the budget
+        cap = min(c.max_iterations + 1, WALK_SLOTS)
+        walk, walk_h, walk_mv = (np.empty(cap, np.int64) for _ in range(3))
+        trace = np.empty(cap)
         walk[0], walk_h[0], walk_mv[0] = s, nh - 1, -1  # no heading yet
         _put(learned.keys, learned.vals, learned.count, np.int64(s) * nh + nh - 1, 0.0)
-        trace = np.empty(c.max_iterations)
         meta = np.array([0, 1, 0, 0, 0, TRAP_CHECK_ESCAPES, 0], np.int64)
         walk_m = np.zeros(1)
         step_m = step_cells * grid.cell_m
@@ -932,7 +951,11 @@ class APF:
                 dist.reserve(nm + 1)
                 learned.reserve(max(int(meta[6]), 1))
                 meta[6] = 0
-            end = min(int(meta[0]) + self.chunk, c.max_iterations)
+            if int(meta[0]) + 1 >= len(walk):  # full: iteration it writes walk[n], n <= it + 1, and trace[it]
+                cap = min(2 * len(walk), c.max_iterations + 1)
+                walk, walk_h, walk_mv, trace = (np.concatenate([a, np.empty(cap - len(a), a.dtype)])
+                                                for a in (walk, walk_h, walk_mv, trace))
+            end = min(int(meta[0]) + self.chunk, c.max_iterations, len(walk) - 1)
             code = _apf_chunk(pg.occ, pg.px, pg.py, pg.pz, reach, offsets, req, block_off, vert, anywhere, top, hm,
                               turn, nh, s, t, gx, gy, gz,
                               float(grid.cell_m), float(c.attract_gain), float(c.repulse_gain), float(c.influence_m),
