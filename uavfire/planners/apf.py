@@ -32,11 +32,12 @@ rule of LRTA*, which reaches the goal in a finite graph whose states can all rea
 it). Under a yaw limit some states cannot (a corridor too narrow to turn round in), so
 **dead ends**: a state with no candidate left (boxed in, or every candidate dead) can
 never reach the goal: it is marked dead (``W = inf``) and the walk steps back to the
-state it came from. **Traps**: states that reach only each other (two states of a
-take-off column whose heading points into dead ends) have candidates, so basin filling
-would bounce between them for ever; after 64, 128, 256, ... escapes the walk searches
-the states reachable from where it stands (breadth first, at most 2 per escape, 256 to
-2^18) and, if the goal is not among them, marks them all dead. Both marks are proofs,
+last state it came through that is not known dead. **Traps**: states that reach only
+each other (two states of a take-off column whose heading points into dead ends) have
+candidates, so basin filling
+would bounce between them for ever; after 32, 64, 128, ... escapes the walk searches
+the states reachable from where it stands (breadth first, at most 16 per escape, 1,024
+to 2^18) and, if the goal is not among them, marks them all dead. Both marks are proofs,
 so a dead start proves the goal unreachable within the limits (status
 ``unreachable``). An oscillation is a
 move into a state visited before; both counts are reported. The walk ends at the
@@ -88,19 +89,20 @@ LEARNED_SLOTS = 1 << 12
 #: initial length of a query's walk arrays (they double as the walk needs)
 WALK_SLOTS = 1 << 12
 #: escapes before the first trap check (:func:`_closure`); the next one at twice as many
-TRAP_CHECK_ESCAPES = 64
+TRAP_CHECK_ESCAPES = 32
 #: largest trap a check can prove (states)
 TRAP_MAX_STATES = 1 << 18
 
 
 @njit
 def trap_cap(esc):
-    """States a trap check explores after ``esc`` escapes: 2 per escape, 256 to
+    """States a trap check explores after ``esc`` escapes: 16 per escape, 1,024 to
     :data:`TRAP_MAX_STATES`. With the checks at doubling escape counts, all of them
-    together expand at most about 4 states per escape, which is what the walk itself
-    costs where it escapes a lot (open space: the check finds no trap, as the goal is
-    among the first states it reaches or the cap is hit)."""
-    return min(max(256, 2 * esc), TRAP_MAX_STATES)
+    together expand at most about 32 states per escape, and none runs before 32
+    escapes (a city leg rarely needs them); measured on random 12 x 12 x 5 cities at a
+    30 deg yaw limit, 2 per escape made the hardest walk 13x longer (427,101 steps
+    against 32,053), as traps were proven later."""
+    return min(max(1024, 16 * esc), TRAP_MAX_STATES)
 
 
 # -- open-addressing hash tables (keys >= 0; -1 marks an empty slot) --------------------------
@@ -717,8 +719,12 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywh
             if n == 1:
                 code = KernelCode.UNREACHABLE
                 break
-            n -= 1  # step back to the state the walk came from
-            walk_m[0] -= step_m[walk_mv[n]]
+            # step back to the last state of the walk not (yet) known dead: one iteration
+            while True:
+                n -= 1
+                walk_m[0] -= step_m[walk_mv[n]]
+                if n == 1 or _get(lkeys, lvals, walk[n - 1] * nh + walk_h[n - 1], 0.0) != np.inf:
+                    break
             u = np.uint64(walk[n - 1])
             hu = walk_h[n - 1]
         else:
