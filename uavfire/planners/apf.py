@@ -872,8 +872,8 @@ class APF:
     """
 
     name = "apf"
-    #: steps per kernel call between wall-clock checks
-    chunk = 65536
+    #: steps per kernel call between wall-clock checks (trap checks make some steps costly)
+    chunk = 4096
 
     def __init__(self, cfg: APFConfig | None = None, **kw):
         self.cfg = config_or_kwargs(APFConfig, cfg, kw)
