@@ -464,3 +464,25 @@ def test_sparse_components_match_3d_labelling(seed, density):
     if n:
         biggest = np.bincount(theirs).argmax()
         assert len(sc.idx) == int((theirs != biggest).sum())
+
+
+def cut_loops_ref(keys):
+    """Walk positions kept after cutting loops, written out: keep a list; on a key already
+    in it, drop everything after its first occurrence."""
+    out = []
+    for i, k in enumerate(keys):
+        firsts = [j for j, p in enumerate(out) if keys[p] == k]
+        if firsts:
+            del out[firsts[0] + 1:]
+        else:
+            out.append(i)
+    return out
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(0, 12), max_size=80))
+def test_state_loop_cut_matches_the_written_out_rule(keys):
+    from uavfire.planners.apf import _cut_state_loops
+
+    keys = np.array(keys, np.int64)
+    assert _cut_state_loops(keys).tolist() == cut_loops_ref(keys.tolist())
