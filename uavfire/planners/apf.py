@@ -170,6 +170,8 @@ class HashTable:
         self.keys = np.full(n, -1, np.int64)
         self.vals = np.zeros(n, dtype)
         self.count = np.zeros(1, np.int64)
+        # compile (or load) the growth kernel for this value type now, not inside a timed query
+        _rehash(self.keys[:0], self.vals[:0], self.keys[:0], self.vals[:0])
 
     def reserve(self, extra: int) -> None:
         """Grow (doubling) until ``extra`` more entries keep the load at most 1/2."""
