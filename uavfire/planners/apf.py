@@ -36,7 +36,7 @@ last state it came through that is not known dead. **Traps**: states that reach 
 each other (two states of a take-off column whose heading points into dead ends) have
 candidates, so basin filling
 would bounce between them for ever; after 32, 64, 128, ... escapes the walk searches
-the states reachable from where it stands (breadth first, at most 16 per escape, 1,024
+the states reachable from where it stands (breadth first, at most 8 per escape, 1,024
 to 2^18) and, if the goal is not among them, marks them all dead. Both marks are proofs,
 so a dead start proves the goal unreachable within the limits (status
 ``unreachable``). An oscillation is a
@@ -94,15 +94,22 @@ TRAP_CHECK_ESCAPES = 32
 TRAP_MAX_STATES = 1 << 18
 
 
+#: states a trap check may explore per escape so far (:func:`trap_cap`)
+TRAP_STATES_PER_ESCAPE = 8
+
+
 @njit
-def trap_cap(esc):
-    """States a trap check explores after ``esc`` escapes: 16 per escape, 1,024 to
-    :data:`TRAP_MAX_STATES`. With the checks at doubling escape counts, all of them
-    together expand at most about 32 states per escape, and none runs before 32
-    escapes (a city leg rarely needs them); measured on random 12 x 12 x 5 cities at a
-    30 deg yaw limit, 2 per escape made the hardest walk 13x longer (427,101 steps
-    against 32,053), as traps were proven later."""
-    return min(max(1024, 16 * esc), TRAP_MAX_STATES)
+def trap_cap(esc, per_escape):
+    """States a trap check explores after ``esc`` escapes: ``per_escape`` per escape (default
+    :data:`TRAP_STATES_PER_ESCAPE`), 1,024 to :data:`TRAP_MAX_STATES`. With the checks at
+    doubling escape counts, all of them together expand at most about ``2 per_escape``
+    states per escape, and none runs before 32 escapes (a city leg rarely needs them).
+
+    Measured (docs/planners.md "apf"): 8 per escape solves the hardest random 12 x 12 x 5
+    city at a 30 deg yaw limit in 17,825 steps (2 or 4: 216,021, traps proven later) and
+    the hardest small-city leg (8,138 steps, about 4,000 escapes) in 145-243 ms (16: 229-446).
+    """
+    return min(max(1024, per_escape * esc), TRAP_MAX_STATES)
 
 
 # -- open-addressing hash tables (keys >= 0; -1 marks an empty slot) --------------------------
@@ -604,7 +611,7 @@ def _closure(u0, h0, occ, px, py, offsets, req, block_off, vert, vert_anywhere, 
 @njit
 def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywhere, take_top_z, hm, turn, nh,
                s, t, gx, gy, gz, cell_m, k_att, k_rep, rho0_m, raise_u, dkeys, dvals, dcount, lkeys, lvals, lcount,
-               walk, walk_h, walk_mv, trace, meta, walk_m, step_m, it_end, max_escapes):
+               walk, walk_h, walk_mv, trace, meta, walk_m, step_m, it_end, max_escapes, trap_per_esc):
     """Walk until the goal, iteration ``it_end``, ``max_escapes`` local minima or a dead start.
 
     A step chooses among the moves of the motion model (:mod:`uavfire.motion`):
@@ -630,7 +637,7 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywh
     Traps: a set of states that can reach each other but not the goal (the walk bouncing
     inside it would raise them forever, since none is a dead end). Whenever the escape
     count reaches ``meta[5]`` (which then doubles) the walk checks whether the current
-    state is in one (:func:`_closure`, up to ``trap_cap(esc)`` states) and marks all of
+    state is in one (:func:`_closure`, up to ``trap_cap(esc, trap_per_esc)`` states) and marks all of
     its states dead if so; ``meta[6]`` is the room the learned table must have first.
 
     Returns
@@ -667,7 +674,7 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywh
             meta[4] = 1
             break
         if esc >= meta[5]:
-            cap = trap_cap(esc)
+            cap = trap_cap(esc, trap_per_esc)
             if 2 * (lcount[0] + cap) > lkeys.shape[0]:
                 meta[4] = 1
                 meta[6] = cap
@@ -969,7 +976,7 @@ class APF:
                               float(grid.cell_m), float(c.attract_gain), float(c.repulse_gain), float(c.influence_m),
                               float(c.raise_cells * c.attract_gain * grid.cell_m), dist.keys, dist.vals, dist.count,
                               learned.keys, learned.vals, learned.count, walk, walk_h, walk_mv, trace, meta, walk_m,
-                              step_m, end, c.max_escapes)
+                              step_m, end, c.max_escapes, TRAP_STATES_PER_ESCAPE)
             code = KernelCode(code)
             if code == KernelCode.RUNNING and time.perf_counter() - t0 >= c.time_budget_s:
                 timed_out = True
