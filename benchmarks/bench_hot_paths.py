@@ -272,7 +272,7 @@ def test_whole_mission(benchmark, small):
 
 def test_whole_run_small_city_1_day(benchmark):
     """One (city, planner, seed) run as ``python -m uavfire.bench`` does it, without
-    the Parquet write: scenario, airspace, every fire of one day, the three tables."""
+    the Parquet write: scenario, airspace, every fire of one day, the run tables."""
     cfg = resolve(compose(["city=small", "planner=astar", "seed=0", "days=1"]))
     p = make_planner(cfg.planner)
 
@@ -280,6 +280,6 @@ def test_whole_run_small_city_1_day(benchmark):
         sc = city_scenario(cfg, 0)
         return run_rows(cfg, sc, p, 0, "bench")
 
-    missions, _legs, _traj = pedantic(benchmark, run, rounds=5)
+    missions, _legs, _traj, _traces = pedantic(benchmark, run, rounds=5)
     assert len(missions) > 0 and (missions["status"] == "ok").all()
     benchmark.extra_info.update(missions=len(missions))
