@@ -35,6 +35,9 @@ def test_smoke_sweep_runs_every_job_and_the_report(tmp_path):
     fires = m.groupby("planner").apply(lambda g: sorted(zip(g.seed, g.fire_id, g.time_s)), include_groups=False)
     assert all(f == fires.iloc[0] for f in fires)
     assert (m[m.planner.isin(["astar", "improved_astar", "weighted_astar"])]["status"] == "ok").all()
+    # every planner keeps pitch, yaw and clearance by construction (issue 10): none flies a violation
+    # (RRT* may still time out in its wall-clock budget on a loaded machine: a status of its own)
+    assert not (m["status"] == "constraint_violation").any(), m.loc[m.status == "constraint_violation", "message"]
     # a mission that is not ok says why, with a status of its own (never a silent drop)
     bad = m[m["status"] != "ok"]
     assert bad["status"].isin(["constraint_violation", "timeout", "unreachable", "infeasible"]).all()
@@ -47,7 +50,7 @@ def test_smoke_sweep_runs_every_job_and_the_report(tmp_path):
     # every planner config has a row; only ok missions enter its costs (a constraint violation is excluded)
     assert set(t2.index) == planners and set(t2["group"]) == {"small"}
     assert t2.loc["astar", "length_ratio"] == 1.0
-    assert t2.loc[["improved_astar", "weighted_astar"], "length_ratio"].notna().all()
+    assert t2.loc[["improved_astar", "weighted_astar", "rrt_star", "apf"], "length_ratio"].notna().all()
     assert (t2["fires_without_exact"] == 0).all()  # exact A* solved every fire
     c = subprocess.run([sys.executable, "-m", "uavfire.check", str(tmp_path)], capture_output=True, text=True)
     assert c.returncode == 0, c.stdout + c.stderr
