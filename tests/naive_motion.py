@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 from itertools import product
 
-import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
@@ -71,62 +70,6 @@ def dijkstra_cost(occ, start, goal, moves, vertical="columns", takeoff_top_z=Non
     graph = csr_matrix((w, (rows, cols)), shape=(n, n))
     dist = dijkstra(graph, indices=idx(start))
     return float(dist[idx(goal)])
-
-
-def dijkstra_cost_yaw(occ, start, goal, moves, max_yaw_deg, vertical="columns", takeoff_top_z=None):
-    """Least length (cells) over the move graph when every turn keeps the yaw limit (eq. 14).
-
-    States are (voxel, heading): the heading is the horizontal direction of the last
-    non-vertical move (none at the start); a vertical move keeps it, as
-    ``validity.turns_deg`` skips vertical segments. A non-vertical move is allowed
-    when the angle between its horizontal part and the heading is at most the limit.
-    """
-    nz, ny, nx = occ.shape
-    moves = sorted(moves)
-
-    def direction(d):
-        g = math.gcd(abs(d[0]), abs(d[1]))
-        return (d[0] // g, d[1] // g)
-
-    dirs = sorted({direction(d) for d in moves if d[:2] != (0, 0)})
-    k = len(dirs) + 1  # heading classes: the directions, then "none"
-    cls = {dd: i for i, dd in enumerate(dirs)}
-
-    def turn_ok(h, d):
-        if h == k - 1 or d[:2] == (0, 0):
-            return True
-        a, b = dirs[h], d[:2]
-        cos = (a[0] * b[0] + a[1] * b[1]) / (math.hypot(*a) * math.hypot(*b))
-        return math.degrees(math.acos(max(-1.0, min(1.0, cos)))) <= max_yaw_deg + 1e-9
-
-    ok = {(h, d): turn_ok(h, d) for h in range(k) for d in moves}
-    sweeps = {d: swept_voxels(d) for d in moves}
-    idx = lambda v, h: (v[0] + nx * (v[1] + ny * v[2])) * k + h  # noqa: E731
-    rows, cols, w = [], [], []
-    top = nz - 1 if takeoff_top_z is None else takeoff_top_z
-    for z, y, x in product(range(nz), range(ny), range(nx)):
-        if occ[z, y, x]:
-            continue
-        v = (x, y, z)
-        for d in moves:
-            vert = d[0] == 0 and d[1] == 0
-            if vert and vertical == "columns":
-                if not (((x, y) == tuple(start[:2]) and max(z, z + d[2]) <= top) or (x, y) == tuple(goal[:2])):
-                    continue
-            if not legal(occ, v, d, sweeps[d]):
-                continue
-            u = (x + d[0], y + d[1], z + d[2])
-            length = math.sqrt(sum(c * c for c in d))
-            for h in range(k):
-                if ok[(h, d)]:
-                    rows.append(idx(v, h))
-                    cols.append(idx(u, h if vert else cls[direction(d)]))
-                    w.append(length)
-    n = nx * ny * nz * k
-    graph = csr_matrix((w, (rows, cols)), shape=(n, n))
-    dist = dijkstra(graph, indices=idx(start, k - 1))
-    g0 = idx(goal, 0)
-    return float(dist[g0:g0 + k].min())
 
 
 def max_turn_deg(path) -> float:
