@@ -99,6 +99,18 @@ TRAP_STATES_PER_ESCAPE = 8
 
 
 @njit
+def _read_block(occ, u, block_off, nb, blocked):
+    """Set bit ``b`` of ``blocked`` (uint64 words) for each non-free voxel ``u + block_off[b]``:
+    the block around a state that every move's swept voxels are tested against."""
+    for w in range(blocked.size):
+        blocked[w] = 0
+    one = np.uint64(1)
+    for b in range(nb):
+        if occ[u + block_off[b]] != 0:
+            blocked[b >> 6] |= one << np.uint64(b & 63)
+
+
+@njit
 def trap_cap(esc, per_escape):
     """States a trap check explores after ``esc`` escapes: ``per_escape`` per escape (default
     :data:`TRAP_STATES_PER_ESCAPE`), 1,024 to :data:`TRAP_MAX_STATES`. With the checks at
@@ -549,7 +561,6 @@ def _closure(u0, h0, occ, px, py, offsets, req, block_off, vert, vert_anywhere, 
     seen = np.full(slots, -1, np.int64)
     queue = np.empty(cap, np.int64)
     blocked = np.zeros(nw, np.uint64)
-    one = np.uint64(1)
     pxu = np.uint64(px)
     pyu = np.uint64(py)
     sx = np.uint64(s) % pxu
@@ -566,11 +577,7 @@ def _closure(u0, h0, occ, px, py, offsets, req, block_off, vert, vert_anywhere, 
         head += 1
         u = np.uint64(key // nh)
         hu = key % nh
-        for w in range(nw):
-            blocked[w] = 0
-        for b in range(nb):
-            if occ[u + block_off[b]] != 0:
-                blocked[b >> 6] |= one << np.uint64(b & 63)
+        _read_block(occ, u, block_off, nb, blocked)
         ux = u % pxu
         uy = (u // pxu) % pyu
         uz = np.int64(u // (pxu * pyu))
@@ -662,7 +669,6 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywh
     tx = tu % pxu
     ty = (tu // pxu) % pyu
     blocked = np.zeros(nw, np.uint64)
-    one = np.uint64(1)
     u = np.uint64(walk[n - 1])
     hu = walk_h[n - 1]
     code = KernelCode.RUNNING
@@ -685,11 +691,7 @@ def _apf_chunk(occ, px, py, pz, reach, offsets, req, block_off, vert, vert_anywh
             if trapped:  # nothing in it reaches the goal: all dead; the walk backs out below
                 for q in range(k):
                     _put(lkeys, lvals, lcount, states[q], np.inf)
-        for w in range(nw):
-            blocked[w] = 0
-        for b in range(nb):
-            if occ[u + block_off[b]] != 0:
-                blocked[b >> 6] |= one << np.uint64(b & 63)
+        _read_block(occ, u, block_off, nb, blocked)
         ux = u % pxu
         uy = (u // pxu) % pyu
         uz = np.int64(u // (pxu * pyu))
