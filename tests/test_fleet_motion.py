@@ -80,14 +80,15 @@ def test_segment_cover_kernel_matches_the_exhaustive_scan(d):
     assert segment_cover(d).tolist() == naive_segment_cover(d)
 
 
-@pytest.mark.parametrize("seed", range(3))
-def test_covers_of_a_path_are_each_segments_cover_in_padded_indices(seed):
+@pytest.mark.parametrize("seed, step", [(0, 3), (1, 3), (2, 3), (3, 9), (4, 9)])
+def test_covers_of_a_path_are_each_segments_cover_in_padded_indices(seed, step):
     """Reservations.covers: segment k owns the padded indices of its start plus each offset
-    of the exhaustive cover, in order; unit moves own none."""
+    of the exhaustive cover, in order; unit moves own none. Steps up to 3 cells are looked
+    up in the cover table, longer ones (step 9) computed."""
     rng = np.random.default_rng(seed)
     grid = VoxelGrid(np.zeros((12, 20, 30), np.uint8), 5.0)
     res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
-    vox = np.cumsum(rng.integers(-3, 4, size=(15, 3)), axis=0)
+    vox = np.cumsum(rng.integers(-step, step + 1, size=(15, 3)), axis=0)
     vox = np.clip(vox - vox.min(axis=0), 0, np.array([29, 19, 11]))
     px, py = grid.nx + 2, grid.ny + 2
     padded = (vox[:, 0] + 1) + px * ((vox[:, 1] + 1) + py * (vox[:, 2] + 1))

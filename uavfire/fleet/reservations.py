@@ -468,7 +468,7 @@ class Reservations:
         """
         v = np.ascontiguousarray(vox_padded, dtype=np.int64).reshape(-1)
         g = self.grid
-        return _covers_kernel(v, g.nx + 2, g.ny + 2)
+        return _covers_kernel(v, g.nx + 2, g.ny + 2, *cover_table())
 
     def intervals(self, voxel) -> list[tuple[float, float, int]]:
         """``(lo_s, hi_s, owner)`` reserved at an (unpadded) voxel, oldest first (plain Python)."""
@@ -608,11 +608,47 @@ def _cover_kernel(dx, dy, dz):
     return out
 
 
+#: offsets with every ``|d_i| <= COVER_TABLE_R`` have their cover looked up, not computed: lattice
+#: moves reach at most 2 cells (conf/ motion reach) and repeat at every segment of every check
+COVER_TABLE_R = 4
+_COVER_TABLE: tuple | None = None
+
+
+def cover_table() -> tuple[np.ndarray, np.ndarray]:
+    """The covers (:func:`_cover_kernel`) of every offset within ``COVER_TABLE_R`` cells per
+    axis, as ``(ptr, cells)``: offset ``d``'s key is ``((dx + R) w + dy + R) w + dz + R``
+    (``w = 2 R + 1``) and its cover ``cells[ptr[key]:ptr[key + 1]]`` (k, 3). Built once a
+    process (729 offsets, a few ms)."""
+    global _COVER_TABLE
+    if _COVER_TABLE is None:
+        r = COVER_TABLE_R
+        rng = range(-r, r + 1)
+        covers = [_cover_kernel(dx, dy, dz) for dx in rng for dy in rng for dz in rng]
+        ptr = np.zeros(len(covers) + 1, np.int64)
+        ptr[1:] = np.cumsum([len(c) for c in covers])
+        cells = np.vstack(covers).astype(np.int64) if ptr[-1] else np.zeros((0, 3), np.int64)
+        _COVER_TABLE = (ptr, np.ascontiguousarray(cells))
+    return _COVER_TABLE
+
+
 @njit
-def _covers_kernel(v, px, py):
+def _cover_of(dx, dy, dz, tptr, tcells):
+    """The cover of offset ``(dx, dy, dz)``: a view into the table when it is within
+    ``COVER_TABLE_R`` per axis, else computed (:func:`_cover_kernel`)."""
+    r = COVER_TABLE_R
+    if abs(dx) <= r and abs(dy) <= r and abs(dz) <= r:
+        w = 2 * r + 1
+        key = ((dx + r) * w + dy + r) * w + dz + r
+        return tcells[tptr[key]:tptr[key + 1]]
+    return _cover_kernel(dx, dy, dz)
+
+
+@njit
+def _covers_kernel(v, px, py, tptr, tcells):
     """:meth:`Reservations.covers` of padded voxels ``v`` on a padded grid ``px`` x ``py``
-    wide: each segment longer than one cell in some axis gets :func:`_cover_kernel`'s voxels.
-    Two passes (count, then fill), so the output is allocated once."""
+    wide: each segment longer than one cell in some axis gets :func:`_cover_kernel`'s voxels
+    (looked up in :func:`cover_table` for short ones). Two passes (count, then fill), so the
+    output is allocated once."""
     n = v.shape[0]
     ptr = np.zeros(n, np.int64)
     if n < 2:
@@ -627,12 +663,12 @@ def _covers_kernel(v, px, py):
         dx, dy, dz = xs[k + 1] - xs[k], ys[k + 1] - ys[k], zs[k + 1] - zs[k]
         c = 0
         if max(abs(dx), abs(dy), abs(dz)) > 1:
-            c = _cover_kernel(dx, dy, dz).shape[0]
+            c = _cover_of(dx, dy, dz, tptr, tcells).shape[0]
         ptr[k + 1] = ptr[k] + c
     out = np.empty(ptr[n - 1], np.int64)
     for k in range(n - 1):
         if ptr[k + 1] > ptr[k]:
-            c = _cover_kernel(xs[k + 1] - xs[k], ys[k + 1] - ys[k], zs[k + 1] - zs[k])
+            c = _cover_of(xs[k + 1] - xs[k], ys[k + 1] - ys[k], zs[k + 1] - zs[k], tptr, tcells)
             for j in range(c.shape[0]):
                 out[ptr[k] + j] = (xs[k] + c[j, 0]) + px * ((ys[k] + c[j, 1]) + py * (zs[k] + c[j, 2]))
     return ptr, out
