@@ -345,3 +345,21 @@ def test_sipp_on_the_lattice_waits_for_a_uav_hovering_in_its_corridor():
     assert res.first_conflict(pv, t, ignore=(1, 1)) is None
     a = (np.array([0.0, 20.0]), np.vstack([hover, hover]))
     assert check_separation([a, tp.trajectory(grid, UAV)], D_MIN, grid, end_s=20.0) == []
+
+
+@pytest.mark.parametrize("shape, pad", [((12, 30, 25), 1), ((3, 5, 130), 2), ((20, 64, 70), 3)])
+def test_small_occupancy_bitsets_are_packed_as_the_layer_loop_packs_them(shape, pad, monkeypatch):
+    """Deconfliction's ramp boxes get their bitset in one packbits call; bit for bit what the
+    layer-by-layer packing of large grids gives (blocked border, spare word a row)."""
+    from uavfire.planners import lattice
+
+    occ = (np.random.default_rng(sum(shape)).random(shape) < 0.3).astype(np.uint8)
+    one_shot = lattice.occupancy_bits(VoxelGrid(occ), pad)
+    monkeypatch.setattr(lattice, "SMALL_BITS_WORDS", 0)
+    layers = lattice.occupancy_bits(VoxelGrid(occ), pad)
+    assert one_shot[1] == layers[1]
+    assert np.array_equal(one_shot[0], layers[0])
+    bits = np.unpackbits(one_shot[0].view(np.uint8), bitorder="little").reshape(shape[0] + 2 * pad,
+                                                                               shape[1] + 2 * pad, -1)
+    assert (bits[pad:-pad, pad:-pad, pad:pad + shape[2]] == (occ != 0)).all()
+    assert bits[:pad].all() and bits[:, :pad].all() and bits[:, :, :pad].all()

@@ -106,6 +106,8 @@ def lazy_zeros(n: int, dtype) -> np.ndarray:
     return np.frombuffer(mm, dtype=dtype, count=n)
 
 
+#: bitsets up to this many words (a 4 MB padded bool copy) are packed in one call
+SMALL_BITS_WORDS = 1 << 16
 #: :func:`occupancy_bits` per (grid, pad): identity-keyed on the grid, shared by the planners of a job
 _BITS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
@@ -124,13 +126,18 @@ def occupancy_bits(grid, pad: int) -> tuple[np.ndarray, int]:
         nz, ny, nx = grid.shape
         px, py, pz = nx + 2 * pad, ny + 2 * pad, nz + 2 * pad
         rw = (px + 63) // 64 + 1
-        bits = np.empty((pz, py, rw), np.uint64)
-        layer = np.ones((py, rw * 64), np.bool_)
-        for z in range(pz):  # a layer at a time: no padded uint8 copy of the whole grid
-            layer[:] = True
-            if pad <= z < pad + nz:
-                layer[pad:pad + ny, pad:pad + nx] = grid.occ[z - pad] != 0
-            bits[z] = np.packbits(layer, axis=1, bitorder="little").view(np.uint64)
+        if pz * py * rw <= SMALL_BITS_WORDS:  # a small box (deconfliction's ramps): one shot, no layer loop
+            padded = np.ones((pz, py, rw * 64), np.bool_)
+            padded[pad:pad + nz, pad:pad + ny, pad:pad + nx] = grid.occ != 0
+            bits = np.packbits(padded, axis=2, bitorder="little").view(np.uint64)
+        else:
+            bits = np.empty((pz, py, rw), np.uint64)
+            layer = np.ones((py, rw * 64), np.bool_)
+            for z in range(pz):  # a layer at a time: no padded uint8 copy of the whole grid
+                layer[:] = True
+                if pad <= z < pad + nz:
+                    layer[pad:pad + ny, pad:pad + nx] = grid.occ[z - pad] != 0
+                bits[z] = np.packbits(layer, axis=1, bitorder="little").view(np.uint64)
         per[pad] = (bits.reshape(-1), rw)
     return per[pad]
 
