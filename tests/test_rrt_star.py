@@ -5,6 +5,7 @@ tests/reference.py, determinism, budgets and config errors."""
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
@@ -577,7 +578,8 @@ def test_leg_traces_rows_of_a_mission():
     row, legs, _ = run_mission(air.fresh(), planner, 7, 0.0, (35, 30, 4), info, traces=traces)
     assert row["status"] == "ok" and len(traces) == len(legs) == 2
     for lg, t in zip(legs, traces):
-        assert list(t.columns) == ["fire_id", "uav", "iteration", "elapsed_s", "cost_m"]
+        assert list(t) == ["fire_id", "uav", "iteration", "elapsed_s", "cost_m"]
+        t = pd.DataFrame(t)
         assert (t["fire_id"] == 7).all() and (t["uav"] == lg["uav"]).all()
         assert t["iteration"].is_monotonic_increasing and t["iteration"].iloc[-1] == lg["iterations"] == 4000
         assert t["elapsed_s"].is_monotonic_increasing and (t["elapsed_s"] > 0).all()

@@ -37,7 +37,7 @@ from uavfire import schema
 from uavfire.config import Config
 from uavfire.errors import ConfigError, check
 from uavfire.log import Progress
-from uavfire.mission import TRACE_ROW, Airspace, run_mission
+from uavfire.mission import TRACE_ROW, TRAJ_COLUMNS, Airspace, run_mission
 from uavfire.resources import peak_rss_mb, process_age_s, reset_peak_rss
 from uavfire.results import ResultStore, config_hash, experiment_hash
 
@@ -193,7 +193,15 @@ def planner_info(cfg: Config) -> dict:
 
 
 #: the trajectories columns a mission provides (the run adds run_id, config_hash and seed)
-TRAJ_ROW = ["fire_id", "uav", "smoothed", "t_s", "x_m", "y_m", "z_m"]
+TRAJ_ROW = TRAJ_COLUMNS
+
+
+def _concat_columns(parts: list[dict], names: list[str]) -> dict | None:
+    """Dicts of equal-length column arrays joined into one (None when there are no rows)."""
+    parts = [p for p in parts if len(p[names[0]])]
+    if not parts:
+        return None
+    return {n: np.concatenate([p[n] for p in parts]) for n in names}
 
 
 def warmup_mission(missions: list) -> "Mission":
@@ -241,7 +249,7 @@ def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_has
         else:  # missions come in fire-time order: flights that ended before this fire never conflict again
             air.reservations.forget_before(m.time_s)
         row, leg_rows, traj = run_mission(air, planner, m.fire_id, m.time_s, m.goal, info, m.optimal_m, m.start,
-                                          traces=traces)
+                                          traces=traces, columns=True)
         if row["status"] != "ok":
             bar.failed()
         missions.append({**row, **m.fire})
@@ -250,9 +258,9 @@ def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_has
     if timings is not None:
         timings["missions_s"] = time.perf_counter() - t2
     keys = {"run_id": run_id, "config_hash": cfg_hash, "seed": seed}
-    trajs = [t for t in trajs if len(t)]
-    t_df = pd.concat(trajs, ignore_index=True) if trajs else None
-    tr_df = pd.concat(traces, ignore_index=True) if traces else None
+    # the missions' and legs' columns, concatenated: one frame a table, not one a mission
+    t_df = _concat_columns(trajs, TRAJ_ROW)
+    tr_df = _concat_columns(traces, TRACE_ROW)
     return (schema.assign_run("missions", schema.frame("missions", missions), **keys),
             schema.assign_run("legs", schema.frame("legs", legs), **keys),
             schema.assign_run("trajectories", schema.frame("trajectories", t_df, only=TRAJ_ROW), **keys),

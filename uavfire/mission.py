@@ -239,16 +239,16 @@ def trace_points(trace, trace_s) -> np.ndarray:
     return np.flatnonzero(keep)
 
 
-def trace_rows(lg, fire_id: int) -> pd.DataFrame | None:
-    """The ``leg_traces`` rows of one leg (without the run keys): :func:`trace_points` of its
-    trace; None for a leg without one (no frame built for nothing: most planners keep none)."""
+def trace_rows(lg, fire_id: int) -> dict[str, np.ndarray] | None:
+    """The ``leg_traces`` rows of one leg (without the run keys), as columns of their schema
+    dtypes (:data:`TRACE_ROW`; a run makes one frame of all its legs' columns):
+    :func:`trace_points` of its trace; None for a leg without one (most planners keep none)."""
     idx = trace_points(lg.trace, lg.trace_s)
     if idx.size == 0:
         return None
-    return schema.frame("leg_traces", {"fire_id": np.full(idx.size, int(fire_id), np.int64),
-                                       "uav": np.full(idx.size, int(lg.uav), np.int64),
-                                       "iteration": idx + 1, "elapsed_s": np.asarray(lg.trace_s, np.float64)[idx],
-                                       "cost_m": np.asarray(lg.trace, np.float64)[idx]}, only=TRACE_ROW)
+    return {"fire_id": np.full(idx.size, int(fire_id), np.int64), "uav": np.full(idx.size, int(lg.uav), np.int64),
+            "iteration": (idx + 1).astype(np.int64), "elapsed_s": np.asarray(lg.trace_s, np.float64)[idx],
+            "cost_m": np.asarray(lg.trace, np.float64)[idx]}
 
 
 #: the leg_traces columns a mission provides (the run adds run_id, config_hash and seed)
@@ -256,12 +256,15 @@ TRACE_ROW = ["fire_id", "uav", "iteration", "elapsed_s", "cost_m"]
 
 
 def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, planner_info: dict,
-                optimal_m: float = NAN, start=None, traces: list | None = None) -> tuple[dict, list[dict], pd.DataFrame]:
+                optimal_m: float = NAN, start=None, traces: list | None = None,
+                columns: bool = False) -> tuple[dict, list[dict], pd.DataFrame]:
     """Plan one fire; returns its mission row, one row per UAV and its trajectories.
 
     ``start`` overrides the airspace's base (MovingAI scenarios start anywhere). With a
     list ``traces``, each leg's anytime cost trace (:func:`trace_rows`; none for a planner
-    without one) is appended to it as a frame.
+    without one) is appended to it as a dict of columns. ``columns``: the trajectories
+    as a dict of columns (:data:`TRAJ_COLUMNS`) rather than a frame (a run of many missions
+    builds one frame of them all).
     Never raises for a planning failure or a planner bug: the row's ``status`` and
     ``message`` say what happened.
     """
@@ -280,7 +283,7 @@ def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, plann
         row.update(status=str(Status.ERROR), runtime_s=time.perf_counter() - t_start,
                    message=f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=3)}")
         air.release(pick, np.full(len(pick), launch_s))
-        return row, [], _empty_traj()
+        return row, [], _empty_traj(columns)
     if traces is not None:
         traces.extend(t for t in (trace_rows(lg, fire_id) for lg in fr.legs) if t is not None)
     legs, back_s, flown_viol = _leg_rows(air, fr)
@@ -309,10 +312,12 @@ def run_mission(air: Airspace, planner, fire_id: int, fire_s: float, goal, plann
         row["smoothed_length_m"] = float(sum(lg["smoothed_length_m"] for lg in ok))
         row["smoothed_arrival_s"] = float(max(lg["smoothed_arrival_s"] for lg in ok))
     row["runtime_s"] = time.perf_counter() - t_start
-    traj = fr.trajectories_frame(air.plan_grid, air.uav)
-    traj = traj[traj["uav"].isin([lg["uav"] for lg in ok])]
+    traj = fr.trajectory_columns(air.plan_grid, air.uav, uavs={lg["uav"] for lg in ok})
+    traj = {"fire_id": np.full(len(traj["t_s"]), int(fire_id), np.int64), **traj}
+    if not columns:
+        traj = schema.frame("trajectories", traj, only=TRAJ_COLUMNS)
     # the fire's id last: a leg row's own default (0) must not override it
-    return row, [{**lg, "fire_id": fire_id} for lg in legs], traj.assign(fire_id=fire_id)
+    return row, [{**lg, "fire_id": fire_id} for lg in legs], traj
 
 
 def _checks_memo(air: Airspace) -> "callable":
@@ -414,5 +419,12 @@ def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray, l
     return rows, np.asarray(back, dtype=np.float64), viol
 
 
-def _empty_traj() -> pd.DataFrame:
-    return schema.frame("trajectories", only=["fire_id", "uav", "smoothed", "t_s", "x_m", "y_m", "z_m"])
+#: the trajectories columns a mission provides (the run adds run_id, config_hash and seed)
+TRAJ_COLUMNS = ["fire_id", "uav", "smoothed", "t_s", "x_m", "y_m", "z_m"]
+
+
+def _empty_traj(columns: bool = False):
+    if columns:
+        return {c: np.zeros(0, {"fire_id": np.int64, "uav": np.int64, "smoothed": np.bool_}.get(c, np.float64))
+                for c in TRAJ_COLUMNS}
+    return schema.frame("trajectories", only=TRAJ_COLUMNS)

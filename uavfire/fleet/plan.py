@@ -180,25 +180,31 @@ class FleetResult:
         path where smoothing was rejected), so checking them checks what flies. Both
         end with the reserved return flight when there is one (it lands at the base).
         """
-        uavs, flags, ts, ps = [], [], [], []
+        return schema.frame("trajectories", self.trajectory_columns(grid, uav), only=TRAJECTORY_COLUMNS)
+
+    def trajectory_columns(self, grid: VoxelGrid, uav: UAVSpec, uavs=None) -> dict[str, np.ndarray]:
+        """:meth:`trajectories_frame`'s columns as arrays of their schema dtypes (a run
+        concatenates its missions' columns into one frame); ``uavs``: only these UAVs' legs."""
+        cols: dict[str, list] = {c: [] for c in TRAJECTORY_COLUMNS}
         for leg in self.legs:
-            if not leg.ok:
+            if not leg.ok or (uavs is not None and leg.uav not in uavs):
                 continue
             flown = [(False, sortie(leg, grid, uav))]
             if leg.smoothed is not None:
                 flown.append((True, sortie(leg, grid, uav, smoothed=leg.smoothed_used)))
             for sm, (t, p) in flown:
-                uavs.append(np.full(len(t), leg.uav, np.int64))
-                flags.append(np.full(len(t), sm))
-                ts.append(np.asarray(t, np.float64))
-                ps.append(np.asarray(p, np.float64).reshape(-1, 3))
-        cols = ["uav", "smoothed", "t_s", "x_m", "y_m", "z_m"]  # dtypes from uavfire.schema.TRAJECTORIES
-        if not ts:
-            return schema.frame("trajectories", None, only=cols)
-        p = np.concatenate(ps)  # one frame of the concatenated columns, not one per leg
-        return schema.frame("trajectories", {"uav": np.concatenate(uavs), "smoothed": np.concatenate(flags),
-                                             "t_s": np.concatenate(ts), "x_m": p[:, 0], "y_m": p[:, 1],
-                                             "z_m": p[:, 2]}, only=cols)
+                p = np.asarray(p, np.float64).reshape(-1, 3)
+                cols["uav"].append(np.full(len(t), leg.uav, np.int64))
+                cols["smoothed"].append(np.full(len(t), sm))
+                cols["t_s"].append(np.asarray(t, np.float64))
+                for k, c in enumerate(("x_m", "y_m", "z_m")):
+                    cols[c].append(p[:, k])
+        empty = {"uav": np.int64, "smoothed": np.bool_}
+        return {c: np.concatenate(v) if v else np.zeros(0, empty.get(c, np.float64)) for c, v in cols.items()}
+
+
+#: the columns :meth:`FleetResult.trajectory_columns` gives (dtypes from uavfire.schema.TRAJECTORIES)
+TRAJECTORY_COLUMNS = ["uav", "smoothed", "t_s", "x_m", "y_m", "z_m"]
 
 
 def _validate(grid, base, uav, cfg, t0_s, reservations, radius_m):
