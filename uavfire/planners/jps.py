@@ -61,6 +61,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic
+
 from uavfire._numba import njit
 from uavfire.errors import check, check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
@@ -193,6 +197,31 @@ MEMO_SLOTS = 1 << _MEMO_BITS
 _START_BIT = np.uint32(1 << START_MOVE)
 
 
+@intrinsic
+def _borrowed(typingctx, arr):
+    """The array ``arr`` without its memory owner (a view numba does not reference-count).
+
+    Numba increments and decrements an array argument's reference count (an atomic add each)
+    on entry to and exit from every non-inlined function, and on every inlined helper call:
+    with the scans' several array arguments that was about 10 % of the time on the 50 M-voxel
+    map. The kernel passes its read-mostly arrays on as borrowed views, for which those
+    updates are a null test. The kernel's own arguments keep the arrays alive throughout.
+    """
+    if not isinstance(arr, types.Array):
+        return None
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        out = context.make_array(sig.return_type)(context, builder)
+        for name in ("data", "shape", "strides", "itemsize", "nitems"):
+            setattr(out, name, getattr(ary, name))
+        out.meminfo = cgutils.get_null_value(out.meminfo.type)
+        out.parent = cgutils.get_null_value(out.parent.type)
+        return out._getvalue()
+
+    return arr(arr), codegen
+
+
 @njit(inline="always")
 def _block_mask(xbits, u, row_off):
     """27-bit mask of the blocked voxels of the 3x3x3 block around padded index ``u``.
@@ -317,7 +346,7 @@ _ROWS = _row_masks()
 
 
 @njit(inline="always")
-def _same_run(axbits, memo, e, x, y, z, px, py, pz):
+def _same_run(axbits, rowbits, memo, e, x, y, z, px, py, pz):
     """How many voxels after ``(x, y, z)`` along the straight move ``e`` have the block the voxel
     ``(x, y, z)``'s rows repeat, with ``e`` as its only successor (0 if that block has others).
 
@@ -333,7 +362,9 @@ def _same_run(axbits, memo, e, x, y, z, px, py, pz):
         a, i0, j0, rl, ni = y, x, z, py, px
     else:
         a, i0, j0, rl, ni = z, x, y, pz, px
-    bits = axbits[axis]
+    # the axis's bitset is a slice of the flat array: an offset, not a view (a view is an array
+    # object whose reference count numba updates at every call)
+    off = axis * rowbits + _FRONT
     up = _SIGN[e] > 0
     k = 0
     blocked = np.uint64(0)
@@ -344,8 +375,8 @@ def _same_run(axbits, memo, e, x, y, z, px, py, pz):
         r = 0
         for j in range(j0 - 1, j0 + 2):
             for i in range(i0 - 1, i0 + 2):
-                base = rl * (i + ni * j) + _FRONT
-                w = _window(bits, np.uint64(base + pos if up else base + pos - 63))
+                base = rl * (i + ni * j) + off
+                w = _window(axbits, np.uint64(base + pos if up else base + pos - 63))
                 val = (w & np.uint64(1)) if up else (w >> np.uint64(63))
                 if val:
                     w ^= ones
@@ -365,7 +396,7 @@ def _same_run(axbits, memo, e, x, y, z, px, py, pz):
 
 
 @njit
-def _jump1(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, e, gu, dx, dy, dz, fcap):
+def _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, e, gu, dx, dy, dz, fcap):
     """Scan straight along move ``e`` from ``u`` (cost ``gu``, ``dx, dy, dz`` to the goal).
 
     Returns ``(found, v, gv, dx, dy, dz)``: ``found`` with the jump point ``v`` (the goal,
@@ -383,7 +414,7 @@ def _jump1(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, e, gu, dx
         k = 0
         # unless the next voxel is already over the cap (most scans across the goal's direction)
         if _f_after(gv, dx, dy, dz, e, 1) <= fcap:
-            k = _same_run(axbits, memo, e, dx + tx, dy + ty, dz + tz, px, py, pz)
+            k = _same_run(axbits, rowbits, memo, e, dx + tx, dy + ty, dz + tz, px, py, pz)
         if k > 0:
             # the goal on the run: stop on it (it is a jump point)
             if ax == 0:
@@ -419,7 +450,7 @@ def _jump1(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, e, gu, dx
         dz += _DZ[e]
         if v == t or gv + octile_cells(abs(dx), abs(dy), abs(dz)) > fcap:
             return True, v, gv, dx, dy, dz
-        s = _successors(_block_mask(axbits[0], v, block_off), e, memo)
+        s = _successors(_block_mask(axbits, v, block_off), e, memo)
         if s == 0:
             return False, v, gv, dx, dy, dz
         if s != np.uint32(1 << e):
@@ -438,7 +469,7 @@ def _advance(u, e, n, px, pxy):
 
 
 @njit
-def _jump2(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu, dx, dy, dz, fcap, fsub):
+def _jump2(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu, dx, dy, dz, fcap, fsub):
     """Scan along the 2-axis move ``b``: step on while its straight sub-scans die (see :func:`_jump1`).
 
     ``fcap`` caps the diagonal's own steps, ``fsub`` its sub-scans (a sub-scan stopped by its cap
@@ -453,21 +484,21 @@ def _jump2(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu, dx
         dz += _DZ[b]
         if v == t or gv + octile_cells(abs(dx), abs(dy), abs(dz)) > fcap:
             return True, v, gv, dx, dy, dz
-        s = _successors(_block_mask(axbits[0], v, block_off), b, memo)
+        s = _successors(_block_mask(axbits, v, block_off), b, memo)
         if s & ~_NAT[b]:
             return True, v, gv, dx, dy, dz
         rest = s & ~np.uint32(1 << b)
         while rest:
             e = _lowest(rest)
             rest &= rest - np.uint32(1)
-            if _jump1(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, v, e, gv, dx, dy, dz, fsub)[0]:
+            if _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, v, e, gv, dx, dy, dz, fsub)[0]:
                 return True, v, gv, dx, dy, dz
         if not s & np.uint32(1 << b):
             return False, v, gv, dx, dy, dz
 
 
 @njit
-def _jump3(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu, dx, dy, dz, fcap, fsub):
+def _jump3(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu, dx, dy, dz, fcap, fsub):
     """Scan along the 3-axis move ``b``: step on while its 2-axis and straight sub-scans die (caps: :func:`_jump2`)."""
     v = u
     gv = gu
@@ -479,7 +510,7 @@ def _jump3(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu, dx
         dz += _DZ[b]
         if v == t or gv + octile_cells(abs(dx), abs(dy), abs(dz)) > fcap:
             return True, v, gv, dx, dy, dz
-        s = _successors(_block_mask(axbits[0], v, block_off), b, memo)
+        s = _successors(_block_mask(axbits, v, block_off), b, memo)
         if s & ~_NAT[b]:
             return True, v, gv, dx, dy, dz
         rest = s & ~np.uint32(1 << b)
@@ -487,9 +518,9 @@ def _jump3(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu, dx
             e = _lowest(rest)
             rest &= rest - np.uint32(1)
             if _RANKS[e] == 1:
-                live = _jump1(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, v, e, gv, dx, dy, dz, fsub)[0]
+                live = _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, v, e, gv, dx, dy, dz, fsub)[0]
             else:
-                live = _jump2(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, v, e, gv, dx, dy, dz, fcap,
+                live = _jump2(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, v, e, gv, dx, dy, dz, fcap,
                               fsub)[0]
             if live:
                 return True, v, gv, dx, dy, dz
@@ -506,6 +537,30 @@ def _lowest(mask):
     return k
 
 
+@intrinsic
+def _prefetch(typingctx, arr, i):
+    """Prefetch element ``i`` of ``arr`` into the cache (``llvm.prefetch``: a hint, no effect on results)."""
+    if not isinstance(arr, types.Array) or not isinstance(i, types.Integer):
+        return None
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, sig.args[0], ary, [args[1]], wraparound=False)
+        i32 = ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [ptr.type, i32, i32, i32])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
+        builder.call(fn, [ptr, i32(0), i32(3), i32(1)])  # read, keep in all levels, data
+        return context.get_dummy_value()
+
+    return types.none(arr, i), codegen
+
+
+@njit(inline="always")
+def _home(tab, v):
+    """The slot where voxel ``v``'s probe run in the table starts (:func:`_slot`)."""
+    return ((v * np.uint64(0x9E3779B97F4A7C15)) >> np.uint64(32)) & np.uint64(tab.shape[0] - 1)
+
+
 @njit
 def _slot(tab, v, gen):
     """Slot of voxel ``v`` in this query's table: its entry, or (``stamp != gen``) the free slot it goes in.
@@ -514,7 +569,7 @@ def _slot(tab, v, gen):
     never deletes, so its entries form unbroken probe runs and the first free slot ends a search.
     """
     mask = np.uint64(tab.shape[0] - 1)
-    i = ((v * np.uint64(0x9E3779B97F4A7C15)) >> np.uint64(32)) & mask
+    i = _home(tab, v)
     while True:
         e = tab[i]
         if e.stamp != gen or e.key == v:
@@ -583,14 +638,17 @@ def _relax(v, gv, b, u, fv, tab, gen, h, size, count):
 
 
 @njit
-def _jps_kernel(axbits, px, py, pz, block_off, memo, s, t, max_exp, slack, slack_diag, tab, gen, h, size, count,
+def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, slack, slack_diag, tab, gen, h, size, count,
                 expansions):
     """Jump point search from padded index ``s`` to ``t``, resumable when the heap or the table fills.
 
     Parameters
     ----------
-    axbits : uint64[3, :]
-        The padded occupancy (the border blocked) as x-, y- and z-major bitsets (:func:`axis_bitsets`).
+    axbits : uint64[:]
+        The padded occupancy (the border blocked) as x-, y- and z-major bitsets (:func:`axis_bitsets`),
+        flattened: the y- and z-major ones start at bit ``rowbits`` and ``2 rowbits``.
+    rowbits : int
+        Bits per axis bitset.
     px, py, pz : int
         Padded extents.
     block_off : uint64[9]
@@ -626,6 +684,7 @@ def _jps_kernel(axbits, px, py, pz, block_off, memo, s, t, max_exp, slack, slack
         As :func:`~uavfire.planners.astar._astar_kernel`, with the table's entries; ``path``
         holds every voxel.
     """
+    axbits, block_off, memo = _borrowed(axbits), _borrowed(block_off), _borrowed(memo)
     gen = np.uint32(gen)
     pxu = np.uint64(px)
     pyu = np.uint64(py)
@@ -637,6 +696,12 @@ def _jps_kernel(axbits, px, py, pz, block_off, memo, s, t, max_exp, slack, slack
     ty = np.int64(r % pyu)
     tz = np.int64(r // pyu)
     room = h.shape[0] // 3 - 26
+    # one expansion's jump points (at most 26), relaxed after its scans
+    found_v = np.empty(26, np.uint64)
+    found_g = np.empty(26, np.float64)
+    found_f = np.empty(26, np.float64)
+    found_b = np.empty(26, np.int64)
+    nfound = 0
     # at most half full after an expansion's 26 insertions: short probe runs
     table_room = tab.shape[0] // 2 - 26
     if size == 0 and expansions == 0:
@@ -666,7 +731,7 @@ def _jps_kernel(axbits, px, py, pz, block_off, memo, s, t, max_exp, slack, slack
             return KernelCode.OK, expansions, ru.g, size, count, _trace(t, tab, gen, np.int64(px), np.int64(pxy))
         if expansions >= max_exp:
             return KernelCode.BUDGET, expansions, np.inf, size, count, np.empty(0, np.int64)
-        blocked = _block_mask(axbits[0], u, block_off)
+        blocked = _block_mask(axbits, u, block_off)
         succ = np.uint32(0)
         if pending & _START_BIT:
             succ = _successors(blocked, START_MOVE, memo)
@@ -686,17 +751,28 @@ def _jps_kernel(axbits, px, py, pz, block_off, memo, s, t, max_exp, slack, slack
             b = _lowest(succ)
             succ &= succ - np.uint32(1)
             if _RANKS[b] == 1:
-                found, v, gv, vx, vy, vz = _jump1(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu,
+                found, v, gv, vx, vy, vz = _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu,
                                                   dx, dy, dz, fcap)
             elif _RANKS[b] == 2:
-                found, v, gv, vx, vy, vz = _jump2(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu,
+                found, v, gv, vx, vy, vz = _jump2(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu,
                                                   dx, dy, dz, fcap_diag, fcap)
             else:
-                found, v, gv, vx, vy, vz = _jump3(axbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu,
+                found, v, gv, vx, vy, vz = _jump3(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu,
                                                   dx, dy, dz, fcap_diag, fcap)
             if found:
-                fv = gv + octile_cells(abs(vx), abs(vy), abs(vz))
-                size, count = _relax(v, gv, b, u, fv, tab, gen, h, size, count)
+                # relaxed after the scans, in the same order: the scans never read the table, so
+                # its (cache-missing) slot is prefetched now and arrives while the next scans run
+                _prefetch(tab, _home(tab, v))
+                found_v[nfound] = v
+                found_g[nfound] = gv
+                found_f[nfound] = gv + octile_cells(abs(vx), abs(vy), abs(vz))
+                found_b[nfound] = b
+                nfound += 1
+        for k in range(nfound):
+            size, count = _relax(found_v[k], found_g[k], found_b[k], u, found_f[k], tab, gen, h, size, count)
+        nfound = 0
+        if size > 0:  # the next pop's slot, fetched while this loop ends
+            _prefetch(tab, _home(tab, np.uint64(np.int64(h[2]))))
     return KernelCode.UNREACHABLE, expansions, np.inf, size, count, np.empty(0, np.int64)
 
 
@@ -777,8 +853,9 @@ class JPS:
         occupancy's bytes; docs/planners.md "jps" has their cost) and extents."""
         if self._grid is not grid:
             pg = grid.padded
-            self._args = (axis_bitsets(pg.occ.reshape(pg.pz, pg.py, pg.px)), pg.px, pg.py, pg.pz,
-                          row_offsets(pg.px, pg.py))
+            bits = axis_bitsets(pg.occ.reshape(pg.pz, pg.py, pg.px))
+            # flat, each axis's bitset at an offset of rowbits bits (the kernel takes no views)
+            self._args = (bits.reshape(-1), 64 * bits.shape[1], pg.px, pg.py, pg.pz, row_offsets(pg.px, pg.py))
             self._grid = grid
         return self._args
 
@@ -792,7 +869,7 @@ class JPS:
 
     def search(self, grid: VoxelGrid, start, goal):
         """Run the kernel; returns ``(code, expansions, cost_cells, padded_path)`` (every voxel of the path)."""
-        axbits, px, py, pz, row_off = self.grid_args(grid)
+        axbits, rowbits, px, py, pz, row_off = self.grid_args(grid)
         gen = self._next_gen()
         s = start[0] + 1 + px * (start[1] + 1 + py * (start[2] + 1))
         t = goal[0] + 1 + px * (goal[1] + 1 + py * (goal[2] + 1))
@@ -801,7 +878,7 @@ class JPS:
                                       float(self.cfg.diagonal_slack_cells))
         size = count = exp = 0
         while True:
-            code, exp, cost, size, count, path = _jps_kernel(axbits, px, py, pz, row_off, self._memo, s, t, max_exp,
+            code, exp, cost, size, count, path = _jps_kernel(axbits, rowbits, px, py, pz, row_off, self._memo, s, t, max_exp,
                                                              slack, slack_diag, tab, gen, h, size, count, exp)
             if code != _RUNNING:
                 break
