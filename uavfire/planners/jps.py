@@ -275,27 +275,40 @@ def row_offsets(px: int, py: int) -> np.ndarray:
                     np.int64).view(np.uint64)
 
 
-@njit
+def _bit_count_intrinsic(name):
+    """An intrinsic for ``llvm.NAME`` (``cttz``/``ctlz``) on an integer, its width's own variant."""
+
+    @intrinsic
+    def _count(typingctx, x):
+        if not isinstance(x, types.Integer):
+            return None
+
+        def codegen(context, builder, sig, args):
+            ty = context.get_value_type(sig.args[0])
+            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ty, [ty, ir.IntType(1)]),
+                                                f"llvm.{name}.i{ty.width}")
+            return builder.zext(builder.call(fn, [args[0], ir.IntType(1)(0)]), ir.IntType(64))
+
+        return types.int64(x), codegen
+
+    return _count
+
+
+#: one instruction (tzcnt / lzcnt), not a loop
+_cttz = _bit_count_intrinsic("cttz")
+_ctlz = _bit_count_intrinsic("ctlz")
+
+
+@njit(inline="always")
 def _ctz(x):
     """Trailing zeros of a nonzero uint64."""
-    n = 0
-    for sh in (32, 16, 8, 4, 2, 1):
-        m = (np.uint64(1) << np.uint64(sh)) - np.uint64(1)
-        if x & m == 0:
-            x >>= np.uint64(sh)
-            n += sh
-    return n
+    return _cttz(x)
 
 
-@njit
+@njit(inline="always")
 def _clz(x):
     """Leading zeros of a nonzero uint64."""
-    n = 0
-    for sh in (32, 16, 8, 4, 2, 1):
-        if x >> np.uint64(64 - sh) == 0:
-            x <<= np.uint64(sh)
-            n += sh
-    return n
+    return _ctlz(x)
 
 
 @njit(inline="always")
@@ -528,13 +541,10 @@ def _jump3(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, 
             return False, v, gv, dx, dy, dz
 
 
-@njit
+@njit(inline="always")
 def _lowest(mask):
     """Index of the lowest set bit of a nonzero uint32."""
-    k = 0
-    while not mask & np.uint32(1 << k):
-        k += 1
-    return k
+    return _cttz(mask)
 
 
 @intrinsic
