@@ -173,6 +173,51 @@ def read_block(bits, rw, ux, uy, uz, py, reach, row_dy, row_dz, blocked):
     return anyb != 0
 
 
+@njit
+def brick_clear(bits, rw, px, py, pz, nbx, nby, nbz, reach, reach_z):
+    """``uint8[bricks]``: 1 where no voxel of the brick has a blocked voxel in its block.
+
+    A brick's voxels span ``x = 8 bx .. 8 bx + 7`` (y alike, z over 4 layers), so the
+    union of their blocks (:func:`read_block`) is that box grown by ``reach`` in x and y
+    and ``reach_z`` in z; the brick is clear when the box lies inside the padded grid
+    and none of its bits is set. An expansion in a clear brick needs no block read and
+    no sweep test: it finds what :func:`read_block` would find, no bit set.
+    """
+    out = np.zeros(nbx * nby * nbz, np.uint8)
+    wx = 8 + 2 * reach
+    mask = (np.uint64(1) << np.uint64(wx)) - np.uint64(1)
+    one = np.uint64(1)
+    for bz in range(nbz):
+        z0 = 4 * bz - reach_z
+        z1 = 4 * bz + 4 + reach_z
+        if z0 < 0 or z1 > pz:
+            continue
+        for by in range(nby):
+            y0 = 8 * by - reach
+            y1 = 8 * by + 8 + reach
+            if y0 < 0 or y1 > py:
+                continue
+            for bx in range(nbx):
+                lo = 8 * bx - reach
+                if lo < 0 or lo + wx > px:
+                    continue
+                w0 = lo >> 6
+                sh = np.uint64(lo & 63)
+                sh2 = np.uint64(63) - sh
+                ok = True
+                for z in range(z0, z1):
+                    for y in range(y0, y1):
+                        base = np.uint64((z * py + y) * rw + w0)
+                        if ((bits[base] >> sh) | ((bits[base + one] << sh2) << one)) & mask:
+                            ok = False
+                            break
+                    if not ok:
+                        break
+                if ok:
+                    out[(bz * nby + by) * nbx + bx] = 1
+    return out
+
+
 @njit(inline="always")  # measured: called, not inlined, it cost its arguments' pushes at every push
 def gauge_h(ddx, ddy, ddz, W, fold_z):
     """The relaxed-lattice lower bound of the cost still to pay over offset ``(ddx, ddy, ddz)``.
@@ -539,7 +584,7 @@ def trace_moves(t, pmove, nbx, nby, mdx, mdy, mdz):
 @njit
 def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gen, h, size, expansions,
                          delta, req, reach, row_dy, row_dz, len_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
-                         W, succ, nsucc):
+                         W, succ, nsucc, clear):
     """Exact A* (length costs, eq. 6) from padded index ``s`` to ``t`` over a move set, resumable.
 
     The search :func:`lattice_kernel` makes with ``a = 1, b = 0``, full neighbourhood,
@@ -601,6 +646,9 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gen, 
         order: ``succ[k, :nsucc[k]]`` (:meth:`LatticeTables.successors`); row ``m``
         is the start's (every move). A list, not a test per move: at 90 deg the
         limit drops 21 of 50 moves.
+    clear : uint8[bricks]
+        Bricks whose voxels' blocks are all free (:func:`brick_clear`): an expansion
+        there skips the block read (its sweeps cannot meet a blocked voxel).
 
     Returns
     -------
@@ -640,7 +688,9 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gen, 
             return KernelCode.BUDGET, expansions, np.inf, size
 
         ux, uy, uz = brick_xyz(u, nbx, nby)
-        any_blocked = read_block(bits, rw, ux, uy, uz, py, reach, row_dy, row_dz, blocked)
+        any_blocked = False
+        if not clear[u >> np.uint64(8)]:
+            any_blocked = read_block(bits, rw, ux, uy, uz, py, reach, row_dy, row_dz, blocked)
         du = delta[np.int64(u & np.uint64(255))]
         in_start_col = ux == sx and uy == sy
         in_goal_col = ux == tx and uy == ty
@@ -728,6 +778,15 @@ class LatticeTables:
     def bits(self) -> np.ndarray:
         """The padded occupancy bitset (:func:`occupancy_bits`, cached per grid; APF never asks)."""
         return occupancy_bits(self.grid, self.pad)[0]
+
+    @property
+    def clear(self) -> np.ndarray:
+        """:func:`brick_clear` of this grid and move set (made on first use, kept with the tables)."""
+        c = self.__dict__.get("_clear")
+        if c is None:
+            c = self._clear = brick_clear(self.bits, self.rw, self.px, self.py, self.pz, self.nbx, self.nby, self.nbz,
+                                          self.ms.reach, self.ms.reach_z)
+        return c
 
     @property
     def rw(self) -> int:
@@ -975,7 +1034,7 @@ def _exact_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, top: 
             tb.bits, tb.rw, tb.py, tb.nbx, tb.nby, s, t, max_exp, word, word.view(np.uint32), gen, h, size, exp,
             tb.delta, tb.req,
             ms.reach, tb.row_dy, tb.row_dz, ms.cells, tb.mdx, tb.mdy, tb.mdz, tb.vert,
-            bool(ms.vertical_anywhere), top, W, succ, nsucc)
+            bool(ms.vertical_anywhere), top, W, succ, nsucc, tb.clear)
         if code != _RUNNING:
             break
         h = entry_heap_grow(h, size, h.shape[0] // 3)  # heap full: double it, resume
