@@ -291,3 +291,29 @@ def test_exact_search_through_clear_bricks_equals_dijkstra():
     tables = LatticeTables(VoxelGrid(occ), ms)
     assert tables.clear.sum() > 0
     _check_against_dijkstra(occ, s, t, ms, _search(occ, s, t, ms))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_brick_deltas_are_node_differences(seed):
+    """Each move's node offset from every local position of a brick lands on the node of the
+    moved voxel (the slow, obvious way: both nodes from coordinates), across brick borders
+    in every direction."""
+    from uavfire.planners.lattice import BRICK_VOXELS, brick_deltas
+
+    rng = np.random.default_rng(seed)
+    moves = rng.integers(-9, 10, size=(int(rng.integers(1, 60)), 3))
+    nbx, nby = int(rng.integers(3, 40)), int(rng.integers(3, 40))
+
+    def node(x, y, z):
+        b = ((z // 4) * nby + y // 8) * nbx + x // 8
+        return b * 256 + (z % 4) * 64 + (y % 8) * 8 + x % 8
+
+    d = brick_deltas(moves, nbx, nby)
+    assert d.shape == (BRICK_VOXELS, len(moves)) and d.dtype == np.uint64
+    bx, by, bz = 2 * 8, 2 * 8, 3 * 4  # a brick away from the low border: every move stays inside
+    for loc in range(BRICK_VOXELS):
+        x, y, z = bx + loc % 8, by + (loc // 8) % 8, bz + loc // 64
+        u = node(x, y, z)
+        for m, (mx, my, mz) in enumerate(moves):
+            v = node(x + int(mx), y + int(my), z + int(mz))
+            assert (u + int(d[loc, m])) % 2**64 == v

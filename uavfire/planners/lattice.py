@@ -76,16 +76,27 @@ def brick_xyz(u, nbx, nby):
 
 def brick_deltas(moves: np.ndarray, nbx: int, nby: int) -> np.ndarray:
     """``uint64[256, m]``: node of ``u + move`` minus node ``u`` (two's complement), per local
-    position of ``u`` in its brick."""
-    loc = np.arange(BRICK_VOXELS, dtype=np.int64)
-    lx, ly, lz = loc & 7, (loc >> 3) & 7, loc >> 6
-    x = lx[:, None] + moves[None, :, 0]
-    y = ly[:, None] + moves[None, :, 1]
-    z = lz[:, None] + moves[None, :, 2]
-    # arithmetic shifts: floor division, so a move into the brick before is -1 brick
-    brick = ((z >> 2) * nby + (y >> 3)) * nbx + (x >> 3)
-    d = (brick << 8) + ((z & 3) << 6) + ((y & 7) << 3) + (x & 7) - loc[:, None]
-    return np.ascontiguousarray(d).view(np.uint64)
+    position of ``u`` in its brick.
+
+    In numba, not numpy: an altitude-shift ramp builds tables for its own small box each
+    time (15,000 per dual-city RRT* run), and the numpy version's dozen temporaries of
+    256 x m took 0.3 ms each, 1.4 % of the run."""
+    mv = np.ascontiguousarray(moves, dtype=np.int64)
+    out = np.empty((BRICK_VOXELS, mv.shape[0]), np.int64)
+    _brick_deltas_kernel(mv[:, 0].copy(), mv[:, 1].copy(), mv[:, 2].copy(), int(nbx), int(nby), out)
+    return out.view(np.uint64)
+
+
+@njit
+def _brick_deltas_kernel(mx, my, mz, nbx, nby, out):
+    """:func:`brick_deltas` into ``out`` (int64[256, m])."""
+    for loc in range(out.shape[0]):
+        lx, ly, lz = loc & 7, (loc >> 3) & 7, loc >> 6
+        for m in range(mx.shape[0]):
+            x, y, z = lx + mx[m], ly + my[m], lz + mz[m]
+            # arithmetic shifts (signed): floor division, so a move into the brick before is -1 brick
+            brick = ((z >> 2) * nby + (y >> 3)) * nbx + (x >> 3)
+            out[loc, m] = (brick << 8) + ((z & 3) << 6) + ((y & 7) << 3) + (x & 7) - loc
 
 
 def lazy_zeros(n: int, dtype) -> np.ndarray:
