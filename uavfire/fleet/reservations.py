@@ -468,7 +468,17 @@ class Reservations:
         """
         v = np.ascontiguousarray(vox_padded, dtype=np.int64).reshape(-1)
         g = self.grid
-        return _covers_kernel(v, g.nx + 2, g.ny + 2, *cover_table())
+        px, py = g.nx + 2, g.ny + 2
+        tptr, tcells = cover_table()
+        # chords beyond the table (RRT*'s, APF's, smoothed ones) from segment_cover's cache:
+        # a flight's path is checked again after every wait or shift, the geometry unchanged
+        far = _far_offsets(v, px, py)
+        if far.shape[0] == 0:
+            return _covers_kernel(v, px, py, tptr, tcells, _NO_PTR, _NO_CELLS)
+        cs = [segment_cover(d) for d in map(tuple, far.tolist())]
+        fptr = np.zeros(len(cs) + 1, np.int64)
+        fptr[1:] = np.cumsum([len(c) for c in cs])
+        return _covers_kernel(v, px, py, tptr, tcells, fptr, np.ascontiguousarray(np.vstack(cs), dtype=np.int64))
 
     def intervals(self, voxel) -> list[tuple[float, float, int]]:
         """``(lo_s, hi_s, owner)`` reserved at an (unpadded) voxel, oldest first (plain Python)."""
@@ -631,46 +641,75 @@ def cover_table() -> tuple[np.ndarray, np.ndarray]:
     return _COVER_TABLE
 
 
+_NO_PTR = np.zeros(1, np.int64)
+_NO_CELLS = np.zeros((0, 3), np.int64)
+
+
 @njit
-def _cover_of(dx, dy, dz, tptr, tcells):
-    """The cover of offset ``(dx, dy, dz)``: a view into the table when it is within
-    ``COVER_TABLE_R`` per axis, else computed (:func:`_cover_kernel`)."""
+def _far_offsets(v, px, py):
+    """The offsets ``(k, 3)`` of the segments of padded voxels ``v`` (padded grid ``px`` x
+    ``py``) beyond ``COVER_TABLE_R`` cells in some axis, in segment order."""
+    n = v.shape[0]
     r = COVER_TABLE_R
-    if abs(dx) <= r and abs(dy) <= r and abs(dz) <= r:
-        w = 2 * r + 1
-        key = ((dx + r) * w + dy + r) * w + dz + r
-        return tcells[tptr[key]:tptr[key + 1]]
-    return _cover_kernel(dx, dy, dz)
+    out = np.empty((max(n - 1, 0), 3), np.int64)
+    k = 0
+    for i in range(n - 1):
+        a, b = v[i], v[i + 1]
+        dx = b % px - a % px
+        dy = (b // px) % py - (a // px) % py
+        dz = b // (px * py) - a // (px * py)
+        if abs(dx) > r or abs(dy) > r or abs(dz) > r:
+            out[k, 0], out[k, 1], out[k, 2] = dx, dy, dz
+            k += 1
+    return out[:k]
 
 
 @njit
-def _covers_kernel(v, px, py, tptr, tcells):
+def _covers_kernel(v, px, py, tptr, tcells, fptr, fcells):
     """:meth:`Reservations.covers` of padded voxels ``v`` on a padded grid ``px`` x ``py``
-    wide: each segment longer than one cell in some axis gets :func:`_cover_kernel`'s voxels
-    (looked up in :func:`cover_table` for short ones). Two passes (count, then fill), so the
-    output is allocated once."""
+    wide: each segment longer than one cell in some axis gets :func:`_cover_kernel`'s voxels,
+    looked up in :func:`cover_table` for offsets within ``COVER_TABLE_R`` cells per axis and
+    taken, in segment order, from ``fcells[fptr[j]:fptr[j + 1]]`` for the ``j``-th segment
+    beyond it (:func:`_far_offsets`, covered by the caller). Two passes (count, then fill),
+    so the output is allocated once."""
     n = v.shape[0]
     ptr = np.zeros(n, np.int64)
     if n < 2:
         return ptr, np.zeros(0, np.int64)
+    r = COVER_TABLE_R
+    w = 2 * r + 1
     xs = np.empty(n, np.int64)
     ys = np.empty(n, np.int64)
     zs = np.empty(n, np.int64)
     for i in range(n):
-        r = v[i] // px
-        xs[i], ys[i], zs[i] = v[i] % px, r % py, r // py
+        q = v[i] // px
+        xs[i], ys[i], zs[i] = v[i] % px, q % py, q // py
+    # each segment's cover as a range of one of the two tables: far[k] says which
+    lo = np.empty(n - 1, np.int64)
+    far = np.zeros(n - 1, np.bool_)
+    j = 0
     for k in range(n - 1):
         dx, dy, dz = xs[k + 1] - xs[k], ys[k + 1] - ys[k], zs[k + 1] - zs[k]
         c = 0
-        if max(abs(dx), abs(dy), abs(dz)) > 1:
-            c = _cover_of(dx, dy, dz, tptr, tcells).shape[0]
+        if abs(dx) <= r and abs(dy) <= r and abs(dz) <= r:
+            if max(abs(dx), abs(dy), abs(dz)) > 1:
+                key = ((dx + r) * w + dy + r) * w + dz + r
+                lo[k] = tptr[key]
+                c = tptr[key + 1] - tptr[key]
+        else:
+            far[k] = True
+            lo[k] = fptr[j]
+            c = fptr[j + 1] - fptr[j]
+            j += 1
         ptr[k + 1] = ptr[k] + c
     out = np.empty(ptr[n - 1], np.int64)
     for k in range(n - 1):
-        if ptr[k + 1] > ptr[k]:
-            c = _cover_of(xs[k + 1] - xs[k], ys[k + 1] - ys[k], zs[k + 1] - zs[k], tptr, tcells)
-            for j in range(c.shape[0]):
-                out[ptr[k] + j] = (xs[k] + c[j, 0]) + px * ((ys[k] + c[j, 1]) + py * (zs[k] + c[j, 2]))
+        for q in range(ptr[k + 1] - ptr[k]):
+            if far[k]:
+                cx, cy, cz = fcells[lo[k] + q, 0], fcells[lo[k] + q, 1], fcells[lo[k] + q, 2]
+            else:
+                cx, cy, cz = tcells[lo[k] + q, 0], tcells[lo[k] + q, 1], tcells[lo[k] + q, 2]
+            out[ptr[k] + q] = (xs[k] + cx) + px * ((ys[k] + cy) + py * (zs[k] + cz))
     return ptr, out
 
 
