@@ -307,3 +307,31 @@ def test_sipp_drops_its_buffers_past_the_memory_bound(monkeypatch):
     third = sipp_plan(grid, (0, 0, 0), (9, 9, 2), UAV, res, 0, 0.0)
     for out in (again, third):
         assert out[:2] == first[:2] and np.array_equal(out[2].vox, first[2].vox)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_bottom_up_pop_is_the_entry_heaps_pop(seed):
+    """SIPP's bottom-up pop returns what the shared entry heap's pop returns and leaves the
+    same heap behind, ties included (few distinct keys, so equal (f, g) pairs are common):
+    the searches' order, and so their paths, do not change."""
+    from uavfire.fleet.sipp import _heap_pop
+    from uavfire.planners.heap import entry_heap_new, entry_heap_pop, entry_heap_push
+
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        a, b = entry_heap_new(3000), entry_heap_new(3000)
+        na = nb = 0
+        pops = 0
+        for _step in range(int(rng.integers(50, 2500))):
+            if na == 0 or rng.random() < 0.55:
+                f, g = float(rng.integers(0, 6)), float(rng.integers(0, 4))
+                v = np.uint64(rng.integers(0, 1 << 40))
+                na = entry_heap_push(a, na, v, f, g)
+                nb = entry_heap_push(b, nb, v, f, g)
+            else:
+                ra, rb = entry_heap_pop(a, na), _heap_pop(b, nb)
+                assert ra == rb
+                na, nb = ra[3], rb[3]
+                pops += 1
+            assert na == nb and np.array_equal(a[: 3 * na], b[: 3 * nb])
+        assert pops > 0

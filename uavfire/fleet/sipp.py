@@ -36,12 +36,15 @@ import time
 import weakref
 
 import numpy as np
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 from uavfire._numba import njit
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
 from uavfire.planners.common import KernelCode, octile_cells
-from uavfire.planners.heap import entry_heap_grow, entry_heap_new, entry_heap_pop, entry_heap_push
-from uavfire.planners.lattice import LatticeTables, cached_gauge, gauge_h
+from uavfire.planners.heap import entry_heap_grow, entry_heap_new, entry_heap_push
+from uavfire.planners.lattice import LatticeTables, cached_gauge, gauge_h, occupancy_bits, read_block
 from uavfire.uav import UAVSpec
 from uavfire.fleet.reservations import Reservations, _hash_slot, segment_cover
 
@@ -63,6 +66,10 @@ _NOT_VERTICAL = np.zeros(len(MOVES), np.bool_)
 _ALL_SUCC = np.tile(np.arange(len(MOVES), dtype=np.int64), (len(MOVES) + 1, 1))
 _ALL_NSUCC = np.full(len(MOVES) + 1, len(MOVES), np.int64)
 _NO_GAUGE = np.zeros((1, 3), np.float64)
+#: grid26's block read (:func:`uavfire.planners.lattice.read_block`): reach 1, rows dy fastest, then dz
+#: (the bit order of :func:`uavfire.grid.block_bit`)
+_ROW_DY26 = np.tile(np.arange(-1, 2, dtype=np.int64), 3)
+_ROW_DZ26 = np.repeat(np.arange(-1, 2, dtype=np.int64), 3)
 _EPS = 1e-6
 
 
@@ -229,15 +236,148 @@ def _earliest_clear(dep, dur, n, buf_lo, buf_hi):
     return dep
 
 
+@intrinsic
+def _borrowed(typingctx, arr):
+    """``arr`` without its reference count: the same data, shape and strides, a null meminfo.
+
+    Numba counts a reference to an array each time a function takes it (an atomic
+    increment at entry, a decrement at exit, ``lock``-prefixed: about 20 cycles each), and
+    the helpers of the search loop (the heap's pop and push, :func:`_touch`,
+    :func:`_heading_move`) take several arrays each, several times an expansion: measured
+    18-20 % of the SIPP time on the bench legs (``perf``: the time in ``NRT_incref`` and
+    ``NRT_decref``). On a null meminfo both return at once. A borrowed view is valid only
+    while its owner is alive: :func:`_sipp_search` borrows its arguments, which its caller
+    holds for the whole call.
+    """
+    if not isinstance(arr, types.Array):
+        return None
+
+    def codegen(context, builder, sig, args):
+        src = context.make_array(arr)(context, builder, value=args[0])
+        dst = context.make_array(arr)(context, builder)
+        dst.meminfo = cgutils.get_null_value(dst.meminfo.type)
+        dst.parent = cgutils.get_null_value(dst.parent.type)
+        dst.nitems = src.nitems
+        dst.itemsize = src.itemsize
+        dst.data = src.data
+        dst.shape = src.shape
+        dst.strides = src.strides
+        return dst._getvalue()
+
+    return arr(arr), codegen
+
+
+_ONE = np.uint64(1)
+_TWO = np.uint64(2)
+_THREE = np.uint64(3)
+
+
+@intrinsic
+def _prefetch(typingctx, arr, i):
+    """Ask the cache for the line of ``arr[i]`` (``llvm.prefetch``, read, keep): no value, no wait."""
+    if not isinstance(arr, types.Array):
+        return None
+
+    def codegen(context, builder, sig, args):
+        a = context.make_array(arr)(context, builder, value=args[0])
+        ptr = builder.gep(a.data, [args[1]])
+        i8p = ir.IntType(8).as_pointer()
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, ir.IntType(32),
+                                                                           ir.IntType(32), ir.IntType(32)]),
+                                            "llvm.prefetch.p0i8")
+        builder.call(fn, [builder.bitcast(ptr, i8p), ir.Constant(ir.IntType(32), 0), ir.Constant(ir.IntType(32), 3),
+                          ir.Constant(ir.IntType(32), 1)])
+        return context.get_dummy_value()
+
+    return types.none(arr, i), codegen
+
+
 @njit
-def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdx, mdy, mdz, req, block_off, cptr, coff, vert, vert_anywhere,
-                 succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, s, t, ready_s, max_exp, vmap, vg, vmv,
-                 chunks, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi):
+def _heap_pop(h, size):
+    """:func:`uavfire.planners.heap.entry_heap_pop`, bottom-up: the same minimum, the same heap after it.
+
+    The sift-down of the entry heap compares, at each level, the two children with each
+    other and the smaller with the moved last entry ``x``, which belongs near the bottom
+    (it was a leaf); here the hole first goes down to a leaf along the smaller children
+    (one comparison a level, a select, no branch to mispredict), then ``x`` rises from
+    there while the entry above it is not smaller. The smaller-child path is the same and
+    the entries along it are in heap order, so ``x`` ends at the first place on it whose
+    entry is not smaller than ``x``: where the sift-down puts it, ties included (test
+    ``test_bottom_up_pop_is_the_entry_heaps_pop``). Measured: the entry heap's pop was
+    29 % of the SIPP time on the bench legs (a lazy-deletion heap, 1.7 stale pops per
+    expansion).
+    """
+    f = h[0]
+    g = h[1]
+    v = np.uint64(np.int64(h[2]))
+    size -= 1
+    if size > 0:
+        n = np.uint64(size)
+        a = n * _THREE
+        lf = h[a]
+        lg = h[a + _ONE]
+        lv = h[a + _TWO]
+        i = np.uint64(0)
+        while True:
+            c = (i << _ONE) + _ONE
+            if c >= n:
+                break
+            b = c * _THREE
+            # the grandchildren (the next level's choice, 96 bytes): asked for while this one is made
+            gc = ((c << _ONE) + _ONE) * _THREE
+            _prefetch(h, gc)
+            _prefetch(h, gc + np.uint64(8))
+            cf = h[b]
+            cg = h[b + _ONE]
+            if c + _ONE < n:
+                df = h[b + _THREE]
+                dg = h[b + np.uint64(4)]
+                right = (df < cf) | ((df == cf) & (dg > cg))
+                c = c + _ONE if right else c
+                b = b + _THREE if right else b
+                cf = df if right else cf
+                cg = dg if right else cg
+            a = i * _THREE
+            h[a] = cf
+            h[a + _ONE] = cg
+            h[a + _TWO] = h[b + _TWO]
+            i = c
+        while i > 0:
+            p = (i - _ONE) >> _ONE
+            b = p * _THREE
+            pf = h[b]
+            pg = h[b + _ONE]
+            if pf < lf or (pf == lf and pg > lg):
+                break
+            a = i * _THREE
+            h[a] = pf
+            h[a + _ONE] = pg
+            h[a + _TWO] = h[b + _TWO]
+            i = p
+        a = i * _THREE
+        h[a] = lf
+        h[a + _ONE] = lg
+        h[a + _TWO] = lv
+    return v, f, g, size
+
+
+@njit
+def _room(st, ns, new_per_exp, tl, touches, hsize, hp, pushes):
+    """Whether one more expansion fits: its new records in ``st``, its touches in ``tl``,
+    its pushes in the heap ``hp``."""
+    return _REC * (ns + new_per_exp) <= st.shape[0] and tl[0] + 1 + touches <= tl.shape[0] \
+        and hsize + pushes <= hp.shape[0] // 3
+
+
+@njit
+def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, vert,
+                 vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, s, t, ready_s, max_exp, vmap, vg,
+                 vmv, chunks, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi):
     """SIPP over a move set from ``s`` to ``t`` (reservation indices), on the ground at ``ready_s``.
 
     States are keyed by the *reservation* index (one-voxel padding, that of
-    :class:`~uavfire.fleet.reservations.Reservations`); occupancy is read on the
-    move set's padded grid (border ``pad``, extents ``px, py``). A move ``m`` from ``u``
+    :class:`~uavfire.fleet.reservations.Reservations`); occupancy is read from the
+    move set's padded bitset (border ``pad``). A move ``m`` from ``u``
     is legal when none of its block bits ``req[m]`` is blocked and, if vertical, it lies
     in the take-off column (``sx, sy``, up to layer ``top_z``) or in the goal's column
     (or ``vert_anywhere``). Its departure ``d`` must keep ``[d, d + tau[m]]`` inside the
@@ -247,16 +387,24 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdx, mdy, mdz, req, block_off
     :mod:`uavfire.fleet.reservations`. The 26 unit moves are the case ``pad = 1``,
     no covers, ``vert_anywhere``.
 
+    This function holds the search's own arrays (records, heap, touched list), sets the
+    search up and traces the path; :func:`_sipp_search` runs the loop on them and
+    returns when one of them might not hold the next expansion (``RUNNING``) and they
+    are grown here (growing moves no state: the search is the same).
+
     Parameters
     ----------
-    occ : uint8[:]
-        Padded occupancy (nonzero = blocked).
+    bits : uint64[:], rw, py : int
+        Padded occupancy bitset (border ``pad``), its words per row and its padded y extent
+        (:func:`uavfire.planners.lattice.occupancy_bits`).
+    reach, row_dy, row_dz
+        The block read around a voxel (:func:`uavfire.planners.lattice.read_block`).
     roff : int64[nm]
         Move offsets in the reservation index.
     mdx, mdy, mdz : int64[nm]
         The moves' components (cells).
     req : uint64[nm, nw]
-        Block bits each move needs free (over ``block_off``, occupancy offsets).
+        Block bits each move needs free (:meth:`uavfire.motion.MoveSet.block_bit` order).
     succ : int64[nm + 1, nm], nsucc : int64[nm + 1]
         The moves that may follow move ``k``, in move order: ``succ[k, :nsucc[k]]``
         (:meth:`uavfire.planners.lattice.LatticeTables.successors`): the horizontal turn
@@ -290,9 +438,11 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdx, mdy, mdz, req, block_off
     """
     nm = roff.shape[0]
     nw = req.shape[1]
-    nb = block_off.shape[0]
-    # at most this many records are created in one expansion (targets and cover voxels)
+    # at most this many records are created in one expansion (targets and cover voxels),
+    # this many voxels touched and this many heap entries pushed
     new_per_exp = (nm + cptr[nm]) * MAX_INTERVALS
+    touches = nm + cptr[nm]
+    pushes = nm * MAX_INTERVALS
     cap = 1 << 12
     st = np.empty(_REC * cap, np.float64)
     si = st.view(np.int64)
@@ -306,7 +456,6 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdx, mdy, mdz, req, block_off
     ilo = np.empty(MAX_INTERVALS, np.float64)
     ihi = np.empty(MAX_INTERVALS, np.float64)
     blocked = np.zeros(nw, np.uint64)
-    one = np.uint64(1)
 
     # the voxels this search touches, to clear vmap behind it (the caller keeps the arrays)
     tl = np.empty(1 << 14, np.int64)
@@ -344,9 +493,110 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdx, mdy, mdz, req, block_off
         hsize = entry_heap_push(hp, hsize, np.uint64(s), g0 + h0, g0)
 
     expansions = 0
-    goal = -1
+    while True:
+        code, goal, hsize, ns, expansions = _sipp_search(
+            bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, vert,
+            vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, t, tx, ty, tz, max_exp, vmap, vg, vmv,
+            keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl, blocked, buf_lo, buf_hi, cov_lo,
+            cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions)
+        if code != KernelCode.RUNNING:
+            break
+        # room for the next expansion's new records, touches and pushes
+        if _REC * (ns + new_per_exp) > st.shape[0]:
+            ncap = st.shape[0] // _REC
+            while ncap < ns + new_per_exp:
+                ncap *= 2
+            st2 = np.empty(_REC * ncap, np.float64)
+            st2[: _REC * ns] = st[: _REC * ns]
+            st = st2
+            si = st.view(np.int64)
+        if tl[0] + 1 + touches > tl.shape[0]:
+            tl2 = np.empty(2 * tl.shape[0] + touches, np.int64)
+            tl2[: tl[0] + 1] = tl[: tl[0] + 1]
+            tl = tl2
+        if hsize + pushes > hp.shape[0] // 3:
+            hp = entry_heap_grow(hp, hsize, pushes)
+    if code != KernelCode.OK:
+        _clear(vmap, tl, keys, chunks)
+        return code, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
+    # trace back from the goal's node
+    n = 0
+    q = goal
+    while q >= 0:
+        n += 1
+        q = _parent(q, vmap, vmv, si, roff)
+    pv = np.empty(n, np.int64)
+    pa = np.empty(n, np.float64)
+    pm = np.empty(n, np.int64)
+    q = goal
+    for i in range(n - 1, -1, -1):
+        if q & _REC_NODE:
+            a = _REC * (q - _REC_NODE)
+            pv[i] = si[a + _VOX]
+            pa[i] = st[a + _G]
+        else:
+            pv[i] = q
+            pa[i] = vg[q]
+        pm[i] = _node_move(q, vmv, si)
+        q = _parent(q, vmap, vmv, si, roff)
+    _clear(vmap, tl, keys, chunks)
+    return KernelCode.OK, expansions, pv, pa, pm
+
+
+@njit
+def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, vert,
+                 vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, t, tx, ty, tz, max_exp, vmap, vg,
+                 vmv, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl, blocked, buf_lo, buf_hi,
+                 cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions):
+    """The search loop of :func:`_sipp_kernel` (its arguments), on borrowed views (:func:`_borrowed`)
+    of every array, so that the helpers it calls count no references; it allocates nothing.
+
+    Returns ``code, goal node, hsize, ns, expansions``: ``OK`` (the goal's node), ``UNREACHABLE``,
+    ``BUDGET``, or ``RUNNING`` when the next expansion might not fit in ``st``, ``tl`` or
+    ``hp`` (checked before each pop): the caller grows them and calls again with the
+    returned counts.
+    """
+    bits = _borrowed(bits)
+    row_dy = _borrowed(row_dy)
+    row_dz = _borrowed(row_dz)
+    roff = _borrowed(roff)
+    mdx = _borrowed(mdx)
+    mdy = _borrowed(mdy)
+    mdz = _borrowed(mdz)
+    req = _borrowed(req)
+    cptr = _borrowed(cptr)
+    coff = _borrowed(coff)
+    vert = _borrowed(vert)
+    succ = _borrowed(succ)
+    nsucc = _borrowed(nsucc)
+    tau = _borrowed(tau)
+    W = _borrowed(W)
+    vmap = _borrowed(vmap)
+    vg = _borrowed(vg)
+    vmv = _borrowed(vmv)
+    keys = _borrowed(keys)
+    heads = _borrowed(heads)
+    nxt = _borrowed(nxt)
+    lo_s = _borrowed(lo_s)
+    hi_s = _borrowed(hi_s)
+    own = _borrowed(own)
+    st = _borrowed(st)
+    si = st.view(np.int64)
+    hp = _borrowed(hp)
+    tl = _borrowed(tl)
+    blocked = _borrowed(blocked)
+    buf_lo = _borrowed(buf_lo)
+    buf_hi = _borrowed(buf_hi)
+    cov_lo = _borrowed(cov_lo)
+    cov_hi = _borrowed(cov_hi)
+    ilo = _borrowed(ilo)
+    ihi = _borrowed(ihi)
+    nm = roff.shape[0]
+    nw = req.shape[1]
     while hsize > 0:
-        top, _f, gu, hsize = entry_heap_pop(hp, hsize)
+        if not _room(st, ns, new_per_exp, tl, touches, hsize, hp, pushes):
+            return KernelCode.RUNNING, np.int64(-1), hsize, ns, expansions
+        top, _f, gu, hsize = _heap_pop(hp, hsize)
         node = np.int64(top)
         if node & _REC_NODE:
             a = _REC * (node - _REC_NODE)
@@ -367,44 +617,20 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdx, mdy, mdz, req, block_off
             uj = 0
         expansions += 1
         if u == t and end_u == np.inf:
-            goal = node
-            break
+            return KernelCode.OK, node, hsize, ns, expansions
         hm = _heading_move(node, vmap, vmv, si, roff, vert)
         if hm < 0:
             hm = nm
         if expansions >= max_exp:
-            _clear(vmap, tl, keys, chunks)
-            return KernelCode.BUDGET, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
+            return KernelCode.BUDGET, np.int64(-1), hsize, ns, expansions
         ux = u % rpx - 1
         r = u // rpx
         uy = r % rpy - 1
         uz = r // rpy - 1
-        uo = (ux + pad) + px * ((uy + pad) + py * (uz + pad))
-        for w in range(nw):
-            blocked[w] = 0
-        any_blocked = False
-        for bb in range(nb):
-            if occ[uo + block_off[bb]] != 0:
-                blocked[bb >> 6] |= one << np.uint64(bb & 63)
-                any_blocked = True
+        any_blocked = read_block(bits, rw, ux + pad, uy + pad, uz + pad, py, reach, row_dy, row_dz, blocked)
         nwt = nw if any_blocked else 0  # a free block: no move's sweep to test
         in_start = ux == sx and uy == sy
         in_goal = ux == tx and uy == ty
-        # room for this expansion's new records and pushes, before any of them
-        if _REC * (ns + new_per_exp) > st.shape[0]:
-            ncap = st.shape[0] // _REC
-            while ncap < ns + new_per_exp:
-                ncap *= 2
-            st2 = np.empty(_REC * ncap, np.float64)
-            st2[: _REC * ns] = st[: _REC * ns]
-            st = st2
-            si = st.view(np.int64)
-        if tl[0] + 1 + nm + cptr[nm] > tl.shape[0]:  # this expansion's touches
-            tl2 = np.empty(2 * tl.shape[0] + nm + cptr[nm], np.int64)
-            tl2[: tl[0] + 1] = tl[: tl[0] + 1]
-            tl = tl2
-        if hsize + nm * MAX_INTERVALS > hp.shape[0] // 3:
-            hp = entry_heap_grow(hp, hsize, nm * MAX_INTERVALS)
         for k in range(nsucc[hm]):  # eq. 14: only the turns the yaw limit allows
             m = succ[hm, k]
             if vert[m] and not vert_anywhere:
@@ -500,31 +726,7 @@ def _sipp_kernel(occ, px, py, pad, rpx, rpy, roff, mdx, mdy, mdz, req, block_off
                 si[aq + _PAR] = node
                 si[aq + _MOVE] = m + 1
                 hsize = entry_heap_push(hp, hsize, np.uint64(_REC_NODE | q), arr + st[aq + _H], arr)
-    if goal < 0:
-        _clear(vmap, tl, keys, chunks)
-        return KernelCode.UNREACHABLE, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
-    # trace back from the goal's node
-    n = 0
-    q = goal
-    while q >= 0:
-        n += 1
-        q = _parent(q, vmap, vmv, si, roff)
-    pv = np.empty(n, np.int64)
-    pa = np.empty(n, np.float64)
-    pm = np.empty(n, np.int64)
-    q = goal
-    for i in range(n - 1, -1, -1):
-        if q & _REC_NODE:
-            a = _REC * (q - _REC_NODE)
-            pv[i] = si[a + _VOX]
-            pa[i] = st[a + _G]
-        else:
-            pv[i] = q
-            pa[i] = vg[q]
-        pm[i] = _node_move(q, vmv, si)
-        q = _parent(q, vmap, vmv, si, roff)
-    _clear(vmap, tl, keys, chunks)
-    return KernelCode.OK, expansions, pv, pa, pm
+    return KernelCode.UNREACHABLE, np.int64(-1), hsize, ns, expansions
 
 
 @njit
@@ -588,20 +790,18 @@ class _LatticeTables:
     """The SIPP kernel's view of one (grid, move set), built once and kept on the grid's cache."""
 
     def __init__(self, grid: VoxelGrid, ms):
-        pg = grid.padded_by(ms.pad)
-        self.pg = pg
         rpx, rpy = grid.nx + 2, grid.ny + 2
         m = ms.moves
         self.roff = np.ascontiguousarray(m[:, 0] + rpx * (m[:, 1] + rpy * m[:, 2]), dtype=np.int64)
         self.mdx, self.mdy, self.mdz = (np.ascontiguousarray(m[:, k], dtype=np.int64) for k in range(3))
         self.req = ms.required_words()
-        self.block_off = ms.block_offsets(pg.px, pg.py)
         covers = [segment_cover(tuple(int(c) for c in d)) for d in m]
         self.cptr = np.concatenate([[0], np.cumsum([len(c) for c in covers])]).astype(np.int64)
         allc = np.vstack(covers) if self.cptr[-1] else np.zeros((0, 3), np.int64)
         self.coff = np.ascontiguousarray(allc[:, 0] + rpx * (allc[:, 1] + rpy * allc[:, 2]), dtype=np.int64)
         self.vert = np.ascontiguousarray(ms.vertical)
-        self.lattice = LatticeTables(grid, ms)  # its turn tables (eq. 14), the lattice A*'s own
+        # its turn tables (eq. 14) and the block read on the occupancy bitset: the lattice A*'s own
+        self.lattice = LatticeTables(grid, ms)
 
 
 def _lattice_tables(grid: VoxelGrid, ms) -> _LatticeTables:
@@ -680,19 +880,22 @@ def sipp_plan(grid: VoxelGrid, start, goal, uav: UAVSpec, res: Reservations, own
     rindex = lambda v: (int(v[0]) + 1) + rpx * ((int(v[1]) + 1) + rpy * (int(v[2]) + 1))  # noqa: E731
     if motion is not None and motion.name != "grid26":
         tb = _lattice_tables(grid, motion)
-        pg = tb.pg
+        lt = tb.lattice
         tau = lattice_durations_s(grid.cell_m, uav, motion)
         W = cached_gauge(motion, tau, False)
         top = grid.nz if takeoff_top_z is None else int(takeoff_top_z)
-        tables = (pg.occ, pg.px, pg.py, pg.pad, rpx, rpy, tb.roff, tb.mdx, tb.mdy, tb.mdz, tb.req, tb.block_off, tb.cptr, tb.coff,
-                  tb.vert, bool(motion.vertical_anywhere), *tb.lattice.successors(uav.max_yaw_deg), int(start[0]), int(start[1]), top, tau, 1, 0.0, 0.0, W)
+        tables = (lt.bits, lt.rw, lt.py, motion.reach, lt.row_dy, lt.row_dz, lt.pad, rpx, rpy, tb.roff, tb.mdx, tb.mdy,
+                  tb.mdz, tb.req, tb.cptr, tb.coff, tb.vert, bool(motion.vertical_anywhere),
+                  *lt.successors(uav.max_yaw_deg), int(start[0]), int(start[1]), top, tau, 1, 0.0, 0.0, W)
     else:
-        pg = grid.padded  # border 1: its flat index is the reservation index
+        bits, rw = occupancy_bits(grid, 1)  # border 1: its flat index is the reservation index
         tau = move_durations_s(grid.cell_m, uav)
         hc = grid.cell_m / uav.cruise_mps
         hv = grid.cell_m / max(uav.ascent_mps, uav.descent_mps)
-        tables = (pg.occ, pg.px, pg.py, 1, rpx, rpy, pg.offsets, _DX, _DY, _DZ, _REQ_WORDS, pg.block_offsets, _NO_COVER_PTR,
-                  _NO_COVER, _NOT_VERTICAL, True, _ALL_SUCC, _ALL_NSUCC, int(start[0]), int(start[1]), grid.nz, tau, 0, hc, hv, _NO_GAUGE)
+        roff = np.ascontiguousarray(_DX + rpx * (_DY + rpy * _DZ))
+        tables = (bits, rw, rpy, 1, _ROW_DY26, _ROW_DZ26, 1, rpx, rpy, roff, _DX, _DY, _DZ, _REQ_WORDS, _NO_COVER_PTR,
+                  _NO_COVER, _NOT_VERTICAL, True, _ALL_SUCC, _ALL_NSUCC, int(start[0]), int(start[1]), grid.nz, tau, 0,
+                  hc, hv, _NO_GAUGE)
     buf = _buffers(grid)
     buf.dirty = True  # until the kernel returns (it clears vmap behind it)
     code, exp, pv, pa, pm = _sipp_kernel(
