@@ -292,20 +292,24 @@ def _prefetch(typingctx, arr, i):
     return types.none(arr, i), codegen
 
 
-@njit
+@njit(inline="always")
 def _heap_pop(h, size):
     """:func:`uavfire.planners.heap.entry_heap_pop`, bottom-up: the same minimum, the same heap after it.
 
     The sift-down of the entry heap compares, at each level, the two children with each
     other and the smaller with the moved last entry ``x``, which belongs near the bottom
     (it was a leaf); here the hole first goes down to a leaf along the smaller children
-    (one comparison a level, a select, no branch to mispredict), then ``x`` rises from
+    (one comparison a level), then ``x`` rises from
     there while the entry above it is not smaller. The smaller-child path is the same and
     the entries along it are in heap order, so ``x`` ends at the first place on it whose
     entry is not smaller than ``x``: where the sift-down puts it, ties included (test
     ``test_bottom_up_pop_is_the_entry_heaps_pop``). Measured: the entry heap's pop was
     29 % of the SIPP time on the bench legs (a lazy-deletion heap, 1.7 stale pops per
     expansion).
+
+    Inlined (numba ``inline="always"``) into :func:`_sipp_search`: called, it cost a call
+    and its argument's (null) reference count at every pop. The choice of child as a 0/1
+    added to the index (no branch) measured no faster than LLVM's branch.
     """
     f = h[0]
     g = h[1]
@@ -623,6 +627,12 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
             hm = nm
         if expansions >= max_exp:
             return KernelCode.BUDGET, np.int64(-1), hsize, ns, expansions
+        # the targets' per-voxel state, asked for at once: the moves' loop reads it one
+        # target after the other, each read a likely cache miss (a uint32 and a float64 per voxel)
+        for k in range(nsucc[hm]):
+            wv = u + roff[succ[hm, k]]
+            _prefetch(vmap, wv)
+            _prefetch(vg, wv)
         ux = u % rpx - 1
         r = u // rpx
         uy = r % rpy - 1
