@@ -11,6 +11,9 @@ compiles everything cold, so large kernels should stay few.
 from __future__ import annotations
 
 import numba
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 #: Flags shared by every kernel. ``fastmath`` stays off: A* costs are compared
 #: to MovingAI optimal lengths at 1e-3 and must not depend on reassociation.
@@ -23,3 +26,55 @@ def njit(*args, **kwargs):
     if args and callable(args[0]) and len(args) == 1:
         return numba.njit(**flags)(args[0])
     return numba.njit(*args, **flags)
+
+
+# Two low-level helpers the search loops share (JPS, SIPP): code generation, not flags, but
+# numba's internals stay in this one module too.
+
+
+@intrinsic
+def borrowed(typingctx, arr):
+    """``arr`` without its memory owner: the same data, shape and strides, a null meminfo.
+
+    Numba increments and decrements an array argument's reference count (an atomic add,
+    ``lock``-prefixed, about 20 cycles each) on entry to and exit from every function that
+    is not inlined, and on inlined helper calls: in the search loops, whose helpers take
+    several arrays several times an expansion, that was 10 % of JPS's time on the 50 M-voxel
+    map and 18-20 % of SIPP's on its bench legs (``perf``: ``NRT_incref``/``NRT_decref``).
+    On a null meminfo both are a null test. A borrowed view is valid only while its owner is
+    alive: a kernel borrows its own arguments, which its caller holds for the whole call, and
+    never returns a borrowed view.
+    """
+    if not isinstance(arr, types.Array):
+        return None
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        out = context.make_array(sig.return_type)(context, builder)
+        for name in ("data", "shape", "strides", "itemsize", "nitems"):
+            setattr(out, name, getattr(ary, name))
+        out.meminfo = cgutils.get_null_value(out.meminfo.type)
+        out.parent = cgutils.get_null_value(out.parent.type)
+        return out._getvalue()
+
+    return arr(arr), codegen
+
+
+@intrinsic
+def prefetch(typingctx, arr, i):
+    """Ask the cache for the line of ``arr[i]`` (``llvm.prefetch``: read, keep in all levels,
+    data): a hint, no value, no wait, no fault past the end; no effect on results."""
+    if not isinstance(arr, types.Array) or not isinstance(i, types.Integer):
+        return None
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, sig.args[0], ary, [args[1]], wraparound=False)
+        i8p = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]),
+                                            "llvm.prefetch.p0i8")
+        builder.call(fn, [builder.bitcast(ptr, i8p), i32(0), i32(3), i32(1)])
+        return context.get_dummy_value()
+
+    return types.none(arr, i), codegen

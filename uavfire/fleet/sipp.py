@@ -36,11 +36,8 @@ import time
 import weakref
 
 import numpy as np
-from llvmlite import ir
-from numba.core import cgutils, types
-from numba.extending import intrinsic
 
-from uavfire._numba import njit
+from uavfire._numba import borrowed, njit, prefetch
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
 from uavfire.planners.common import KernelCode, octile_cells
 from uavfire.planners.heap import entry_heap_grow, entry_heap_new, entry_heap_push
@@ -236,60 +233,9 @@ def _earliest_clear(dep, dur, n, buf_lo, buf_hi):
     return dep
 
 
-@intrinsic
-def _borrowed(typingctx, arr):
-    """``arr`` without its reference count: the same data, shape and strides, a null meminfo.
-
-    Numba counts a reference to an array each time a function takes it (an atomic
-    increment at entry, a decrement at exit, ``lock``-prefixed: about 20 cycles each), and
-    the helpers of the search loop (the heap's pop and push, :func:`_touch`,
-    :func:`_heading_move`) take several arrays each, several times an expansion: measured
-    18-20 % of the SIPP time on the bench legs (``perf``: the time in ``NRT_incref`` and
-    ``NRT_decref``). On a null meminfo both return at once. A borrowed view is valid only
-    while its owner is alive: :func:`_sipp_search` borrows its arguments, which its caller
-    holds for the whole call.
-    """
-    if not isinstance(arr, types.Array):
-        return None
-
-    def codegen(context, builder, sig, args):
-        src = context.make_array(arr)(context, builder, value=args[0])
-        dst = context.make_array(arr)(context, builder)
-        dst.meminfo = cgutils.get_null_value(dst.meminfo.type)
-        dst.parent = cgutils.get_null_value(dst.parent.type)
-        dst.nitems = src.nitems
-        dst.itemsize = src.itemsize
-        dst.data = src.data
-        dst.shape = src.shape
-        dst.strides = src.strides
-        return dst._getvalue()
-
-    return arr(arr), codegen
-
-
 _ONE = np.uint64(1)
 _TWO = np.uint64(2)
 _THREE = np.uint64(3)
-
-
-@intrinsic
-def _prefetch(typingctx, arr, i):
-    """Ask the cache for the line of ``arr[i]`` (``llvm.prefetch``, read, keep): no value, no wait."""
-    if not isinstance(arr, types.Array):
-        return None
-
-    def codegen(context, builder, sig, args):
-        a = context.make_array(arr)(context, builder, value=args[0])
-        ptr = builder.gep(a.data, [args[1]])
-        i8p = ir.IntType(8).as_pointer()
-        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, ir.IntType(32),
-                                                                           ir.IntType(32), ir.IntType(32)]),
-                                            "llvm.prefetch.p0i8")
-        builder.call(fn, [builder.bitcast(ptr, i8p), ir.Constant(ir.IntType(32), 0), ir.Constant(ir.IntType(32), 3),
-                          ir.Constant(ir.IntType(32), 1)])
-        return context.get_dummy_value()
-
-    return types.none(arr, i), codegen
 
 
 @njit(inline="always")
@@ -329,8 +275,8 @@ def _heap_pop(h, size):
             b = c * _THREE
             # the grandchildren (the next level's choice, 96 bytes): asked for while this one is made
             gc = ((c << _ONE) + _ONE) * _THREE
-            _prefetch(h, gc)
-            _prefetch(h, gc + np.uint64(8))
+            prefetch(h, gc)
+            prefetch(h, gc + np.uint64(8))
             cf = h[b]
             cg = h[b + _ONE]
             if c + _ONE < n:
@@ -552,7 +498,7 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
                  vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, t, tx, ty, tz, max_exp, vmap, vg,
                  vmv, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl, blocked, buf_lo, buf_hi,
                  cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions):
-    """The search loop of :func:`_sipp_kernel` (its arguments), on borrowed views (:func:`_borrowed`)
+    """The search loop of :func:`_sipp_kernel` (its arguments), on borrowed views (:func:`uavfire._numba.borrowed`)
     of every array, so that the helpers it calls count no references; it allocates nothing.
 
     Returns ``code, goal node, hsize, ns, expansions``: ``OK`` (the goal's node), ``UNREACHABLE``,
@@ -560,41 +506,41 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
     ``hp`` (checked before each pop): the caller grows them and calls again with the
     returned counts.
     """
-    bits = _borrowed(bits)
-    row_dy = _borrowed(row_dy)
-    row_dz = _borrowed(row_dz)
-    roff = _borrowed(roff)
-    mdx = _borrowed(mdx)
-    mdy = _borrowed(mdy)
-    mdz = _borrowed(mdz)
-    req = _borrowed(req)
-    cptr = _borrowed(cptr)
-    coff = _borrowed(coff)
-    vert = _borrowed(vert)
-    succ = _borrowed(succ)
-    nsucc = _borrowed(nsucc)
-    tau = _borrowed(tau)
-    W = _borrowed(W)
-    vmap = _borrowed(vmap)
-    vg = _borrowed(vg)
-    vmv = _borrowed(vmv)
-    keys = _borrowed(keys)
-    heads = _borrowed(heads)
-    nxt = _borrowed(nxt)
-    lo_s = _borrowed(lo_s)
-    hi_s = _borrowed(hi_s)
-    own = _borrowed(own)
-    st = _borrowed(st)
+    bits = borrowed(bits)
+    row_dy = borrowed(row_dy)
+    row_dz = borrowed(row_dz)
+    roff = borrowed(roff)
+    mdx = borrowed(mdx)
+    mdy = borrowed(mdy)
+    mdz = borrowed(mdz)
+    req = borrowed(req)
+    cptr = borrowed(cptr)
+    coff = borrowed(coff)
+    vert = borrowed(vert)
+    succ = borrowed(succ)
+    nsucc = borrowed(nsucc)
+    tau = borrowed(tau)
+    W = borrowed(W)
+    vmap = borrowed(vmap)
+    vg = borrowed(vg)
+    vmv = borrowed(vmv)
+    keys = borrowed(keys)
+    heads = borrowed(heads)
+    nxt = borrowed(nxt)
+    lo_s = borrowed(lo_s)
+    hi_s = borrowed(hi_s)
+    own = borrowed(own)
+    st = borrowed(st)
     si = st.view(np.int64)
-    hp = _borrowed(hp)
-    tl = _borrowed(tl)
-    blocked = _borrowed(blocked)
-    buf_lo = _borrowed(buf_lo)
-    buf_hi = _borrowed(buf_hi)
-    cov_lo = _borrowed(cov_lo)
-    cov_hi = _borrowed(cov_hi)
-    ilo = _borrowed(ilo)
-    ihi = _borrowed(ihi)
+    hp = borrowed(hp)
+    tl = borrowed(tl)
+    blocked = borrowed(blocked)
+    buf_lo = borrowed(buf_lo)
+    buf_hi = borrowed(buf_hi)
+    cov_lo = borrowed(cov_lo)
+    cov_hi = borrowed(cov_hi)
+    ilo = borrowed(ilo)
+    ihi = borrowed(ihi)
     nm = roff.shape[0]
     nw = req.shape[1]
     while hsize > 0:
@@ -631,8 +577,8 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
         # target after the other, each read a likely cache miss (a uint32 and a float64 per voxel)
         for k in range(nsucc[hm]):
             wv = u + roff[succ[hm, k]]
-            _prefetch(vmap, wv)
-            _prefetch(vg, wv)
+            prefetch(vmap, wv)
+            prefetch(vg, wv)
         ux = u % rpx - 1
         r = u // rpx
         uy = r % rpy - 1

@@ -65,7 +65,7 @@ from llvmlite import ir
 from numba.core import cgutils, types
 from numba.extending import intrinsic
 
-from uavfire._numba import njit
+from uavfire._numba import borrowed, njit, prefetch
 from uavfire.errors import check, check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
 from uavfire.planners.astar import HEAP_START, MAX_EXPANSIONS
@@ -195,31 +195,6 @@ _MEMO_BITS = 18
 MEMO_SLOTS = 1 << _MEMO_BITS
 #: the incoming-mask bit that marks the start voxel (no parent)
 _START_BIT = np.uint32(1 << START_MOVE)
-
-
-@intrinsic
-def _borrowed(typingctx, arr):
-    """The array ``arr`` without its memory owner (a view numba does not reference-count).
-
-    Numba increments and decrements an array argument's reference count (an atomic add each)
-    on entry to and exit from every non-inlined function, and on every inlined helper call:
-    with the scans' several array arguments that was about 10 % of the time on the 50 M-voxel
-    map. The kernel passes its read-mostly arrays on as borrowed views, for which those
-    updates are a null test. The kernel's own arguments keep the arrays alive throughout.
-    """
-    if not isinstance(arr, types.Array):
-        return None
-
-    def codegen(context, builder, sig, args):
-        ary = context.make_array(sig.args[0])(context, builder, args[0])
-        out = context.make_array(sig.return_type)(context, builder)
-        for name in ("data", "shape", "strides", "itemsize", "nitems"):
-            setattr(out, name, getattr(ary, name))
-        out.meminfo = cgutils.get_null_value(out.meminfo.type)
-        out.parent = cgutils.get_null_value(out.parent.type)
-        return out._getvalue()
-
-    return arr(arr), codegen
 
 
 @njit(inline="always")
@@ -547,24 +522,6 @@ def _lowest(mask):
     return _cttz(mask)
 
 
-@intrinsic
-def _prefetch(typingctx, arr, i):
-    """Prefetch element ``i`` of ``arr`` into the cache (``llvm.prefetch``: a hint, no effect on results)."""
-    if not isinstance(arr, types.Array) or not isinstance(i, types.Integer):
-        return None
-
-    def codegen(context, builder, sig, args):
-        ary = context.make_array(sig.args[0])(context, builder, args[0])
-        ptr = cgutils.get_item_pointer(context, builder, sig.args[0], ary, [args[1]], wraparound=False)
-        i32 = ir.IntType(32)
-        fnty = ir.FunctionType(ir.VoidType(), [ptr.type, i32, i32, i32])
-        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
-        builder.call(fn, [ptr, i32(0), i32(3), i32(1)])  # read, keep in all levels, data
-        return context.get_dummy_value()
-
-    return types.none(arr, i), codegen
-
-
 @njit(inline="always")
 def _home(tab, v):
     """The slot where voxel ``v``'s probe run in the table starts (:func:`_slot`)."""
@@ -694,7 +651,7 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
         As :func:`~uavfire.planners.astar._astar_kernel`, with the table's entries; ``path``
         holds every voxel.
     """
-    axbits, block_off, memo = _borrowed(axbits), _borrowed(block_off), _borrowed(memo)
+    axbits, block_off, memo = borrowed(axbits), borrowed(block_off), borrowed(memo)
     gen = np.uint32(gen)
     pxu = np.uint64(px)
     pyu = np.uint64(py)
@@ -772,7 +729,7 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
             if found:
                 # relaxed after the scans, in the same order: the scans never read the table, so
                 # its (cache-missing) slot is prefetched now and arrives while the next scans run
-                _prefetch(tab, _home(tab, v))
+                prefetch(tab, _home(tab, v))
                 found_v[nfound] = v
                 found_g[nfound] = gv
                 found_f[nfound] = gv + octile_cells(abs(vx), abs(vy), abs(vz))
@@ -782,7 +739,7 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
             size, count = _relax(found_v[k], found_g[k], found_b[k], u, found_f[k], tab, gen, h, size, count)
         nfound = 0
         if size > 0:  # the next pop's slot, fetched while this loop ends
-            _prefetch(tab, _home(tab, np.uint64(np.int64(h[2]))))
+            prefetch(tab, _home(tab, np.uint64(np.int64(h[2]))))
     return KernelCode.UNREACHABLE, expansions, np.inf, size, count, np.empty(0, np.int64)
 
 
