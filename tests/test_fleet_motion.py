@@ -155,6 +155,33 @@ def test_altitude_shift_ramps_within_the_pitch_limit():
     assert any(d[0] == d[1] == 0 for d in np.diff(tp26.vox, axis=0))
 
 
+
+def test_ramps_are_remembered_per_grid_and_equal_a_fresh_search(monkeypatch):
+    """The resolution asks for the same ramps again after each wait or shift: a remembered
+    ramp is the one a fresh search finds (or its None), read-only, per grid, and the memo
+    empties past its bound instead of growing."""
+    from uavfire.fleet import deconflict as D
+
+    rng = np.random.default_rng(5)
+    occ = (rng.random((9, 14, 30)) < 0.12).astype(np.uint8)
+    grid = VoxelGrid(occ, 5.0)
+    free = np.argwhere(occ == 0)[:, ::-1]  # (x, y, z)
+    monkeypatch.setattr(D, "RAMP_MEMO", 6)
+    pairs = [(free[i], free[j]) for i, j in rng.integers(0, len(free), size=(10, 2))]
+    found = 0
+    for a, b in pairs + pairs[:4]:
+        got = D._ramp(grid, MS, UAV, a, b, 3)
+        found += got is not None
+        want = D._search_ramp(grid, MS, UAV, np.asarray(a), np.asarray(b), 3)
+        assert (got is None) == (want is None)
+        if got is not None:
+            assert np.array_equal(got, want) and not got.flags.writeable
+        assert len(D._RAMPS[grid]) <= 6
+    assert found >= 4
+    other = VoxelGrid(np.ones_like(occ), 5.0)  # everything blocked: no ramp, whatever is remembered
+    assert D._ramp(other, MS, UAV, pairs[0][0], pairs[0][1], 3) is None
+
+
 def _max_turn_deg(vox) -> float:
     """Largest horizontal heading change between consecutive non-vertical moves (eq. 14), by hand."""
     d = np.diff(np.asarray(vox, float), axis=0)[:, :2]

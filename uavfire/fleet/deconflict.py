@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -256,6 +257,11 @@ class Motion:
 # per move set (keyed by identity; the set is kept alive beside its entry)
 _MOVE_INDEX: dict = {}
 _NO_VERTICAL: dict = {}
+#: :func:`_ramp`'s answers per grid (identity-keyed), by (move set, yaw limit, ends, margin): the
+#: resolution tries the same shifts of a path again after each wait or shift elsewhere (on a dual
+#: RRT* run 1,752 distinct ramps of 3,006 searched); emptied past RAMP_MEMO entries
+_RAMPS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+RAMP_MEMO = 1 << 14
 
 
 def _move_index(ms: MoveSet) -> dict:
@@ -285,6 +291,21 @@ def _ramp(grid: VoxelGrid, ms: MoveSet, uav: UAVSpec, a, b, margin: int):
     """
     a = np.asarray(a, np.int64)
     b = np.asarray(b, np.int64)
+    memo = _RAMPS.setdefault(grid, {})
+    key = (id(ms), uav.max_yaw_deg, tuple(a.tolist()), tuple(b.tolist()), int(margin))
+    if key in memo:
+        return memo[key][1]
+    if len(memo) >= RAMP_MEMO:
+        memo.clear()
+    path = _search_ramp(grid, ms, uav, a, b, margin)
+    if path is not None:
+        path.flags.writeable = False  # shared by the memo; callers stack it into new arrays
+    memo[key] = (ms, path)  # the move set held, so its id is not reused while the entry lives
+    return path
+
+
+def _search_ramp(grid: VoxelGrid, ms: MoveSet, uav: UAVSpec, a: np.ndarray, b: np.ndarray, margin: int):
+    """:func:`_ramp`'s search (not memoised)."""
     shape = np.array([grid.nx, grid.ny, grid.nz])
     lo = np.maximum(np.minimum(a, b) - margin, 0)
     hi = np.minimum(np.maximum(a, b) + margin, shape - 1)
