@@ -114,6 +114,70 @@ def test_forgetting_ended_flights_changes_no_later_answer(seed):
     assert pruned.n_intervals == before
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_tube_bound_counts_at_least_every_reserved_voxel(seed):
+    """The per-segment capacity bound of an insert is never below the voxels it reserves
+    (counted by brute force over the grid), for long chords, short moves and hovers."""
+    from uavfire.fleet.reservations import _tube_bound
+
+    rng = np.random.default_rng(seed)
+    grid = open_grid(24, 22, 9, cell=4.0)
+    centres = grid.voxel_to_world(np.stack(np.meshgrid(*(np.arange(n) for n in (24, 22, 9)), indexing="ij"),
+                                           -1).reshape(-1, 3))
+    for _ in range(60):
+        radius = float(rng.uniform(0.5, 3.0)) * grid.cell_m
+        a = rng.uniform(-8.0, [104.0, 96.0, 44.0])
+        b = a if rng.random() < 0.2 else (a + rng.normal(0.0, 2.0, 3) if rng.random() < 0.3
+                                          else rng.uniform(-8.0, [104.0, 96.0, 44.0]))
+        d = b - a
+        ll = float(d @ d)
+        s = np.clip(((centres - a) @ d) / ll, 0.0, 1.0) if ll > 0 else np.zeros(len(centres))
+        count = int((np.linalg.norm(a + s[:, None] * d - centres, axis=1) <= radius).sum())
+        assert _tube_bound(*a, *b, radius, grid.cell_m, 10**9) >= count
+        assert _tube_bound(*a, *b, radius, grid.cell_m, count) == count  # never above the index box
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_long_chords_grow_the_table_by_their_tubes(seed):
+    """RRT*-like flights (long chords across the grid) reserve what the brute-force list
+    reserves, whether the table grows in the middle of a flight (tiny capacity) or never
+    (ample capacity), and its hash is sized by the voxels reserved, not by the chords'
+    bounding boxes (a box grows with the cube of a diagonal chord's length)."""
+    rng = np.random.default_rng(seed)
+    grid = open_grid(40, 36, 10)
+    radius = required_radius_m(D_MIN, grid.cell_m)
+    tiny = Reservations(grid, radius, capacity=16)
+    ample = Reservations(grid, radius, capacity=1 << 16)
+    naive = NaiveReservations(grid.shape, grid.cell_m, radius)
+    hi = np.array([200.0, 180.0, 50.0])
+    for owner in range(4):
+        pts = rng.uniform(0.0, hi, (int(rng.integers(2, 6)), 3))
+        pts[0], pts[-1] = [2.5, 2.5, 2.5], hi - 2.5  # corner to corner: one box is the whole grid
+        t = owner * 10.0 + np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1) / 10.0)])
+        hold = np.inf if owner == 0 else t[-1] + 30.0
+        for r in (tiny, ample):
+            r.insert(pts, t, owner, hold)
+        naive.insert(pts.tolist(), t.tolist(), owner, hold)
+    assert tiny.n_voxels == ample.n_voxels and tiny.n_intervals == ample.n_intervals
+    per = {}
+    for v, lo, hi_s, o in naive.items:
+        per.setdefault(v, []).append((lo, hi_s, o))
+    assert len(per) == tiny.n_voxels
+    for v, ivs in per.items():
+        assert tiny.intervals(v) == ample.intervals(v)
+        got = tiny.intervals(v)
+        for o in {iv[2] for iv in ivs}:  # per owner: the list's intervals, touching ones merged
+            merged = []
+            for lo, hi_s, _o in sorted(iv for iv in ivs if iv[2] == o):
+                if merged and lo <= merged[-1][1]:
+                    merged[-1][1] = max(merged[-1][1], hi_s)
+                else:
+                    merged.append([lo, hi_s])
+            assert sorted([lo, hi_s] for lo, hi_s, oo in got if oo == o) == merged
+    assert tiny.keys.size <= 8 * tiny.n_voxels  # 3.1-3.4x here; 25x when sized by the boxes
+    assert tiny.lo_s.size <= 8 * tiny.n_intervals
+
+
 def test_reservation_radius_guarantees_separation():
     """A segment passing just outside the reserved tube is at least D_min from the flight."""
     grid = open_grid()

@@ -148,15 +148,42 @@ def _compact_kernel(keys, heads, nxt, lo_s, hi_s, own, t_cut, new_keys, new_head
 
 
 @njit
+def _tube_bound(ax, ay, az, bx, by, bz, radius, cell, nbox):
+    """At most how many voxels (so intervals, and new hash keys) one segment's tube can add.
+
+    The smaller of the clipped index box ``nbox`` and a volume bound: the voxels whose
+    centres lie within ``radius`` of the segment have disjoint cubes that all lie within
+    ``radius + sqrt(3)/2 cell`` of it, so no more of them fit than the volume of that
+    capsule over ``cell**3``. The box alone grows with the cube of a long diagonal
+    chord's length (RRT*'s shortcut paths: one return flight asked for 2.5 M slots and
+    the table grew to 8 M, 128 MB of hash for 16 k voxels, copied again by each snapshot),
+    the tube only linearly.
+    """
+    r = radius + 0.5 * math.sqrt(3.0) * cell
+    ln = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
+    vol = math.pi * r * r * ln + 4.0 / 3.0 * math.pi * r * r * r
+    return min(nbox, int(vol / (cell * cell * cell) * (1.0 + 1e-9)) + 1)
+
+
+@njit
 def _insert_kernel(keys, heads, nxt, lo_s, hi_s, own, meta, shift, pts, t_s, hold_end_s, owner,
-                   radius, cell, ox, oy, oz, nx, ny, nz):
-    """Reserve the tube of one timed polyline.
+                   radius, cell, ox, oy, oz, nx, ny, nz, k0):
+    """Reserve the tube of one timed polyline, from its segment ``k0`` on.
 
     ``pts`` (n, 3) world metres with times ``t_s`` (n,); the last point is held
     until ``hold_end_s``. Voxels whose centre lies within ``radius`` of a
     segment get that segment's time span. ``meta = [n_keys, n_nodes]`` is
-    updated in place; the caller guarantees capacity (see
-    :meth:`Reservations.insert`).
+    updated in place.
+
+    Returns
+    -------
+    k, need
+        ``(n, 0)`` when every segment is in; otherwise the first segment ``k`` that
+        might not fit (its :func:`_tube_bound` ``need`` exceeds the free nodes, or
+        would fill the hash beyond half) and nothing of it is written: the caller
+        grows the table (:meth:`Reservations._reserve`) and calls again from ``k``.
+        The table is sized by what a path actually adds, not by a bound over the
+        whole path.
     """
     n = pts.shape[0]
     px = nx + 2
@@ -164,7 +191,7 @@ def _insert_kernel(keys, heads, nxt, lo_s, hi_s, own, meta, shift, pts, t_s, hol
     r2 = radius * radius
     nkeys = meta[0]
     nnodes = meta[1]
-    for k in range(n):
+    for k in range(k0, n):
         if k < n - 1:
             ax, ay, az = pts[k, 0], pts[k, 1], pts[k, 2]
             bx, by, bz = pts[k + 1, 0], pts[k + 1, 1], pts[k + 1, 2]
@@ -186,6 +213,12 @@ def _insert_kernel(keys, heads, nxt, lo_s, hi_s, own, meta, shift, pts, t_s, hol
         j1 = min(ny - 1, int(math.floor((max(ay, by) + radius - oy) / cell - 0.5)))
         l0 = max(0, int(math.ceil((min(az, bz) - radius - oz) / cell - 0.5)))
         l1 = min(nz - 1, int(math.floor((max(az, bz) + radius - oz) / cell - 0.5)))
+        nbox = max(0, i1 - i0 + 1) * max(0, j1 - j0 + 1) * max(0, l1 - l0 + 1)
+        need = _tube_bound(ax, ay, az, bx, by, bz, radius, cell, nbox)
+        if nnodes + need > lo_s.size or 2 * (nkeys + need) > keys.size:
+            meta[0] = nkeys
+            meta[1] = nnodes
+            return k, need
         for z in range(l0, l1 + 1):
             cz = oz + (z + 0.5) * cell
             for y in range(j0, j1 + 1):
@@ -223,6 +256,7 @@ def _insert_kernel(keys, heads, nxt, lo_s, hi_s, own, meta, shift, pts, t_s, hol
                         nnodes += 1
     meta[0] = nkeys
     meta[1] = nnodes
+    return n, 0
 
 
 @njit
@@ -392,10 +426,11 @@ class Reservations:
         need_nodes = int(self.meta[1]) + extra_nodes
         if need_nodes > self.lo_s.size:
             cap = 1 << int(need_nodes * 2 - 1).bit_length()
-            for name in ("nxt", "lo_s", "hi_s", "owner"):
+            used = int(self.meta[1])
+            for name in _NODE_ARRAYS:
                 old = getattr(self, name)
                 new = np.empty(cap, old.dtype)
-                new[: old.size] = old
+                new[:used] = old[:used]  # the pool beyond the used nodes is never read (nor touched: no RSS)
                 setattr(self, name, new)
         # keep the hash at most half full so probes stay short
         need_keys = 2 * (int(self.meta[0]) + extra_keys)
@@ -420,16 +455,15 @@ class Reservations:
         if np.any(np.diff(t) < 0):
             raise ValueError("times_s must be non-decreasing")
         g = self.grid
-        # capacity bound: every voxel of every segment's bounding box
-        ext = np.abs(np.diff(pts, axis=0)) if len(pts) > 1 else np.zeros((0, 3))
-        ext = np.vstack([ext, np.zeros((1, 3))])
-        box = np.prod(np.floor((ext + 2 * self.radius_m) / g.cell_m) + 2, axis=1)
-        bound = int(box.sum())
-        self._reserve(bound, bound)
         ox, oy, oz = g.origin_m
-        _insert_kernel(self.keys, self.heads, self.nxt, self.lo_s, self.hi_s, self.owner, self.meta, self.shift,
-                       pts, t, float(hold_end_s), int(owner), self.radius_m, float(g.cell_m), ox, oy, oz,
-                       g.nx, g.ny, g.nz)
+        k = 0
+        while True:  # the kernel stops before a segment that might not fit; grow and go on from it
+            k, need = _insert_kernel(self.keys, self.heads, self.nxt, self.lo_s, self.hi_s, self.owner, self.meta,
+                                     self.shift, pts, t, float(hold_end_s), int(owner), self.radius_m,
+                                     float(g.cell_m), ox, oy, oz, g.nx, g.ny, g.nz, k)
+            if k >= len(pts):
+                return
+            self._reserve(int(need), int(need))
 
     def first_conflict(self, vox_padded, times_s, k0: int = 0, k1: int | None = None,
                        ignore: tuple = (-1, -1)) -> Conflict | None:
