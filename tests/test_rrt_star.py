@@ -21,7 +21,7 @@ from uavfire.motion import move_set
 from uavfire.planners import make_planner
 from uavfire.planners.rrt_star import (
     RRTStar, RRTStarConfig, _choose_parent, _informed_sample, _near_set, _nearest, _segment_free, converge_iteration,
-    informed_frame, kf_gamma, sampling_band,
+    grid_facts, informed_frame, kf_gamma, sampling_band,
 )
 from uavfire.problem import Problem, Status
 
@@ -470,6 +470,18 @@ def test_sampling_band_is_the_free_layers_above_the_takeoff_top():
     grid = VoxelGrid(occ)
     assert sampling_band(Problem(grid, (1, 1, 0), (4, 4, 5), takeoff_top_z=3)) == (3.0, 8.0)
     assert sampling_band(Problem(grid, (1, 1, 0), (4, 4, 5))) == (0.0, 8.0)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_grid_facts_count_the_free_voxels_and_the_top_free_layer(seed):
+    """Counted a layer at a time (no whole-grid mask): the same as the mask's count and
+    its highest non-empty layer; a grid with no free voxel reports its top layer."""
+    occ, _s, _g = random_blocks(seed, shape=(7, 5, 9), density=0.3 + 0.1 * seed)
+    occ[5 + seed % 2:] = 2 * (seed % 2)  # free layers on top, or none there
+    free = occ == 0
+    layers = np.flatnonzero(free.reshape(occ.shape[0], -1).any(axis=1))
+    assert grid_facts(VoxelGrid(occ)) == (float(free.sum()), int(layers[-1]))
+    assert grid_facts(VoxelGrid(np.ones((3, 2, 2), np.uint8))) == (0.0, 2)
 
 
 @pytest.mark.parametrize("kw, key", [

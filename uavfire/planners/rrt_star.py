@@ -1167,11 +1167,12 @@ def grid_facts(grid: VoxelGrid) -> tuple[float, int]:
 
     The free volume sets the rewiring constant; the top free layer bounds the sampling
     box (above it, e.g. over the altitude band's ceiling, every sample would be wasted).
+    Counted a layer at a time: a mask of the whole grid was a transient of one byte per
+    voxel (96 MB on the large city), the peak of a large-city RRT* job.
     """
     f = _GRID_FACTS.get(grid)
     if f is None:
-        free = grid.occ == 0
-        per_layer = free.reshape(grid.nz, -1).sum(axis=1)
+        per_layer = np.array([np.count_nonzero(layer == 0) for layer in grid.occ], np.int64)
         layers = np.flatnonzero(per_layer)
         f = (float(per_layer.sum()), int(layers[-1]) if layers.size else grid.nz - 1)
         _GRID_FACTS[grid] = f
