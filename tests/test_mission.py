@@ -227,3 +227,30 @@ def test_a_reused_city_gives_the_rows_of_a_freshly_built_one(tmp_path):
     assert scenario_key(config, 1) != scenario_key(config, 0)
     assert scenario_key({**config, "fire": {**config["fire"], "alpha": 2.0}}, 0) != scenario_key(config, 0)
     _LastScenario.clear()
+
+
+def test_a_runs_peak_memory_is_reset_after_the_previous_citys_grids_are_dropped(tmp_path, monkeypatch):
+    """A worker keeps the last scenario for the next planner of the same (city, seed); when the
+    next run needs another one, the kept one is dropped before the run's peak memory is reset,
+    so its recorded peak holds none of the previous city's grids."""
+    from omegaconf import OmegaConf
+
+    import uavfire.experiment as E
+    from uavfire.config import compose, resolve
+    from uavfire.results import ResultStore
+
+    held = []
+    real = E.reset_peak_rss
+    monkeypatch.setattr(E, "reset_peak_rss", lambda: (held.append(E._LastScenario.scenario), real())[1])
+
+    def run(out, planner, seed):
+        cfg = compose(["city=small", "days=0.5", f"planner={planner}", f"seed={seed}", "reps=1", f"out={out}"])
+        E.run_experiment(resolve(cfg), OmegaConf.to_container(cfg, resolve=True), ResultStore(out))
+
+    E._LastScenario.clear()
+    run(tmp_path, "weighted_astar", 0)
+    first = E._LastScenario.scenario
+    run(tmp_path, "astar", 0)  # same scenario: kept through the reset, reused
+    run(tmp_path, "astar", 1)  # another seed: dropped before the reset
+    assert held == [None, first, None]
+    E._LastScenario.clear()

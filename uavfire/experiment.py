@@ -145,6 +145,14 @@ class _LastScenario:
         return cls.scenario
 
     @classmethod
+    def keep_only(cls, key: str) -> None:
+        """Drop the kept scenario unless it is ``key``'s: called before a run's peak memory is
+        reset, so a run is never charged for the grids of the city before it (a small-city run
+        after a large one recorded 770-850 MB instead of its own 300-400)."""
+        if key != cls.key:
+            cls.clear()
+
+    @classmethod
     def plan_grid(cls, sc: Scenario, key: tuple, build):
         if cls.scenario is not sc:  # a scenario built outside the cache: nothing to share
             return build()
@@ -314,9 +322,11 @@ def run_experiment(cfg: Config, config: dict, store: ResultStore, progress=None)
         if store.has_run(run_id):
             out.append({"seed": seed, "run_id": run_id, "skipped": True, "missions": None})
             continue
+        key = scenario_key(config, seed)
+        _LastScenario.keep_only(key)
         per_run = reset_peak_rss()  # this run's peak, not an earlier run's in the same worker
         t0 = time.perf_counter()
-        sc = _LastScenario.get(scenario_key(config, seed),
+        sc = _LastScenario.get(key,
                                lambda: map_scenario(cfg, seed) if cfg.map else city_scenario(cfg, seed))
         if sc.buildings is not None:
             store.write_city(sc.label, seed, sc.city_id, sc.buildings, sconf)
