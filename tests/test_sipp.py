@@ -314,8 +314,7 @@ def test_bottom_up_pop_is_the_entry_heaps_pop(seed):
     """SIPP's bottom-up pop returns what the shared entry heap's pop returns and leaves the
     same heap behind, ties included (few distinct keys, so equal (f, g) pairs are common):
     the searches' order, and so their paths, do not change."""
-    from uavfire.fleet.sipp import _heap_pop
-    from uavfire.planners.heap import entry_heap_new, entry_heap_pop, entry_heap_push
+    from uavfire.planners.heap import entry_heap_new, entry_heap_pop, entry_heap_pop_bottom_up, entry_heap_push
 
     rng = np.random.default_rng(seed)
     for _ in range(40):
@@ -329,7 +328,7 @@ def test_bottom_up_pop_is_the_entry_heaps_pop(seed):
                 na = entry_heap_push(a, na, v, f, g)
                 nb = entry_heap_push(b, nb, v, f, g)
             else:
-                ra, rb = entry_heap_pop(a, na), _heap_pop(b, nb)
+                ra, rb = entry_heap_pop(a, na), entry_heap_pop_bottom_up(b, nb)
                 assert ra == rb
                 na, nb = ra[3], rb[3]
                 pops += 1

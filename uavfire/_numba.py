@@ -28,7 +28,7 @@ def njit(*args, **kwargs):
     return numba.njit(*args, **flags)
 
 
-# Two low-level helpers the search loops share (JPS, SIPP): code generation, not flags, but
+# Low-level helpers the search loops share (JPS, SIPP, the heap): code generation, not flags, but
 # numba's internals stay in this one module too.
 
 
@@ -78,3 +78,27 @@ def prefetch(typingctx, arr, i):
         return context.get_dummy_value()
 
     return types.none(arr, i), codegen
+
+
+def _bit_count_intrinsic(name):
+    """An intrinsic for ``llvm.NAME`` (``cttz``/``ctlz``) on an integer, its width's own variant."""
+
+    @intrinsic
+    def _count(typingctx, x):
+        if not isinstance(x, types.Integer):
+            return None
+
+        def codegen(context, builder, sig, args):
+            ty = context.get_value_type(sig.args[0])
+            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ty, [ty, ir.IntType(1)]),
+                                                f"llvm.{name}.i{ty.width}")
+            return builder.zext(builder.call(fn, [args[0], ir.IntType(1)(0)]), ir.IntType(64))
+
+        return types.int64(x), codegen
+
+    return _count
+
+
+#: trailing / leading zero count of a nonzero integer, as int64: one instruction (tzcnt / lzcnt), not a loop
+cttz = _bit_count_intrinsic("cttz")
+ctlz = _bit_count_intrinsic("ctlz")

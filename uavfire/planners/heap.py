@@ -24,7 +24,7 @@ import sys
 
 import numpy as np
 
-from uavfire._numba import njit
+from uavfire._numba import njit, prefetch
 
 
 @njit
@@ -204,6 +204,80 @@ def entry_heap_pop(h, size):
                 i = c
             else:
                 break
+        a = i * _THREE
+        h[a] = lf
+        h[a + _ONE] = lg
+        h[a + _TWO] = lv
+    return v, f, g, size
+
+
+@njit(inline="always")
+def entry_heap_pop_bottom_up(h, size):
+    """:func:`entry_heap_pop`, bottom-up: the same minimum, the same heap after it.
+
+    The sift-down of the entry heap compares, at each level, the two children with each
+    other and the smaller with the moved last entry ``x``, which belongs near the bottom
+    (it was a leaf); here the hole first goes down to a leaf along the smaller children
+    (one comparison a level), then ``x`` rises from
+    there while the entry above it is not smaller. The smaller-child path is the same and
+    the entries along it are in heap order, so ``x`` ends at the first place on it whose
+    entry is not smaller than ``x``: where the sift-down puts it, ties included (test
+    ``test_bottom_up_pop_is_the_entry_heaps_pop``). Measured: the entry heap's pop was
+    29 % of the SIPP time on the bench legs (a lazy-deletion heap, 1.7 stale pops per
+    expansion).
+
+    Inlined (numba ``inline="always"``) into SIPP's search loop
+    (:func:`uavfire.fleet.sipp._sipp_search`): called, it cost a call
+    and its argument's (null) reference count at every pop. The choice of child as a 0/1
+    added to the index (no branch) measured no faster than LLVM's branch.
+    """
+    f = h[0]
+    g = h[1]
+    v = np.uint64(np.int64(h[2]))
+    size -= 1
+    if size > 0:
+        n = np.uint64(size)
+        a = n * _THREE
+        lf = h[a]
+        lg = h[a + _ONE]
+        lv = h[a + _TWO]
+        i = np.uint64(0)
+        while True:
+            c = (i << _ONE) + _ONE
+            if c >= n:
+                break
+            b = c * _THREE
+            # the grandchildren (the next level's choice, 96 bytes): asked for while this one is made
+            gc = ((c << _ONE) + _ONE) * _THREE
+            prefetch(h, gc)
+            prefetch(h, gc + np.uint64(8))
+            cf = h[b]
+            cg = h[b + _ONE]
+            if c + _ONE < n:
+                df = h[b + _THREE]
+                dg = h[b + np.uint64(4)]
+                right = (df < cf) | ((df == cf) & (dg > cg))
+                c = c + _ONE if right else c
+                b = b + _THREE if right else b
+                cf = df if right else cf
+                cg = dg if right else cg
+            a = i * _THREE
+            h[a] = cf
+            h[a + _ONE] = cg
+            h[a + _TWO] = h[b + _TWO]
+            i = c
+        while i > 0:
+            p = (i - _ONE) >> _ONE
+            b = p * _THREE
+            pf = h[b]
+            pg = h[b + _ONE]
+            if pf < lf or (pf == lf and pg > lg):
+                break
+            a = i * _THREE
+            h[a] = pf
+            h[a + _ONE] = pg
+            h[a + _TWO] = h[b + _TWO]
+            i = p
         a = i * _THREE
         h[a] = lf
         h[a + _ONE] = lg

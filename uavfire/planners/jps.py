@@ -61,11 +61,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from llvmlite import ir
-from numba.core import cgutils, types
-from numba.extending import intrinsic
-
-from uavfire._numba import borrowed, njit, prefetch
+from uavfire._numba import borrowed, ctlz, cttz, njit, prefetch
 from uavfire.errors import check, check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
 from uavfire.planners.astar import HEAP_START, MAX_EXPANSIONS
@@ -250,40 +246,18 @@ def row_offsets(px: int, py: int) -> np.ndarray:
                     np.int64).view(np.uint64)
 
 
-def _bit_count_intrinsic(name):
-    """An intrinsic for ``llvm.NAME`` (``cttz``/``ctlz``) on an integer, its width's own variant."""
-
-    @intrinsic
-    def _count(typingctx, x):
-        if not isinstance(x, types.Integer):
-            return None
-
-        def codegen(context, builder, sig, args):
-            ty = context.get_value_type(sig.args[0])
-            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ty, [ty, ir.IntType(1)]),
-                                                f"llvm.{name}.i{ty.width}")
-            return builder.zext(builder.call(fn, [args[0], ir.IntType(1)(0)]), ir.IntType(64))
-
-        return types.int64(x), codegen
-
-    return _count
-
-
-#: one instruction (tzcnt / lzcnt), not a loop
-_cttz = _bit_count_intrinsic("cttz")
-_ctlz = _bit_count_intrinsic("ctlz")
 
 
 @njit(inline="always")
 def _ctz(x):
     """Trailing zeros of a nonzero uint64."""
-    return _cttz(x)
+    return cttz(x)
 
 
 @njit(inline="always")
 def _clz(x):
     """Leading zeros of a nonzero uint64."""
-    return _ctlz(x)
+    return ctlz(x)
 
 
 @njit(inline="always")
@@ -519,7 +493,7 @@ def _jump3(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, 
 @njit(inline="always")
 def _lowest(mask):
     """Index of the lowest set bit of a nonzero uint32."""
-    return _cttz(mask)
+    return cttz(mask)
 
 
 @njit(inline="always")

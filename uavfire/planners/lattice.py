@@ -26,6 +26,7 @@ the bound holds in every vertical mode.
 
 from __future__ import annotations
 
+import functools
 import math
 import mmap
 import weakref
@@ -790,14 +791,11 @@ class LatticeTables:
         """The padded occupancy bitset (:func:`occupancy_bits`, cached per grid; APF never asks)."""
         return occupancy_bits(self.grid, self.pad)[0]
 
-    @property
+    @functools.cached_property
     def clear(self) -> np.ndarray:
         """:func:`brick_clear` of this grid and move set (made on first use, kept with the tables)."""
-        c = self.__dict__.get("_clear")
-        if c is None:
-            c = self._clear = brick_clear(self.bits, self.rw, self.px, self.py, self.pz, self.nbx, self.nby, self.nbz,
-                                          self.ms.reach, self.ms.reach_z)
-        return c
+        return brick_clear(self.bits, self.rw, self.px, self.py, self.pz, self.nbx, self.nby, self.nbz,
+                           self.ms.reach, self.ms.reach_z)
 
     @property
     def rw(self) -> int:
