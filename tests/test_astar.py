@@ -13,6 +13,7 @@ from reference import dijkstra_python, dijkstra_scipy, path_is_legal, path_lengt
 from uavfire.grid import VoxelGrid
 from uavfire.metrics import path_violations
 from uavfire.planners.astar import AStar
+from uavfire.planners.common import KernelCode
 from uavfire.planners.heap import entry_heap_new
 from uavfire.problem import Problem, Status
 
@@ -156,6 +157,27 @@ def test_a_full_heap_is_grown_outside_the_kernel_and_the_search_resumes():
     assert r.length_m == pytest.approx(dijkstra_python(occ, (0, 0, 0), (11, 11, 5)), abs=1e-9)
     assert r.iterations == AStar().plan(Problem(grid, (0, 0, 0), (11, 11, 5))).iterations  # the same search
     assert planner._heap.shape[0] // 3 > 27
+
+
+def test_a_path_longer_than_the_path_buffer_grows_it_and_each_query_gets_its_own_array():
+    # a serpentine corridor: the only path visits every free voxel, more than the buffer holds
+    occ = np.ones((1, 9, 80), np.uint8)
+    occ[0, ::2, :] = 0
+    for r in range(1, 9, 2):
+        occ[0, r, 79 if r % 4 == 1 else 0] = 0
+    grid = VoxelGrid(occ, 1.0)
+    planner = AStar()
+    planner._path = np.empty(16, np.int64)
+    goal = (79, 8, 0)
+    code, _exp, cost, path = planner.search(grid, (0, 0, 0), goal)
+    assert code == KernelCode.OK and len(path) == int(occ.size - occ.sum()) > 16
+    assert cost == pytest.approx(dijkstra_python(occ, (0, 0, 0), goal), abs=1e-9)
+    xyz = grid.padded.unravel(path)
+    assert tuple(xyz[0]) == (0, 0, 0) and tuple(xyz[-1]) == goal
+    assert np.all(np.abs(np.diff(xyz, axis=0)).sum(axis=1) == 1)  # unit steps along the corridor
+    _c, _e, _cost, short = planner.search(grid, (7, 0, 0), (3, 0, 0))
+    assert [tuple(v) for v in grid.padded.unravel(short)] == [(7, 0, 0), (6, 0, 0), (5, 0, 0), (4, 0, 0), (3, 0, 0)]
+    assert np.array_equal(grid.padded.unravel(path), xyz)  # the second query did not write into the first's array
 
 
 def test_packed_state_words_survive_the_generation_wrap():

@@ -54,6 +54,7 @@ import time
 import numpy as np
 
 from table import OURS_ASTAR
+from uavfire.planners.common import KernelCode
 
 GRID26 = "26/8 unit moves, no corner cutting"
 
@@ -206,7 +207,7 @@ class Ours(Peer):
         """``(length_cells or None, expansions, message)`` of a raw result."""
         code, exp, _cost, ppath = res
         if ppath is None:
-            return None, exp, f"kernel code {code}"
+            return None, exp, f"kernel code {KernelCode(code).name}"
         return polyline_cells(self.grid.padded.unravel(ppath)), exp, ""
 
 

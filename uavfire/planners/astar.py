@@ -53,21 +53,34 @@ START = 31
 WORDS_PER_GEN = 64
 
 
+#: the kernel's codes as plain ints: numba boxes a returned IntEnum member by calling the
+#: enum (about 0.7 us, a quarter of a short MovingAI query); the callers compare ints alike
+_OK, _RUNNING = int(KernelCode.OK), int(KernelCode.RUNNING)
+_BUDGET, _UNREACHABLE = int(KernelCode.BUDGET), int(KernelCode.UNREACHABLE)
+
+
 @njit
-def trace_packed(t, word, offsets):
-    """Padded indices from the start to ``t``, following the move field of each state word."""
+def trace_packed(t, word, offsets, out):
+    """Write the padded indices from the start to ``t`` into ``out``; returns their number.
+
+    Follows the move field of each state word. When ``out`` is too short nothing is
+    written: the caller grows it to the returned length and calls again. A buffer the
+    planner keeps instead of a new array per query: numba's boxing of a returned array
+    was about 1 us of the 3 us a short MovingAI query took.
+    """
     n = 1
     v = t
     while word[v] & _MOVE_MASK != START:
         v -= offsets[word[v] & _MOVE_MASK]
         n += 1
-    out = np.empty(n, np.int64)
+    if n > out.shape[0]:
+        return n
     v = t
     for k in range(n - 1, -1, -1):
         out[k] = v
         if k:
             v -= offsets[word[v] & _MOVE_MASK]
-    return out
+    return n
 
 
 @njit
@@ -94,7 +107,8 @@ def _relax(m, blocked, u, gu, dx, dy, dz, px, pxy, g, word, tag, h, size):
 
 
 @njit
-def _astar_kernel(occ, px, py, block_off, block_bit, offsets, s, t, max_exp, g, word, gen, h, size, expansions):
+def _astar_kernel(occ, px, py, block_off, block_bit, offsets, s, t, max_exp, g, word, gen, h, size, expansions,
+                  path):
     """Exact A* from padded index ``s`` to ``t``, resumable when the heap fills.
 
     Parameters
@@ -130,17 +144,20 @@ def _astar_kernel(occ, px, py, block_off, block_bit, offsets, s, t, max_exp, g, 
         left the kernel returns ``RUNNING`` and the caller grows it and calls again.
     size, expansions : int
         0, 0 to start; the returned values to resume after ``RUNNING``.
+    path : int64[:]
+        Receives the padded indices from ``s`` to ``t`` when OK (:func:`trace_packed`).
 
     Returns
     -------
-    code : KernelCode
-        OK, UNREACHABLE, BUDGET or RUNNING (heap full: grow it and resume).
+    code : int
+        A :class:`KernelCode` value as an int: OK, UNREACHABLE, BUDGET or RUNNING
+        (heap full: grow it and resume).
     expansions : int
     cost_cells : float
     size : int
         Heap entries in use (to resume).
-    path : int64[:]
-        Padded indices from ``s`` to ``t`` when OK, else empty.
+    n_path : int
+        Waypoints of the path when OK (written to ``path`` only if it has room), else 0.
     """
     # Unsigned indices: numba then emits no negative-index wraparound branch on
     # every array read. Offsets are passed as uint64 (two's complement), so
@@ -168,7 +185,7 @@ def _astar_kernel(occ, px, py, block_off, block_bit, offsets, s, t, max_exp, g, 
     while size > 0:
         # checked before the pop, so a resumed call continues exactly here
         if size > room:
-            return KernelCode.RUNNING, expansions, np.inf, size, np.empty(0, np.int64)
+            return _RUNNING, expansions, np.inf, size, 0
         u, _fu, gu, size = entry_heap_pop(h, size)
         wu = word[u]
         if wu >> _MOVE_BITS == closed:
@@ -176,9 +193,9 @@ def _astar_kernel(occ, px, py, block_off, block_bit, offsets, s, t, max_exp, g, 
         word[u] = wu | np.uint32(1 << _MOVE_BITS)
         expansions += 1
         if u == t:
-            return KernelCode.OK, expansions, gu, size, trace_packed(t, word, offsets)
+            return _OK, expansions, gu, size, trace_packed(t, word, offsets, path)
         if expansions >= max_exp:
-            return KernelCode.BUDGET, expansions, np.inf, size, np.empty(0, np.int64)
+            return _BUDGET, expansions, np.inf, size, 0
 
         # The bits come from an argument array, not ``1 << b``: with constant bits
         # LLVM splits the mask into 27 flags spilled to the stack and rebuilds
@@ -221,7 +238,7 @@ def _astar_kernel(occ, px, py, block_off, block_bit, offsets, s, t, max_exp, g, 
         size = _relax(23, blocked, u, gu, dx, dy, dz, px, pxy, g, word, tag, h, size)
         size = _relax(24, blocked, u, gu, dx, dy, dz, px, pxy, g, word, tag, h, size)
         size = _relax(25, blocked, u, gu, dx, dy, dz, px, pxy, g, word, tag, h, size)
-    return KernelCode.UNREACHABLE, expansions, np.inf, size, np.empty(0, np.int64)
+    return _UNREACHABLE, expansions, np.inf, size, 0
 
 
 def search_buffers(grid: VoxelGrid) -> StampedBuffers:
@@ -232,10 +249,11 @@ def search_buffers(grid: VoxelGrid) -> StampedBuffers:
 #: ``1 << b`` for each block bit ``b``, passed to the kernel as data (see the mask loop there)
 BLOCK_BITS = np.uint64(1) << np.arange(27, dtype=np.uint64)
 
-_OK, _RUNNING = int(KernelCode.OK), int(KernelCode.RUNNING)
-
 #: Heap entries a planner starts with; it doubles (outside the kernel) when a query needs more.
 HEAP_START = 1 << 14
+
+#: Waypoints the path buffer starts with; it grows when a path needs more.
+PATH_START = 1 << 10
 
 
 #: the largest expansion budget (docs/planners.md "Allowed values"): beyond every voxel
@@ -271,6 +289,7 @@ class AStar:
         self.cfg = config_or_kwargs(AStarConfig, cfg, kw)
         self._buf: StampedBuffers | None = None
         self._heap = entry_heap_new(HEAP_START)
+        self._path = np.empty(PATH_START, np.int64)
         self._lattice = LatticeSearcher()
 
     @classmethod
@@ -288,21 +307,33 @@ class AStar:
         return buf
 
     def search(self, grid: VoxelGrid, start, goal):
-        """Run the kernel; returns ``(code, expansions, cost_cells, padded_path)``."""
-        buf = self.buffers(grid)
+        """Run the kernel; returns ``(code, expansions, cost_cells, padded_path)``.
+
+        ``code`` is a :class:`KernelCode` value as a plain int, ``padded_path`` the padded
+        indices from start to goal (a new array) when the code is OK, else None.
+        """
+        buf = self._buf
+        if buf is None or buf.grid is not grid:  # buffers_for, inlined: the wrapper's time counts
+            buf = self.buffers(grid)
         gen = buf.next_gen()
         occ, px, py, block_u, bits, offsets_u, g, word = self._args
         s = start[0] + 1 + px * (start[1] + 1 + py * (start[2] + 1))  # PaddedGrid.index, inlined
         t = goal[0] + 1 + px * (goal[1] + 1 + py * (goal[2] + 1))
         h = self._heap
+        out = self._path
         size = exp = 0
         while True:
-            code, exp, cost, size, path = _astar_kernel(occ, px, py, block_u, bits, offsets_u, s, t,
-                                                        int(self.cfg.max_expansions), g, word, gen, h, size, exp)
+            code, exp, cost, size, n = _astar_kernel(occ, px, py, block_u, bits, offsets_u, s, t,
+                                                     int(self.cfg.max_expansions), g, word, gen, h, size, exp, out)
             if code != _RUNNING:
                 break
             h = self._heap = entry_heap_grow(h, size, h.shape[0] // 3)  # heap full: double it, resume
-        return code, exp, cost, (path if code == _OK else None)
+        if code != _OK:
+            return code, exp, cost, None
+        if n > out.shape[0]:  # a path longer than any before: grow the buffer, trace again
+            out = self._path = np.empty(max(n, 2 * out.shape[0]), np.int64)
+            trace_packed(t, word, offsets_u, out)
+        return code, exp, cost, out[:n].copy()  # a copy: the buffer is the next query's
 
     def plan(self, problem: Problem) -> PlanResult:
         t0 = time.perf_counter()
