@@ -42,11 +42,12 @@ successor, or once its ``f`` exceeds the expanded voxel's ``f`` by more than the
 voxel anyway). Pushing a state instead of stepping over it is always allowed, so the slacks
 trade scan length against heap work and never change the cost.
 
-The kernel sees flat arrays and scalars only: the padded occupancy as three axis-major
-bitsets (:func:`axis_bitsets`: a straight scan reads 64 voxels of each of its rows at once),
-the block's row offsets, the successor memo, the jump points' hash table and the heap; the
+The kernel sees flat arrays and scalars only: the padded occupancy as an x-major bitset
+and three bitsets of where a voxel's cross-section changes along x, y and z
+(:func:`scan_bitsets`: a straight scan reads 64 voxels' worth of its line at once), the
+block's row offsets, the successor memo, the jump points' hash table and the heap; the
 move and pruning tables are module globals (numba freezes them into the kernel). There are
-no per-voxel search arrays: a job holds 3/8 of the occupancy's bytes in bitsets and a table
+no per-voxel search arrays: a job holds half the occupancy's bytes in bitsets and a table
 of a few MB.
 Between two consecutive jump points the path is a straight run of one unit move, and
 :func:`_trace` writes out every voxel of it, so the planner returns the same waypoint form
@@ -66,7 +67,7 @@ from uavfire.errors import check, check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
 from uavfire.planners.astar import HEAP_START, MAX_EXPANSIONS
 from uavfire.planners.common import KernelCode, config_or_kwargs, octile_cells
-from uavfire.planners.heap import entry_heap_grow, entry_heap_new, entry_heap_pop, entry_heap_push
+from uavfire.planners.heap import entry_heap_grow, entry_heap_new, entry_heap_pop_bottom_up, entry_heap_push
 from uavfire.problem import PlanResult, Problem, Status, finish_path, is_lattice
 
 #: the motion model JPS is defined for (docs/planners.md "jps")
@@ -186,8 +187,11 @@ _RANKS = _RANK.copy()
 _AXIS = np.array([int(np.flatnonzero(m)[0]) for m in MOVES], np.int64)
 _SIGN = np.array([int(m[np.flatnonzero(m)[0]]) for m in MOVES], np.int64)
 _ALL = np.uint32((1 << _NMOVES) - 1)
-#: log2 of the successor memo's slots (:func:`_successors`): 2 MB, shared by every query
-_MEMO_BITS = 18
+#: log2 of the successor memo's slots (:func:`_successors`): 128 KB, shared by every query. A few
+#: thousand distinct (move, block) keys occur per map (4,223 misses in the 8.6 M lookups of the
+#: 50 M-voxel map's six queries, from 2,774 with 2 MB); a table that stays in L2 answers a lookup
+#: in a dozen cycles, one larger than L2 in about fifty (0.89x JPS's time on that map)
+_MEMO_BITS = 14
 MEMO_SLOTS = 1 << _MEMO_BITS
 #: the incoming-mask bit that marks the start voxel (no parent)
 _START_BIT = np.uint32(1 << START_MOVE)
@@ -197,7 +201,7 @@ _START_BIT = np.uint32(1 << START_MOVE)
 def _block_mask(xbits, u, row_off):
     """27-bit mask of the blocked voxels of the 3x3x3 block around padded index ``u``.
 
-    ``xbits`` is the occupancy as a bitset in x-major order (:func:`axis_bitsets`) and
+    ``xbits`` is the occupancy as a bitset in x-major order (:func:`scan_bitsets`) and
     ``row_off`` the bit offsets of the block's 9 rows (:func:`row_offsets`): a row's three
     voxels are three consecutive bits, which are the row's three block bits (bit
     ``(dx + 1) + 3 (dy + 1) + 9 (dz + 1)``), so the block is 9 two-word reads instead of 27
@@ -222,21 +226,63 @@ def _window(bits, i):
 _FRONT = 64
 
 
-def axis_bitsets(occ_padded: np.ndarray) -> np.ndarray:
-    """The padded occupancy (``(pz, py, px)``) as three bitsets, rows along x, y and z.
+#: the three axis-major voxel orders as transposes of the padded ``(pz, py, px)`` array: ``(j, i, p)``
+#: with ``p`` along the axis (x: ``(z, y, x)``, y: ``(z, x, y)``, z: ``(y, x, z)``)
+_AXIS_ORDERS = ((0, 1, 2), (0, 2, 1), (1, 2, 0))
 
-    Row ``k`` holds bit ``_FRONT + i`` = voxel blocked, ``i`` its index in x-major
-    (``x + px (y + py z)``), y-major (``y + py (x + px z)``) and z-major (``z + pz (x + px y)``)
-    order: along each axis a run of voxels is a run of bits, so a straight scan reads 64
-    voxels of each of its 9 rows at once (:func:`_same_run`). 3/8 of the occupancy's bytes.
+
+def scan_bitsets(occ_padded: np.ndarray) -> np.ndarray:
+    """The padded occupancy (``(pz, py, px)``) as the four bitsets the scans read.
+
+    Row 0 holds bit ``_FRONT + i`` = voxel blocked, ``i`` its x-major index
+    (``x + px (y + py z)``): a voxel's 3x3x3 block is 9 reads of it (:func:`_block_mask`).
+    Row ``1 + axis`` holds the *change bits* along x, y or z, in that axis's major order
+    (x-major as row 0, y-major ``y + py (x + px z)``, z-major ``z + pz (x + px y)``): bit
+    ``_FRONT + i`` set where the voxel's cross-section (the 3x3 voxels around it across the
+    axis) differs from the previous voxel's along the axis, or where that is not known (the
+    grid's first and last words). A straight scan finds where its block can next change in
+    one 64-bit read per 64 voxels (:func:`_constant_run`) instead of one read of each of its
+    9 rows. Half the occupancy's bytes; built once per grid.
     """
     occ = occ_padded != 0
     n = occ.size
-    out = np.zeros((3, (n + _FRONT + 127) // 64 + 1), np.uint64)
-    for k, order in enumerate(((0, 1, 2), (0, 2, 1), (1, 2, 0))):
+    words = (n + _FRONT + 127) // 64 + 1
+    out = np.zeros((4, words), np.uint64)
+    pz, py, px = occ.shape
+    for axis, order in enumerate(_AXIS_ORDERS):
+        bits = out[0] if axis == 0 else np.zeros(words, np.uint64)
         packed = np.packbits(np.ascontiguousarray(occ.transpose(order)).reshape(-1), bitorder="little")
-        out[k].view(np.uint8)[_FRONT // 8: _FRONT // 8 + packed.size] = packed
+        bits.view(np.uint8)[_FRONT // 8: _FRONT // 8 + packed.size] = packed
+        rl, ni = ((px, py), (py, px), (pz, px))[axis]
+        offs = np.array([rl * (i + ni * j) for j in (-1, 0, 1) for i in (-1, 0, 1)], np.int64)
+        _change_words(bits, offs, out[1 + axis])
     return out
+
+
+@njit
+def _change_words(bits, offs, out):
+    """Change bits (:func:`scan_bitsets`) of the axis-major occupancy bitset ``bits`` into ``out``.
+
+    ``offs`` are the bit offsets of the 9 rows of a cross-section from its centre. A word
+    whose rows would be read outside ``bits`` is all ones: a change bit set where nothing
+    changes only ends a scan's run early, one clear where something changes would be wrong.
+    """
+    lo = np.int64(0)
+    hi = np.int64(0)
+    for o in offs:
+        lo = min(lo, o)
+        hi = max(hi, o)
+    last = 64 * np.int64(bits.shape[0]) - 128  # a window reads two words
+    ones = ~np.uint64(0)
+    for w in range(out.shape[0]):
+        b = 64 * np.int64(w)
+        if b + lo - 1 < 0 or b + hi > last:
+            out[w] = ones
+            continue
+        acc = np.uint64(0)
+        for o in offs:
+            acc |= _window(bits, np.uint64(b + o)) ^ _window(bits, np.uint64(b + o - 1))
+        out[w] = acc
 
 
 def row_offsets(px: int, py: int) -> np.ndarray:
@@ -291,92 +337,103 @@ def _step(u, b, px, pxy):
     return u + np.uint64(_DX[b] + _DY[b] * px + _DZ[b] * pxy)
 
 
-def _row_masks() -> np.ndarray:
-    """``[axis, 3 (j + 1) + (i + 1)]``: the block bits of the row at perpendicular offsets ``(i, j)``
-    of a scan along ``axis`` (``(y, z)`` for x, ``(x, z)`` for y, ``(x, y)`` for z)."""
-    out = np.zeros((3, 9), np.uint64)
-    for j in (-1, 0, 1):
-        for i in (-1, 0, 1):
-            for c in (-1, 0, 1):
-                d = [(c, i, j), (i, c, j), (i, j, c)]
-                for axis in range(3):
-                    out[axis, 3 * (j + 1) + (i + 1)] |= np.uint64(1 << _block_bit(d[axis]))
-    return out
-
-
-_ROWS = _row_masks()
+#: per axis, the block bits of the block's middle slice across the axis (the voxel's own cross-section)
+_MID = np.array([sum(1 << _block_bit(d) for d in itertools.product((-1, 0, 1), repeat=3) if d[axis] == 0)
+                 for axis in range(3)], np.uint64)
+#: per axis, the block-bit distance between neighbours along it (x 1, y 3, z 9)
+_AXIS_SHIFT = np.array([1, 3, 9], np.uint64)
 
 
 @njit(inline="always")
-def _same_run(axbits, rowbits, memo, e, x, y, z, px, py, pz):
-    """How many voxels after ``(x, y, z)`` along the straight move ``e`` have the block the voxel
-    ``(x, y, z)``'s rows repeat, with ``e`` as its only successor (0 if that block has others).
+def _run_block(bv, axis):
+    """The block of a voxel whose cross-section along ``axis`` is that of the voxel with block ``bv``
+    on both sides too (the block of the voxels of a constant run, :func:`_constant_run`)."""
+    m = bv & _MID[axis]
+    sh = _AXIS_SHIFT[axis]
+    return m | (m << sh) | (m >> sh)
 
-    Each of the 9 rows of the scan (the voxels at one perpendicular offset, along the axis) is
-    read 64 bits at a time from the axis bitset; while every row keeps its value (free, or
-    blocked: a floor, a facade along the scan), every voxel's block is the same, so the
-    successors are too, and one lookup decides the whole run.
-    """
+
+@njit(inline="always")
+def _change_bit(rowbits, e, x, y, z, px, py, pz):
+    """Index in the flat scan bitsets of voxel ``(x, y, z)``'s change bit along straight move ``e``'s axis."""
     axis = _AXIS[e]
     if axis == 0:
-        a, i0, j0, rl, ni = x, y, z, px, py
+        a = x + px * (y + py * z)
     elif axis == 1:
-        a, i0, j0, rl, ni = y, x, z, py, px
+        a = y + py * (x + px * z)
     else:
-        a, i0, j0, rl, ni = z, x, y, pz, px
-    # the axis's bitset is a slice of the flat array: an offset, not a view (a view is an array
+        a = z + pz * (x + px * y)
+    # the axis's bits are a slice of the flat array: an offset, not a view (a view is an array
     # object whose reference count numba updates at every call)
-    off = axis * rowbits + _FRONT
-    up = _SIGN[e] > 0
+    return np.int64((1 + axis) * rowbits + _FRONT) + a
+
+
+@njit(inline="always")
+def _prefetch_scans(axbits, rowbits, moves, x, y, z, px, py, pz):
+    """Prefetch the first change word of each straight move of ``moves`` from ``(x, y, z)``.
+
+    The scans from one voxel start on unrelated cache lines, and the first read of each was
+    the most expensive instruction of a scan (``perf``): asked for together, the misses overlap.
+    """
+    while moves:
+        e = _lowest(moves)
+        moves &= moves - np.uint32(1)
+        if _RANKS[e] == 1:
+            bit = _change_bit(rowbits, e, x, y, z, px, py, pz)
+            prefetch(axbits, (bit + 1 if _SIGN[e] > 0 else bit - 63) >> 6)
+
+
+@njit(inline="always")
+def _constant_run(axbits, rowbits, e, x, y, z, px, py, pz):
+    """How many voxels after ``(x, y, z)`` along the straight move ``e`` have the block of a run of
+    ``(x, y, z)``'s cross-section (:func:`_run_block`); 0 or more.
+
+    The cross-section is the same on ``[pos, p1)``, ``p1`` the next change bit along the axis
+    (:func:`scan_bitsets`), so the voxels ``pos + 1 .. p1 - 2`` (whose blocks lie inside it)
+    have that block: one read of 64 change bits per 64 voxels (the grid's blocked border is a
+    change on every scan line, so the loop ends).
+    """
+    bit = _change_bit(rowbits, e, x, y, z, px, py, pz)
     k = 0
-    blocked = np.uint64(0)
-    ones = ~np.uint64(0)
+    if _SIGN[e] > 0:
+        while True:
+            w = _window(axbits, np.uint64(bit + 1 + k))  # bit 0: the voxel pos + 1 + k
+            if w:
+                return max(k + _ctz(w) - 1, 0)
+            k += 64
     while True:
-        pos = a + k if up else a - k
-        acc = np.uint64(0)
-        r = 0
-        for j in range(j0 - 1, j0 + 2):
-            for i in range(i0 - 1, i0 + 2):
-                base = rl * (i + ni * j) + off
-                w = _window(axbits, np.uint64(base + pos if up else base + pos - 63))
-                val = (w & np.uint64(1)) if up else (w >> np.uint64(63))
-                if val:
-                    w ^= ones
-                    if k == 0:
-                        blocked |= _ROWS[axis, r]
-                acc |= w
-                r += 1
-        if k == 0 and _successors(blocked, e, memo) != np.uint32(1 << e):
-            return 0
-        if acc == 0:
-            k += 62
-            continue
-        q = _ctz(acc) if up else _clz(acc)  # the first change of a row, q voxels ahead of pos
-        if q > 2:
-            k += q - 2
-        return k
+        w = _window(axbits, np.uint64(bit - 63 - k))  # bit 63: the voxel pos - k
+        if w:
+            # the last change at or below pos - k, at pos - k - clz: constant from there to pos
+            return max(k + _clz(w) - 1, 0)
+        k += 64
 
 
 @njit
-def _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, e, gu, dx, dy, dz, fcap):
-    """Scan straight along move ``e`` from ``u`` (cost ``gu``, ``dx, dy, dz`` to the goal).
+def _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, bu, e, gu, dx, dy, dz, fcap):
+    """Scan straight along move ``e`` from ``u`` (block ``bu``, cost ``gu``, ``dx, dy, dz`` to the goal).
 
     Returns ``(found, v, gv, dx, dy, dz)``: ``found`` with the jump point ``v`` (the goal,
     a state with another successor, or ``f > fcap``), or not found (the scan died).
 
     Runs of voxels with one and the same block whose only successor is ``e`` are stepped
-    over 62 at a time (:func:`_same_run`): there only the goal and the ``f`` cap can stop the
-    scan, and both are found without visiting the voxels (``f`` does not decrease along a
-    scan: the heuristic is consistent).
+    over 64 at a time (:func:`_constant_run`): there only the goal and the ``f`` cap can stop
+    the scan, and both are found without visiting the voxels (``f`` does not decrease along
+    a scan: the heuristic is consistent). The run's block comes from the block of the voxel
+    it starts at (:func:`_run_block`), which the scan has already read.
     """
     v = u
+    bv = bu
     gv = gu
     ax = _AXIS[e]
+    only = np.uint32(1 << e)
     while True:
         k = 0
         # unless the next voxel is already over the cap (most scans across the goal's direction)
         if _f_after(gv, dx, dy, dz, e, 1) <= fcap:
-            k = _same_run(axbits, rowbits, memo, e, dx + tx, dy + ty, dz + tz, px, py, pz)
+            k = _constant_run(axbits, rowbits, e, dx + tx, dy + ty, dz + tz, px, py, pz)
+            if k > 0 and _successors(_run_block(bv, ax), e, memo) != only:
+                k = 0
         if k > 0:
             # the goal on the run: stop on it (it is a jump point)
             if ax == 0:
@@ -412,10 +469,11 @@ def _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, 
         dz += _DZ[e]
         if v == t or gv + octile_cells(abs(dx), abs(dy), abs(dz)) > fcap:
             return True, v, gv, dx, dy, dz
-        s = _successors(_block_mask(axbits, v, block_off), e, memo)
+        bv = _block_mask(axbits, v, block_off)
+        s = _successors(bv, e, memo)
         if s == 0:
             return False, v, gv, dx, dy, dz
-        if s != np.uint32(1 << e):
+        if s != only:
             return True, v, gv, dx, dy, dz
 
 
@@ -446,14 +504,17 @@ def _jump2(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, 
         dz += _DZ[b]
         if v == t or gv + octile_cells(abs(dx), abs(dy), abs(dz)) > fcap:
             return True, v, gv, dx, dy, dz
-        s = _successors(_block_mask(axbits, v, block_off), b, memo)
+        bv = _block_mask(axbits, v, block_off)
+        s = _successors(bv, b, memo)
         if s & ~_NAT[b]:
             return True, v, gv, dx, dy, dz
         rest = s & ~np.uint32(1 << b)
+        _prefetch_scans(axbits, rowbits, rest, dx + tx, dy + ty, dz + tz, px, py, pz)
         while rest:
             e = _lowest(rest)
             rest &= rest - np.uint32(1)
-            if _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, v, e, gv, dx, dy, dz, fsub)[0]:
+            if _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, v, bv, e, gv, dx, dy, dz,
+                      fsub)[0]:
                 return True, v, gv, dx, dy, dz
         if not s & np.uint32(1 << b):
             return False, v, gv, dx, dy, dz
@@ -472,15 +533,18 @@ def _jump3(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, 
         dz += _DZ[b]
         if v == t or gv + octile_cells(abs(dx), abs(dy), abs(dz)) > fcap:
             return True, v, gv, dx, dy, dz
-        s = _successors(_block_mask(axbits, v, block_off), b, memo)
+        bv = _block_mask(axbits, v, block_off)
+        s = _successors(bv, b, memo)
         if s & ~_NAT[b]:
             return True, v, gv, dx, dy, dz
         rest = s & ~np.uint32(1 << b)
+        _prefetch_scans(axbits, rowbits, rest, dx + tx, dy + ty, dz + tz, px, py, pz)
         while rest:
             e = _lowest(rest)
             rest &= rest - np.uint32(1)
             if _RANKS[e] == 1:
-                live = _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, v, e, gv, dx, dy, dz, fsub)[0]
+                live = _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, v, bv, e, gv, dx, dy, dz,
+                              fsub)[0]
             else:
                 live = _jump2(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, v, e, gv, dx, dy, dz, fcap,
                               fsub)[0]
@@ -586,10 +650,10 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
     Parameters
     ----------
     axbits : uint64[:]
-        The padded occupancy (the border blocked) as x-, y- and z-major bitsets (:func:`axis_bitsets`),
-        flattened: the y- and z-major ones start at bit ``rowbits`` and ``2 rowbits``.
+        The padded occupancy (the border blocked) as an x-major bitset, then its change bits along
+        x, y and z (:func:`scan_bitsets`), flattened: axis ``k``'s starts at bit ``(1 + k) rowbits``.
     rowbits : int
-        Bits per axis bitset.
+        Bits per bitset.
     px, py, pz : int
         Padded extents.
     block_off : uint64[9]
@@ -625,7 +689,7 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
         As :func:`~uavfire.planners.astar._astar_kernel`, with the table's entries; ``path``
         holds every voxel.
     """
-    axbits, block_off, memo = borrowed(axbits), borrowed(block_off), borrowed(memo)
+    axbits, block_off, memo, tab, h = borrowed(axbits), borrowed(block_off), borrowed(memo), borrowed(tab), borrowed(h)
     gen = np.uint32(gen)
     pxu = np.uint64(px)
     pyu = np.uint64(py)
@@ -659,7 +723,8 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
     while size > 0:
         if size > room or count > table_room:
             return KernelCode.RUNNING, expansions, np.inf, size, count, np.empty(0, np.int64)
-        u, fu, gu, size = entry_heap_pop(h, size)
+        # entry_heap_pop's result and heap after it, with one compare a level on the way down (inlined)
+        u, fu, gu, size = entry_heap_pop_bottom_up(h, size)
         ru = tab[_slot(tab, u, gen)]
         if gu > ru.g + TIE_CELLS:
             continue  # stale: a cheaper entry exists
@@ -688,12 +753,13 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
         fcap = fu + slack
         fcap_diag = fu + slack_diag
         gu = ru.g
+        _prefetch_scans(axbits, rowbits, succ, dx + tx, dy + ty, dz + tz, px, py, pz)
         while succ:
             b = _lowest(succ)
             succ &= succ - np.uint32(1)
             if _RANKS[b] == 1:
-                found, v, gv, vx, vy, vz = _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu,
-                                                  dx, dy, dz, fcap)
+                found, v, gv, vx, vy, vz = _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u,
+                                                  blocked, b, gu, dx, dy, dz, fcap)
             elif _RANKS[b] == 2:
                 found, v, gv, vx, vy, vz = _jump2(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu,
                                                   dx, dy, dz, fcap_diag, fcap)
@@ -790,11 +856,11 @@ class JPS:
         return cls(cfg)
 
     def grid_args(self, grid: VoxelGrid):
-        """What the kernel reads of ``grid``: its axis bitsets (built once per grid, 3/8 of the
+        """What the kernel reads of ``grid``: its scan bitsets (built once per grid, half the
         occupancy's bytes; docs/planners.md "jps" has their cost) and extents."""
         if self._grid is not grid:
             pg = grid.padded
-            bits = axis_bitsets(pg.occ.reshape(pg.pz, pg.py, pg.px))
+            bits = scan_bitsets(pg.occ.reshape(pg.pz, pg.py, pg.px))
             # flat, each axis's bitset at an offset of rowbits bits (the kernel takes no views)
             self._args = (bits.reshape(-1), 64 * bits.shape[1], pg.px, pg.py, pg.pz, row_offsets(pg.px, pg.py))
             self._grid = grid
