@@ -430,7 +430,7 @@ def _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, 
     while True:
         k = 0
         # unless the next voxel is already over the cap (most scans across the goal's direction)
-        if _f_after(gv, dx, dy, dz, e, 1) <= fcap:
+        if fcap == np.inf or _f_after(gv, dx, dy, dz, e, 1) <= fcap:
             k = _constant_run(axbits, rowbits, e, dx + tx, dy + ty, dz + tz, px, py, pz)
             if k > 0 and _successors(_run_block(bv, ax), e, memo) != only:
                 k = 0
@@ -445,7 +445,7 @@ def _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, 
             stop = k + 1
             if on_line and 0 < to_goal <= k:
                 stop = to_goal
-            if _f_after(gv, dx, dy, dz, e, k) > fcap:  # the first voxel over the cap (binary search)
+            if fcap < np.inf and _f_after(gv, dx, dy, dz, e, k) > fcap:  # the first voxel over the cap (binary search)
                 lo, hi = 0, k  # f(lo) <= fcap < f(hi)
                 while hi - lo > 1:
                     mid = (lo + hi) // 2
@@ -467,7 +467,7 @@ def _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, 
         dx += _DX[e]
         dy += _DY[e]
         dz += _DZ[e]
-        if v == t or gv + octile_cells(abs(dx), abs(dy), abs(dz)) > fcap:
+        if v == t or (fcap < np.inf and gv + octile_cells(abs(dx), abs(dy), abs(dz)) > fcap):
             return True, v, gv, dx, dy, dz
         bv = _block_mask(axbits, v, block_off)
         s = _successors(bv, e, memo)
@@ -502,7 +502,7 @@ def _jump2(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, 
         dx += _DX[b]
         dy += _DY[b]
         dz += _DZ[b]
-        if v == t or gv + octile_cells(abs(dx), abs(dy), abs(dz)) > fcap:
+        if v == t or (fcap < np.inf and gv + octile_cells(abs(dx), abs(dy), abs(dz)) > fcap):
             return True, v, gv, dx, dy, dz
         bv = _block_mask(axbits, v, block_off)
         s = _successors(bv, b, memo)
@@ -531,7 +531,7 @@ def _jump3(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, 
         dx += _DX[b]
         dy += _DY[b]
         dz += _DZ[b]
-        if v == t or gv + octile_cells(abs(dx), abs(dy), abs(dz)) > fcap:
+        if v == t or (fcap < np.inf and gv + octile_cells(abs(dx), abs(dy), abs(dz)) > fcap):
             return True, v, gv, dx, dy, dz
         bv = _block_mask(axbits, v, block_off)
         s = _successors(bv, b, memo)
@@ -666,7 +666,8 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
         Expansion budget (pops that expand a voxel).
     slack, slack_diag : float
         A straight scan (or a diagonal's sub-scan), and a diagonal's own step, stops and pushes
-        where ``f`` exceeds the expanded voxel's by more (cells).
+        where ``f`` exceeds the expanded voxel's by more (cells); ``5 (px + py + pz)`` or more,
+        which no scan can reach, is no cap (the default straight slack).
     tab : ENTRY[:]
         The jump points' hash table (:data:`ENTRY`, a power of two of slots, :func:`_slot`): per
         jump point ``key`` (its padded index), ``stamp`` (``gen``: of this query; any other value:
@@ -701,6 +702,9 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
     ty = np.int64(r % pyu)
     tz = np.int64(r // pyu)
     room = h.shape[0] // 3 - 26
+    # along a scan (a diagonal, then a straight sub-scan) g grows by at most (sqrt 3 + 1) and h is
+    # at most sqrt 3 times the largest extent, so f never exceeds the expanded voxel's by more
+    no_cap = 5.0 * (px + py + pz)
     # one expansion's jump points (at most 26), relaxed after its scans
     found_v = np.empty(26, np.uint64)
     found_g = np.empty(26, np.float64)
@@ -750,8 +754,9 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
         dx = np.int64(u - r * pxu) - tx
         dy = np.int64(r % pyu) - ty
         dz = np.int64(r // pyu) - tz
-        fcap = fu + slack
-        fcap_diag = fu + slack_diag
+        # a slack no scan can exceed is no cap: the scans then skip their f tests
+        fcap = fu + slack if slack < no_cap else np.inf
+        fcap_diag = fu + slack_diag if slack_diag < no_cap else np.inf
         gu = ru.g
         _prefetch_scans(axbits, rowbits, succ, dx + tx, dy + ty, dz + tz, px, py, pz)
         while succ:
