@@ -26,7 +26,9 @@ after a 3-axis move, 3 after a 2-axis one, 1 after a straight one).
 
 *States, ties.* A voxel keeps its best ``g`` and the set of incoming moves that reach it
 at that cost (a 26-bit mask, and the subset already expanded): a move arriving at equal
-cost after the voxel was expanded pushes it again and only the new moves are expanded.
+cost after the voxel was expanded pushes it again and only the new moves are expanded,
+scanning only the successors they add (the others were scanned from the same voxel at the
+same cost).
 States at a higher cost than the voxel's best are never on an optimal path and are
 dropped. ``g`` values that differ by less than :data:`TIE_CELLS` are the same cost
 written in another order of sqrt 2 and sqrt 3 terms.
@@ -330,6 +332,20 @@ def _successors(blocked, a, memo):
             legal &= ~np.uint32(1 << _ALT_B[k])
     memo[slot] = (key << np.uint64(32)) | np.uint64(legal)
     return legal
+
+
+@njit(inline="always")
+def _successors_of(blocked, moves, memo):
+    """Union of :func:`_successors` over the incoming moves of mask ``moves`` (bit 26: the start)."""
+    succ = np.uint32(0)
+    if moves & _START_BIT:
+        succ = _successors(blocked, START_MOVE, memo)
+    moves &= _ALL
+    while moves:
+        a = _lowest(moves)
+        moves &= moves - np.uint32(1)
+        succ |= _successors(blocked, a, memo)
+    return succ
 
 
 @njit
@@ -735,6 +751,7 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
         pending = ru.inmask & ~ru.done
         if pending == 0:
             continue
+        done = ru.done
         ru.done |= pending
         expansions += 1
         if u == t:
@@ -742,14 +759,12 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
         if expansions >= max_exp:
             return KernelCode.BUDGET, expansions, np.inf, size, count, np.empty(0, np.int64)
         blocked = _block_mask(axbits, u, block_off)
-        succ = np.uint32(0)
-        if pending & _START_BIT:
-            succ = _successors(blocked, START_MOVE, memo)
-        moves = pending & _ALL
-        while moves:
-            a = _lowest(moves)
-            moves &= moves - np.uint32(1)
-            succ |= _successors(blocked, a, memo)
+        succ = _successors_of(blocked, pending, memo)
+        if done:
+            # expanded before at this cost by other moves (a tie): their scans were run from the same
+            # voxel at the same g and found what these would (relaxing it again changes nothing).
+            # 9.7 % of the expansions on the 50 M-voxel map are such re-expansions
+            succ &= ~_successors_of(blocked, done, memo)
         r = u // pxu
         dx = np.int64(u - r * pxu) - tx
         dy = np.int64(r % pyu) - ty
