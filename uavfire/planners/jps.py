@@ -189,6 +189,8 @@ _RANKS = _RANK.copy()
 _AXIS = np.array([int(np.flatnonzero(m)[0]) for m in MOVES], np.int64)
 _SIGN = np.array([int(m[np.flatnonzero(m)[0]]) for m in MOVES], np.int64)
 _ALL = np.uint32((1 << _NMOVES) - 1)
+#: the moves of rank 2 and 3
+_DIAGONALS = np.uint32(sum(1 << b for b in range(_NMOVES) if _RANK[b] > 1))
 #: log2 of the successor memo's slots (:func:`_successors`): 128 KB, shared by every query. A few
 #: thousand distinct (move, block) keys occur per map (4,223 misses in the 8.6 M lookups of the
 #: 50 M-voxel map's six queries, from 2,774 with 2 MB); a table that stays in L2 answers a lookup
@@ -721,12 +723,10 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
     # along a scan (a diagonal, then a straight sub-scan) g grows by at most (sqrt 3 + 1) and h is
     # at most sqrt 3 times the largest extent, so f never exceeds the expanded voxel's by more
     no_cap = 5.0 * (px + py + pz)
-    # one expansion's jump points (at most 26), relaxed after its scans
+    # one expansion's jump points, by the move that found them, relaxed after its scans
     found_v = np.empty(26, np.uint64)
     found_g = np.empty(26, np.float64)
     found_f = np.empty(26, np.float64)
-    found_b = np.empty(26, np.int64)
-    nfound = 0
     # at most half full after an expansion's 26 insertions: short probe runs
     table_room = tab.shape[0] // 2 - 26
     if size == 0 and expansions == 0:
@@ -774,9 +774,18 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
         fcap_diag = fu + slack_diag if slack_diag < no_cap else np.inf
         gu = ru.g
         _prefetch_scans(axbits, rowbits, succ, dx + tx, dy + ty, dz + tz, px, py, pz)
-        while succ:
-            b = _lowest(succ)
-            succ &= succ - np.uint32(1)
+        # the diagonal scans first: they mostly end at their first step with a jump point, whose
+        # table slot (prefetched) then has the long straight scans' time to arrive
+        order = succ & _DIAGONALS
+        rest = succ & ~_DIAGONALS
+        if not order:
+            order, rest = rest, np.uint32(0)
+        found_mask = np.uint32(0)
+        while order:
+            b = _lowest(order)
+            order &= order - np.uint32(1)
+            if not order:
+                order, rest = rest, np.uint32(0)
             if _RANKS[b] == 1:
                 found, v, gv, vx, vy, vz = _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u,
                                                   blocked, b, gu, dx, dy, dz, fcap)
@@ -787,17 +796,18 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
                 found, v, gv, vx, vy, vz = _jump3(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu,
                                                   dx, dy, dz, fcap_diag, fcap)
             if found:
-                # relaxed after the scans, in the same order: the scans never read the table, so
-                # its (cache-missing) slot is prefetched now and arrives while the next scans run
+                # relaxed after the scans, in move order (the heap's tie order does not depend on
+                # the scan order): the scans never read the table, so its (cache-missing) slot is
+                # prefetched now and arrives while the next scans run
                 prefetch(tab, _home(tab, v))
-                found_v[nfound] = v
-                found_g[nfound] = gv
-                found_f[nfound] = gv + octile_cells(abs(vx), abs(vy), abs(vz))
-                found_b[nfound] = b
-                nfound += 1
-        for k in range(nfound):
-            size, count = _relax(found_v[k], found_g[k], found_b[k], u, found_f[k], tab, gen, h, size, count)
-        nfound = 0
+                found_v[b] = v
+                found_g[b] = gv
+                found_f[b] = gv + octile_cells(abs(vx), abs(vy), abs(vz))
+                found_mask |= np.uint32(1 << b)
+        while found_mask:
+            b = _lowest(found_mask)
+            found_mask &= found_mask - np.uint32(1)
+            size, count = _relax(found_v[b], found_g[b], b, u, found_f[b], tab, gen, h, size, count)
         if size > 0:  # the next pop's slot, fetched while this loop ends
             prefetch(tab, _home(tab, np.uint64(np.int64(h[2]))))
     return KernelCode.UNREACHABLE, expansions, np.inf, size, count, np.empty(0, np.int64)
