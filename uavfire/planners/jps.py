@@ -789,6 +789,12 @@ def _jps_kernel(axbits, rowbits, px, py, pz, block_off, memo, s, t, max_exp, sla
             if _RANKS[b] == 1:
                 found, v, gv, vx, vy, vz = _jump1(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u,
                                                   blocked, b, gu, dx, dy, dz, fcap)
+            elif (_step(u, b, px, pxy) == t
+                  or gu + _COST[b] + octile_cells(abs(dx + _DX[b]), abs(dy + _DY[b]), abs(dz + _DZ[b])) > fcap_diag):
+                # the diagonal scan's first step, which ends most of them (its f rises over the cap
+                # of 0 slack): taken here, without the call (its 20 arguments are spilled to the stack)
+                found, v, gv = True, _step(u, b, px, pxy), gu + _COST[b]
+                vx, vy, vz = dx + _DX[b], dy + _DY[b], dz + _DZ[b]
             elif _RANKS[b] == 2:
                 found, v, gv, vx, vy, vz = _jump2(axbits, rowbits, block_off, memo, px, py, pz, tx, ty, tz, pxy, t, u, b, gu,
                                                   dx, dy, dz, fcap_diag, fcap)
