@@ -68,6 +68,9 @@ _NO_GAUGE = np.zeros((1, 3), np.float64)
 _ROW_DY26 = np.tile(np.arange(-1, 2, dtype=np.int64), 3)
 _ROW_DZ26 = np.repeat(np.arange(-1, 2, dtype=np.int64), 3)
 _EPS = 1e-6
+#: the lattice's block read, compiled again to be inlined into SIPP's search loop (once an
+#: expansion; called, its five arrays cost 35 words of arguments)
+_read_block = njit(inline="always")(read_block.py_func)
 
 
 @njit
@@ -174,6 +177,18 @@ _VM_RES = 1 << 28
 _VM_INDEX = (1 << 28) - 1
 
 
+@njit(inline="always")
+def _touch_free(v, vmap, vg, tl):
+    """:func:`_touch` of a voxel without a reservation (:data:`_VM_RES` clear), the common case,
+    inlined into the search loop (called, its arrays cost about 30 words of arguments each time)."""
+    k = tl[0] + 1
+    tl[k] = v
+    tl[0] = k
+    vg[v] = np.inf
+    vmap[v] = _VM_SEEN
+    return np.int64(_VM_SEEN)
+
+
 @njit
 def _touch(v, vmap, vg, tl, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, buf_lo, buf_hi, ilo, ihi,
            h):
@@ -187,16 +202,12 @@ def _touch(v, vmap, vg, tl, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ig
     unvisited record (``g = inf``) per safe interval, at least one (a voxel never safe
     keeps its count, 0, in it), with heuristic ``h``. The caller guarantees capacity.
     """
-    k = tl[0] + 1
-    tl[k] = v
-    tl[0] = k
-    vg[v] = np.inf
-    if not (vmap[v] & _VM_RES):
-        vmap[v] = _VM_SEEN
+    reserved = vmap[v] & _VM_RES
+    _touch_free(v, vmap, vg, tl)
+    if not reserved:
         return np.int64(_VM_SEEN), ns
     n = _safe_intervals(v, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, buf_lo, buf_hi, ilo, ihi)
     if n == 1 and ilo[0] == -np.inf and ihi[0] == np.inf:
-        vmap[v] = _VM_SEEN
         return np.int64(_VM_SEEN), ns
     si = st.view(np.int64)
     for j in range(max(n, 1)):
@@ -214,7 +225,7 @@ def _touch(v, vmap, vg, tl, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ig
     return np.int64(e), ns + max(n, 1)
 
 
-@njit
+@njit(inline="always")
 def _h_at(x, y, z, tx, ty, tz, hmode, hc, hv, W):
     """Heuristic at voxel ``(x, y, z)``: ``hmode`` 0: :func:`_h_s`; 1: the gauge ``W``."""
     if hmode == 0:
@@ -505,7 +516,7 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
         r = u // rpx
         uy = r % rpy - 1
         uz = r // rpy - 1
-        any_blocked = read_block(bits, rw, ux + pad, uy + pad, uz + pad, py, reach, row_dy, row_dz, blocked)
+        any_blocked = _read_block(bits, rw, ux + pad, uy + pad, uz + pad, py, reach, row_dy, row_dz, blocked)
         nwt = nw if any_blocked else 0  # a free block: no move's sweep to test
         in_start = ux == sx and uy == sy
         in_goal = ux == tx and uy == ty
@@ -566,11 +577,12 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
                 if nc < 0:
                     continue  # more reservations than the buffer: treat the move as blocked (conservative)
             if not (e & _VM_SEEN):  # first sight of this voxel in this search
-                hq = 0.0  # only a busy voxel's records keep their heuristic
                 if e & _VM_RES:
                     hq = _h_at(ux + mdx[m], uy + mdy[m], uz + mdz[m], tx, ty, tz, hmode, hc, hv, W)
-                e, ns = _touch(wv, vmap, vg, tl, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi,
-                               buf_lo, buf_hi, ilo, ihi, hq)
+                    e, ns = _touch(wv, vmap, vg, tl, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo,
+                                   ign_hi, buf_lo, buf_hi, ilo, ihi, hq)
+                else:
+                    e = _touch_free(wv, vmap, vg, tl)
             if not (e & _VM_BUSY):
                 # one safe interval, (-inf, inf): the loop below with dep = max(gu, -inf + eps)
                 dep = gu
@@ -630,7 +642,7 @@ def _node_move(q, vmv, si):
     return np.int64(vmv[q] & 255) - 1
 
 
-@njit
+@njit(inline="always")
 def _heading_move(q, vmap, vmv, si, roff, vert):
     """The last non-vertical move on the way to node ``q`` (-1: none yet), its heading.
 
