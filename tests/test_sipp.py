@@ -261,8 +261,8 @@ def test_sipp_goal_held_until_late_arrives_right_after_it_is_free():
 
 def test_sipp_reuses_clean_buffers_between_searches():
     """The kernel's per-voxel arrays are kept on the grid between searches: after every search
-    (found, unreachable, out of budget) the voxel map is all zero again, and a search on a used
-    grid gives what the same search gives on a fresh one."""
+    (found, unreachable, out of budget) the voxel map and the near map are all zero again, and a
+    search on a used grid gives what the same search gives on a fresh one."""
     rng = np.random.default_rng(7)
     occ = (rng.random((3, 9, 9)) < 0.2).astype(np.uint8)
     occ[:, 0, 0] = 0
@@ -277,7 +277,7 @@ def test_sipp_reuses_clean_buffers_between_searches():
     for motion in (None, MS):
         for goal, budget in runs:
             code, exp, tp, _ = sipp_plan(used, (0, 0, 0), goal, UAV, res, 50, 1.0, budget, motion=motion, takeoff_top_z=2)
-            assert not _buffers(used).vmap.any()
+            assert not _buffers(used).vmap.any() and not _buffers(used).near.any()
             fresh = VoxelGrid(occ.copy(), 5.0)
             code2, exp2, tp2, _ = sipp_plan(fresh, (0, 0, 0), goal, UAV, res, 50, 1.0, budget, motion=motion,
                                             takeoff_top_z=2)
@@ -288,7 +288,7 @@ def test_sipp_reuses_clean_buffers_between_searches():
                 assert np.array_equal(tp.vox, tp2.vox) and np.array_equal(tp.wait_s, tp2.wait_s)
         boxed = VoxelGrid(walled, 5.0)
         code, _, tp, _ = sipp_plan(boxed, (0, 0, 0), (8, 8, 2), UAV, res, 50, 1.0, motion=motion, takeoff_top_z=2)
-        assert code == KernelCode.UNREACHABLE and not _buffers(boxed).vmap.any()
+        assert code == KernelCode.UNREACHABLE and not _buffers(boxed).vmap.any() and not _buffers(boxed).near.any()
     assert codes == {KernelCode.OK, KernelCode.BUDGET}
 
 

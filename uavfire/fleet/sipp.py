@@ -175,6 +175,37 @@ _VM_BUSY = 1 << 31
 _VM_CLOSED = 1 << 30
 _VM_RES = 1 << 28
 _VM_INDEX = (1 << 28) - 1
+#: the *near map* (``near``, uint8 per cell of 4 x 4 x 2 reservation-index voxels): nonzero where a
+#: voxel of the cell has a voxel holding a reservation (any owner) within a move's reach
+_NEAR_SHIFT_XY = 2
+_NEAR_SHIFT_Z = 1
+
+
+@njit
+def near_cells(rpx, rpy, rpz):
+    """The near map's extent in cells (x, y, z) for a reservation index of ``rpx x rpy x rpz`` voxels."""
+    return (rpx >> _NEAR_SHIFT_XY) + 1, (rpy >> _NEAR_SHIFT_XY) + 1, (rpz >> _NEAR_SHIFT_Z) + 1
+
+
+@njit(inline="always")
+def _near_index(v, rpx, rpy, ncx, ncy):
+    """The near-map cell of voxel ``v`` (reservation index)."""
+    r = v // rpx
+    return (((r // rpy) >> _NEAR_SHIFT_Z) * ncy + ((r % rpy) >> _NEAR_SHIFT_XY)) * ncx + ((v % rpx) >> _NEAR_SHIFT_XY)
+
+
+@njit
+def _mark_near(v, near, val, rpx, rpy, ncx, ncy, ncz, bx, by, bz):
+    """Set to ``val`` the near-map cells of every voxel within ``(bx, by, bz)`` cells of voxel ``v``
+    (reservation index): at most 2 x 2 x 2 cells when the reach is at most the cell's half-widths."""
+    px = v % rpx
+    r = v // rpx
+    py = r % rpy
+    pz = r // rpy
+    for cz in range(max(pz - bz, 0) >> _NEAR_SHIFT_Z, min((pz + bz) >> _NEAR_SHIFT_Z, ncz - 1) + 1):
+        for cy in range(max(py - by, 0) >> _NEAR_SHIFT_XY, min((py + by) >> _NEAR_SHIFT_XY, ncy - 1) + 1):
+            for cx in range(max(px - bx, 0) >> _NEAR_SHIFT_XY, min((px + bx) >> _NEAR_SHIFT_XY, ncx - 1) + 1):
+                near[(cz * ncy + cy) * ncx + cx] = val
 
 
 @njit(inline="always")
@@ -244,6 +275,20 @@ def _earliest_clear(dep, dur, n, buf_lo, buf_hi):
     return dep
 
 
+@njit(inline="always")
+def _move_legal(m, vert, vert_anywhere, in_goal, in_start, uz, mdz, top_z, blocked, req, nwt):
+    """Whether move ``m`` may leave the expanded voxel: a vertical move only in an exempt
+    column (:func:`_sipp_kernel`), and none of its block bits blocked (the first ``nwt`` words
+    of ``blocked``; 0: a free block)."""
+    if vert[m] and not vert_anywhere:
+        if not (in_goal or (in_start and max(uz, uz + mdz[m]) <= top_z)):
+            return False
+    for w in range(nwt):
+        if blocked[w] & req[m, w]:
+            return False
+    return True
+
+
 @njit
 def _room(st, ns, new_per_exp, tl, touches, hsize, hp, pushes):
     """Whether one more expansion fits: its new records in ``st``, its touches in ``tl``,
@@ -255,7 +300,7 @@ def _room(st, ns, new_per_exp, tl, touches, hsize, hp, pushes):
 @njit
 def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, vert,
                  vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, s, t, ready_s, max_exp, vmap, vg,
-                 vmv, chunks, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi):
+                 vmv, near, chunks, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi):
     """SIPP over a move set from ``s`` to ``t`` (reservation indices), on the ground at ``ready_s``.
 
     States are keyed by the *reservation* index (one-voxel padding, that of
@@ -309,6 +354,9 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
         Zeros, one per reservation-index voxel (see the comment above the kernel).
     vg : float64[:], vmv : uint16[:]
         One per reservation-index voxel, uninitialised: a free voxel's state.
+    near : uint8[:]
+        Zeros, the near map (:func:`near_cells`): set here around the reservations, cleared
+        before returning.
     chunks : uint8[:]
         One per :data:`CHUNK_VOXELS` voxels: set where this search wrote (:class:`_Buffers`).
     keys .. shift : reservation arrays (:class:`~uavfire.fleet.reservations.Reservations`)
@@ -343,10 +391,18 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
     # the voxels this search touches, to clear vmap behind it (the caller keeps the arrays)
     tl = np.empty(1 << 14, np.int64)
     tl[0] = 0
-    # mark the voxels that hold a reservation (vmap is zero): one pass over the table's keys
+    # mark the voxels that hold a reservation (vmap is zero) and the near map's cells around them:
+    # one pass over the table's keys. A move and its cover stay within the moves' bounding box
+    # (segment_cover's candidates lie in the segment's box), so an expansion whose cell is clear
+    # has no reservation on any move it may make.
+    ncx, ncy, ncz = near_cells(rpx, rpy, vmap.size // (rpx * rpy))
+    bx = np.max(np.abs(mdx))
+    by = np.max(np.abs(mdy))
+    bz = np.max(np.abs(mdz))
     for i in range(keys.size):
         if keys[i] != -1:
             vmap[keys[i]] = _VM_RES
+            _mark_near(keys[i], near, 1, rpx, rpy, ncx, ncy, ncz, bx, by, bz)
 
     tx = t % rpx - 1
     r = t // rpx
@@ -380,8 +436,8 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
         code, goal, hsize, ns, expansions = _sipp_search(
             bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, vert,
             vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, t, tx, ty, tz, max_exp, vmap, vg, vmv,
-            keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl, blocked, buf_lo, buf_hi, cov_lo,
-            cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions)
+            near, ncx, ncy, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl, blocked, buf_lo,
+            buf_hi, cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions)
         if code != KernelCode.RUNNING:
             break
         # room for the next expansion's new records, touches and pushes
@@ -400,7 +456,7 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
         if hsize + pushes > hp.shape[0] // 3:
             hp = entry_heap_grow(hp, hsize, pushes)
     if code != KernelCode.OK:
-        _clear(vmap, tl, keys, chunks)
+        _clear(vmap, near, tl, keys, chunks, rpx, rpy, ncx, ncy, ncz, bx, by, bz)
         return code, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
     # trace back from the goal's node
     n = 0
@@ -422,15 +478,15 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
             pa[i] = vg[q]
         pm[i] = _node_move(q, vmv, si)
         q = _parent(q, vmap, vmv, si, roff)
-    _clear(vmap, tl, keys, chunks)
+    _clear(vmap, near, tl, keys, chunks, rpx, rpy, ncx, ncy, ncz, bx, by, bz)
     return KernelCode.OK, expansions, pv, pa, pm
 
 
 @njit
 def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, vert,
                  vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, t, tx, ty, tz, max_exp, vmap, vg,
-                 vmv, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl, blocked, buf_lo, buf_hi,
-                 cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions):
+                 vmv, near, ncx, ncy, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl, blocked,
+                 buf_lo, buf_hi, cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions):
     """The search loop of :func:`_sipp_kernel` (its arguments), on borrowed views (:func:`uavfire._numba.borrowed`)
     of every array, so that the helpers it calls count no references; it allocates nothing.
 
@@ -457,6 +513,7 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
     vmap = borrowed(vmap)
     vg = borrowed(vg)
     vmv = borrowed(vmv)
+    near = borrowed(near)
     keys = borrowed(keys)
     heads = borrowed(heads)
     nxt = borrowed(nxt)
@@ -520,17 +577,32 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
         nwt = nw if any_blocked else 0  # a free block: no move's sweep to test
         in_start = ux == sx and uy == sy
         in_goal = ux == tx and uy == ty
+        if not (node & _REC_NODE) and not near[_near_index(u, rpx, rpy, ncx, ncy)]:
+            # no reservation of any owner within a move's reach of u, which is free: every target
+            # and cover voxel is free, each move's window is (gu, inf), so the loop below
+            # reduces to this one (the same pushes; 80 % of the bench legs' expansions, a loop
+            # LLVM keeps in registers)
+            for k in range(nsucc[hm]):
+                m = succ[hm, k]
+                if not _move_legal(m, vert, vert_anywhere, in_goal, in_start, uz, mdz, top_z, blocked, req, nwt):
+                    continue
+                wv = u + roff[m]
+                e = np.int64(vmap[wv])
+                if e & _VM_CLOSED:
+                    continue
+                if not (e & _VM_SEEN):
+                    _touch_free(wv, vmap, vg, tl)
+                arr = gu + tau[m]
+                if arr >= vg[wv]:
+                    continue
+                vg[wv] = arr
+                vmv[wv] = m + 1
+                hw = _h_at(ux + mdx[m], uy + mdy[m], uz + mdz[m], tx, ty, tz, hmode, hc, hv, W)
+                hsize = entry_heap_push(hp, hsize, np.uint64(wv), arr + hw, arr)
+            continue
         for k in range(nsucc[hm]):  # eq. 14: only the turns the yaw limit allows
             m = succ[hm, k]
-            if vert[m] and not vert_anywhere:
-                if not (in_goal or (in_start and max(uz, uz + mdz[m]) <= top_z)):
-                    continue
-            bad = False
-            for w in range(nwt):
-                if blocked[w] & req[m, w]:
-                    bad = True
-                    break
-            if bad:
+            if not _move_legal(m, vert, vert_anywhere, in_goal, in_start, uz, mdz, top_z, blocked, req, nwt):
                 continue
             dur = tau[m]
             latest = end_u - dur - _EPS  # leave u before its interval closes
@@ -620,9 +692,9 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
 
 
 @njit
-def _clear(vmap, tl, keys, chunks):
-    """Zero what the search wrote in ``vmap``: its touched voxels and the reservation marks;
-    flag the chunks of :data:`CHUNK_VOXELS` voxels they lie in (``chunks``)."""
+def _clear(vmap, near, tl, keys, chunks, rpx, rpy, ncx, ncy, ncz, bx, by, bz):
+    """Zero what the search wrote in ``vmap``: its touched voxels and the reservation marks, and
+    the near map's cells; flag the chunks of :data:`CHUNK_VOXELS` voxels they lie in (``chunks``)."""
     for i in range(1, tl[0] + 1):
         v = tl[i]
         vmap[v] = 0
@@ -632,6 +704,7 @@ def _clear(vmap, tl, keys, chunks):
         if v != -1:
             vmap[v] = 0
             chunks[v >> _CHUNK_SHIFT] = 1
+            _mark_near(v, near, 0, rpx, rpy, ncx, ncy, ncz, bx, by, bz)
 
 
 @njit
@@ -705,8 +778,9 @@ def _lattice_tables(grid: VoxelGrid, ms) -> _LatticeTables:
 class _Buffers:
     """The kernel's per-voxel arrays for one grid, kept between searches (while the grid lives).
 
-    ``vmap`` is all zero between searches: the kernel clears what it wrote before it
-    returns; ``vg`` and ``vmv`` are read only where ``vmap`` says seen. The arrays are
+    ``vmap`` and ``near`` (the near map, one byte per 4 x 4 x 2 voxels) are all zero
+    between searches: the kernel clears what it wrote before it returns; ``vg`` and
+    ``vmv`` are read only where ``vmap`` says seen. The arrays are
     allocated zero-filled or uninitialised, so only the pages searches touch are ever
     mapped. Why kept: allocated per search, each search paid the kernel's zeroing of every
     page it touched (2 MB pages: about 20 a leg on the bench legs), measured 15-20 % of
@@ -722,6 +796,7 @@ class _Buffers:
         self.vmap = np.zeros(n_vox, np.uint32)
         self.vg = np.empty(n_vox, np.float64)
         self.vmv = np.empty(n_vox, np.uint16)
+        self.near = np.zeros(int(np.prod(near_cells(grid.nx + 2, grid.ny + 2, grid.nz + 2))), np.uint8)
         self.chunks = np.zeros(n_vox // CHUNK_VOXELS + 1, np.uint8)
         self.dirty = False
 
@@ -737,6 +812,7 @@ def _buffers(grid: VoxelGrid) -> _Buffers:
         buf = _BUFFERS[grid] = _Buffers(grid)
     elif buf.dirty:  # a search that did not return (an exception): clear it all
         buf.vmap[:] = 0
+        buf.near[:] = 0
         buf.dirty = False
     return buf
 
@@ -789,7 +865,8 @@ def sipp_plan(grid: VoxelGrid, start, goal, uav: UAVSpec, res: Reservations, own
     buf = _buffers(grid)
     buf.dirty = True  # until the kernel returns (it clears vmap behind it)
     code, exp, pv, pa, pm = _sipp_kernel(
-        *tables, rindex(start), rindex(goal), float(ready_s), int(max_expansions), buf.vmap, buf.vg, buf.vmv, buf.chunks,
+        *tables, rindex(start), rindex(goal), float(ready_s), int(max_expansions), buf.vmap, buf.vg, buf.vmv, buf.near,
+        buf.chunks,
         res.keys, res.heads, res.nxt, res.lo_s, res.hi_s, res.owner, res.shift, int(owner), int(owner),
     )
     buf.dirty = False
