@@ -40,7 +40,8 @@ import numpy as np
 from uavfire._numba import borrowed, njit, prefetch
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
 from uavfire.planners.common import KernelCode, octile_cells
-from uavfire.planners.heap import entry_heap_grow, entry_heap_new, entry_heap_pop_bottom_up, entry_heap_push
+from uavfire.planners.heap import (entry_heap_fits, entry_heap_grow, entry_heap_new, entry_heap_pop_bottom_up,
+                                  entry_heap_push)
 from uavfire.planners.lattice import LatticeTables, cached_gauge, gauge_h, occupancy_bits, read_block
 from uavfire.uav import UAVSpec
 from uavfire.fleet.reservations import Reservations, _hash_slot, segment_cover
@@ -290,11 +291,46 @@ def _move_legal(m, vert, vert_anywhere, in_goal, in_start, uz, mdz, top_z, block
 
 
 @njit
+def _records_fit(st, ns, extra):
+    """Whether the records ``st`` (``ns`` used) have room for ``extra`` more."""
+    return ns + extra <= st.shape[0] // _REC
+
+
+@njit
+def _grown_records(st, ns, extra):
+    """Records ``st`` (``ns`` used) with room for ``extra`` more (the same array if they fit)."""
+    if _records_fit(st, ns, extra):
+        return st
+    cap = st.shape[0] // _REC
+    while cap < ns + extra:
+        cap *= 2
+    st2 = np.empty(_REC * cap, np.float64)
+    st2[: _REC * ns] = st[: _REC * ns]
+    return st2
+
+
+@njit
+def _touched_fit(tl, extra):
+    """Whether the touched list ``tl`` (``tl[0]`` used) has room for ``extra`` more."""
+    return tl[0] + 1 + extra <= tl.shape[0]
+
+
+@njit
+def _grown_touched(tl, extra):
+    """Touched list ``tl`` with room for ``extra`` more (the same array if they fit)."""
+    if _touched_fit(tl, extra):
+        return tl
+    tl2 = np.empty(2 * tl.shape[0] + extra, np.int64)
+    tl2[: tl[0] + 1] = tl[: tl[0] + 1]
+    return tl2
+
+
+@njit
 def _room(st, ns, new_per_exp, tl, touches, hsize, hp, pushes):
     """Whether one more expansion fits: its new records in ``st``, its touches in ``tl``,
-    its pushes in the heap ``hp``."""
-    return _REC * (ns + new_per_exp) <= st.shape[0] and tl[0] + 1 + touches <= tl.shape[0] \
-        and hsize + pushes <= hp.shape[0] // 3
+    its pushes in the heap ``hp``; when not, :func:`_sipp_kernel` grows them
+    (:func:`_grown_records`, :func:`_grown_touched`, ``entry_heap_grow``, the same tests)."""
+    return _records_fit(st, ns, new_per_exp) and _touched_fit(tl, touches) and entry_heap_fits(hp, hsize, pushes)
 
 
 @njit
@@ -441,20 +477,10 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
         if code != KernelCode.RUNNING:
             break
         # room for the next expansion's new records, touches and pushes
-        if _REC * (ns + new_per_exp) > st.shape[0]:
-            ncap = st.shape[0] // _REC
-            while ncap < ns + new_per_exp:
-                ncap *= 2
-            st2 = np.empty(_REC * ncap, np.float64)
-            st2[: _REC * ns] = st[: _REC * ns]
-            st = st2
-            si = st.view(np.int64)
-        if tl[0] + 1 + touches > tl.shape[0]:
-            tl2 = np.empty(2 * tl.shape[0] + touches, np.int64)
-            tl2[: tl[0] + 1] = tl[: tl[0] + 1]
-            tl = tl2
-        if hsize + pushes > hp.shape[0] // 3:
-            hp = entry_heap_grow(hp, hsize, pushes)
+        st = _grown_records(st, ns, new_per_exp)
+        si = st.view(np.int64)
+        tl = _grown_touched(tl, touches)
+        hp = entry_heap_grow(hp, hsize, pushes)
     if code != KernelCode.OK:
         _clear(vmap, near, tl, keys, chunks, rpx, rpy, ncx, ncy, ncz, bx, by, bz)
         return code, expansions, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)

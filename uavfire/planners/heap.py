@@ -130,6 +130,13 @@ def entry_heap_new(cap):
 
 
 @njit
+def entry_heap_fits(h, size, extra):
+    """Whether entry heap ``h`` (``size`` entries) has room for ``extra`` more: :func:`entry_heap_grow`
+    would return it unchanged."""
+    return size + extra <= h.shape[0] // 3
+
+
+@njit
 def entry_heap_grow(h, size, extra):
     """An entry heap with room for ``size + extra`` entries (the same one if it already fits)."""
     cap = h.shape[0] // 3
