@@ -157,6 +157,11 @@ def _h_s(x, y, z, tx, ty, tz, hc, hv):
 # searches touch are mapped; they are kept between searches (:class:`_Buffers`) and the kernel
 # clears ``vmap`` behind it.
 #
+# Most expansions have no reservation of any owner within a move's reach: the *near map* (one
+# byte per 4 x 4 x 2 voxels, kept and cleared as ``vmap``) marks the cells that do, when the
+# search starts, and an expansion of a free voxel in an unmarked cell runs a short move loop
+# without covers, reservation marks or records (the same pushes as the general loop).
+#
 # A heap entry or a parent names a state as a *node*: the voxel (free) or ``_REC_NODE | record``.
 
 #: float64 slots of a record: interval lo, interval hi, earliest arrival g, heuristic h (seconds)
