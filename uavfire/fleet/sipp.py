@@ -203,7 +203,7 @@ def _near_index(v, rpx, rpy, ncx, ncy):
 @njit
 def _mark_near(v, near, val, rpx, rpy, ncx, ncy, ncz, bx, by, bz):
     """Set to ``val`` the near-map cells of every voxel within ``(bx, by, bz)`` cells of voxel ``v``
-    (reservation index): at most 2 x 2 x 2 cells when the reach is at most the cell's half-widths."""
+    (reservation index): 2 x 2 x 2 cells for a reach of (2, 2, 1) (the pitch-limited moves)."""
     px = v % rpx
     r = v // rpx
     py = r % rpy
@@ -611,8 +611,8 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
         if not (node & _REC_NODE) and not near[_near_index(u, rpx, rpy, ncx, ncy)]:
             # no reservation of any owner within a move's reach of u, which is free: every target
             # and cover voxel is free, each move's window is (gu, inf), so the loop below
-            # reduces to this one (the same pushes; 80 % of the bench legs' expansions, a loop
-            # LLVM keeps in registers)
+            # reduces to this one (the same pushes): no cover voxels read, no reservation or
+            # busy branches (71 % of the bench legs' expansions)
             for k in range(nsucc[hm]):
                 m = succ[hm, k]
                 if not _move_legal(m, vert, vert_anywhere, in_goal, in_start, uz, mdz, top_z, blocked, req, nwt):
