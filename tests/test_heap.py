@@ -106,3 +106,64 @@ def test_indexed_heap_pops_the_least_key_with_decrease_key_and_tracks_positions(
         _, pf, pg, size = ix_heap_pop(h, pos, size)
         out.append((pf, -pg))
     assert out == sorted((f, -g) for f, g in ref.values())
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 2), st.integers(0, 120), st.integers(0, 6), st.integers(0, 3)),
+                min_size=1, max_size=600))
+def test_split_heap_is_the_indexed_heap(ops):
+    # the split heap must be the indexed heap slot for slot after every operation, ties
+    # included (few distinct keys: many equal f, equal (f, g)), so that a search pops
+    # exactly the same nodes; it starts tiny and grows as the kernel's caller grows it
+    from uavfire.planners.heap import split_heap_clear, split_heap_decrease, split_heap_g, split_heap_grow, \
+        split_heap_new, split_heap_pop, split_heap_push
+
+    word_a, word_b = np.zeros(128, np.uint64), np.zeros(128, np.uint64)
+    pa, pb = word_a.view(np.uint32), word_b.view(np.uint32)
+    h = entry_heap_new(128)
+    hf, hgv = split_heap_new(1)
+    assert hf.ctypes.data % 64 == 56  # hf[1] starts a cache line
+    size = 0
+    inheap = {}
+    for op, v, f, g in ops:
+        if op == 0 and v not in inheap:
+            hf, hgv = split_heap_grow(hf, hgv, size, 1)
+            assert hf.ctypes.data % 64 == 56 and np.isinf(hf[size:]).all()
+            ix_heap_push(h, pa, size, np.uint64(v), float(f), float(g))
+            size = split_heap_push(hf, hgv, pb, size, np.uint64(v), float(f), float(g))
+            inheap[v] = (f, g)
+        elif op == 1 and v in inheap and (f, -g) < (inheap[v][0], -inheap[v][1]):
+            assert split_heap_g(hgv, pb, np.uint64(v)) == ix_heap_g(h, pa, np.uint64(v))
+            ix_heap_decrease(h, pa, np.uint64(v), float(f), float(g))
+            split_heap_decrease(hf, hgv, pb, np.uint64(v), float(f), float(g))
+            inheap[v] = (f, g)
+        elif op == 2 and inheap:
+            ra = ix_heap_pop(h, pa, size)
+            rb = split_heap_pop(hf, hgv, pb, size)
+            assert ra == rb
+            size = rb[3]
+            del inheap[int(rb[0])]
+        assert np.array_equal(h[0: 3 * size: 3], hf[:size]) and np.isinf(hf[size:]).all()
+        assert np.array_equal(h[1: 3 * size: 3], hgv[0: 2 * size: 2])
+        assert np.array_equal(h[2: 3 * size: 3], hgv[1: 2 * size: 2])
+        for node in inheap:
+            assert (word_a[node] & POS_MASK) == (word_b[node] & POS_MASK)
+    split_heap_clear(hf, size)
+    assert np.isinf(hf).all()
+
+
+def test_min8_is_the_least_and_its_lanes():
+    from uavfire._numba import min8, njit
+
+    @njit
+    def least(a, i):
+        return min8(a, i)
+
+    rng = np.random.default_rng(5)
+    for _ in range(500):
+        a = rng.integers(0, 4, 24).astype(np.float64)
+        a[rng.random(24) < 0.2] = np.inf
+        i = int(rng.integers(0, 16))
+        m, mask = least(a, i)
+        w = a[i:i + 8]
+        assert m == w.min() and mask == sum(1 << k for k in range(8) if w[k] == w.min())

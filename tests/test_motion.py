@@ -235,7 +235,7 @@ def test_exact_search_resumes_when_its_heap_fills_and_its_words_wrap(monkeypatch
         _check_against_dijkstra(occ, s, t, ms, lattice_search(tables, buf, s, t, UAVSpec()))
         if k == 3:
             assert buf.word_gen == 1
-    assert buf.heap.size // 3 > 1  # it did grow
+    assert buf.heap[1].size // 2 > 1  # it did grow
 
 
 @pytest.mark.parametrize("seed", range(3))

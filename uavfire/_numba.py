@@ -102,3 +102,30 @@ def _bit_count_intrinsic(name):
 #: trailing / leading zero count of a nonzero integer, as int64: one instruction (tzcnt / lzcnt), not a loop
 cttz = _bit_count_intrinsic("cttz")
 ctlz = _bit_count_intrinsic("ctlz")
+
+
+@intrinsic
+def min8(typingctx, arr, i):
+    """``(m, mask)``: the least of the 8 float64 ``arr[i] .. arr[i + 7]`` (no NaN among them) and
+    the lanes equal to it (bit ``k`` set: ``arr[i + k] == m``), as one vector load, three
+    rotate-and-min steps and one vector compare (AVX-512 or two AVX halves) instead of
+    a branch per element; the caller makes sure all 8 are in the array."""
+    if not (isinstance(arr, types.Array) and arr.dtype == types.float64 and isinstance(i, types.Integer)):
+        return None
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, sig.args[0], ary, [args[1]], wraparound=False)
+        vt = ir.VectorType(ir.DoubleType(), 8)
+        v = builder.load(builder.bitcast(ptr, vt.as_pointer()), align=8)
+        m = v
+        for step in (4, 2, 1):  # after the rotations by 4, 2, 1 every lane holds the least of all 8
+            rot = ir.Constant(ir.VectorType(ir.IntType(32), 8), [(k + step) % 8 for k in range(8)])
+            r = builder.shuffle_vector(m, m, rot)
+            m = builder.select(builder.fcmp_ordered("<", r, m), r, m)
+        eq = builder.fcmp_ordered("==", v, m)
+        mask = builder.zext(builder.bitcast(eq, ir.IntType(8)), ir.IntType(64))
+        least = builder.extract_element(m, ir.IntType(32)(0))
+        return context.make_tuple(builder, sig.return_type, [least, mask])
+
+    return types.Tuple((types.float64, types.int64))(arr, i), codegen

@@ -24,7 +24,7 @@ import sys
 
 import numpy as np
 
-from uavfire._numba import njit, prefetch
+from uavfire._numba import cttz, min8, njit, prefetch
 
 
 @njit
@@ -427,5 +427,163 @@ def ix_heap_pop(h, pos, size):
         h[a] = lf
         h[a + _ONE] = lg
         h[a + _TWO] = lv
+        pos[(np.uint64(np.int64(lv)) << _ONE) + _LO] = np.uint32(i)
+    return v, f, g, size
+
+
+# ---------------------------------------------------------------------------
+# The split indexed 8-ary heap, used by the exact lattice search: the indexed heap above
+# (the same order, the same sift steps, so the same entry at every slot after every
+# operation, ties included: test ``test_split_heap_is_the_indexed_heap``) with its keys
+# apart. ``hf`` holds the ``f`` of each slot, and ``hf[1]`` lies on a 64-byte line, so
+# the 8 children ``8 i + 1 .. 8 i + 8`` of a slot are one cache line; ``hgv[2 i]`` is the
+# slot's ``g`` and ``hgv[2 i + 1]`` its node (a float64 holding an integer below 2**53).
+# A pop's step picks the least child with one vector load and compare (:func:`~uavfire.
+# _numba.min8`) and reads ``g`` only on ties of ``f``, instead of 8 branchy comparisons
+# over the 3-4 lines of 24-byte entries; slots past the end hold ``+inf`` so that every
+# group of 8 can be read whole.
+#
+# Why (large city, docs/benchmarks.md): the pop of the entry heap was about 30 % of the
+# exact search (``perf``), most of it in the child scan's mispredicted branches.
+
+
+def split_heap_new(cap: int) -> tuple[np.ndarray, np.ndarray]:
+    """An empty split heap for ``cap`` entries: ``(hf, hgv)``, ``hf`` all ``+inf``."""
+    raw = np.full(cap + 16, np.inf)
+    # first element such that hf[1] starts a 64-byte line (numpy aligns to 16 bytes only)
+    off = (-(raw.ctypes.data // 8) - 1) % 8
+    return raw[off: off + cap + 8], np.empty(2 * cap, np.float64)
+
+
+def split_heap_cap(hgv: np.ndarray) -> int:
+    """Entries a split heap has room for."""
+    return hgv.shape[0] // 2
+
+
+def split_heap_grow(hf: np.ndarray, hgv: np.ndarray, size: int, extra: int) -> tuple[np.ndarray, np.ndarray]:
+    """A split heap with room for ``size + extra`` entries and the first ``size`` of ``(hf, hgv)``
+    (the same arrays if they already fit)."""
+    cap = split_heap_cap(hgv)
+    if size + extra <= cap:
+        return hf, hgv
+    while cap < size + extra:
+        cap *= 2
+    hf2, hgv2 = split_heap_new(cap)
+    hf2[:size] = hf[:size]
+    hgv2[: 2 * size] = hgv[: 2 * size]
+    return hf2, hgv2
+
+
+def split_heap_clear(hf: np.ndarray, size: int) -> None:
+    """Empty a split heap of ``size`` entries (its ``f`` slots back to ``+inf``)."""
+    hf[:size] = np.inf
+
+
+@njit(inline="always")
+def _split_sift_up(hf, hgv, pos, i, v, f, g):
+    """:func:`_ix_sift_up` on a split heap: place ``(f, g, v)`` at slot ``i`` or above."""
+    fv = np.float64(np.int64(v))
+    while i > 0:
+        p = (i - _ONE) >> _LOG_ARITY
+        pf = hf[p]
+        if f < pf or (f == pf and g > hgv[p << _ONE]):
+            hf[i] = pf
+            a = i << _ONE
+            b = p << _ONE
+            hgv[a] = hgv[b]
+            pv = hgv[b + _ONE]
+            hgv[a + _ONE] = pv
+            pos[(np.uint64(np.int64(pv)) << _ONE) + _LO] = np.uint32(i)
+            i = p
+        else:
+            break
+    hf[i] = f
+    a = i << _ONE
+    hgv[a] = g
+    hgv[a + _ONE] = fv
+    pos[(v << _ONE) + _LO] = np.uint32(i)
+    return i
+
+
+@njit(inline="always")
+def split_heap_push(hf, hgv, pos, size, v, f, g):
+    """:func:`ix_heap_push` on a split heap: insert node ``v`` (room must be reserved); returns the new size."""
+    _split_sift_up(hf, hgv, pos, np.uint64(size), np.uint64(v), f, g)
+    return size + 1
+
+
+@njit(inline="always")
+def split_heap_decrease(hf, hgv, pos, v, f, g):
+    """:func:`ix_heap_decrease` on a split heap: lower node ``v``'s key to ``(f, g)``."""
+    v = np.uint64(v)
+    _split_sift_up(hf, hgv, pos, np.uint64(pos[(v << _ONE) + _LO]), v, f, g)
+
+
+@njit(inline="always")
+def split_heap_g(hgv, pos, v):
+    """The ``g`` stored with node ``v`` (in the heap)."""
+    return hgv[np.uint64(pos[(np.uint64(v) << _ONE) + _LO]) << _ONE]
+
+
+@njit(inline="always")
+def split_heap_pop(hf, hgv, pos, size):
+    """:func:`ix_heap_pop` on a split heap: remove the minimum; returns ``(v, f, g, new_size)``.
+
+    At each level the least ``f`` of the 8 children and the children that have it come
+    from one vector compare; among several, the larger ``g`` wins, then the first
+    (:func:`ix_heap_pop`'s scan keeps the first of the best). The children of the chosen
+    child are asked for (prefetch) before the move is written.
+    """
+    f = hf[0]
+    g = hgv[0]
+    v = np.uint64(np.int64(hgv[1]))
+    size -= 1
+    n = np.uint64(size)
+    lf = hf[n]
+    hf[n] = np.inf  # the last slot is vacated: a child scan reads it as absent
+    if size > 0:
+        a = n << _ONE
+        lg = hgv[a]
+        lv = hgv[a + _ONE]
+        i = np.uint64(0)
+        while True:
+            c0 = (i << _LOG_ARITY) + _ONE
+            if c0 >= n:
+                break
+            cf, mask = min8(hf, c0)
+            if cf > lf:
+                break
+            c = c0 + np.uint64(cttz(mask))
+            # asked for ahead (the lower levels are out of cache): the (g, node) of c's children,
+            # which the next level picks from, and the f of their children, which the one after scans
+            c1 = (c << _LOG_ARITY) + _ONE
+            prefetch(hgv, c1 << _ONE)
+            prefetch(hgv, (c1 << _ONE) + np.uint64(8))
+            c2 = (c1 << _LOG_ARITY) + _ONE
+            for k in range(8):
+                prefetch(hf, c2 + np.uint64(8 * k))
+            cg = hgv[c << _ONE]
+            rest = mask & (mask - 1)
+            while rest:  # equal f: the larger g, then the first
+                j = c0 + np.uint64(cttz(rest))
+                dg = hgv[j << _ONE]
+                if dg > cg:
+                    c = j
+                    cg = dg
+                rest &= rest - 1
+            if cf == lf and not cg > lg:
+                break
+            hf[i] = cf
+            a = i << _ONE
+            b = c << _ONE
+            hgv[a] = cg
+            cv = hgv[b + _ONE]
+            hgv[a + _ONE] = cv
+            pos[(np.uint64(np.int64(cv)) << _ONE) + _LO] = np.uint32(i)
+            i = c
+        hf[i] = lf
+        a = i << _ONE
+        hgv[a] = lg
+        hgv[a + _ONE] = lv
         pos[(np.uint64(np.int64(lv)) << _ONE) + _LO] = np.uint32(i)
     return v, f, g, size

@@ -33,10 +33,11 @@ import weakref
 
 import numpy as np
 
-from uavfire._numba import njit
+from uavfire._numba import njit, prefetch
 from uavfire.planners.common import KernelCode, StampedBuffers
-from uavfire.planners.heap import (POS_BITS, POS_MASK, entry_heap_grow, entry_heap_new, heap_new, heap_pop, heap_push,
-                                  heap_reserve, ix_heap_decrease, ix_heap_pop, ix_heap_push)
+from uavfire.planners.heap import (POS_BITS, POS_MASK, heap_new, heap_pop, heap_push, heap_reserve, split_heap_cap,
+                                  split_heap_clear, split_heap_decrease, split_heap_grow, split_heap_new, split_heap_pop,
+                                  split_heap_push)
 
 #: heap entries with this bit set are deferred (rest-of-neighbourhood) expansions
 DEFER = np.uint64(1) << np.uint64(63)
@@ -594,13 +595,13 @@ def trace_moves(t, pmove, nbx, nby, mdx, mdy, mdz):
 
 
 @njit
-def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gen, h, size, expansions,
+def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, gen, hf, hgv, size, expansions,
                          delta, req, reach, row_dy, row_dz, len_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
                          W, succ, nsucc, clear):
     """Exact A* (length costs, eq. 6) from padded index ``s`` to ``t`` over a move set, resumable.
 
     The search :func:`lattice_kernel` makes with ``a = 1, b = 0``, full neighbourhood,
-    with an indexed heap (decrease-key, :func:`~uavfire.planners.heap.ix_heap_push`):
+    with an indexed heap (decrease-key, :func:`~uavfire.planners.heap.split_heap_push`):
     each voxel is in the heap at most once, so the heap is the open set (on the large
     city lazy deletion kept 5.3 stale copies per expansion), and one 8-byte state word
     per voxel (tag, move, heap position) is all a neighbour touches; an open
@@ -625,13 +626,14 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gen, 
         Per-voxel state words (:data:`TAG_SHIFT`); words of other generations are unseen.
     pos : uint32[:]
         ``word`` as uint32: the heap writes positions into the words' low halves
-        (:func:`~uavfire.planners.heap.ix_heap_push`).
+        (:func:`~uavfire.planners.heap.split_heap_push`).
     gen : int
         This query's generation (below :data:`WORD_GENS`).
-    h : float64[:]
-        The heap, ``(f, g, node)`` triples, never grown here: when fewer than one
-        expansion's worth of entries is left the kernel returns ``RUNNING``; the caller
-        grows it (:func:`~uavfire.planners.heap.entry_heap_grow`) and calls again.
+    hf, hgv : float64[:]
+        The heap (:func:`~uavfire.planners.heap.split_heap_new`: ``f`` per slot, ``(g, node)``
+        per slot), never grown here: when fewer than one expansion's worth of entries is
+        left the kernel returns ``RUNNING``; the caller grows it
+        (:func:`~uavfire.planners.heap.split_heap_grow`) and calls again.
     size, expansions : int
         0, 0 to start; the returned values to resume after ``RUNNING``.
     delta : uint64[256, m]
@@ -682,15 +684,27 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gen, 
     tx, ty, tz = brick_xyz(t, nbx, nby)
     sx, sy, sz = brick_xyz(s, nbx, nby)
     blocked = np.zeros(nw, np.uint64)
-    room = h.shape[0] // 3 - nm
+    cand = np.zeros(nm, np.uint64)  # an expansion's legal moves, then those it relaxes, in move order
+    rel = np.zeros(nm, np.uint64)
+    # the successor lists without the vertical moves (legal only in the exempt columns)
+    lvl = np.zeros_like(succ)
+    nlvl = np.zeros_like(nsucc)
+    for r in range(succ.shape[0]):
+        for k in range(nsucc[r]):
+            m = succ[r, k]
+            if vert_anywhere or not vert[m]:
+                lvl[r, nlvl[r]] = m
+                nlvl[r] += 1
+    room = hgv.shape[0] // 2 - nm
     if size == 0 and expansions == 0:
         word[s] = open_w | (np.uint64(255) << _MOVE_SHIFT)
-        size = ix_heap_push(h, pos, 0, s, gauge_h(tx - sx, ty - sy, tz - sz, W, True), 0.0)
+        gv[s] = 0.0
+        size = split_heap_push(hf, hgv, pos, 0, s, gauge_h(tx - sx, ty - sy, tz - sz, W, True), 0.0)
 
     while size > 0:
         if size > room:  # checked before the pop, so a resumed call continues exactly here
             return KernelCode.RUNNING, expansions, np.inf, size
-        u, _fu, gu, size = ix_heap_pop(h, pos, size)
+        u, _fu, gu, size = split_heap_pop(hf, hgv, pos, size)
         wu = word[u]
         word[u] = closed_w | (wu & _MOVE_FIELD)
         if u == t:
@@ -708,46 +722,66 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gen, 
         in_goal_col = ux == tx and uy == ty
         pm = (wu >> _MOVE_SHIFT) & np.uint64(255)
         row = nm if pm == 255 else np.int64(pm)
-        # in open air (most of a city's airspace) no sweep needs testing
-        nwt = nw if any_blocked else 0
         # offsets to the goal from u: the heuristic of a target is W . (these minus the move)
         ddx = tx - ux
         ddy = ty - uy
         ddz = tz - uz
 
-        sr = succ[row]
-        for k in range(nsucc[row]):
-            m = sr[k]  # uint64: unsigned indices below, no wraparound select on each table read
-            if vert[m] and not vert_anywhere:
-                if in_goal_col:
-                    pass
-                elif in_start_col and max(uz, uz + mdz[m]) <= take_top_z:
-                    pass
-                else:
-                    continue
-            bad = False
-            for w in range(nwt):
-                if blocked[w] & req[m, w]:
-                    bad = True
-                    break
-            if bad:
-                continue
+        # The candidate moves, in move order. In open air outside the exempt columns (most
+        # expansions) they are the successor list without the vertical moves, as they are;
+        # elsewhere the legal ones are picked out first (vertical rule, swept block).
+        if any_blocked or ((in_start_col or in_goal_col) and not vert_anywhere):
+            sr = succ[row]
+            nc = 0
+            for k in range(nsucc[row]):
+                m = sr[k]  # uint64: unsigned indices below, no wraparound select on each table read
+                ok = (not vert[m] or vert_anywhere or in_goal_col
+                      or (in_start_col and max(uz, uz + mdz[m]) <= take_top_z))
+                hit = np.uint64(0)
+                for w in range(nw):
+                    hit |= blocked[w] & req[m, w]
+                cand[nc] = m
+                nc += np.int64(ok & (hit == np.uint64(0)))
+            cm = cand
+        else:
+            cm = lvl[row]
+            nc = nlvl[row]
+
+        # Two passes over the candidates. The first decides, without a branch on any loaded
+        # value, which targets a move relaxes (not closed, new or improved) and keeps those
+        # moves in order; the second pushes or decreases them (6.5 of 29 an expansion on the
+        # large city). In one branchy pass each word and heap read waited behind the
+        # mispredicted tests of the move before it (perf: 30 % of the search on those two
+        # loads). A relaxation changes only its own target's word, g and heap entry (the heap
+        # moves other entries, not their g), so the first pass decides as the one pass did.
+        for k in range(nc):  # every target's word and g asked for at once: the misses overlap
+            v = u + du[cm[k]]
+            prefetch(word, v)
+            prefetch(gv, v)
+        na = 0
+        for k in range(nc):
+            m = cm[k]
+            v = u + du[m]
+            tv = word[v] >> _TAG_SHIFT
+            is_open = tv == open_t
+            # an open target's g; any other target reads the start's (in cache) and ignores it
+            g_old = gv[v if is_open else s]
+            rel[na] = m
+            na += np.int64((tv != closed_t) & (~is_open | (gu + len_c[m] < g_old)))
+        for k in range(na):
+            m = rel[k]
+            ng = gu + len_c[m]
             v = u + du[m]
             wv = word[v]
-            tv = wv >> _TAG_SHIFT
-            if tv == closed_t:
-                continue
-            ng = gu + len_c[m]
             mw = m << _MOVE_SHIFT
-            if tv == open_t:
-                if ng >= h[(wv & POS_MASK) * np.uint64(3) + np.uint64(1)]:  # its g, in its heap entry
-                    continue
+            nf = ng + gauge_h(ddx - mdx[m], ddy - mdy[m], ddz - mdz[m], W, True)
+            gv[v] = ng
+            if wv >> _TAG_SHIFT == open_t:
                 word[v] = open_w | mw | (wv & POS_MASK)
-                ix_heap_decrease(h, pos, v, ng + gauge_h(ddx - mdx[m], ddy - mdy[m], ddz - mdz[m], W, True), ng)
+                split_heap_decrease(hf, hgv, pos, v, nf, ng)
             else:
                 word[v] = open_w | mw
-                size = ix_heap_push(h, pos, size, v, ng + gauge_h(ddx - mdx[m], ddy - mdy[m], ddz - mdz[m], W, True),
-                                    ng)
+                size = split_heap_push(hf, hgv, pos, size, v, nf, ng)
     return KernelCode.UNREACHABLE, expansions, np.inf, size
 
 
@@ -1031,23 +1065,26 @@ def _exact_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, top: 
     """:func:`lattice_exact_kernel` on ``tables``; returns ``(code, expansions, cost_cells, path_voxels)``."""
     ms, tb = tables.ms, tables
     word, gen = exact_words(buf)
-    h = buf.__dict__.get("heap")
-    if h is None:  # a small box (an altitude-shift ramp) needs no 64k entries
-        h = entry_heap_new(min(EXACT_HEAP_START, max(ms.n + 1, buf.n)))
+    heap = buf.__dict__.get("heap")
+    if heap is None:  # a small box (an altitude-shift ramp) needs no 64k entries
+        heap = split_heap_new(min(EXACT_HEAP_START, max(ms.n + 1, buf.n)))
+    hf, hgv = heap
     W = cached_gauge(ms, ms.cells, True)
     succ, nsucc = tables.successors(max_yaw_deg)
     s, t = tb.node(start), tb.node(goal)
     size = exp = 0
     while True:
         code, exp, cost, size = lattice_exact_kernel(
-            tb.bits, tb.rw, tb.py, tb.nbx, tb.nby, s, t, max_exp, word, word.view(np.uint32), gen, h, size, exp,
+            tb.bits, tb.rw, tb.py, tb.nbx, tb.nby, s, t, max_exp, word, word.view(np.uint32), buf.g, gen, hf, hgv, size,
+            exp,
             tb.delta, tb.req,
             ms.reach, tb.row_dy, tb.row_dz, ms.cells, tb.mdx, tb.mdy, tb.mdz, tb.vert,
             bool(ms.vertical_anywhere), top, W, succ, nsucc, tb.clear)
         if code != _RUNNING:
             break
-        h = entry_heap_grow(h, size, h.shape[0] // 3)  # heap full: double it, resume
-    buf.heap = h
+        hf, hgv = split_heap_grow(hf, hgv, size, split_heap_cap(hgv))  # heap full: double it, resume
+    split_heap_clear(hf, size)  # the entries left at the goal: the next query starts empty
+    buf.heap = hf, hgv
     code = KernelCode(code)
     path = None
     if code == KernelCode.OK:
