@@ -317,3 +317,25 @@ def test_brick_deltas_are_node_differences(seed):
         for m, (mx, my, mz) in enumerate(moves):
             v = node(x + int(mx), y + int(my), z + int(mz))
             assert (u + int(d[loc, m])) % 2**64 == v
+
+
+@pytest.mark.parametrize("pitch, reach", [(30.0, 2), (30.0, 3), (45.0, 1), (20.0, 3)])
+def test_vector_gauge_equals_the_scalar_gauge_to_the_bit(pitch, reach):
+    # the exact kernel's heuristic, 8 vertices at a time, must give the very same float as
+    # gauge_h (the f keys, hence the expansion order, depend on it to the last bit)
+    from uavfire._numba import njit
+    from uavfire.planners.lattice import cached_gauge, gauge_h, gauge_h8, gauge_lanes
+
+    @njit
+    def both(W, wl, d):
+        out = np.empty((d.shape[0], 2))
+        for i in range(d.shape[0]):
+            out[i, 0] = gauge_h(d[i, 0], d[i, 1], d[i, 2], W, True)
+            out[i, 1] = gauge_h8(d[i, 0], d[i, 1], d[i, 2], wl[0], wl[1], wl[2])
+        return out
+
+    ms = move_set("pitch_limited", pitch, reach)
+    W = cached_gauge(ms, ms.cells, True)
+    d = np.random.default_rng(reach).integers(-3000, 3000, (20000, 3))
+    out = both(W, gauge_lanes(W), d)
+    assert np.array_equal(out[:, 0], out[:, 1])

@@ -129,3 +129,38 @@ def min8(typingctx, arr, i):
         return context.make_tuple(builder, sig.return_type, [least, mask])
 
     return types.Tuple((types.float64, types.int64))(arr, i), codegen
+
+
+@intrinsic
+def max_dot3_8(typingctx, wx, wy, wz, i, x, y, z):
+    """The greatest of ``wx[k] * x + wy[k] * y + wz[k] * z`` over ``k = i .. i + 7`` (float64 arrays,
+    float64 scalars), evaluated lane by lane in that order (two products, a sum, a product, a sum:
+    each lane rounds as the scalar expression does, no fused multiply-add) with 8-lane vector
+    instructions; the caller makes sure all 8 are in the arrays."""
+    arrs = (wx, wy, wz)
+    if not all(isinstance(a, types.Array) and a.dtype == types.float64 for a in arrs):
+        return None
+    if not isinstance(i, types.Integer) or not all(isinstance(s, types.Float) for s in (x, y, z)):
+        return None
+
+    def codegen(context, builder, sig, args):
+        vt = ir.VectorType(ir.DoubleType(), 8)
+        lanes = []
+        for k in range(3):
+            ary = context.make_array(sig.args[k])(context, builder, args[k])
+            ptr = cgutils.get_item_pointer(context, builder, sig.args[k], ary, [args[3]], wraparound=False)
+            lanes.append(builder.load(builder.bitcast(ptr, vt.as_pointer()), align=8))
+        zero8 = ir.Constant(ir.VectorType(ir.IntType(32), 8), [0] * 8)
+        splat = []
+        for s in args[4:7]:
+            one = builder.insert_element(ir.Constant(vt, ir.Undefined), s, ir.IntType(32)(0))
+            splat.append(builder.shuffle_vector(one, one, zero8))
+        v = builder.fadd(builder.fmul(lanes[0], splat[0]), builder.fmul(lanes[1], splat[1]))
+        v = builder.fadd(v, builder.fmul(lanes[2], splat[2]))
+        for step in (4, 2, 1):
+            rot = ir.Constant(ir.VectorType(ir.IntType(32), 8), [(k + step) % 8 for k in range(8)])
+            r = builder.shuffle_vector(v, v, rot)
+            v = builder.select(builder.fcmp_ordered(">", r, v), r, v)
+        return builder.extract_element(v, ir.IntType(32)(0))
+
+    return types.float64(wx, wy, wz, i, x, y, z), codegen

@@ -33,7 +33,7 @@ import weakref
 
 import numpy as np
 
-from uavfire._numba import njit, prefetch
+from uavfire._numba import borrowed, max_dot3_8, njit, prefetch
 from uavfire.planners.common import KernelCode, StampedBuffers
 from uavfire.planners.heap import (POS_BITS, POS_MASK, heap_new, heap_pop, heap_push, heap_reserve, split_heap_cap,
                                   split_heap_clear, split_heap_decrease, split_heap_grow, split_heap_new, split_heap_pop,
@@ -249,6 +249,32 @@ def gauge_h(ddx, ddy, ddz, W, fold_z):
         if v > h:
             h = v
     return h
+
+
+@njit(inline="always")
+def gauge_h8(ddx, ddy, ddz, wx, wy, wz):
+    """:func:`gauge_h` with ``fold_z``, the vertices as three rows of a multiple of 8 (zero-padded,
+    :func:`gauge_lanes`), 8 at a time (:func:`~uavfire._numba.max_dot3_8`): the same value, each
+    vertex's sum rounded as in :func:`gauge_h` (a zero vertex adds 0, the bound's own floor)."""
+    ax = abs(ddx)
+    ay = abs(ddy)
+    if ay > ax:
+        ax, ay = ay, ax
+    fx = np.float64(ax)
+    fy = np.float64(ay)
+    fz = np.float64(abs(ddz))
+    h = 0.0
+    for k in range(0, wx.shape[0], 8):
+        h = max(h, max_dot3_8(wx, wy, wz, k, fx, fy, fz))
+    return h
+
+
+def gauge_lanes(W: np.ndarray) -> np.ndarray:
+    """``W`` (k, 3) as float64[3, 8 ceil(k / 8)]: its columns as rows, zero-padded (:func:`gauge_h8`)."""
+    k8 = max(8, -(-W.shape[0] // 8) * 8)
+    out = np.zeros((3, k8))
+    out[:, : W.shape[0]] = W.T
+    return out
 
 
 @njit
@@ -597,7 +623,7 @@ def trace_moves(t, pmove, nbx, nby, mdx, mdy, mdz):
 @njit
 def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, gen, hf, hgv, size, expansions,
                          delta, req, reach, row_dy, row_dz, len_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
-                         W, succ, nsucc, clear):
+                         W, wx, wy, wz, succ, nsucc, lvl, nlvl, clear, blocked, cand, rel):
     """Exact A* (length costs, eq. 6) from padded index ``s`` to ``t`` over a move set, resumable.
 
     The search :func:`lattice_kernel` makes with ``a = 1, b = 0``, full neighbourhood,
@@ -655,14 +681,22 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
     W : float64[k, 3]
         Folded vertices of the length gauge (:func:`gauge`, ``fold_z``), times the
         heuristic weight.
+    wx, wy, wz : float64[8 j]
+        The same as rows (:func:`gauge_lanes`), for :func:`gauge_h8`.
     succ : uint64[m + 1, m], nsucc : int64[m + 1]
         The moves that may follow move ``k`` under the yaw limit (eq. 14), in move
         order: ``succ[k, :nsucc[k]]`` (:meth:`LatticeTables.successors`); row ``m``
         is the start's (every move). A list, not a test per move: at 90 deg the
         limit drops 21 of 50 moves.
+    lvl : uint64[m + 1, m], nlvl : int64[m + 1]
+        ``succ`` without the vertical moves (:meth:`LatticeTables.level_successors`;
+        with ``vert_anywhere``, ``succ`` itself): the candidates of an expansion in open
+        air outside the exempt columns, which need no test.
     clear : uint8[bricks]
         Bricks whose voxels' blocks are all free (:func:`brick_clear`): an expansion
         there skips the block read (its sweeps cannot meet a blocked voxel).
+    blocked : uint64[w], cand, rel : uint64[m]
+        Scratch: the block bits of an expansion, its legal moves, the moves it relaxes.
 
     Returns
     -------
@@ -673,6 +707,14 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
     -----
     eq. 6 (length), eq. 13 (pitch, by the move set), eq. 14 (yaw, by ``turn_ok``).
     """
+    # borrowed views (uavfire._numba.borrowed): the caller holds every array for the whole call,
+    # and the row views and helper calls of each expansion then count no references
+    bits, word, pos, gv, hf, hgv = borrowed(bits), borrowed(word), borrowed(pos), borrowed(gv), borrowed(hf), borrowed(hgv)
+    delta, req, row_dy, row_dz, len_c = borrowed(delta), borrowed(req), borrowed(row_dy), borrowed(row_dz), borrowed(len_c)
+    mdx, mdy, mdz, vert, W = borrowed(mdx), borrowed(mdy), borrowed(mdz), borrowed(vert), borrowed(W)
+    wx, wy, wz = borrowed(wx), borrowed(wy), borrowed(wz)
+    succ, nsucc, lvl, nlvl, clear = borrowed(succ), borrowed(nsucc), borrowed(lvl), borrowed(nlvl), borrowed(clear)
+    blocked, cand, rel = borrowed(blocked), borrowed(cand), borrowed(rel)
     nm = delta.shape[1]
     nw = req.shape[1]
     open_t = np.uint64(2 * gen)
@@ -683,18 +725,6 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
     t = np.uint64(t)
     tx, ty, tz = brick_xyz(t, nbx, nby)
     sx, sy, sz = brick_xyz(s, nbx, nby)
-    blocked = np.zeros(nw, np.uint64)
-    cand = np.zeros(nm, np.uint64)  # an expansion's legal moves, then those it relaxes, in move order
-    rel = np.zeros(nm, np.uint64)
-    # the successor lists without the vertical moves (legal only in the exempt columns)
-    lvl = np.zeros_like(succ)
-    nlvl = np.zeros_like(nsucc)
-    for r in range(succ.shape[0]):
-        for k in range(nsucc[r]):
-            m = succ[r, k]
-            if vert_anywhere or not vert[m]:
-                lvl[r, nlvl[r]] = m
-                nlvl[r] += 1
     room = hgv.shape[0] // 2 - nm
     if size == 0 and expansions == 0:
         word[s] = open_w | (np.uint64(255) << _MOVE_SHIFT)
@@ -774,7 +804,7 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
             v = u + du[m]
             wv = word[v]
             mw = m << _MOVE_SHIFT
-            nf = ng + gauge_h(ddx - mdx[m], ddy - mdy[m], ddz - mdz[m], W, True)
+            nf = ng + gauge_h8(ddx - mdx[m], ddy - mdy[m], ddz - mdz[m], wx, wy, wz)
             gv[v] = ng
             if wv >> _TAG_SHIFT == open_t:
                 word[v] = open_w | mw | (wv & POS_MASK)
@@ -894,6 +924,27 @@ class LatticeTables:
             for k in range(ok.shape[0]):
                 succ[k, : nsucc[k]] = np.flatnonzero(ok[k])
             per_set[key] = (succ, nsucc)
+        return per_set[key]
+
+    def level_successors(self, max_yaw_deg):
+        """:meth:`successors` without the vertical moves, in the same order (the lists themselves
+        when the model allows vertical moves anywhere): what may follow a move outside the
+        exempt columns."""
+        key = (None if max_yaw_deg is None or max_yaw_deg >= 180.0 else float(max_yaw_deg), "level")
+        per_set = _SUCCESSORS.setdefault(self.ms, {})
+        if key not in per_set:
+            succ, nsucc = self.successors(max_yaw_deg)
+            if self.ms.vertical_anywhere:
+                per_set[key] = (succ, nsucc)
+            else:
+                lvl = np.zeros_like(succ)
+                nlvl = np.zeros_like(nsucc)
+                for k in range(succ.shape[0]):
+                    row = succ[k, : nsucc[k]]
+                    row = row[~self.ms.vertical[row.astype(np.int64)]]
+                    lvl[k, : row.size] = row
+                    nlvl[k] = row.size
+                per_set[key] = (lvl, nlvl)
         return per_set[key]
 
 
@@ -1070,7 +1121,10 @@ def _exact_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, top: 
         heap = split_heap_new(min(EXACT_HEAP_START, max(ms.n + 1, buf.n)))
     hf, hgv = heap
     W = cached_gauge(ms, ms.cells, True)
+    wl = gauge_lanes(W)
     succ, nsucc = tables.successors(max_yaw_deg)
+    lvl, nlvl = tables.level_successors(max_yaw_deg)
+    blocked, cand, rel = np.zeros(tb.req.shape[1], np.uint64), np.zeros(ms.n, np.uint64), np.zeros(ms.n, np.uint64)
     s, t = tb.node(start), tb.node(goal)
     size = exp = 0
     while True:
@@ -1079,7 +1133,8 @@ def _exact_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, top: 
             exp,
             tb.delta, tb.req,
             ms.reach, tb.row_dy, tb.row_dz, ms.cells, tb.mdx, tb.mdy, tb.mdz, tb.vert,
-            bool(ms.vertical_anywhere), top, W, succ, nsucc, tb.clear)
+            bool(ms.vertical_anywhere), top, W, wl[0], wl[1], wl[2], succ, nsucc, lvl, nlvl, tb.clear, blocked, cand,
+            rel)
         if code != _RUNNING:
             break
         hf, hgv = split_heap_grow(hf, hgv, size, split_heap_cap(hgv))  # heap full: double it, resume
