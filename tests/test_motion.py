@@ -257,39 +257,39 @@ def test_exact_search_stops_at_its_expansion_budget():
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_clear_bricks_are_those_whose_voxels_blocks_are_all_free(seed):
-    # brick_clear lets an expansion skip its block read: a brick may be marked clear only
-    # when every voxel of it has a block (+-reach in x, y, +-reach_z in z) without a
-    # blocked or border voxel; checked voxel by voxel on the padded grid
-    from uavfire.planners.lattice import BRICK_VOXELS
-
+def test_clear_voxels_are_those_whose_blocks_are_all_free(seed):
+    # voxel_clear lets an expansion skip its block read: a node may be marked clear only
+    # when its block (+-reach in x, y, +-reach_z in z) lies in the padded grid and holds no
+    # blocked or border voxel; checked voxel by voxel on the padded grid (x spans several
+    # 64-bit words, so the word-crossing shifts are exercised)
     rng = np.random.default_rng(40 + seed)
-    occ = (rng.random((12, 40, 37)) < [0.0, 0.0005, 0.001, 0.004][seed]).astype(np.uint8)
+    occ = (rng.random((9, 37, 150)) < [0.0, 0.0005, 0.002, 0.01][seed]).astype(np.uint8)
     ms = move_set("pitch_limited", 30.0, 1 + seed % 2)
     tb = LatticeTables(VoxelGrid(occ), ms)
     pad, r, rz = tb.pad, ms.reach, ms.reach_z
     po = np.pad(occ, pad, constant_values=1)
-    clear = tb.clear
-    assert clear.size * BRICK_VOXELS == tb.n_nodes
-    for b in range(clear.size):
-        bx, rest = b % tb.nbx, b // tb.nbx
-        by, bz = rest % tb.nby, rest // tb.nby
-        x0, y0, z0 = 8 * bx - r, 8 * by - r, 4 * bz - rz
-        x1, y1, z1 = 8 * bx + 8 + r, 8 * by + 8 + r, 4 * bz + 4 + rz
-        inside = x0 >= 0 and y0 >= 0 and z0 >= 0 and x1 <= tb.px and y1 <= tb.py and z1 <= tb.pz
-        free = inside and not po[z0:z1, y0:y1, x0:x1].any()
-        assert bool(clear[b]) == free, (b, bx, by, bz)
-    if seed < 3:  # the sparser grids have clear bricks: the check is not vacuous
-        assert clear.sum() > 0
+    vc = tb.vclear
+    assert vc.size * 64 == tb.n_nodes
+    n_clear = 0
+    for z in range(tb.pz):
+        for y in range(tb.py):
+            for x in range(tb.px):
+                u = tb.node((x - pad, y - pad, z - pad))
+                inside = x >= r and y >= r and z >= rz and x + r < tb.px and y + r < tb.py and z + rz < tb.pz
+                free = inside and not po[z - rz:z + rz + 1, y - r:y + r + 1, x - r:x + r + 1].any()
+                assert bool((int(vc[u >> 6]) >> (u & 63)) & 1) == free, (x, y, z)
+                n_clear += free
+    assert n_clear > 0  # not vacuous
+    assert int(sum(bin(int(w)).count("1") for w in vc)) == n_clear  # nothing set outside the padded grid
 
 
-def test_exact_search_through_clear_bricks_equals_dijkstra():
-    # a sparse grid: most expansions lie in clear bricks and skip their block read
+def test_exact_search_through_clear_voxels_equals_dijkstra():
+    # a sparse grid: most expansions lie at clear voxels and skip their block read
     rng = np.random.default_rng(77)
     occ, s, t = _random_case(rng, shape=(10, 36, 36), density=0.0015)
     ms = move_set("pitch_limited", 30.0, 2)
     tables = LatticeTables(VoxelGrid(occ), ms)
-    assert tables.clear.sum() > 0
+    assert tables.vclear.any()
     _check_against_dijkstra(occ, s, t, ms, _search(occ, s, t, ms))
 
 

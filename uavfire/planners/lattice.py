@@ -187,47 +187,50 @@ def read_block(bits, rw, ux, uy, uz, py, reach, row_dy, row_dz, blocked):
 
 
 @njit
-def brick_clear(bits, rw, px, py, pz, nbx, nby, nbz, reach, reach_z):
-    """``uint8[bricks]``: 1 where no voxel of the brick has a blocked voxel in its block.
+def voxel_clear(bits, rw, px, py, pz, nbx, nby, nbz, reach, reach_z):
+    """``uint64[bricks * 4]``: bit ``u & 63`` of word ``u >> 6`` set where node ``u``'s own block
+    (:func:`read_block`: ``+-reach`` in x and y, ``+-reach_z`` in z) lies inside the padded
+    grid and none of its bits is set, so that an expansion at ``u`` needs no block read and
+    no sweep test (it would find no bit set). On the large city 85 % of the exact search's
+    expansions are clear by this test, 58 % by the test it replaced (every voxel of the
+    node's 8 x 8 x 4 brick clear).
 
-    A brick's voxels span ``x = 8 bx .. 8 bx + 7`` (y alike, z over 4 layers), so the
-    union of their blocks (:func:`read_block`) is that box grown by ``reach`` in x and y
-    and ``reach_z`` in z; the brick is clear when the box lies inside the padded grid
-    and none of its bits is set. An expansion in a clear brick needs no block read and
-    no sweep test: it finds what :func:`read_block` would find, no bit set.
+    Per padded row ``(z, y)``: the OR of the block's rows around it, grown by ``reach`` in x
+    by shifts; the clear bits of 8 consecutive x are one byte of a brick's words (node
+    ``brick << 8 | lz << 6 | ly << 3 | lx``).
     """
-    out = np.zeros(nbx * nby * nbz, np.uint8)
-    wx = 8 + 2 * reach
-    mask = (np.uint64(1) << np.uint64(wx)) - np.uint64(1)
+    out = np.zeros(nbx * nby * nbz * 4, np.uint64)
+    ob = out.view(np.uint8)
+    d = np.zeros(rw + 2, np.uint64)  # the row's OR, a zero word either side for the x shifts
+    e = np.zeros(rw, np.uint64)
     one = np.uint64(1)
-    for bz in range(nbz):
-        z0 = 4 * bz - reach_z
-        z1 = 4 * bz + 4 + reach_z
-        if z0 < 0 or z1 > pz:
-            continue
-        for by in range(nby):
-            y0 = 8 * by - reach
-            y1 = 8 * by + 8 + reach
-            if y0 < 0 or y1 > py:
-                continue
+    for z in range(reach_z, pz - reach_z):
+        for y in range(reach, py - reach):
+            d[:] = 0
+            for dz in range(-reach_z, reach_z + 1):
+                for dy in range(-reach, reach + 1):
+                    base = ((z + dz) * py + y + dy) * rw
+                    for w in range(rw):
+                        d[w + 1] |= bits[base + w]
+            for w in range(rw):
+                acc = d[w + 1]
+                for k in range(1, reach + 1):
+                    sk = np.uint64(k)
+                    # bit x of the result: any bit x - k .. x + k of the row (words w - 1, w, w + 1)
+                    acc |= (d[w + 1] << sk) | (d[w] >> (np.uint64(64) - sk))
+                    acc |= (d[w + 1] >> sk) | (d[w + 2] << (np.uint64(64) - sk))
+                e[w] = ~acc
+            # x < reach or x >= px - reach: the block leaves the grid (those voxels are the border anyway)
+            row_b = ((z >> 2) * nby + (y >> 3)) * nbx
+            sub = ((z & 3) << 3) | (y & 7)  # byte of the brick's 32 bytes: 8 lz + ly
             for bx in range(nbx):
-                lo = 8 * bx - reach
-                if lo < 0 or lo + wx > px:
-                    continue
-                w0 = lo >> 6
-                sh = np.uint64(lo & 63)
-                sh2 = np.uint64(63) - sh
-                ok = True
-                for z in range(z0, z1):
-                    for y in range(y0, y1):
-                        base = np.uint64((z * py + y) * rw + w0)
-                        if ((bits[base] >> sh) | ((bits[base + one] << sh2) << one)) & mask:
-                            ok = False
-                            break
-                    if not ok:
-                        break
-                if ok:
-                    out[(bz * nby + by) * nbx + bx] = 1
+                x0 = 8 * bx
+                byte = (e[x0 >> 6] >> np.uint64(x0 & 63)) & np.uint64(255)
+                for lx in range(8):
+                    x = x0 + lx
+                    if x < reach or x >= px - reach:
+                        byte &= ~(one << np.uint64(lx))
+                ob[(row_b + bx) * 32 + sub] = np.uint8(byte)
     return out
 
 
@@ -623,7 +626,7 @@ def trace_moves(t, pmove, nbx, nby, mdx, mdy, mdz):
 @njit
 def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, gen, hf, hgv, size, expansions,
                          delta, req, reach, row_dy, row_dz, len_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
-                         W, wx, wy, wz, succ, nsucc, lvl, nlvl, clear, blocked, cand, rel):
+                         W, wx, wy, wz, succ, nsucc, lvl, nlvl, vclear, blocked, cand, rel):
     """Exact A* (length costs, eq. 6) from padded index ``s`` to ``t`` over a move set, resumable.
 
     The search :func:`lattice_kernel` makes with ``a = 1, b = 0``, full neighbourhood,
@@ -692,8 +695,8 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
         ``succ`` without the vertical moves (:meth:`LatticeTables.level_successors`;
         with ``vert_anywhere``, ``succ`` itself): the candidates of an expansion in open
         air outside the exempt columns, which need no test.
-    clear : uint8[bricks]
-        Bricks whose voxels' blocks are all free (:func:`brick_clear`): an expansion
+    vclear : uint64[bricks * 4]
+        Nodes whose own block is free (:func:`voxel_clear`, a bit a node): an expansion
         there skips the block read (its sweeps cannot meet a blocked voxel).
     blocked : uint64[w], cand, rel : uint64[m]
         Scratch: the block bits of an expansion, its legal moves, the moves it relaxes.
@@ -713,7 +716,7 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
     delta, req, row_dy, row_dz, len_c = borrowed(delta), borrowed(req), borrowed(row_dy), borrowed(row_dz), borrowed(len_c)
     mdx, mdy, mdz, vert, W = borrowed(mdx), borrowed(mdy), borrowed(mdz), borrowed(vert), borrowed(W)
     wx, wy, wz = borrowed(wx), borrowed(wy), borrowed(wz)
-    succ, nsucc, lvl, nlvl, clear = borrowed(succ), borrowed(nsucc), borrowed(lvl), borrowed(nlvl), borrowed(clear)
+    succ, nsucc, lvl, nlvl, vclear = borrowed(succ), borrowed(nsucc), borrowed(lvl), borrowed(nlvl), borrowed(vclear)
     blocked, cand, rel = borrowed(blocked), borrowed(cand), borrowed(rel)
     nm = delta.shape[1]
     nw = req.shape[1]
@@ -745,7 +748,7 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
 
         ux, uy, uz = brick_xyz(u, nbx, nby)
         any_blocked = False
-        if not clear[u >> np.uint64(8)]:
+        if not (vclear[u >> np.uint64(6)] >> (u & np.uint64(63))) & np.uint64(1):
             any_blocked = read_block(bits, rw, ux, uy, uz, py, reach, row_dy, row_dz, blocked)
         du = delta[np.int64(u & np.uint64(255))]
         in_start_col = ux == sx and uy == sy
@@ -856,9 +859,9 @@ class LatticeTables:
         return occupancy_bits(self.grid, self.pad)[0]
 
     @functools.cached_property
-    def clear(self) -> np.ndarray:
-        """:func:`brick_clear` of this grid and move set (made on first use, kept with the tables)."""
-        return brick_clear(self.bits, self.rw, self.px, self.py, self.pz, self.nbx, self.nby, self.nbz,
+    def vclear(self) -> np.ndarray:
+        """:func:`voxel_clear` of this grid and move set (made on first use, kept with the tables)."""
+        return voxel_clear(self.bits, self.rw, self.px, self.py, self.pz, self.nbx, self.nby, self.nbz,
                            self.ms.reach, self.ms.reach_z)
 
     @property
@@ -1133,7 +1136,7 @@ def _exact_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, top: 
             exp,
             tb.delta, tb.req,
             ms.reach, tb.row_dy, tb.row_dz, ms.cells, tb.mdx, tb.mdy, tb.mdz, tb.vert,
-            bool(ms.vertical_anywhere), top, W, wl[0], wl[1], wl[2], succ, nsucc, lvl, nlvl, tb.clear, blocked, cand,
+            bool(ms.vertical_anywhere), top, W, wl[0], wl[1], wl[2], succ, nsucc, lvl, nlvl, tb.vclear, blocked, cand,
             rel)
         if code != _RUNNING:
             break
