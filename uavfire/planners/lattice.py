@@ -797,10 +797,11 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
             v = u + du[m]
             tv = word[v] >> _TAG_SHIFT
             is_open = tv == open_t
-            # an open target's g; any other target reads the start's (in cache) and ignores it
-            g_old = gv[v if is_open else s]
+            # read whatever the target's state (a select made a branch, mispredicted half the time);
+            # used only when it is open. A target that is not closed gets its g written when it
+            # is relaxed, so the read maps no page the search would not touch anyway
             rel[na] = m
-            na += np.int64((tv != closed_t) & (~is_open | (gu + len_c[m] < g_old)))
+            na += np.int64((tv != closed_t) & (~is_open | (gu + len_c[m] < gv[v])))
         for k in range(na):
             m = rel[k]
             ng = gu + len_c[m]
