@@ -293,8 +293,8 @@ def entry_heap_pop_bottom_up(h, size):
 
 
 # ---------------------------------------------------------------------------
-# The indexed 8-ary entry heap (decrease-key), used by the exact lattice search: the
-# same ``(f, g, node)`` triples and order (f, ties to the larger g) as the entry heap,
+# The indexed 8-ary entry heap (decrease-key; the exact lattice search runs its split form
+# below, tested against this one operation by operation): the same ``(f, g, node)`` triples and order (f, ties to the larger g) as the entry heap,
 # but each node is in the heap at most once and a node has 8 children
 # (``8 i + 1 .. 8 i + 8``, parent ``(i - 1) >> 3``). The low 32 bits of the caller's
 # per-voxel state word of a node (uint64) hold its position in the heap; the functions
@@ -439,12 +439,14 @@ def ix_heap_pop(h, pos, size):
 # the 8 children ``8 i + 1 .. 8 i + 8`` of a slot are one cache line; ``hgv[2 i]`` is the
 # slot's ``g`` and ``hgv[2 i + 1]`` its node (a float64 holding an integer below 2**53).
 # A pop's step picks the least child with one vector load and compare (:func:`~uavfire.
-# _numba.min8`) and reads ``g`` only on ties of ``f``, instead of 8 branchy comparisons
+# _numba.min8`) and compares ``g`` only on ties of ``f``, instead of 8 branchy comparisons
 # over the 3-4 lines of 24-byte entries; slots past the end hold ``+inf`` so that every
 # group of 8 can be read whole.
 #
 # Why (large city, docs/benchmarks.md): the pop of the entry heap was about 30 % of the
-# exact search (``perf``), most of it in the child scan's mispredicted branches.
+# exact search (``perf``), much of it in the child scan's mispredicted branches. Alone,
+# the split heap measured no faster (the wait moved to the chosen child's lines); with the
+# lines of the next two levels asked for ahead it is part of the search's 1.48x.
 
 
 def split_heap_new(cap: int) -> tuple[np.ndarray, np.ndarray]:

@@ -632,12 +632,16 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
     The search :func:`lattice_kernel` makes with ``a = 1, b = 0``, full neighbourhood,
     with an indexed heap (decrease-key, :func:`~uavfire.planners.heap.split_heap_push`):
     each voxel is in the heap at most once, so the heap is the open set (on the large
-    city lazy deletion kept 5.3 stale copies per expansion), and one 8-byte state word
-    per voxel (tag, move, heap position) is all a neighbour touches; an open
-    neighbour's ``g`` is read from its heap entry. Entries are ordered by ``f``, ties
-    by the larger ``g``, as in every kernel here; which of several equal-key entries
-    comes out first depends on the heap's layout, so at equal cost the path may differ
-    from :func:`lattice_kernel`'s.
+    city lazy deletion kept 5.3 stale copies per expansion). A voxel has an 8-byte state
+    word (tag, move, heap position) and, once reached, its ``g`` in ``gv`` (a neighbour's
+    ``g`` read there, beside the neighbours', not in its heap entry: one more array, but
+    no random heap read per open neighbour). An expansion asks for its targets' words
+    and ``g`` at once (prefetch), decides in a pass without branches on loaded values
+    which moves relax, then pushes or decreases only those, in move order; where its own
+    block is free (:func:`voxel_clear`) it reads no block and tests no sweep. Entries are
+    ordered by ``f``, ties by the larger ``g``, as in every kernel here; which of several
+    equal-key entries comes out first depends on the heap's layout, so at equal cost the
+    path may differ from :func:`lattice_kernel`'s.
 
     Parameters
     ----------
@@ -656,6 +660,8 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
     pos : uint32[:]
         ``word`` as uint32: the heap writes positions into the words' low halves
         (:func:`~uavfire.planners.heap.split_heap_push`).
+    gv : float64[:]
+        Per-voxel ``g`` (valid where the word says open or closed in this generation).
     gen : int
         This query's generation (below :data:`WORD_GENS`).
     hf, hgv : float64[:]
@@ -958,8 +964,9 @@ class LatticeBuffers:
 
     Every array is made on first use by :func:`lazy_zeros` (pages mapped when touched,
     4 KB at a time), so a planner holds only what its kernel reads: exact A* the state
-    ``word`` (uint64), the other searches ``state`` (uint32: ``4 gen + k``), ``g``,
-    ``pmove`` and, fleet-coupled, ``gt``. Entries of other generations are stale.
+    ``word`` (uint64) and ``g``, the other searches ``state`` (uint32: ``4 gen + k``),
+    ``g``, ``pmove`` and, fleet-coupled, ``gt``. Entries of other generations are stale
+    (each kernel's own stamps say which ``g`` is this query's).
     """
 
     states_per_gen = 4
