@@ -743,6 +743,17 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
     while size > 0:
         if size > room:  # checked before the pop, so a resumed call continues exactly here
             return KernelCode.RUNNING, expansions, np.inf, size
+        # The next node is the heap's root: its targets' words and g are asked for before the
+        # pop's descent, whose misses they then overlap (the moves of its level list: the
+        # candidates of all but the expansions in the exempt columns)
+        u = np.uint64(np.int64(hgv[1]))  # du, row: also the expansion's below (the pop leaves u's move)
+        pm = (word[u] >> _MOVE_SHIFT) & np.uint64(255)
+        row = nm if pm == 255 else np.int64(pm)
+        du = delta[np.int64(u & np.uint64(255))]
+        for k in range(nlvl[row]):
+            v = u + du[lvl[row, k]]
+            prefetch(word, v)
+            prefetch(gv, v)
         u, _fu, gu, size = split_heap_pop(hf, hgv, pos, size)
         wu = word[u]
         word[u] = closed_w | (wu & _MOVE_FIELD)
@@ -756,11 +767,8 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
         any_blocked = False
         if not (vclear[u >> np.uint64(6)] >> (u & np.uint64(63))) & np.uint64(1):
             any_blocked = read_block(bits, rw, ux, uy, uz, py, reach, row_dy, row_dz, blocked)
-        du = delta[np.int64(u & np.uint64(255))]
         in_start_col = ux == sx and uy == sy
         in_goal_col = ux == tx and uy == ty
-        pm = (wu >> _MOVE_SHIFT) & np.uint64(255)
-        row = nm if pm == 255 else np.int64(pm)
         # offsets to the goal from u: the heuristic of a target is W . (these minus the move)
         ddx = tx - ux
         ddy = ty - uy
@@ -793,10 +801,6 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
         # mispredicted tests of the move before it (perf: 30 % of the search on those two
         # loads). A relaxation changes only its own target's word, g and heap entry (the heap
         # moves other entries, not their g), so the first pass decides as the one pass did.
-        for k in range(nc):  # every target's word and g asked for at once: the misses overlap
-            v = u + du[cm[k]]
-            prefetch(word, v)
-            prefetch(gv, v)
         na = 0
         for k in range(nc):
             m = cm[k]
