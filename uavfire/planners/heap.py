@@ -446,7 +446,7 @@ def ix_heap_pop(h, pos, size):
 # Why (large city, docs/benchmarks.md): the pop of the entry heap was about 30 % of the
 # exact search (``perf``), much of it in the child scan's mispredicted branches. Alone,
 # the split heap measured no faster (the wait moved to the chosen child's lines); with the
-# lines of the next two levels asked for ahead it is part of the search's 1.48x.
+# lines of the next two levels asked for ahead it is part of the search's 1.5x.
 
 
 def split_heap_new(cap: int) -> tuple[np.ndarray, np.ndarray]:
