@@ -635,8 +635,9 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
     city lazy deletion kept 5.3 stale copies per expansion). A voxel has an 8-byte state
     word (tag, move, heap position) and, once reached, its ``g`` in ``gv`` (a neighbour's
     ``g`` read there, beside the neighbours', not in its heap entry: one more array, but
-    no random heap read per open neighbour). An expansion asks for its targets' words
-    and ``g`` at once (prefetch), decides in a pass without branches on loaded values
+    no random heap read per open neighbour). Its targets' words and ``g`` are asked for
+    (prefetch) before the pop that yields it; an expansion decides in a pass without
+    branches on loaded values
     which moves relax, then pushes or decreases only those, in move order; where its own
     block is free (:func:`voxel_clear`) it reads no block and tests no sweep. Entries are
     ordered by ``f``, ties by the larger ``g``, as in every kernel here; which of several
