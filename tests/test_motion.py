@@ -283,6 +283,24 @@ def test_clear_voxels_are_those_whose_blocks_are_all_free(seed):
     assert int(sum(bin(int(w)).count("1") for w in vc)) == n_clear  # nothing set outside the padded grid
 
 
+def test_a_clear_node_in_an_exempt_column_tests_no_earlier_block():
+    # An expansion at a clear node skips its block read, so the block scratch still holds an
+    # earlier expansion's block (this query's or a previous one's); in the take-off and goal
+    # columns the legal moves are picked out one by one, and they must not be tested against
+    # that stale block. Here the start is clear and in its own column, and the scratch is
+    # all set, as after a block full of buildings: the search must still find Dijkstra's cost.
+    occ = np.zeros((8, 16, 16), np.uint8)
+    ms = move_set("pitch_limited", 30.0, 2)
+    tables = LatticeTables(VoxelGrid(occ), ms)
+    buf = lattice_buffers(tables)
+    s, t = (8, 8, 3), (13, 8, 4)
+    assert (int(tables.vclear[tables.node(s) >> 6]) >> (tables.node(s) & 63)) & 1  # the start is clear
+    _check_against_dijkstra(occ, s, t, ms, lattice_search(tables, buf, s, t, UAVSpec()))
+    blocked = buf.scratch[0]
+    blocked[:] = np.uint64(2**64 - 1)
+    _check_against_dijkstra(occ, s, t, ms, lattice_search(tables, buf, s, t, UAVSpec()))
+
+
 def test_exact_search_through_clear_voxels_equals_dijkstra():
     # a sparse grid: most expansions lie at clear voxels and skip their block read
     rng = np.random.default_rng(77)

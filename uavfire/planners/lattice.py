@@ -781,12 +781,15 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
         if any_blocked or ((in_start_col or in_goal_col) and not vert_anywhere):
             sr = succ[row]
             nc = 0
+            # ``blocked`` holds this expansion's block only if it was read: a clear node in an
+            # exempt column tests no sweep (its scratch words are an earlier expansion's)
+            nwt = nw if any_blocked else 0
             for k in range(nsucc[row]):
                 m = sr[k]  # uint64: unsigned indices below, no wraparound select on each table read
                 ok = (not vert[m] or vert_anywhere or in_goal_col
                       or (in_start_col and max(uz, uz + mdz[m]) <= take_top_z))
                 hit = np.uint64(0)
-                for w in range(nw):
+                for w in range(nwt):
                     hit |= blocked[w] & req[m, w]
                 cand[nc] = m
                 nc += np.int64(ok & (hit == np.uint64(0)))
@@ -1140,7 +1143,13 @@ def _exact_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, top: 
     wl = gauge_lanes(W)
     succ, nsucc = tables.successors(max_yaw_deg)
     lvl, nlvl = tables.level_successors(max_yaw_deg)
-    blocked, cand, rel = np.zeros(tb.req.shape[1], np.uint64), np.zeros(ms.n, np.uint64), np.zeros(ms.n, np.uint64)
+    # the kernel's scratch (a block, the candidate and relaxed moves), kept with the buffers:
+    # the block words hold whatever block was read last, this query's or an earlier one's
+    scratch = buf.__dict__.get("scratch")
+    if scratch is None or scratch[0].shape[0] != tb.req.shape[1] or scratch[1].shape[0] != ms.n:
+        scratch = buf.__dict__["scratch"] = (np.zeros(tb.req.shape[1], np.uint64), np.zeros(ms.n, np.uint64),
+                                             np.zeros(ms.n, np.uint64))
+    blocked, cand, rel = scratch
     s, t = tb.node(start), tb.node(goal)
     size = exp = 0
     while True:
