@@ -209,3 +209,63 @@ def inflate_reference(occ, cell_m, clearance_m):
         if len(lo) and np.sqrt((gap**2).sum(axis=1)).min() < clearance_m - 1e-9:
             out[z, y, x] = 2
     return out
+
+
+class IndexedHeap8:
+    """The split heap's order in plain Python: an 8-ary min-heap of ``(f, g, node)`` slots with
+    decrease-key, ordered by ``f``, ties by the larger ``g``; a pop moves the last entry down
+    along the least child (the first of equal ones); ``pos`` maps a node to its slot.
+
+    Written slot for slot after the sift rules, not after the kernel: the exact lattice
+    search must pop the same node at every step whatever the heap's memory layout."""
+
+    def __init__(self):
+        self.slots: list[tuple[float, float, int]] = []
+        self.pos: dict[int, int] = {}
+
+    @staticmethod
+    def _before(a, b) -> bool:
+        return a[0] < b[0] or (a[0] == b[0] and a[1] > b[1])
+
+    def _put(self, i, entry):
+        self.slots[i] = entry
+        self.pos[entry[2]] = i
+
+    def _sift_up(self, i, entry):
+        while i > 0:
+            p = (i - 1) // 8
+            if not self._before(entry, self.slots[p]):
+                break
+            self._put(i, self.slots[p])
+            i = p
+        self._put(i, entry)
+
+    def push(self, v, f, g):
+        self.slots.append(None)
+        self._sift_up(len(self.slots) - 1, (f, g, v))
+
+    def decrease(self, v, f, g):
+        self._sift_up(self.pos[v], (f, g, v))
+
+    def g(self, v) -> float:
+        return self.slots[self.pos[v]][1]
+
+    def pop(self):
+        top = self.slots[0]
+        del self.pos[top[2]]
+        last = self.slots.pop()
+        n = len(self.slots)
+        if n:
+            i = 0
+            while 8 * i + 1 < n:
+                kids = range(8 * i + 1, min(8 * i + 9, n))
+                c = kids[0]
+                for j in kids[1:]:
+                    if self._before(self.slots[j], self.slots[c]):
+                        c = j
+                if not self._before(self.slots[c], last):
+                    break
+                self._put(i, self.slots[c])
+                i = c
+            self._put(i, last)
+        return top

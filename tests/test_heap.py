@@ -8,9 +8,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from reference import IndexedHeap8
 from uavfire.planners.heap import (POS_BITS, POS_MASK, entry_heap_grow, entry_heap_new, entry_heap_pop, entry_heap_push,
-                                  heap_new, heap_pop, heap_push, heap_reserve, ix_heap_decrease, ix_heap_g, ix_heap_pop,
-                                  ix_heap_push)
+                                  heap_new, heap_pop, heap_push, heap_reserve)
 
 
 @settings(max_examples=60, deadline=None)
@@ -75,35 +75,29 @@ def test_entry_heap_keeps_large_node_ids_exact():
 @given(st.lists(st.tuples(st.integers(0, 2), st.integers(0, 40), st.integers(0, 9), st.integers(0, 9)),
                 min_size=1, max_size=400))
 def test_indexed_heap_pops_the_least_key_with_decrease_key_and_tracks_positions(ops):
-    # a plain dict of node -> (f, g) is the reference: pop takes the least (f, -g)
-    # (equal keys in any order); push inserts a new node, decrease lowers a node's key
-    word = np.zeros(64, np.uint64)
-    pos = word.view(np.uint32)  # the heap writes positions into the words' low halves
-    tag = np.uint64(7) << np.uint64(POS_BITS + 8)  # the bits above the position must survive
-    h = entry_heap_new(64)
-    size = 0
+    # a plain dict of node -> (f, g) is the reference of the reference (tests/reference.py's
+    # IndexedHeap8, which the split heap is compared with slot for slot): pop takes the
+    # least (f, -g) (equal keys in any order); push inserts a new node, decrease lowers a key
+    h = IndexedHeap8()
     ref = {}
     for op, v, f, g in ops:
         if op == 0 and v not in ref:
-            word[v] = tag
-            size = ix_heap_push(h, pos, size, np.uint64(v), float(f), float(g))
+            h.push(v, float(f), float(g))
             ref[v] = (f, g)
         elif op == 1 and v in ref and (f, -g) < (ref[v][0], -ref[v][1]):
-            assert ix_heap_g(h, pos, np.uint64(v)) == ref[v][1]
-            ix_heap_decrease(h, pos, np.uint64(v), float(f), float(g))
+            assert h.g(v) == ref[v][1]
+            h.decrease(v, float(f), float(g))
             ref[v] = (f, g)
         elif op == 2 and ref:
-            u, pf, pg, size = ix_heap_pop(h, pos, size)
+            pf, pg, u = h.pop()
             best = min((rf, -rg) for rf, rg in ref.values())
             assert (pf, -pg) == best and ref.pop(int(u)) == (pf, pg)
-        assert size == len(ref)
-        for node in ref:  # every position points at its node's entry, the tag untouched
-            at = int(word[node] & POS_MASK)
-            assert h[3 * at + 2] == node and tuple(h[3 * at: 3 * at + 2]) == ref[node]
-            assert word[node] & ~POS_MASK == tag
+        assert len(h.slots) == len(ref)
+        for node in ref:  # every position points at its node's entry
+            assert h.slots[h.pos[node]] == (*map(float, ref[node]), node)
     out = []
-    while size:
-        _, pf, pg, size = ix_heap_pop(h, pos, size)
+    while h.slots:
+        pf, pg, _ = h.pop()
         out.append((pf, -pg))
     assert out == sorted((f, -g) for f, g in ref.values())
 
@@ -112,42 +106,41 @@ def test_indexed_heap_pops_the_least_key_with_decrease_key_and_tracks_positions(
 @given(st.lists(st.tuples(st.integers(0, 2), st.integers(0, 120), st.integers(0, 6), st.integers(0, 3)),
                 min_size=1, max_size=600))
 def test_split_heap_is_the_indexed_heap(ops):
-    # the split heap must be the indexed heap slot for slot after every operation, ties
-    # included (few distinct keys: many equal f, equal (f, g)), so that a search pops
-    # exactly the same nodes; it starts tiny and grows as the kernel's caller grows it
+    # the split heap must be the reference 8-ary indexed heap slot for slot after every
+    # operation, ties included (few distinct keys: many equal f, equal (f, g)), so that a
+    # search pops exactly the same nodes; it starts tiny and grows as the kernel's caller
+    # grows it; positions go into the low halves of the state words, the tag above survives
     from uavfire.planners.heap import split_heap_clear, split_heap_decrease, split_heap_g, split_heap_grow, \
         split_heap_new, split_heap_pop, split_heap_push
 
-    word_a, word_b = np.zeros(128, np.uint64), np.zeros(128, np.uint64)
-    pa, pb = word_a.view(np.uint32), word_b.view(np.uint32)
-    h = entry_heap_new(128)
+    word = np.zeros(128, np.uint64)
+    tag = np.uint64(7) << np.uint64(POS_BITS + 8)
+    pb = word.view(np.uint32)
+    ref = IndexedHeap8()
     hf, hgv = split_heap_new(1)
     assert hf.ctypes.data % 64 == 56  # hf[1] starts a cache line
     size = 0
-    inheap = {}
     for op, v, f, g in ops:
-        if op == 0 and v not in inheap:
+        if op == 0 and v not in ref.pos:
             hf, hgv = split_heap_grow(hf, hgv, size, 1)
             assert hf.ctypes.data % 64 == 56 and np.isinf(hf[size:]).all()
-            ix_heap_push(h, pa, size, np.uint64(v), float(f), float(g))
+            word[v] = tag
+            ref.push(v, float(f), float(g))
             size = split_heap_push(hf, hgv, pb, size, np.uint64(v), float(f), float(g))
-            inheap[v] = (f, g)
-        elif op == 1 and v in inheap and (f, -g) < (inheap[v][0], -inheap[v][1]):
-            assert split_heap_g(hgv, pb, np.uint64(v)) == ix_heap_g(h, pa, np.uint64(v))
-            ix_heap_decrease(h, pa, np.uint64(v), float(f), float(g))
+        elif op == 1 and v in ref.pos and (f, -g) < (ref.slots[ref.pos[v]][0], -ref.g(v)):
+            assert split_heap_g(hgv, pb, np.uint64(v)) == ref.g(v)
+            ref.decrease(v, float(f), float(g))
             split_heap_decrease(hf, hgv, pb, np.uint64(v), float(f), float(g))
-            inheap[v] = (f, g)
-        elif op == 2 and inheap:
-            ra = ix_heap_pop(h, pa, size)
-            rb = split_heap_pop(hf, hgv, pb, size)
-            assert ra == rb
-            size = rb[3]
-            del inheap[int(rb[0])]
-        assert np.array_equal(h[0: 3 * size: 3], hf[:size]) and np.isinf(hf[size:]).all()
-        assert np.array_equal(h[1: 3 * size: 3], hgv[0: 2 * size: 2])
-        assert np.array_equal(h[2: 3 * size: 3], hgv[1: 2 * size: 2])
-        for node in inheap:
-            assert (word_a[node] & POS_MASK) == (word_b[node] & POS_MASK)
+        elif op == 2 and ref.slots:
+            rf, rg, rv = ref.pop()
+            u, pf, pg, size = split_heap_pop(hf, hgv, pb, size)
+            assert (int(u), pf, pg) == (rv, rf, rg)
+        assert size == len(ref.slots)
+        assert list(hf[:size]) == [e[0] for e in ref.slots] and np.isinf(hf[size:]).all()
+        assert list(hgv[0: 2 * size: 2]) == [e[1] for e in ref.slots]
+        assert list(hgv[1: 2 * size: 2]) == [float(e[2]) for e in ref.slots]
+        for node, at in ref.pos.items():
+            assert (word[node] & POS_MASK) == at and word[node] & ~POS_MASK == tag
     split_heap_clear(hf, size)
     assert np.isinf(hf).all()
 

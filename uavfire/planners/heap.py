@@ -293,9 +293,8 @@ def entry_heap_pop_bottom_up(h, size):
 
 
 # ---------------------------------------------------------------------------
-# The indexed 8-ary entry heap (decrease-key; the exact lattice search runs its split form
-# below, tested against this one operation by operation): the same ``(f, g, node)`` triples and order (f, ties to the larger g) as the entry heap,
-# but each node is in the heap at most once and a node has 8 children
+# The indexed 8-ary heap of the exact lattice search (decrease-key): the same order as the
+# entry heap (f, ties to the larger g), but each node is in the heap at most once and a node has 8 children
 # (``8 i + 1 .. 8 i + 8``, parent ``(i - 1) >> 3``). The low 32 bits of the caller's
 # per-voxel state word of a node (uint64) hold its position in the heap; the functions
 # get the words as a uint32 view ``pos`` (``pos[2 v + LO]`` is node ``v``'s position,
@@ -303,7 +302,7 @@ def entry_heap_pop_bottom_up(h, size):
 # entry writes its node's position with a plain 32-bit store: no read of a word that is
 # mostly not in cache (a read-modify-write of the whole word measured about 10 % of a
 # large-city search, all of it waiting for that read). An improved node is sifted up in
-# place (:func:`ix_heap_decrease`) instead of being pushed again.
+# place (:func:`split_heap_decrease`) instead of being pushed again.
 #
 # Why (large city, one run, docs/benchmarks.md): lazy deletion kept 5.3 stale copies
 # per expansion, a heap of 1.7 M entries for 0.1 M open voxels, mostly out of cache;
@@ -320,121 +319,13 @@ LO = 0 if sys.byteorder == "little" else 1
 _LO = np.uint64(LO)
 #: children per node, and its log2
 ARITY = 8
-_ARITY = np.uint64(ARITY)
 _LOG_ARITY = np.uint64(3)
 
 
-@njit
-def _ix_sift_up(h, pos, i, v, f, g):
-    """Place ``(f, g, v)`` at slot ``i`` or above, moving the parents it beats down; returns its slot."""
-    fv = np.float64(np.int64(v))
-    while i > 0:
-        p = (i - _ONE) >> _LOG_ARITY
-        b = p * _THREE
-        pf = h[b]
-        pg = h[b + _ONE]
-        if f < pf or (f == pf and g > pg):
-            a = i * _THREE
-            h[a] = pf
-            h[a + _ONE] = pg
-            pv = h[b + _TWO]
-            h[a + _TWO] = pv
-            pos[(np.uint64(np.int64(pv)) << _ONE) + _LO] = np.uint32(i)
-            i = p
-        else:
-            break
-    a = i * _THREE
-    h[a] = f
-    h[a + _ONE] = g
-    h[a + _TWO] = fv
-    pos[(v << _ONE) + _LO] = np.uint32(i)
-    return i
-
-
-@njit
-def ix_heap_push(h, pos, size, v, f, g):
-    """Insert node ``v`` with key ``(f, g)`` (room must be reserved; ``v`` not in the heap).
-    Writes its position into ``pos``; returns the new size."""
-    _ix_sift_up(h, pos, np.uint64(size), np.uint64(v), f, g)
-    return size + 1
-
-
-@njit
-def ix_heap_decrease(h, pos, v, f, g):
-    """Lower the key of node ``v`` (in the heap, at ``pos[2 v + LO]``) to ``(f, g)``,
-    which must not come after its old key."""
-    v = np.uint64(v)
-    _ix_sift_up(h, pos, np.uint64(pos[(v << _ONE) + _LO]), v, f, g)
-
-
-@njit
-def ix_heap_g(h, pos, v):
-    """The ``g`` stored with node ``v`` (in the heap)."""
-    return h[np.uint64(pos[(np.uint64(v) << _ONE) + _LO]) * _THREE + _ONE]
-
-
-@njit
-def ix_heap_pop(h, pos, size):
-    """Remove the minimum; returns ``(v, f, g, new_size)``. ``size`` must be > 0.
-
-    The moved nodes' positions are rewritten in ``pos`` (the popped node's are left
-    as they were).
-    """
-    f = h[0]
-    g = h[1]
-    v = np.uint64(np.int64(h[2]))
-    size -= 1
-    if size > 0:
-        n = np.uint64(size)
-        a = n * _THREE
-        lf = h[a]
-        lg = h[a + _ONE]
-        lv = h[a + _TWO]
-        i = np.uint64(0)
-        while True:
-            c0 = (i << _LOG_ARITY) + _ONE
-            if c0 >= n:
-                break
-            # the best of the (up to 8, contiguous) children
-            c = c0
-            b = c * _THREE
-            cf = h[b]
-            cg = h[b + _ONE]
-            j = c0 + _ONE
-            e = min(c0 + _ARITY, n)
-            while j < e:
-                bj = j * _THREE
-                df = h[bj]
-                dg = h[bj + _ONE]
-                # bitwise, not short-circuit: selects (cmov), no branch to mispredict
-                better = (df < cf) | ((df == cf) & (dg > cg))
-                c = j if better else c
-                b = bj if better else b
-                cf = df if better else cf
-                cg = dg if better else cg
-                j += _ONE
-            if cf < lf or (cf == lf and cg > lg):
-                a = i * _THREE
-                h[a] = cf
-                h[a + _ONE] = cg
-                cv = h[b + _TWO]
-                h[a + _TWO] = cv
-                pos[(np.uint64(np.int64(cv)) << _ONE) + _LO] = np.uint32(i)
-                i = c
-            else:
-                break
-        a = i * _THREE
-        h[a] = lf
-        h[a + _ONE] = lg
-        h[a + _TWO] = lv
-        pos[(np.uint64(np.int64(lv)) << _ONE) + _LO] = np.uint32(i)
-    return v, f, g, size
-
-
 # ---------------------------------------------------------------------------
-# The split indexed 8-ary heap, used by the exact lattice search: the indexed heap above
-# (the same order, the same sift steps, so the same entry at every slot after every
-# operation, ties included: test ``test_split_heap_is_the_indexed_heap``) with its keys
+# Its layout, the split heap: the sift steps of an 8-ary heap of ``(f, g, node)`` entries
+# (tests/reference.py's ``IndexedHeap8``, the same entry at every slot after every
+# operation, ties included: test ``test_split_heap_is_the_indexed_heap``) with the keys
 # apart. ``hf`` holds the ``f`` of each slot, and ``hf[1]`` lies on a 64-byte line, so
 # the 8 children ``8 i + 1 .. 8 i + 8`` of a slot are one cache line; ``hgv[2 i]`` is the
 # slot's ``g`` and ``hgv[2 i + 1]`` its node (a float64 holding an integer below 2**53).
@@ -483,7 +374,7 @@ def split_heap_clear(hf: np.ndarray, size: int) -> None:
 
 @njit(inline="always")
 def _split_sift_up(hf, hgv, pos, i, v, f, g):
-    """:func:`_ix_sift_up` on a split heap: place ``(f, g, v)`` at slot ``i`` or above."""
+    """Place ``(f, g, v)`` at slot ``i`` or above, moving the parents it beats down; returns its slot."""
     fv = np.float64(np.int64(v))
     while i > 0:
         p = (i - _ONE) >> _LOG_ARITY
@@ -509,14 +400,16 @@ def _split_sift_up(hf, hgv, pos, i, v, f, g):
 
 @njit(inline="always")
 def split_heap_push(hf, hgv, pos, size, v, f, g):
-    """:func:`ix_heap_push` on a split heap: insert node ``v`` (room must be reserved); returns the new size."""
+    """Insert node ``v`` with key ``(f, g)`` (room must be reserved; ``v`` not in the heap).
+    Writes its position into ``pos``; returns the new size."""
     _split_sift_up(hf, hgv, pos, np.uint64(size), np.uint64(v), f, g)
     return size + 1
 
 
 @njit(inline="always")
 def split_heap_decrease(hf, hgv, pos, v, f, g):
-    """:func:`ix_heap_decrease` on a split heap: lower node ``v``'s key to ``(f, g)``."""
+    """Lower the key of node ``v`` (in the heap, at ``pos[2 v + LO]``) to ``(f, g)``, which
+    must not come after its old key."""
     v = np.uint64(v)
     _split_sift_up(hf, hgv, pos, np.uint64(pos[(v << _ONE) + _LO]), v, f, g)
 
@@ -529,11 +422,10 @@ def split_heap_g(hgv, pos, v):
 
 @njit(inline="always")
 def split_heap_pop(hf, hgv, pos, size):
-    """:func:`ix_heap_pop` on a split heap: remove the minimum; returns ``(v, f, g, new_size)``.
+    """Remove the minimum; returns ``(v, f, g, new_size)``. ``size`` must be > 0.
 
     At each level the least ``f`` of the 8 children and the children that have it come
-    from one vector compare; among several, the larger ``g`` wins, then the first
-    (:func:`ix_heap_pop`'s scan keeps the first of the best). The children of the chosen
+    from one vector compare; among several, the larger ``g`` wins, then the first. The children of the chosen
     child are asked for (prefetch) before the move is written.
     """
     f = hf[0]
