@@ -35,8 +35,8 @@ lock: ## re-resolve requirements.lock from pyproject.toml (keeps locked versions
 	$(PY) -m pip install --quiet uv
 	$(VENV)/bin/uv pip compile pyproject.toml --extra test --extra osm --extra ray --universal --python-version 3.11 -q -o requirements.lock
 
-test: install ## run the test suite
-	$(PY) -m pytest -q
+test: install ## run the test suite, one pytest worker per core (pytest-xdist; tests with their own tmp dirs)
+	$(PY) -m pytest -q -n $(JOBS) --dist worksteal
 
 sweep: install ## the main job: the paper sweep (cities x planners x 20 seeds) into $(OUT)/, then the report
 	$(PY) -m uavfire.bench --multirun experiment=$(EXPERIMENT) hydra/launcher=joblib \

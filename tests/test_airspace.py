@@ -33,9 +33,10 @@ def bench(*args, cwd):
 @pytest.mark.slow
 def test_origin_base_beyond_range_gives_infeasible_rows(tmp_path):
     # from the grid origin the small city's goals lie 1.2-2.3 km away in a straight line (their
-    # flown paths 1.3-2.0 km on seed 0); a 3 km range (1.5 km each way) reaches only some of them
+    # flown paths 1.3-2.0 km on seed 0); a 3 km range (1.5 km each way) reaches only some of them:
+    # of the first day's two fires, one (one day, not two: the searches from the corner are long)
     out = tmp_path / "res"
-    bench("city=small", "city.base=origin", "planner=astar", "uav.range_m=3000", "days=2", "reps=1", f"out={out}",
+    bench("city=small", "city.base=origin", "planner=astar", "uav.range_m=3000", "days=1", "reps=1", f"out={out}",
           cwd=tmp_path)
     m = ResultStore(out).load("missions")
     assert len(m) > 0 and set(m["start_x"]) == {0} and set(m["start_y"]) == {0}

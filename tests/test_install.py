@@ -75,10 +75,13 @@ def test_wheel_installed_outside_the_checkout_runs_from_another_directory(tmp_pa
     (wheel,) = wheels.glob("uavfire-*.whl")
 
     env_dir = tmp_path / "venv"
-    venv.create(env_dir, with_pip=True, system_site_packages=False)
+    venv.create(env_dir, with_pip=False, system_site_packages=False)
     bin_dir = env_dir / "bin"
     py = bin_dir / "python"
-    run([py, "-m", "pip", "install", "--quiet", "-c", ROOT / "requirements.lock", wheel], cwd=tmp_path, env=env)
+    # uv installs the same locked versions as pip into the venv, from its cache in seconds
+    # (pip took a minute of CI unpacking numpy, scipy, pandas, pyarrow, numba, matplotlib again)
+    run([sys.executable, "-m", "uv", "pip", "install", "--quiet", "--python", py, "-c", ROOT / "requirements.lock",
+         wheel], cwd=tmp_path, env=env)
 
     work = tmp_path / "elsewhere"
     work.mkdir()

@@ -519,13 +519,14 @@ def test_connect_finds_the_first_solution_sooner_on_a_wide_city():
     p = Problem(grid, (110, 120, 1), (130, 120, 1))
     opt = grid.cell_m * shortest_path(occ, p.start, p.goal)[0]
     first = {}
+    # 8,000 iterations: within 2.5 % of the optimum either way (20,000 took 6x the time for the same path)
     for connect in (True, False):
-        r = RRTStar(max_iterations=20_000, time_budget_s=600.0, converge_window=0, connect=connect).plan(p)
+        r = RRTStar(max_iterations=8_000, time_budget_s=600.0, converge_window=0, connect=connect).plan(p)
         assert r.ok and path_is_legal(occ, r.path)
         first[connect] = int(np.argmax(np.isfinite(r.trace)))
         if connect:
             assert r.length_m <= 1.10 * opt
-            assert r.iterations == 20_000  # the two phases share the iteration cap
+            assert r.iterations == 8_000  # the two phases share the iteration cap
     assert first[True] < first[False]
 
 

@@ -18,18 +18,18 @@ def box_distance_ref(occ, cell_m, origin_m, p, blocked, outside_blocked=False, p
     ``outside_blocked`` adds ``pad`` layers of blocked voxels around the grid.
     """
     nz, ny, nx = occ.shape
-    best = np.inf
-    lo_i = -pad if outside_blocked else 0
-    for z in range(lo_i, nz - lo_i):
-        for y in range(lo_i, ny - lo_i):
-            for x in range(lo_i, nx - lo_i):
-                inside = 0 <= x < nx and 0 <= y < ny and 0 <= z < nz
-                if inside and not blocked(occ[z, y, x]):
-                    continue
-                lo = np.asarray(origin_m) + np.array([x, y, z]) * cell_m
-                gap = np.maximum(np.maximum(lo - p, p - (lo + cell_m)), 0.0)
-                best = min(best, float(np.sqrt((gap**2).sum())))
-    return best
+    lo_i = pad if outside_blocked else 0
+    # every voxel of the (padded) box: blocked when outside the grid or when ``blocked`` says so
+    z, y, x = np.meshgrid(np.arange(-lo_i, nz + lo_i), np.arange(-lo_i, ny + lo_i), np.arange(-lo_i, nx + lo_i),
+                          indexing="ij")
+    inside = (x >= 0) & (x < nx) & (y >= 0) & (y < ny) & (z >= 0) & (z < nz)
+    is_blocked = ~inside
+    is_blocked[inside] = [bool(blocked(v)) for v in occ[z[inside], y[inside], x[inside]]]
+    if not is_blocked.any():
+        return np.inf
+    lo = np.asarray(origin_m) + np.stack([x[is_blocked], y[is_blocked], z[is_blocked]], axis=1) * cell_m
+    gap = np.maximum(np.maximum(lo - p, p - (lo + cell_m)), 0.0)
+    return float(np.sqrt((gap**2).sum(axis=1)).min())
 
 
 @settings(max_examples=30, deadline=None)

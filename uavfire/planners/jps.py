@@ -102,12 +102,12 @@ def _box_bits(src, m):
     return bits
 
 
+#: move index of each unit offset (the tables below look offsets up ~7,000 times at import)
+_MOVE_INDEX = {tuple(int(c) for c in m): k for k, m in enumerate(MOVES)}
+
+
 def _move_index(d) -> int | None:
-    d = tuple(int(c) for c in d)
-    for k, m in enumerate(MOVES):
-        if tuple(int(c) for c in m) == d:
-            return k
-    return None
+    return _MOVE_INDEX.get(tuple(int(c) for c in d))
 
 
 def natural_moves(a: int) -> int:
@@ -140,7 +140,7 @@ def pruning_routes(eps: float = 1e-9):
             if n == p:
                 rows.append((b, 0))
                 continue
-            c = _move_index(np.subtract(n, p))
+            c = _move_index(tuple(a_ - b_ for a_, b_ in zip(n, p)))
             if c is not None:  # one move p -> n: always cheaper than two (triangle inequality)
                 bits = _box_bits(p, MOVES[c])
                 if bits is not None:
@@ -149,7 +149,7 @@ def pruning_routes(eps: float = 1e-9):
                 q = tuple(s + int(d) for s, d in zip(p, m1))
                 if q == (0, 0, 0) or max(abs(v) for v in q) > 1:
                     continue  # through x is the route itself; outside the block is not looked at
-                a1 = _move_index(np.subtract(n, q))
+                a1 = _move_index(tuple(a_ - b_ for a_, b_ in zip(n, q)))
                 if a1 is None:
                     continue
                 cost = MOVE_CELLS[b1] + MOVE_CELLS[a1]
