@@ -22,14 +22,16 @@ verdict, in this order:
 - **bad input** (exit 2): no baseline (the message says how to record one), a
   baseline of a different benchmark set (the missing and extra benchmarks are
   named), another format or timer, a run without calibration samples;
-- **unstable machine** (exit 3), never reported as a regression: some
-  benchmark's own calibration samples scatter by more than ``--max-spread``
-  (interquartile range over lower quartile) or drift by more than
-  ``--max-drift`` (first half against second half: the load changed while it
-  ran), even after that benchmark was measured again ``--retries`` times;
-- **regression** (exit 1): a ratio grew by more than ``--tolerance`` (25 %)
-  over the baseline's, and again in a second measurement of the benchmarks
-  that grew (``check`` makes it; ``--no-confirm`` skips it);
+- **regression** (exit 1): the ratio of a benchmark whose own calibration was
+  stable grew by more than ``--tolerance`` (25 %) over the baseline's, and again
+  in a second (stable) measurement of the benchmarks that grew (``check`` makes
+  it; ``--no-confirm`` skips it), whatever the other benchmarks' calibration did;
+- **unstable machine** (exit 3), never reported as a regression: no benchmark
+  regressed, but some benchmark's own calibration samples scatter by more than
+  ``--max-spread`` (interquartile range over lower quartile) or drift by more
+  than ``--max-drift`` (first half against second half: the load changed while
+  it ran), even after that benchmark was measured again ``--retries`` times, so
+  that benchmark has no verdict;
 - **suite failed** (exit 4): a benchmark errored or its own assertion failed;
 - **pass** (exit 0), with improvements over the tolerance listed (a hint to
   re-record the baseline).
@@ -247,21 +249,26 @@ def compare(run: dict, baseline: dict | None, tolerance: float = TOLERANCE, max_
         lines += [f"  extra in this run (not in the baseline): {n}" for n in extra]
         lines.append(f"if the set changed on purpose, {RECORD_HINT}")
         return Verdict(BAD_INPUT, lines)
-    unstable = instability(run, max_spread, max_drift) + (instability(confirm, max_spread, max_drift)
-                                                          if confirm else [])
-    if unstable:
-        return Verdict(UNSTABLE, ["unstable machine: the calibration varies too much for a verdict "
-                                  "(not a regression; rerun on a quieter machine):", *[f"  {p}" for p in unstable]])
+    # a benchmark is judged only on a measurement whose own calibration was stable: one that ran
+    # while the machine scattered has no verdict, but never hides another benchmark's regression
+    unstable = unstable_benchmarks(run, max_spread, max_drift)
+    unstable_again = unstable_benchmarks(confirm, max_spread, max_drift) if confirm else {}
     head = f"{'benchmark (ratio = time / calibration, lower quartiles)':70s} {'baseline':>9s} {'now':>9s} {'change':>8s}"
     lines = [head + ("  confirmed" if again else "")]
-    slower, faster = [], []
+    slower, faster, undecided = [], [], []
     for name in sorted(now):
         b, r = float(base[name]["ratio"]), now[name]["ratio"]
         change = r / b - 1.0
         mark = ""
-        if change > tolerance:
+        if name in unstable:
+            undecided += unstable[name]
+            mark = "  no verdict (calibration unstable)"
+        elif change > tolerance:
             change2 = again[name]["ratio"] / b - 1.0 if name in again else None
-            if change2 is None or change2 > tolerance:
+            if name in unstable_again:
+                undecided += unstable_again[name]
+                mark = "  not confirmed (calibration unstable while confirming)"
+            elif change2 is None or change2 > tolerance:
                 slower.append(name)
                 mark = "  SLOWER" + (f" (again {100 * change2:+.1f}%)" if change2 is not None else "")
             else:
@@ -275,7 +282,13 @@ def compare(run: dict, baseline: dict | None, tolerance: float = TOLERANCE, max_
         lines.append(f"REGRESSION: {len(slower)} benchmark(s) grew by more than {100 * tolerance:.0f} % over the "
                      f"baseline (ratio = time / calibration){' in both measurements' if again else ''}: "
                      f"{', '.join(slower)}")
+        if undecided:
+            lines.append(f"(and {len(undecided)} calibration problem(s) left other benchmarks without a verdict)")
         return Verdict(REGRESSION, lines)
+    if undecided:
+        return Verdict(UNSTABLE, ["unstable machine: the calibration varies too much for a verdict "
+                                  "(not a regression; rerun on a quieter machine):", *[f"  {p}" for p in undecided],
+                                  *lines])
     lines.append(f"pass: {len(now)} benchmarks within +{100 * tolerance:.0f} % of the baseline")
     if faster:
         lines.append(f"{len(faster)} benchmark(s) got faster by more than {100 * tolerance:.0f} %: "

@@ -218,6 +218,19 @@ def test_the_ratio_uses_lower_quartiles_so_slow_rounds_or_samples_do_not_move_it
     assert gate.unstable_benchmarks(run(bench(NAMES[0], 0.1, loop_s=spiky_cal, reduce_s=[REDUCE_S] * 12))) == {}
 
 
+def test_a_regression_is_reported_though_another_benchmarks_calibration_scattered(baseline):
+    """One benchmark 2.4x slower on a stable calibration, another measured while the machine
+    scattered: a regression naming the first (an unstable neighbour must not hide it), the
+    second without a verdict; with the first unchanged, the run has no verdict at all."""
+    noisy = [LOOP_S * f for f in (1.0, 1.6, 0.7, 1.3, 0.6, 1.9)]
+    v = gate.compare(run(bench(NAMES[0], 0.24), bench(NAMES[1], 0.50, loop_s=noisy)), baseline)
+    assert v.code == gate.REGRESSION, v.text
+    assert NAMES[0] in v.text.split("REGRESSION")[1] and NAMES[1] not in v.text.split("REGRESSION")[1]
+    assert "no verdict (calibration unstable)" in v.text
+    quiet = gate.compare(run(bench(NAMES[0], 0.10), bench(NAMES[1], 0.50, loop_s=noisy)), baseline)
+    assert quiet.code == gate.UNSTABLE and "REGRESSION" not in quiet.text
+
+
 def test_unstable_benchmarks_names_only_the_benchmark_whose_own_calibration_scattered():
     noisy = [LOOP_S * f for f in (1.0, 1.6, 0.7, 1.3, 0.6, 1.9)]
     bad = gate.unstable_benchmarks(run(bench(NAMES[0], 0.10), bench(NAMES[1], 0.50, loop_s=noisy)))
