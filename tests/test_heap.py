@@ -110,8 +110,8 @@ def test_split_heap_is_the_indexed_heap(ops):
     # operation, ties included (few distinct keys: many equal f, equal (f, g)), so that a
     # search pops exactly the same nodes; it starts tiny and grows as the kernel's caller
     # grows it; positions go into the low halves of the state words, the tag above survives
-    from uavfire.planners.heap import split_heap_clear, split_heap_decrease, split_heap_g, split_heap_grow, \
-        split_heap_new, split_heap_pop, split_heap_push
+    from uavfire.planners.heap import _LO, split_heap_clear, split_heap_decrease, split_heap_grow, split_heap_new, \
+        split_heap_pop, split_heap_push
 
     word = np.zeros(128, np.uint64)
     tag = np.uint64(7) << np.uint64(POS_BITS + 8)
@@ -128,7 +128,9 @@ def test_split_heap_is_the_indexed_heap(ops):
             ref.push(v, float(f), float(g))
             size = split_heap_push(hf, hgv, pb, size, np.uint64(v), float(f), float(g))
         elif op == 1 and v in ref.pos and (f, -g) < (ref.slots[ref.pos[v]][0], -ref.g(v)):
-            assert split_heap_g(hgv, pb, np.uint64(v)) == ref.g(v)
+            # the position store (the word's low half) points at v's slot: its (g, node) pair
+            slot = int(pb[2 * v + int(_LO)])
+            assert (hgv[2 * slot], int(hgv[2 * slot + 1])) == (ref.g(v), v)
             ref.decrease(v, float(f), float(g))
             split_heap_decrease(hf, hgv, pb, np.uint64(v), float(f), float(g))
         elif op == 2 and ref.slots:

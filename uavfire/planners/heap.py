@@ -415,12 +415,6 @@ def split_heap_decrease(hf, hgv, pos, v, f, g):
 
 
 @njit(inline="always")
-def split_heap_g(hgv, pos, v):
-    """The ``g`` stored with node ``v`` (in the heap)."""
-    return hgv[np.uint64(pos[(np.uint64(v) << _ONE) + _LO]) << _ONE]
-
-
-@njit(inline="always")
 def split_heap_pop(hf, hgv, pos, size):
     """Remove the minimum; returns ``(v, f, g, new_size)``. ``size`` must be > 0.
 
