@@ -20,15 +20,19 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-15s %s\n", $$1, $$2}'
 
+# uv (locked itself) installs the locked versions; pip took minutes of every fresh checkout and of CI
+UV     := $(VENV)/bin/uv
+UVPIP  := $(UV) pip install --quiet --python $(PY) -c requirements.lock
+
 install: $(STAMP) ## create .venv and install uavfire (editable) with its test and osm extras, at the locked versions
 $(STAMP): pyproject.toml requirements.lock
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -c requirements.lock -e '.[test,osm]'
+	$(PY) -m pip install --quiet -c requirements.lock uv
+	$(UVPIP) -e '.[test,osm]'
 	touch $(STAMP)
 
 install-ray: install ## add the ray extra (hydra-ray-launcher and Ray, about 1 GB) at the locked versions
-	$(PY) -m pip install --quiet -c requirements.lock -e '.[test,osm,ray]'
+	$(UVPIP) -e '.[test,osm,ray]'
 
 lock: ## re-resolve requirements.lock from pyproject.toml (keeps locked versions where they still fit)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -68,7 +72,7 @@ bench-baseline: install ## re-record benchmarks/baseline.json on purpose (docs/b
 PEERS_STAMP := $(VENV)/.peers-stamp
 PEERS_ARGS  ?=
 $(PEERS_STAMP): $(STAMP) pyproject.toml
-	$(PY) -m pip install --quiet -c requirements.lock -e '.[test,osm,peers]'
+	$(UVPIP) -e '.[test,osm,peers]'
 	touch $(PEERS_STAMP)
 
 bench-peers: $(PEERS_STAMP) ## optional: exact A* and RRT* beside pathfinding3d, python-motion-planning and OMPL -> results/peers/peers.md
