@@ -492,7 +492,9 @@ def main(argv=None) -> int:
         # nine unchanged runs under load 10-11 with a single measurement: docs/benchmarks.md)
         print(v.text, flush=True)
         base = baseline["benchmarks"]
-        slower = sorted(n for n, r in ratios(run).items() if r["ratio"] / float(base[n]["ratio"]) - 1 > a.tolerance)
+        noisy = unstable_benchmarks(run, a.max_spread, a.max_drift)  # no verdict either way: not measured again
+        slower = sorted(n for n, r in ratios(run).items()
+                        if n not in noisy and r["ratio"] / float(base[n]["ratio"]) - 1 > a.tolerance)
         print(f"gate: measuring the {len(slower)} slower benchmark(s) again to confirm", flush=True)
         rc, confirm = measure(LAST_RUN_DIR / "confirm.json", a.retries, a.max_spread, a.max_drift, slower)
         if rc != 0:
