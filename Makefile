@@ -20,9 +20,11 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-15s %s\n", $$1, $$2}'
 
-# uv (locked itself) installs the locked versions; pip took minutes of every fresh checkout and of CI
+# uv (locked itself) installs the locked versions; pip took minutes of every fresh checkout and of CI.
+# --compile-bytecode as pip does: this environment sets PYTHONDONTWRITEBYTECODE, so without it every
+# process would compile numpy, scipy, pandas ... from source on import (3x the import time)
 UV     := $(VENV)/bin/uv
-UVPIP  := $(UV) pip install --quiet --python $(PY) -c requirements.lock
+UVPIP  := $(UV) pip install --quiet --compile-bytecode --python $(PY) -c requirements.lock
 
 install: $(STAMP) ## create .venv and install uavfire (editable) with its test and osm extras, at the locked versions
 $(STAMP): pyproject.toml requirements.lock

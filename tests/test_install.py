@@ -79,9 +79,10 @@ def test_wheel_installed_outside_the_checkout_runs_from_another_directory(tmp_pa
     bin_dir = env_dir / "bin"
     py = bin_dir / "python"
     # uv installs the same locked versions as pip into the venv, from its cache in seconds
-    # (pip took a minute of CI unpacking numpy, scipy, pandas, pyarrow, numba, matplotlib again)
-    run([sys.executable, "-m", "uv", "pip", "install", "--quiet", "--python", py, "-c", ROOT / "requirements.lock",
-         wheel], cwd=tmp_path, env=env)
+    # (pip took a minute of CI unpacking numpy, scipy, pandas, pyarrow, numba, matplotlib again);
+    # bytecode compiled as pip does (PYTHONDONTWRITEBYTECODE may be set: every import from source)
+    run([sys.executable, "-m", "uv", "pip", "install", "--quiet", "--compile-bytecode", "--python", py, "-c",
+         ROOT / "requirements.lock", wheel], cwd=tmp_path, env=env)
 
     work = tmp_path / "elsewhere"
     work.mkdir()
