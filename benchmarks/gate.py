@@ -24,8 +24,9 @@ verdict, in this order:
   named), another format or timer, a run without calibration samples;
 - **regression** (exit 1): the ratio of a benchmark whose own calibration was
   stable grew by more than ``--tolerance`` (25 %) over the baseline's, and again
-  in a second (stable) measurement of the benchmarks that grew (``check`` makes
-  it; ``--no-confirm`` skips it), whatever the other benchmarks' calibration did;
+  in each of ``CONFIRMATIONS`` (2) further (stable) measurements of the benchmarks
+  that grew (``check`` makes them; ``--no-confirm`` skips them), whatever the
+  other benchmarks' calibration did;
 - **unstable machine** (exit 3), never reported as a regression: no benchmark
   regressed, but some benchmark's own calibration samples scatter by more than
   ``--max-spread`` (interquartile range over lower quartile) or drift by more
@@ -70,6 +71,8 @@ MAX_SPREAD = 0.25
 MAX_DRIFT = 0.25
 #: Times a benchmark whose calibration was unstable is measured again before the run is called unstable.
 RETRIES = 2
+#: Further measurements a regression must show in (``check``; ``--no-confirm``: none).
+CONFIRMATIONS = 2
 BASELINE_RUNS = 3
 #: Exit codes.
 PASS, REGRESSION, BAD_INPUT, UNSTABLE, SUITE_FAILED = 0, 1, 2, 3, 4
@@ -84,6 +87,8 @@ class GateInputError(Exception):
 class Verdict:
     code: int
     lines: list = field(default_factory=list)
+    #: the benchmarks a regression names
+    slower: list = field(default_factory=list)
 
     @property
     def text(self) -> str:
@@ -284,7 +289,7 @@ def compare(run: dict, baseline: dict | None, tolerance: float = TOLERANCE, max_
                      f"{', '.join(slower)}")
         if undecided:
             lines.append(f"(and {len(undecided)} calibration problem(s) left other benchmarks without a verdict)")
-        return Verdict(REGRESSION, lines)
+        return Verdict(REGRESSION, lines, slower)
     if undecided:
         return Verdict(UNSTABLE, ["unstable machine: the calibration varies too much for a verdict "
                                   "(not a regression; rerun on a quieter machine):", *[f"  {p}" for p in undecided],
@@ -488,20 +493,29 @@ def main(argv=None) -> int:
         return BAD_INPUT
     v = compare(run, baseline, a.tolerance, a.max_spread, a.max_drift, confirm)
     if a.cmd == "check" and a.confirm and v.code == REGRESSION:
-        # a regression must show in a second measurement of the same benchmarks (one false alarm in
-        # nine unchanged runs under load 10-11 with a single measurement: docs/benchmarks.md)
-        print(v.text, flush=True)
+        # a regression must show in CONFIRMATIONS further measurements of the same benchmarks (one
+        # false alarm in nine unchanged runs under load 10-11 with a single measurement; on this
+        # machine an unchanged tree's reservation inserts once measured +29.5 %: docs/benchmarks.md)
         base = baseline["benchmarks"]
         noisy = unstable_benchmarks(run, a.max_spread, a.max_drift)  # no verdict either way: not measured again
         slower = sorted(n for n, r in ratios(run).items()
                         if n not in noisy and r["ratio"] / float(base[n]["ratio"]) - 1 > a.tolerance)
-        print(f"gate: measuring the {len(slower)} slower benchmark(s) again to confirm", flush=True)
-        rc, confirm = measure(LAST_RUN_DIR / "confirm.json", a.retries, a.max_spread, a.max_drift, slower)
-        if rc != 0:
-            print(f"gate: the benchmark suite failed (pytest exit {rc}) while confirming; no verdict",
-                  file=sys.stderr)
-            return SUITE_FAILED
-        v = compare(run, baseline, a.tolerance, a.max_spread, a.max_drift, confirm)
+        confirm = None
+        for k in range(1, CONFIRMATIONS + 1):
+            print(v.text, flush=True)
+            print(f"gate: measuring the {len(slower)} slower benchmark(s) again to confirm ({k} of {CONFIRMATIONS})",
+                  flush=True)
+            rc, again = measure(LAST_RUN_DIR / f"confirm{k}.json", a.retries, a.max_spread, a.max_drift, slower)
+            if rc != 0:
+                print(f"gate: the benchmark suite failed (pytest exit {rc}) while confirming; no verdict",
+                      file=sys.stderr)
+                return SUITE_FAILED
+            # each benchmark's latest measurement: a regression grew in the run and in every confirmation
+            confirm = merge(confirm, again) if confirm else again
+            v = compare(run, baseline, a.tolerance, a.max_spread, a.max_drift, confirm)
+            if v.code != REGRESSION:
+                break
+            slower = v.slower
     print(v.text, file=sys.stdout if v.code == PASS else sys.stderr)
     return v.code
 

@@ -265,6 +265,19 @@ def test_a_regression_must_show_in_the_confirming_measurement(baseline):
     assert unsure.code == gate.UNSTABLE and "REGRESSION" not in unsure.text
 
 
+def test_a_regression_must_show_in_every_confirmation(baseline):
+    """``check`` confirms twice, each confirmation replacing the last one's measurements
+    (``merge``): a benchmark is a regression only while it grew in the run and in the latest."""
+    slow = run(bench(NAMES[0], 0.14), bench(NAMES[1], 0.70))
+    c1 = run(bench(NAMES[0], 0.15), bench(NAMES[1], 0.75))
+    v1 = gate.compare(slow, baseline, confirm=c1)
+    assert v1.code == gate.REGRESSION and v1.slower == sorted(NAMES)
+    c2 = gate.merge(c1, run(bench(NAMES[0], 0.105)))  # the second confirmation of NAMES[0] does not grow
+    v2 = gate.compare(slow, baseline, confirm=c2)
+    assert v2.code == gate.REGRESSION and v2.slower == [NAMES[1]], v2.text
+    assert "not confirmed" in v2.text
+
+
 def test_a_baseline_of_the_old_format_is_refused(baseline):
     old = {**baseline, "format": "uavfire-bench-gate 1"}
     v = gate.compare(run(bench(NAMES[0], 0.10), bench(NAMES[1], 0.50)), old)
