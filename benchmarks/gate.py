@@ -285,7 +285,7 @@ def compare(run: dict, baseline: dict | None, tolerance: float = TOLERANCE, max_
         lines.append(f"{shown:70s} {b:9.4g} {r:9.4g} {100 * change:+7.1f}%{mark}")
     if slower:
         lines.append(f"REGRESSION: {len(slower)} benchmark(s) grew by more than {100 * tolerance:.0f} % over the "
-                     f"baseline (ratio = time / calibration){' in both measurements' if again else ''}: "
+                     f"baseline (ratio = time / calibration){' in every measurement' if again else ''}: "
                      f"{', '.join(slower)}")
         if undecided:
             lines.append(f"(and {len(undecided)} calibration problem(s) left other benchmarks without a verdict)")
@@ -496,10 +496,7 @@ def main(argv=None) -> int:
         # a regression must show in CONFIRMATIONS further measurements of the same benchmarks (one
         # false alarm in nine unchanged runs under load 10-11 with a single measurement; on this
         # machine an unchanged tree's reservation inserts once measured +29.5 %: docs/benchmarks.md)
-        base = baseline["benchmarks"]
-        noisy = unstable_benchmarks(run, a.max_spread, a.max_drift)  # no verdict either way: not measured again
-        slower = sorted(n for n, r in ratios(run).items()
-                        if n not in noisy and r["ratio"] / float(base[n]["ratio"]) - 1 > a.tolerance)
+        slower = v.slower  # grown on a stable calibration (one without a verdict is not measured again)
         confirm = None
         for k in range(1, CONFIRMATIONS + 1):
             print(v.text, flush=True)
