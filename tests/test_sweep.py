@@ -77,6 +77,30 @@ def test_bad_base_config_stops_the_sweep_before_any_job(tmp_path):
     assert not (tmp_path / "res").exists()
 
 
+def test_representative_jobs_compose_every_group_combination_and_every_value():
+    from uavfire.bench import representative_jobs
+
+    groups = ("city", "planner")
+    batch = [[f"seed={s}", f"city={c}", f"planner={p}"] for s in range(20) for c in ("small", "dual", "large")
+             for p in ("astar", "improved_astar", "weighted_astar", "rrt_star", "apf")]
+    kept = representative_jobs(batch, lambda k: k in groups)
+    assert len(kept) == 15 + 19  # the paper sweep: 15 (city, planner) pairs, then one job for each further seed
+    assert {tuple(j[1:]) for j in kept} == {tuple(j[1:]) for j in batch}
+    assert {j[0] for j in kept} == {j[0] for j in batch}
+    assert all(j in batch for j in kept)
+    # a value under a swept group's package changes schema with the option: its whole product is composed
+    batch = [[f"planner={p}", f"planner.w={w}", "seed=1"] for p in ("a", "b") for w in (1, 2, 3)]
+    assert representative_jobs(batch, lambda k: k == "planner") == batch
+
+
+def test_bad_override_in_a_late_job_stops_the_sweep_before_any_job(tmp_path):
+    # seed=abc is only in the last jobs: only representatives are composed up front, and they include it
+    p = bench("--multirun", "experiment=smoke", "planner=astar,weighted_astar", "seed=0,1,abc", f"out={tmp_path / 'res'}",
+              cwd=tmp_path)
+    assert p.returncode == 2 and "Value 'abc'" in p.stderr, p.stderr
+    assert not list((tmp_path / "res").glob("_runs/*.json"))
+
+
 def test_killed_sweep_resumes_without_duplicates(tmp_path):
     out = tmp_path / "res"
     args = ["--multirun", "city=small", "planner=astar", "reps=1", "days=7", "seed=0,1,2,3,4,5", f"out={out}"]

@@ -123,6 +123,68 @@ def sweep_progress(sweep_dir) -> str:
             f"ETA {eta(elapsed, done, total)}")
 
 
+def _compose_representatives_only() -> None:
+    """Make Hydra's basic sweeper check a batch by :func:`representative_jobs` (this process only).
+
+    Called when a uavfire multirun starts, before Hydra builds its sweeper: Hydra has no
+    hook for how a sweeper validates, and a sweeper of our own would have to be a
+    ``hydra_plugins`` package, which an editable install does not let Hydra discover.
+    The original check stays as ``BasicSweeper._validate_all``.
+    """
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+
+    if not hasattr(BasicSweeper, "_validate_all"):
+        BasicSweeper._validate_all = BasicSweeper.validate_batch_is_legal
+        BasicSweeper.validate_batch_is_legal = _validate_representatives
+
+
+def representative_jobs(batch, is_group) -> list[list[str]]:
+    """The jobs of a sweep batch whose composition checks every job's overrides.
+
+    Hydra's basic sweeper composes every job of a batch before launching any (to refuse a
+    bad override before work starts): 300 compositions of 0.37 s each on one core, two
+    minutes of the paper sweep with the other core idle. What can fail to compose is a
+    group option that does not exist, a value of the wrong type or a key the schema lacks,
+    and which keys and types exist depends only on the group options chosen. So each job
+    whose *group signature* has not been seen is kept (every combination of swept group
+    options is composed, with the values that job carries), and each job carrying a value
+    override not seen yet (each value is composed once, against the first group
+    combination that carries it). A value override under a swept group's package
+    (``planner.w`` while ``planner`` is swept) belongs to the signature, since its schema
+    changes with the group option. The paper sweep (20 seeds x 3 cities x 5 planners)
+    composes 34 jobs instead of 300.
+
+    ``batch`` is a list of jobs, each a list of ``key=value`` strings; ``is_group(key)``
+    says whether a key names a config group.
+    """
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parser = OverridesParser.create()
+    kept, groups_seen, values_seen = [], set(), set()
+    for job in batch:
+        parsed = parser.parse_overrides(list(job))
+        swept_groups = {o.key_or_group for o in parsed if is_group(o.key_or_group)}
+
+        def in_signature(key: str) -> bool:
+            return key in swept_groups or any(key.startswith(g + ".") for g in swept_groups)
+
+        signature = tuple(text for text, o in zip(job, parsed) if in_signature(o.key_or_group))
+        values = [text for text, o in zip(job, parsed) if not in_signature(o.key_or_group)]
+        if signature not in groups_seen or any(v not in values_seen for v in values):
+            kept.append(list(job))
+            groups_seen.add(signature)
+            values_seen.update(values)
+    return kept
+
+
+def _validate_representatives(sweeper, batch) -> None:
+    """``BasicSweeper.validate_batch_is_legal`` composing :func:`representative_jobs` only."""
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+
+    loader = sweeper.hydra_context.config_loader
+    BasicSweeper._validate_all(sweeper, representative_jobs(batch, loader.repository.group_exists))
+
+
 class SweepReport(Callback):
     """Hydra callback: check a multirun's base config first, report failed jobs last.
 
@@ -136,6 +198,7 @@ class SweepReport(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
         global _composed
         _composed = True
+        _compose_representatives_only()
         # the swept keys are checked per job; everything else can fail before any job runs
         base = copy.deepcopy(config)
         with open_dict(base):
