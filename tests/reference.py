@@ -247,6 +247,28 @@ class IndexedHeap8:
     def decrease(self, v, f, g):
         self._sift_up(self.pos[v], (f, g, v))
 
+    def update(self, v, f, g):
+        """A new key for ``v``, before or after its old one: up, or down along the least children."""
+        i = self.pos[v]
+        if not self._before(self.slots[i], (f, g, v)):
+            self._sift_up(i, (f, g, v))
+        else:
+            self._sift_down(i, (f, g, v))
+
+    def _sift_down(self, i, entry):
+        n = len(self.slots)
+        while 8 * i + 1 < n:
+            kids = range(8 * i + 1, min(8 * i + 9, n))
+            c = kids[0]
+            for j in kids[1:]:
+                if self._before(self.slots[j], self.slots[c]):
+                    c = j
+            if not self._before(self.slots[c], entry):
+                break
+            self._put(i, self.slots[c])
+            i = c
+        self._put(i, entry)
+
     def g(self, v) -> float:
         return self.slots[self.pos[v]][1]
 
@@ -254,18 +276,6 @@ class IndexedHeap8:
         top = self.slots[0]
         del self.pos[top[2]]
         last = self.slots.pop()
-        n = len(self.slots)
-        if n:
-            i = 0
-            while 8 * i + 1 < n:
-                kids = range(8 * i + 1, min(8 * i + 9, n))
-                c = kids[0]
-                for j in kids[1:]:
-                    if self._before(self.slots[j], self.slots[c]):
-                        c = j
-                if not self._before(self.slots[c], last):
-                    break
-                self._put(i, self.slots[c])
-                i = c
-            self._put(i, last)
+        if self.slots:
+            self._sift_down(0, last)
         return top

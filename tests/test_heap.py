@@ -103,15 +103,15 @@ def test_indexed_heap_pops_the_least_key_with_decrease_key_and_tracks_positions(
 
 
 @settings(max_examples=80, deadline=None)
-@given(st.lists(st.tuples(st.integers(0, 2), st.integers(0, 120), st.integers(0, 6), st.integers(0, 3)),
+@given(st.lists(st.tuples(st.integers(0, 3), st.integers(0, 120), st.integers(0, 6), st.integers(0, 3)),
                 min_size=1, max_size=600))
 def test_split_heap_is_the_indexed_heap(ops):
     # the split heap must be the reference 8-ary indexed heap slot for slot after every
-    # operation, ties included (few distinct keys: many equal f, equal (f, g)), so that a
+    # operation (push, decrease, update up or down, pop), ties included (few distinct keys: many equal f, equal (f, g)), so that a
     # search pops exactly the same nodes; it starts tiny and grows as the kernel's caller
     # grows it; positions go into the low halves of the state words, the tag above survives
     from uavfire.planners.heap import _LO, split_heap_clear, split_heap_decrease, split_heap_grow, split_heap_new, \
-        split_heap_pop, split_heap_push
+        split_heap_pop, split_heap_push, split_heap_update
 
     word = np.zeros(128, np.uint64)
     tag = np.uint64(7) << np.uint64(POS_BITS + 8)
@@ -133,6 +133,10 @@ def test_split_heap_is_the_indexed_heap(ops):
             assert (hgv[2 * slot], int(hgv[2 * slot + 1])) == (ref.g(v), v)
             ref.decrease(v, float(f), float(g))
             split_heap_decrease(hf, hgv, pb, np.uint64(v), float(f), float(g))
+        elif op == 3 and v in ref.pos:
+            # any new key, before or after the old one (lattice_kernel's improved voxels with eq. 16 as written)
+            ref.update(v, float(f), float(g))
+            split_heap_update(hf, hgv, pb, size, np.uint64(v), float(f), float(g))
         elif op == 2 and ref.slots:
             rf, rg, rv = ref.pop()
             u, pf, pg, size = split_heap_pop(hf, hgv, pb, size)

@@ -238,6 +238,48 @@ def test_exact_search_resumes_when_its_heap_fills_and_its_words_wrap(monkeypatch
     assert buf.heap[1].size // 2 > 1  # it did grow
 
 
+def test_general_search_resumes_when_its_heap_fills_and_its_words_wrap(monkeypatch):
+    # the general kernel (weights, reduced neighbourhood, eq. 16 as written) on the same
+    # indexed heap: a heap that starts with one entry grows (stop, double, resume) and a
+    # wrap of its own word generations clears them; neither may change any result, and a
+    # search on buffers an exact search used before (and the other way round) is unchanged
+    import uavfire.planners.lattice as lattice
+
+    rng = np.random.default_rng(5)
+    occ, _s, _t = _random_case(rng, shape=(6, 16, 16), density=0.2)
+    ms = move_set("pitch_limited", 30.0, 2)
+    free = np.argwhere(occ == 0)
+    pairs = [free[rng.choice(len(free), 2, replace=False)] for _ in range(6)]
+    queries = [((int(a[2]), int(a[1]), int(a[0])), (int(b[2]), int(b[1]), int(b[0]))) for a, b in pairs]
+    kws = [dict(a0=1.0, b0=0.0, a1=0.5, b1=11.5, reduced=True, cone_deg=135.0, penalty_cells=4.0, h_now=True),
+           dict(h_weight=1.5), dict(a0=1.0, b0=0.5, reduced=True, cone_deg=90.0, penalty_cells=0.0)]
+
+    def run(tables, buf, s, t, kw):
+        code, exp, d, cost, path = lattice_search(tables, buf, s, t, UAVSpec(), **kw)
+        return code, exp, d, cost, None if path is None else path.tolist()
+
+    fresh = []
+    for s, t in queries:
+        for kw in kws:
+            tb = LatticeTables(VoxelGrid(occ), ms)
+            fresh.append(run(tb, lattice_buffers(tb), s, t, kw))
+    monkeypatch.setattr(lattice, "EXACT_HEAP_START", 1)
+    tables = LatticeTables(VoxelGrid(occ), ms)
+    buf = lattice_buffers(tables)
+    got = []
+    for k, (s, t) in enumerate(queries):
+        if k == 3:
+            buf.gword_gen = lattice.GWORD_GENS - 1  # the next query clears the words first
+        for kw in kws:
+            got.append(run(tables, buf, s, t, kw))
+        if k == 3:
+            assert buf.gword_gen == len(kws)
+        _check_against_dijkstra(occ, s, t, ms, lattice_search(tables, buf, s, t, UAVSpec()))  # exact, same buffers
+    assert got == fresh
+    assert any(r[0] == KernelCode.OK for r in got)
+    assert buf.heap[1].size // 2 > 1  # it did grow
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_exact_search_on_larger_grids_equals_dijkstra(seed):
     # open sets of hundreds of voxels: a heap several levels deep (8 children a node)

@@ -415,13 +415,74 @@ def split_heap_decrease(hf, hgv, pos, v, f, g):
 
 
 @njit(inline="always")
-def split_heap_pop(hf, hgv, pos, size):
-    """Remove the minimum; returns ``(v, f, g, new_size)``. ``size`` must be > 0.
+def split_heap_update(hf, hgv, pos, size, v, f, g):
+    """Change the key of node ``v`` (in the heap, at ``pos[2 v + LO]``) to ``(f, g)``, before or
+    after its old key: sifted up as :func:`split_heap_decrease` does, or down (a search whose
+    key is not monotone in ``g``, e.g. eq. 16's bound weighted with the weights in force)."""
+    v = np.uint64(v)
+    i = np.uint64(pos[(v << _ONE) + _LO])
+    of = hf[i]
+    if f < of or (f == of and g >= hgv[i << _ONE]):
+        _split_sift_up(hf, hgv, pos, i, v, f, g)
+    else:
+        _split_sift_down(hf, hgv, pos, np.uint64(size), i, f, g, np.float64(np.int64(v)))
+
+
+@njit(inline="always")
+def _split_sift_down(hf, hgv, pos, n, i, lf, lg, lv):
+    """Place the entry ``(lf, lg, node lv)`` at slot ``i`` or below in a heap of ``n`` slots,
+    moving up the least child it does not beat at each level (slots ``>= n`` hold ``+inf``).
 
     At each level the least ``f`` of the 8 children and the children that have it come
-    from one vector compare; among several, the larger ``g`` wins, then the first. The children of the chosen
-    child are asked for (prefetch) before the move is written.
+    from one vector compare; among several, the larger ``g`` wins, then the first. The
+    children of the chosen child are asked for (prefetch) before the move is written.
     """
+    while True:
+        c0 = (i << _LOG_ARITY) + _ONE
+        if c0 >= n:
+            break
+        cf, mask = min8(hf, c0)
+        if cf > lf:
+            break
+        c = c0 + np.uint64(cttz(mask))
+        # asked for ahead (the lower levels are out of cache): the (g, node) of c's children,
+        # which the next level picks from, and the f of their children, which the one after scans
+        c1 = (c << _LOG_ARITY) + _ONE
+        prefetch(hgv, c1 << _ONE)
+        prefetch(hgv, (c1 << _ONE) + np.uint64(8))
+        c2 = (c1 << _LOG_ARITY) + _ONE
+        for k in range(8):
+            prefetch(hf, c2 + np.uint64(8 * k))
+        cg = hgv[c << _ONE]
+        rest = mask & (mask - 1)
+        while rest:  # equal f: the larger g, then the first
+            j = c0 + np.uint64(cttz(rest))
+            dg = hgv[j << _ONE]
+            if dg > cg:
+                c = j
+                cg = dg
+            rest &= rest - 1
+        if cf == lf and not cg > lg:
+            break
+        hf[i] = cf
+        a = i << _ONE
+        b = c << _ONE
+        hgv[a] = cg
+        cv = hgv[b + _ONE]
+        hgv[a + _ONE] = cv
+        pos[(np.uint64(np.int64(cv)) << _ONE) + _LO] = np.uint32(i)
+        i = c
+    hf[i] = lf
+    a = i << _ONE
+    hgv[a] = lg
+    hgv[a + _ONE] = lv
+    pos[(np.uint64(np.int64(lv)) << _ONE) + _LO] = np.uint32(i)
+
+
+@njit(inline="always")
+def split_heap_pop(hf, hgv, pos, size):
+    """Remove the minimum; returns ``(v, f, g, new_size)``. ``size`` must be > 0 (the last
+    entry then sifts down from the root, :func:`_split_sift_down`)."""
     f = hf[0]
     g = hgv[0]
     v = np.uint64(np.int64(hgv[1]))
@@ -433,45 +494,5 @@ def split_heap_pop(hf, hgv, pos, size):
         a = n << _ONE
         lg = hgv[a]
         lv = hgv[a + _ONE]
-        i = np.uint64(0)
-        while True:
-            c0 = (i << _LOG_ARITY) + _ONE
-            if c0 >= n:
-                break
-            cf, mask = min8(hf, c0)
-            if cf > lf:
-                break
-            c = c0 + np.uint64(cttz(mask))
-            # asked for ahead (the lower levels are out of cache): the (g, node) of c's children,
-            # which the next level picks from, and the f of their children, which the one after scans
-            c1 = (c << _LOG_ARITY) + _ONE
-            prefetch(hgv, c1 << _ONE)
-            prefetch(hgv, (c1 << _ONE) + np.uint64(8))
-            c2 = (c1 << _LOG_ARITY) + _ONE
-            for k in range(8):
-                prefetch(hf, c2 + np.uint64(8 * k))
-            cg = hgv[c << _ONE]
-            rest = mask & (mask - 1)
-            while rest:  # equal f: the larger g, then the first
-                j = c0 + np.uint64(cttz(rest))
-                dg = hgv[j << _ONE]
-                if dg > cg:
-                    c = j
-                    cg = dg
-                rest &= rest - 1
-            if cf == lf and not cg > lg:
-                break
-            hf[i] = cf
-            a = i << _ONE
-            b = c << _ONE
-            hgv[a] = cg
-            cv = hgv[b + _ONE]
-            hgv[a + _ONE] = cv
-            pos[(np.uint64(np.int64(cv)) << _ONE) + _LO] = np.uint32(i)
-            i = c
-        hf[i] = lf
-        a = i << _ONE
-        hgv[a] = lg
-        hgv[a + _ONE] = lv
-        pos[(np.uint64(np.int64(lv)) << _ONE) + _LO] = np.uint32(i)
+        _split_sift_down(hf, hgv, pos, n, np.uint64(0), lf, lg, lv)
     return v, f, g, size

@@ -34,13 +34,9 @@ import weakref
 import numpy as np
 
 from uavfire._numba import borrowed, max_dot3_8, njit, prefetch
-from uavfire.planners.common import KernelCode, StampedBuffers
-from uavfire.planners.heap import (POS_BITS, POS_MASK, heap_new, heap_pop, heap_push, heap_reserve, split_heap_cap,
-                                  split_heap_clear, split_heap_decrease, split_heap_grow, split_heap_new, split_heap_pop,
-                                  split_heap_push)
-
-#: heap entries with this bit set are deferred (rest-of-neighbourhood) expansions
-DEFER = np.uint64(1) << np.uint64(63)
+from uavfire.planners.common import KernelCode
+from uavfire.planners.heap import (POS_BITS, POS_MASK, split_heap_cap, split_heap_clear, split_heap_decrease,
+                                  split_heap_grow, split_heap_new, split_heap_pop, split_heap_push, split_heap_update)
 
 # ---------------------------------------------------------------------------
 # Where a kernel keeps a voxel's search state: bricks of 8 x 8 x 4 voxels (x, y, z).
@@ -305,11 +301,11 @@ def _h_now(ddx, ddy, ddz, Wl, Wt, W0, W1, fold_z, p, a, b, hw, coupled, t_so_far
 
 
 @njit
-def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, g, pmove, state, gen,
+def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf, hgv, size, expansions, deferred,
                    delta, req, reach, row_dy, row_dz, len_c, time_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
                    W, fold_z, a0, b0, a1, b1, linear, c0, reduced, cos_cone, penalty,
-                   coupled, last_c, Wt, wb, gt, turn_ok, h_now, Wl, W0, W1, hw):
-    """Search from padded index ``s`` to ``t`` over a move set.
+                   coupled, last_c, Wt, wb, gt, turn_ok, h_now, Wl, W0, W1, hw, vclear):
+    """Search from padded index ``s`` to ``t`` over a move set, resumable.
 
     Parameters
     ----------
@@ -323,11 +319,25 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, g, pmove, state, gen,
         Start and goal nodes.
     max_exp : int
         Expansion budget.
-    g : float64[:], pmove : uint8[:], state : uint32[:]
-        Per-voxel buffers (``4 gen`` open, ``4 gen + 1`` expanded with the reduced
-        moves only, ``4 gen + 2`` fully expanded; ``pmove`` the move that reached it).
+    word : uint64[:], pos : uint32[:]
+        Per-voxel state words in the exact kernel's layout (:data:`TAG_SHIFT`: tag, move,
+        heap position), with the tag ``4 gen`` open, ``4 gen + 1`` expanded with the
+        reduced moves only (its deferred rest is the voxel's heap entry), ``4 gen + 2``
+        fully expanded; any other tag is unseen. ``pos`` is ``word`` as uint32 (the heap
+        writes positions into the words' low halves).
+    g : float64[:]
+        Per-voxel ``g`` (valid where the word's tag is this generation's).
     gen : int
-        This query's generation.
+        This query's generation (below :data:`GWORD_GENS`).
+    hf, hgv : float64[:]
+        The indexed heap (decrease-key, :func:`~uavfire.planners.heap.split_heap_new`): each
+        voxel is in it at most once, its open entry or its deferred rest, so the heap is
+        the open set (lazy deletion kept about 1.8 stale copies per expansion and a heap
+        several times the open set on the large city). Never grown here: when fewer than
+        one expansion's worth of entries is left the kernel returns ``RUNNING``; the caller
+        grows it and calls again.
+    size, expansions, deferred : int
+        0, 0, 0 to start; the returned values to resume after ``RUNNING``.
     delta : uint64[256, m]
         Node offset of each move per local position in a brick (:func:`brick_deltas`).
     req : uint64[m, w]
@@ -388,11 +398,19 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, g, pmove, state, gen,
         0 and 1 (folded as ``W``), for ``h_now`` (:func:`_h_now`).
     hw : float
         Heuristic weight (``h_now`` only; ``W`` has it built in).
+    vclear : uint64[:]
+        Voxels whose whole block is free (:func:`voxel_clear`): an expansion there reads
+        no block and tests no sweep, as in :func:`lattice_exact_kernel`.
 
     Returns
     -------
-    status, expansions, deferred, cost
-        ``cost`` in the cost unit of ``len_c`` / ``time_c`` (weighted sum, eq. 16).
+    status, expansions, deferred, cost, size
+        ``cost`` in the cost unit of ``len_c`` / ``time_c`` (weighted sum, eq. 16);
+        ``size`` the heap entries in use (to resume after ``RUNNING``). Entries are ordered
+        by ``f``, ties by the larger ``g``; which of several equal-key entries comes out
+        first depends on the heap's layout. An improved open voxel's entry moves to its
+        new key, up or down (:func:`~uavfire.planners.heap.split_heap_update`: with
+        ``h_now`` the key need not fall with ``g``).
 
     Notes
     -----
@@ -400,9 +418,12 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, g, pmove, state, gen,
     """
     nm = delta.shape[1]
     nw = req.shape[1]
-    open_s = np.uint32(4 * gen)
-    half = np.uint32(4 * gen + 1)
-    full = np.uint32(4 * gen + 2)
+    open_t = np.uint64(4 * gen)
+    half_t = open_t + np.uint64(1)
+    full_t = open_t + np.uint64(2)
+    open_w = open_t << _TAG_SHIFT
+    half_w = half_t << _TAG_SHIFT
+    full_w = full_t << _TAG_SHIFT
     s = np.uint64(s)
     t = np.uint64(t)
     tx, ty, tz = brick_xyz(t, nbx, nby)
@@ -413,44 +434,43 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, g, pmove, state, gen,
     for m in range(nm):
         hn_[m] = math.sqrt(float(mdx[m] * mdx[m] + mdy[m] * mdy[m]))
 
-    hn, hk = heap_new(1 << 16)
-    g[s] = 0.0
-    state[s] = open_s
-    pmove[s] = 255
-    if coupled:
-        gt[s] = 0.0
+    room = hgv.shape[0] // 2 - nm - 1  # an expansion pushes at most every move and its rest
+    first = size == 0 and expansions == 0 and deferred == 0
+    if first:
+        word[s] = open_w | (np.uint64(255) << _MOVE_SHIFT)
+        g[s] = 0.0
+        if coupled:
+            gt[s] = 0.0
     if h_now:
         h0 = _h_now(tx - sx, ty - sy, tz - sz, Wl, Wt, W0, W1, fold_z, 0.0, a0, b0, hw, coupled, 0.0, last_c)
     else:
         h0 = gauge_h(tx - sx, ty - sy, tz - sz, W, fold_z)
         if coupled:
             h0 += wb * max(0.0, gauge_h(tx - sx, ty - sy, tz - sz, Wt, False) - last_c)
-    size = heap_push(hn, hk, 0, s, h0, 0.0)
-    expansions = 0
-    deferred = 0
+    if first:
+        size = split_heap_push(hf, hgv, pos, 0, s, h0, 0.0)
 
     while size > 0:
-        entry, fu, gu, size = heap_pop(hn, hk, size)
-        is_rest = (entry & DEFER) != 0
-        u = entry & ~DEFER
-        su = state[u]
+        if size > room:  # checked before the pop, so a resumed call continues exactly here
+            return KernelCode.RUNNING, expansions, deferred, np.inf, size
+        u, fu, gu, size = split_heap_pop(hf, hgv, pos, size)
+        wu = word[u]
+        mu = wu & _MOVE_FIELD
+        is_rest = wu >> _TAG_SHIFT == half_t  # its deferred rest (an open voxel's entry otherwise)
         if is_rest:
-            if su != half:
-                continue
-            state[u] = full
-            gu = g[u]
+            word[u] = full_w | mu
             deferred += 1
-        else:
-            if su == half or su == full:
-                continue
-            if u == t:
-                return KernelCode.OK, expansions + 1, deferred, gu
+        elif u == t:
+            word[u] = full_w | mu
+            return KernelCode.OK, expansions + 1, deferred, gu, size
         expansions += 1
         if expansions >= max_exp:
-            return KernelCode.BUDGET, expansions, deferred, np.inf
+            return KernelCode.BUDGET, expansions, deferred, np.inf, size
 
         ux, uy, uz = brick_xyz(u, nbx, nby)
-        any_blocked = read_block(bits, rw, ux, uy, uz, py, reach, row_dy, row_dz, blocked)
+        any_blocked = False  # a clear voxel's block has no bit set: ``blocked`` is then not read
+        if not (vclear[u >> np.uint64(6)] >> (u & np.uint64(63))) & np.uint64(1):
+            any_blocked = read_block(bits, rw, ux, uy, uz, py, reach, row_dy, row_dz, blocked)
         du = delta[np.int64(u & np.uint64(255))]
         in_start_col = ux == sx and uy == sy
         in_goal_col = ux == tx and uy == ty
@@ -475,9 +495,9 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, g, pmove, state, gen,
                 if not keep:
                     has_rest = True
             if not is_rest:
-                state[u] = half if has_rest else full
+                word[u] = (half_w if has_rest else full_w) | mu
         elif not is_rest:
-            state[u] = full
+            word[u] = full_w | mu
 
         # weights in force on the steps out of u (eq. 16 schedule)
         if linear:
@@ -489,14 +509,12 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, g, pmove, state, gen,
             au = a0
             bu = b0
 
-        if size + nm + 1 > hn.shape[0]:  # every move and a deferred entry: no allocation below
-            hn, hk = heap_reserve(hn, hk, size, nm + 1)
+        pm = np.int64(mu >> _MOVE_SHIFT)
         pushed = 0
         for m in range(nm):
             if use_reduced:
                 if is_rest == kept[m]:  # first round: kept moves only; rest round: the others
                     continue
-            pm = pmove[u]
             if pm != 255 and not turn_ok[pm, m]:  # eq. 14: no sharper turn than the yaw limit
                 continue
             if vert[m] and not vert_anywhere:
@@ -506,27 +524,28 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, g, pmove, state, gen,
                     pass
                 else:
                     continue
-            bad = False
-            for w in range(nw):
-                if blocked[w] & req[m, w]:
-                    bad = True
-                    break
-            if bad:
-                continue
+            if any_blocked:
+                bad = False
+                for w in range(nw):
+                    if blocked[w] & req[m, w]:
+                        bad = True
+                        break
+                if bad:
+                    continue
             v = u + du[m]
-            sv = state[v]
-            if sv == half or sv == full:
+            wv = word[v]
+            tv_ = wv >> _TAG_SHIFT
+            if tv_ == half_t or tv_ == full_t:
                 continue
             tau = time_c[m]
             if coupled:  # only the time past the fleet's last arrival counts (eq. 10)
                 tu = gt[u]
                 tau = max(0.0, min(tau, tu + tau - last_c))
             ng = gu + au * len_c[m] + bu * tau
-            if sv == open_s and ng >= g[v]:
+            is_open = tv_ == open_t
+            if is_open and ng >= g[v]:
                 continue
             g[v] = ng
-            pmove[v] = m
-            state[v] = open_s
             ddx = tx - ux - mdx[m]
             ddy = ty - uy - mdy[m]
             ddz = tz - uz - mdz[m]
@@ -549,13 +568,19 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, g, pmove, state, gen,
                 if coupled:
                     nf += wb * max(0.0, tv + gauge_h(ddx, ddy, ddz, Wt, False) - last_c)
             pushed += 1
-            size = heap_push(hn, hk, size, v, nf, ng)
+            mw = np.uint64(m) << _MOVE_SHIFT
+            if is_open:
+                word[v] = open_w | mw | (wv & POS_MASK)
+                split_heap_update(hf, hgv, pos, size, v, nf, ng)
+            else:
+                word[v] = open_w | mw
+                size = split_heap_push(hf, hgv, pos, size, v, nf, ng)
 
-        if use_reduced and not is_rest and state[u] == half:
-            # defer the rest of the neighbourhood; a dead end restores it at once
+        if use_reduced and not is_rest and word[u] >> _TAG_SHIFT == half_t:
+            # defer the rest of the neighbourhood (u's own entry now); a dead end restores it at once
             nf = fu + penalty if pushed > 0 else fu
-            size = heap_push(hn, hk, size, u | DEFER, nf, gu)
-    return KernelCode.UNREACHABLE, expansions, deferred, np.inf
+            size = split_heap_push(hf, hgv, pos, size, u, nf, gu)
+    return KernelCode.UNREACHABLE, expansions, deferred, np.inf, size
 
 
 #: The exact kernel's per-voxel state word (uint64): ``tag << TAG_SHIFT | move << POS_BITS | pos``,
@@ -590,33 +615,6 @@ def trace_word(t, word, nbx, nby, mdx, mdy, mdz):
         out[k, 2] = z
         if k:
             m = (word[brick_node(x, y, z, nbx, nby)] >> _MOVE_SHIFT) & np.uint64(255)
-            x -= mdx[m]
-            y -= mdy[m]
-            z -= mdz[m]
-    return out
-
-
-@njit
-def trace_moves(t, pmove, nbx, nby, mdx, mdy, mdz):
-    """Padded coordinates ``(n, 3)`` from the start to node ``t``, following ``pmove`` (the
-    move that reached each voxel; 255 at the start)."""
-    n = 1
-    x, y, z = brick_xyz(t, nbx, nby)
-    m = pmove[t]
-    while m != 255:
-        x -= mdx[m]
-        y -= mdy[m]
-        z -= mdz[m]
-        m = pmove[brick_node(x, y, z, nbx, nby)]
-        n += 1
-    out = np.empty((n, 3), np.int64)
-    x, y, z = brick_xyz(t, nbx, nby)
-    for k in range(n - 1, -1, -1):
-        out[k, 0] = x
-        out[k, 1] = y
-        out[k, 2] = z
-        if k:
-            m = pmove[brick_node(x, y, z, nbx, nby)]
             x -= mdx[m]
             y -= mdy[m]
             z -= mdz[m]
@@ -968,24 +966,23 @@ class LatticeTables:
 
 class LatticeBuffers:
     """Per-voxel search state on one :class:`LatticeTables`' brick grid, reused across
-    queries and reset by generation stamps (as :class:`~uavfire.planners.common.StampedBuffers`).
+    queries and reset by generation stamps in the state words (:func:`exact_words`,
+    :func:`general_words`).
 
     Every array is made on first use by :func:`lazy_zeros` (pages mapped when touched,
-    4 KB at a time), so a planner holds only what its kernel reads: exact A* the state
-    ``word`` (uint64) and ``g``, the other searches ``state`` (uint32: ``4 gen + k``),
-    ``g``, ``pmove`` and, fleet-coupled, ``gt``. Entries of other generations are stale
-    (each kernel's own stamps say which ``g`` is this query's).
+    4 KB at a time), so a planner holds only what its kernel reads: exact A* its state
+    ``word`` (uint64) and ``g``, the other searches their ``gword`` (the same layout,
+    four tags a generation), ``g`` and, fleet-coupled, ``gt``. Entries of other
+    generations are stale (each kernel's own stamps say which ``g`` is this query's). The
+    split heap (``heap``) is shared by both kernels: each query leaves it empty.
     """
-
-    states_per_gen = 4
 
     def __init__(self, tables: LatticeTables):
         self.grid = tables.grid
         self.pad = tables.pad
         self.n = tables.n_nodes
-        self.gen = 0
 
-    _DTYPES = {"state": np.uint32, "g": np.float64, "pmove": np.uint8}
+    _DTYPES = {"g": np.float64}
 
     def __getattr__(self, name):
         if name in LatticeBuffers._DTYPES:
@@ -998,9 +995,6 @@ class LatticeBuffers:
         if arr is None:
             arr = self.__dict__[name] = lazy_zeros(self.n * per_voxel, dtype)
         return arr
-
-    #: the stamp rule is StampedBuffers' own (``gen``, ``states_per_gen``, ``state`` alike)
-    next_gen = StampedBuffers.next_gen
 
 
 def lattice_buffers(tables: LatticeTables) -> LatticeBuffers:
@@ -1093,19 +1087,28 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
     gt = buf.lazy("gt", np.float64) if coupled else np.zeros(1)
     # one level cell of cost at the cheaper end of the schedule
     penalty = penalty_cells * h_weight * min(a0 + b0 / uav.cruise_mps, a1 + b1 / uav.cruise_mps)
-    gen = buf.next_gen()
+    word, gen = general_words(buf)
+    hf, hgv = _heap_of(buf, ms)
     tb = tables
-    code, exp, deferred, cost = lattice_kernel(
-        tb.bits, tb.rw, tb.py, tb.nbx, tb.nby, tb.node(start), tb.node(goal), int(max_expansions), buf.g, buf.pmove,
-        buf.state, gen, tb.delta, tb.req, ms.reach, tb.row_dy, tb.row_dz, len_c, time_c, tables.mdx, tables.mdy, tables.mdz,
-        tables.vert, bool(ms.vertical_anywhere), top, W, fold_z, float(a0), float(b0), float(a1), float(b1), bool(linear), c0,
-        bool(reduced), math.cos(math.radians(cone_deg)), float(penalty), coupled, last_c, Wt, wb, gt,
-        tables.turn_table(max_yaw_deg), bool(h_now), Wl, W0, W1, float(h_weight),
-    )
+    s, t = tb.node(start), tb.node(goal)
+    size = exp = deferred = 0
+    while True:
+        code, exp, deferred, cost, size = lattice_kernel(
+            tb.bits, tb.rw, tb.py, tb.nbx, tb.nby, s, t, int(max_expansions), word, word.view(np.uint32), buf.g, gen,
+            hf, hgv, size, exp, deferred, tb.delta, tb.req, ms.reach, tb.row_dy, tb.row_dz, len_c, time_c, tables.mdx,
+            tables.mdy, tables.mdz, tables.vert, bool(ms.vertical_anywhere), top, W, fold_z, float(a0), float(b0), float(a1),
+            float(b1), bool(linear), c0, bool(reduced), math.cos(math.radians(cone_deg)), float(penalty), coupled, last_c,
+            Wt, wb, gt, tables.turn_table(max_yaw_deg), bool(h_now), Wl, W0, W1, float(h_weight), tb.vclear,
+        )
+        if code != _RUNNING:
+            break
+        hf, hgv = split_heap_grow(hf, hgv, size, split_heap_cap(hgv))  # heap full: double it, resume
+    split_heap_clear(hf, size)  # the entries left at the goal: the next query starts empty
+    buf.heap = hf, hgv
     code = KernelCode(code)
     path = None
     if code == KernelCode.OK:
-        path = trace_moves(np.uint64(tb.node(goal)), buf.pmove, tb.nbx, tb.nby, tb.mdx, tb.mdy, tb.mdz) - tb.pad
+        path = trace_word(np.uint64(t), word, tb.nbx, tb.nby, tb.mdx, tb.mdy, tb.mdz) - tb.pad
     return code, exp, deferred, cost * cell, path
 
 
@@ -1126,6 +1129,33 @@ def exact_words(buf: LatticeBuffers):
         word[:] = 0
         buf.word_gen = 1
     return word, buf.word_gen
+
+
+#: generations :func:`lattice_kernel`'s words tell apart (four tags a generation) before they are cleared
+GWORD_GENS = (1 << (64 - TAG_SHIFT - 2)) - 1
+
+
+def general_words(buf: LatticeBuffers):
+    """:func:`lattice_kernel`'s state words on ``buf`` (uint64, zero on first use) and this
+    query's generation: an array apart from the exact kernel's ``word`` (its tags count four
+    states a generation, the exact kernel's two), with its own generations (:data:`GWORD_GENS`)."""
+    word = buf.__dict__.get("gword")
+    if word is None:
+        word = buf.lazy("gword", np.uint64)
+        buf.gword_gen = 0
+    buf.gword_gen += 1
+    if buf.gword_gen >= GWORD_GENS:
+        word[:] = 0
+        buf.gword_gen = 1
+    return word, buf.gword_gen
+
+
+def _heap_of(buf: LatticeBuffers, ms) -> tuple[np.ndarray, np.ndarray]:
+    """The split heap kept with ``buf`` (empty between queries), made on first use."""
+    heap = buf.__dict__.get("heap")
+    if heap is None:  # a small box (an altitude-shift ramp) needs no 64k entries
+        heap = split_heap_new(min(EXACT_HEAP_START, max(ms.n + 2, buf.n)))
+    return heap
 
 
 _RUNNING = int(KernelCode.RUNNING)
