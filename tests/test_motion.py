@@ -357,3 +357,71 @@ def test_vector_gauge_equals_the_scalar_gauge_to_the_bit(pitch, reach):
     d = np.random.default_rng(reach).integers(-3000, 3000, (20000, 3))
     out = both(W, gauge_lanes(W), d)
     assert np.array_equal(out[:, 0], out[:, 1])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_box_bits_are_the_padded_box_voxel_by_voxel(seed):
+    """:func:`box_bits` against the obvious reference: bit ``x & 63`` of word
+    ``(z py + y) rw + (x >> 6)`` set exactly where the padded box (border blocked) is not free,
+    and the spare bits of every row set (x spans one and several words)."""
+    from uavfire.planners.lattice import box_bits
+
+    rng = np.random.default_rng(300 + seed)
+    occ = (rng.random((7, 12, 90)) < 0.2).astype(np.uint8) * rng.integers(1, 3, (7, 12, 90)).astype(np.uint8)
+    lo = [int(rng.integers(0, 20)), int(rng.integers(0, 6)), int(rng.integers(0, 3))]
+    hi = [int(rng.integers(lo[0], 90)), int(rng.integers(lo[1], 12)), int(rng.integers(lo[2], 7))]
+    pad = 1 + seed % 3
+    nx, ny, nz = (hi[k] - lo[k] + 1 for k in range(3))
+    px, py, pz = nx + 2 * pad, ny + 2 * pad, nz + 2 * pad
+    rw = (px + 63) // 64 + 1
+    bits = box_bits(occ, lo[0], lo[1], lo[2], nx, ny, nz, pad, rw)
+    padded = np.ones((pz, py, rw * 64), bool)
+    padded[pad:pad + nz, pad:pad + ny, pad:pad + nx] = occ[lo[2]:hi[2] + 1, lo[1]:hi[1] + 1, lo[0]:hi[0] + 1] != 0
+    assert bits.shape == (pz * py * rw,)
+    for z in range(pz):
+        for y in range(py):
+            for x in range(rw * 64):
+                w = int(bits[(z * py + y) * rw + (x >> 6)])
+                assert bool((w >> (x & 63)) & 1) == padded[z, y, x], (x, y, z)
+
+
+def test_node_is_the_kernels_brick_node():
+    from uavfire.planners.lattice import brick_node
+
+    rng = np.random.default_rng(3)
+    tables = LatticeTables(VoxelGrid(np.zeros((11, 29, 41), np.uint8)), move_set("pitch_limited", 30.0, 2))
+    for v in rng.integers(0, [41, 29, 11], size=(200, 3)):
+        x, y, z = (int(c) + tables.pad for c in v)
+        assert tables.node(v) == int(brick_node(x, y, z, tables.nbx, tables.nby))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_box_tables_on_a_pooled_buffer_search_as_a_box_grid(seed):
+    """A search on :meth:`LatticeTables.box` (bitset packed from the grid, empty clear table)
+    with one pooled buffer for all boxes (:func:`lattice_buffers` with ``n_nodes``) finds
+    what a search on a copied box grid with its own tables and fresh buffers finds: the
+    same code, expansions, cost and path."""
+    rng = np.random.default_rng(500 + seed)
+    occ = (rng.random((10, 30, 30)) < [0.0, 0.01, 0.1, 0.25][seed % 4]).astype(np.uint8)
+    grid = VoxelGrid(occ, 5.0)
+    ms = move_set("pitch_limited", [30.0, 45.0][seed % 2], 2)
+    pool = lattice_buffers(LatticeTables.box(grid, ms, (0, 0, 0), (1, 1, 1)), 1 << 15)
+    free = np.argwhere(occ == 0)[:, ::-1]
+    n_ok = 0
+    for _ in range(12):
+        a, b = free[rng.choice(len(free), 2, replace=False)]
+        m = int(rng.integers(0, 4))
+        lo = np.maximum(np.minimum(a, b) - m, 0)
+        hi = np.minimum(np.maximum(a, b) + m, [29, 29, 9])
+        box = VoxelGrid(occ[lo[2]:hi[2] + 1, lo[1]:hi[1] + 1, lo[0]:hi[0] + 1], 5.0)
+        want_tb = LatticeTables(box, ms)
+        s, t = tuple(int(c) for c in a - lo), tuple(int(c) for c in b - lo)
+        want = lattice_search(want_tb, lattice_buffers(want_tb), s, t, UAVSpec(), max_yaw_deg=90.0)
+        got_tb = LatticeTables.box(grid, ms, lo, hi)
+        assert got_tb.n_nodes == want_tb.n_nodes and not got_tb.vclear.any()
+        assert np.array_equal(got_tb.bits, want_tb.bits) and got_tb.rw == want_tb.rw
+        got = lattice_search(got_tb, pool, s, t, UAVSpec(), max_yaw_deg=90.0)
+        assert got[:4] == want[:4]
+        assert (got[4] is None) == (want[4] is None) and (got[4] is None or np.array_equal(got[4], want[4]))
+        n_ok += got[0] == KernelCode.OK
+    assert n_ok > 0

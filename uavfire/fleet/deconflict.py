@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from uavfire.grid import VoxelGrid
+from uavfire.grid import FREE, VoxelGrid
 from uavfire.motion import MoveSet, move_set
 from uavfire.planners.common import KernelCode
 from uavfire.planners.lattice import LatticeTables, lattice_buffers, lattice_search
@@ -262,6 +262,8 @@ _NO_VERTICAL: dict = {}
 #: RRT* run 1,752 distinct ramps of 3,006 searched); emptied past RAMP_MEMO entries
 _RAMPS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 RAMP_MEMO = 1 << 14
+#: :func:`_ramp_buffers`' pool per (vertical-free) move set, identity-keyed
+_RAMP_BUFFERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _move_index(ms: MoveSet) -> dict:
@@ -305,20 +307,42 @@ def _ramp(grid: VoxelGrid, ms: MoveSet, uav: UAVSpec, a, b, margin: int):
 
 
 def _search_ramp(grid: VoxelGrid, ms: MoveSet, uav: UAVSpec, a: np.ndarray, b: np.ndarray, margin: int):
-    """:func:`_ramp`'s search (not memoised)."""
-    shape = np.array([grid.nx, grid.ny, grid.nz])
-    lo = np.maximum(np.minimum(a, b) - margin, 0)
-    hi = np.minimum(np.maximum(a, b) + margin, shape - 1)
-    box = VoxelGrid(grid.occ[lo[2] : hi[2] + 1, lo[1] : hi[1] + 1, lo[0] : hi[0] + 1], grid.cell_m)
-    if not (box.is_free(tuple(a - lo)) and box.is_free(tuple(b - lo))):
-        return None
-    tables = LatticeTables(box, _no_vertical(ms))
+    """:func:`_ramp`'s search (not memoised), on the box's tables (:meth:`LatticeTables.box`)
+    with this move set's pooled buffers (:func:`_ramp_buffers`)."""
+    # in Python ints: on arrays of three the numpy calls cost more than the arithmetic
+    a, b = a.tolist(), b.tolist()
+    size = (grid.nx, grid.ny, grid.nz)
+    lo = [max(min(a[k], b[k]) - margin, 0) for k in range(3)]
+    hi = [min(max(a[k], b[k]) + margin, size[k] - 1) for k in range(3)]
+    # both ends inside the box and free (the box grid's is_free: the box holds every end inside the grid)
+    for v in (a, b):
+        if not all(lo[k] <= v[k] <= hi[k] for k in range(3)) or grid.occ[v[2], v[1], v[0]] != FREE:
+            return None
+    tables = LatticeTables.box(grid, _no_vertical(ms), lo, hi)
     # the ramp keeps the yaw limit inside itself (eq. 14); its junctions are checked by the caller
-    code, _exp, _d, _cost, path = lattice_search(tables, lattice_buffers(tables), tuple(a - lo), tuple(b - lo), uav,
+    code, _exp, _d, _cost, path = lattice_search(tables, _ramp_buffers(tables), tuple(a[k] - lo[k] for k in range(3)),
+                                                 tuple(b[k] - lo[k] for k in range(3)), uav,
                                                  max_yaw_deg=uav.max_yaw_deg)
     if code != KernelCode.OK:
         return None
-    return path + lo
+    path += np.array(lo, np.int64)  # the traced path is this call's own array
+    return path
+
+
+def _ramp_buffers(tables: LatticeTables):
+    """Search buffers for a ramp box's ``tables``: one pool per move set, for every box of at most
+    its nodes (:func:`~uavfire.planners.lattice.lattice_buffers` with ``n_nodes``), remade twice
+    as large when a box needs more, so memory stays that of the largest box. A pool per
+    box cost a fresh heap, state words and scratch per ramp (0.57 s of heaps alone in a
+    seed's profile); the search is the same on any pool (stale words are another
+    generation's, the heap is emptied after each query and a larger one only grows later
+    or never)."""
+    buf = _RAMP_BUFFERS.get(tables.ms)
+    if buf is None or buf.n < tables.n_nodes:
+        n = max(tables.n_nodes, 2 * buf.n if buf is not None else 1 << 14)
+        buf = _RAMP_BUFFERS[tables.ms] = None  # drop the old pool before allocating the new one
+        buf = _RAMP_BUFFERS[tables.ms] = lattice_buffers(tables, n)
+    return buf
 
 
 def _shifted(tp: TimedPath, a: int, b: int, m: int, grid: VoxelGrid | None = None, motion: Motion | None = None,

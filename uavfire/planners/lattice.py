@@ -835,6 +835,46 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
 
 #: :meth:`LatticeTables.successors` per move set (identity-keyed: MoveSet has eq=False) and yaw limit
 _SUCCESSORS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: :class:`LatticeTables`' per-move tables per move set (identity-keyed): the block rows and move
+#: components, and :func:`brick_deltas` per brick-row shape ``(nbx, nby)``, at most DELTA_MEMO of them
+_MOVE_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+DELTA_MEMO = 256
+#: the shared all-zero clear table of box tables (:meth:`LatticeTables.box`; the kernels only read it)
+_ZERO_CLEAR = [np.zeros(0, np.uint64)]
+
+
+def _zero_clear(n_words: int) -> np.ndarray:
+    """A read-only all-zero clear table of ``n_words`` words (a view of one shared array, grown as needed)."""
+    if _ZERO_CLEAR[0].shape[0] < n_words:
+        z = np.zeros(max(n_words, 2 * _ZERO_CLEAR[0].shape[0]), np.uint64)
+        z.flags.writeable = False
+        _ZERO_CLEAR[0] = z
+    return _ZERO_CLEAR[0][:n_words]
+
+
+@njit
+def box_bits(occ, x0, y0, z0, nx, ny, nz, pad, rw):
+    """:func:`occupancy_bits` of the box ``occ[z0 : z0 + nz, y0 : y0 + ny, x0 : x0 + nx]`` padded by ``pad``
+    (the layout and border of that function, everything outside the box blocked), without a
+    box copy: uint64[(nz + 2 pad) (ny + 2 pad) rw]."""
+    py = ny + 2 * pad
+    pz = nz + 2 * pad
+    px = nx + 2 * pad
+    bits = np.empty(pz * py * rw, np.uint64)
+    full = ~np.uint64(0)
+    one = np.uint64(1)
+    for z in range(pz):
+        for y in range(py):
+            base = (z * py + y) * rw
+            for w in range(rw):
+                bits[base + w] = full
+            if pad <= z < pad + nz and pad <= y < pad + ny:
+                zz = z0 + z - pad
+                yy = y0 + y - pad
+                for x in range(pad, px - pad):
+                    if occ[zz, yy, x0 + x - pad] == 0:
+                        bits[base + (x >> 6)] &= ~(one << np.uint64(x & 63))
+    return bits
 
 
 class LatticeTables:
@@ -845,30 +885,62 @@ class LatticeTables:
     the row-major offsets are made only when asked for: the lattice kernels need neither.
     """
 
-    def __init__(self, grid, ms):
+    def __init__(self, grid, ms, shape=None):
         self.grid = grid
         self.ms = ms
         pad = ms.pad
         self.pad = pad
-        nz, ny, nx = grid.shape
+        nz, ny, nx = grid.shape if shape is None else shape
         self.px, self.py, self.pz = nx + 2 * pad, ny + 2 * pad, nz + 2 * pad
         self.nbx = -(-self.px // 8)
         self.nby = -(-self.py // 8)
         self.nbz = -(-self.pz // 4)
         #: nodes of the brick grid (the per-voxel arrays' length)
         self.n_nodes = self.nbx * self.nby * self.nbz * BRICK_VOXELS
-        self.delta = brick_deltas(ms.moves, self.nbx, self.nby)
+        # the per-move tables depend on the move set (and the deltas on the brick rows) only:
+        # worked out once per set, not per tables (an altitude-shift ramp builds tables per box)
+        per_set = _MOVE_TABLES.setdefault(ms, {})
+        if "rows" not in per_set:
+            # the block's rows in bit order (MoveSet.block_bit): dy fastest, then dz
+            bz, by, _bx = ms.block_shape
+            ri = np.arange(bz * by, dtype=np.int64)
+            per_set["rows"] = (np.ascontiguousarray(ri % by - ms.reach), np.ascontiguousarray(ri // by - ms.reach_z),
+                               *(np.ascontiguousarray(ms.moves[:, k]) for k in range(3)),
+                               np.ascontiguousarray(ms.vertical))
+        self.row_dy, self.row_dz, self.mdx, self.mdy, self.mdz, self.vert = per_set["rows"]
+        key = (self.nbx, self.nby)
+        if key not in per_set:
+            if len(per_set) > DELTA_MEMO:
+                per_set.clear()  # bounded: box shapes vary; the rows are made again below on the next miss
+                per_set["rows"] = (self.row_dy, self.row_dz, self.mdx, self.mdy, self.mdz, self.vert)
+            per_set[key] = brick_deltas(ms.moves, self.nbx, self.nby)
+        self.delta = per_set[key]
         self.req = ms.required_words()
-        # the block's rows in bit order (MoveSet.block_bit): dy fastest, then dz
-        bz, by, _bx = ms.block_shape
-        ri = np.arange(bz * by, dtype=np.int64)
-        self.row_dy = np.ascontiguousarray(ri % by - ms.reach)
-        self.row_dz = np.ascontiguousarray(ri // by - ms.reach_z)
-        self.mdx, self.mdy, self.mdz = (np.ascontiguousarray(ms.moves[:, k]) for k in range(3))
-        self.vert = np.ascontiguousarray(ms.vertical)
         self._turns: dict = {}
 
-    @property
+    @classmethod
+    def box(cls, grid, ms, lo, hi) -> "LatticeTables":
+        """The tables of the sub-box ``lo .. hi`` (voxels ``(x, y, z)``, inclusive) of ``grid``,
+        everything outside it blocked: the search space of an altitude-shift ramp
+        (:mod:`uavfire.fleet.deconflict`), made for each of thousands of small boxes.
+
+        Its bitset is packed straight from the grid (:func:`box_bits`), not from a box
+        grid copy through :func:`occupancy_bits`' cache, and its clear table
+        (:attr:`vclear`) is empty: every expansion then reads its block, which finds no
+        bit set exactly where :func:`voxel_clear` would have said clear, so the search
+        (path, cost, expansions) is the same, without a pass over the box for a search of
+        a few dozen expansions. ``grid`` stays the whole grid (its ``cell_m``); :attr:`pg`
+        and the row-major offsets are not the box's and must not be asked for.
+        """
+        lo = [int(c) for c in lo]
+        shape = (int(hi[2]) - lo[2] + 1, int(hi[1]) - lo[1] + 1, int(hi[0]) - lo[0] + 1)
+        tb = cls(grid, ms, shape)
+        tb.rw = (tb.px + 63) // 64 + 1  # as occupancy_bits: a spare word per row
+        tb.bits = box_bits(grid.occ, lo[0], lo[1], lo[2], shape[2], shape[1], shape[0], tb.pad, tb.rw)
+        tb.vclear = _zero_clear(tb.nbx * tb.nby * tb.nbz * 4)
+        return tb
+
+    @functools.cached_property
     def bits(self) -> np.ndarray:
         """The padded occupancy bitset (:func:`occupancy_bits`, cached per grid; APF never asks)."""
         return occupancy_bits(self.grid, self.pad)[0]
@@ -879,15 +951,18 @@ class LatticeTables:
         return voxel_clear(self.bits, self.rw, self.px, self.py, self.pz, self.nbx, self.nby, self.nbz,
                            self.ms.reach, self.ms.reach_z)
 
-    @property
+    @functools.cached_property
     def rw(self) -> int:
         """Words per bitset row."""
         return occupancy_bits(self.grid, self.pad)[1]
 
     def node(self, v) -> int:
-        """Node (brick index) of unpadded voxel ``v = (x, y, z)``."""
-        x, y, z = (int(c) + self.pad for c in v)
-        return int(brick_node(x, y, z, self.nbx, self.nby))
+        """Node (brick index) of unpadded voxel ``v = (x, y, z)``: :func:`brick_node` in Python
+        ints (a jitted call from Python cost more than the arithmetic, twice a query)."""
+        pad = self.pad
+        x, y, z = int(v[0]) + pad, int(v[1]) + pad, int(v[2]) + pad
+        b = ((z >> 2) * self.nby + (y >> 3)) * self.nbx + (x >> 3)
+        return (b << 8) | ((z & 3) << 6) | ((y & 7) << 3) | (x & 7)
 
     @property
     def pg(self):
@@ -979,10 +1054,10 @@ class LatticeBuffers:
 
     states_per_gen = 4
 
-    def __init__(self, tables: LatticeTables):
+    def __init__(self, tables: LatticeTables, n_nodes: int = 0):
         self.grid = tables.grid
         self.pad = tables.pad
-        self.n = tables.n_nodes
+        self.n = max(tables.n_nodes, int(n_nodes))
         self.gen = 0
 
     _DTYPES = {"state": np.uint32, "g": np.float64, "pmove": np.uint8}
@@ -1003,10 +1078,16 @@ class LatticeBuffers:
     next_gen = StampedBuffers.next_gen
 
 
-def lattice_buffers(tables: LatticeTables) -> LatticeBuffers:
+def lattice_buffers(tables: LatticeTables, n_nodes: int = 0) -> LatticeBuffers:
     """The per-voxel search state of :func:`lattice_kernel` and :func:`lattice_exact_kernel`
-    on ``tables``' grid (:class:`LatticeBuffers`)."""
-    return LatticeBuffers(tables)
+    on ``tables``' grid (:class:`LatticeBuffers`).
+
+    ``n_nodes`` (more than the tables' own) makes a pool: the buffers then serve every
+    tables of at most that many nodes (the kernels index only their own tables' nodes,
+    and stale words are another generation's), e.g. the small boxes of
+    :meth:`LatticeTables.box` one after another with one allocation.
+    """
+    return LatticeBuffers(tables, n_nodes)
 
 
 def gauge(ms, costs, fold_z: bool = False) -> np.ndarray:
@@ -1029,6 +1110,18 @@ def gauge(ms, costs, fold_z: bool = False) -> np.ndarray:
 
 
 _GAUGES: dict = {}
+#: the exact search's length gauge and its lanes per move set (identity-keyed), for
+#: :func:`_length_gauge`: no key bytes made per query (thousands of ramps a run)
+_LENGTH_GAUGES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _length_gauge(ms):
+    """``(W, lanes)``: :func:`cached_gauge` of the move lengths (``fold_z``) and its :func:`gauge_lanes`."""
+    got = _LENGTH_GAUGES.get(ms)
+    if got is None:
+        W = cached_gauge(ms, ms.cells, True)
+        got = _LENGTH_GAUGES[ms] = (W, gauge_lanes(W))
+    return got
 
 
 def cached_gauge(ms, costs, fold_z: bool) -> np.ndarray:
@@ -1139,8 +1232,7 @@ def _exact_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, top: 
     if heap is None:  # a small box (an altitude-shift ramp) needs no 64k entries
         heap = split_heap_new(min(EXACT_HEAP_START, max(ms.n + 1, buf.n)))
     hf, hgv = heap
-    W = cached_gauge(ms, ms.cells, True)
-    wl = gauge_lanes(W)
+    W, wl = _length_gauge(ms)
     succ, nsucc = tables.successors(max_yaw_deg)
     lvl, nlvl = tables.level_successors(max_yaw_deg)
     # the kernel's scratch (a block, the candidate and relaxed moves), kept with the buffers:
