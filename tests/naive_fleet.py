@@ -7,11 +7,15 @@ import uavfire.fleet kernels).
   reserves every voxel of the grid whose centre is within the radius of a segment.
 - :func:`naive_first_conflict`: loops over segments and the whole list.
 - :func:`naive_min_separation`: brute-force continuous-time pairwise distance.
+- :func:`numpy_expanded`: a timed path's arrivals and expanded entries with whole-array
+  numpy (the code :meth:`uavfire.fleet.TimedPath.expanded` ran before its kernel).
 """
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from reference import GRID26, box_free, move_time_s, shortest_path
 
@@ -178,3 +182,41 @@ def naive_stand_off_goals(occ, cell_m, goal, n, min_sep_m, d_min_m, base=None, s
     if base is not None:
         out[1:] = sorted(out[1:], key=lambda v: -math.sqrt(d2(v, base)))
     return out
+
+
+def numpy_arrivals(vox, wait_s, ready_s, origin_m, cell_m, cruise_mps, ascent_mps, descent_mps):
+    """Arrival time at each waypoint (eq. 8-9 plus waits): segment times from the world
+    centres, then ``arr[0] + cumsum(seg + wait of the waypoint left)``."""
+    vox = np.asarray(vox, np.float64)
+    pts = np.asarray(origin_m) + (vox + 0.5) * cell_m
+    d = np.diff(pts, axis=0)
+    seg = np.sqrt((d**2).sum(axis=1)) / np.where(d[:, 2] > 0, ascent_mps, np.where(d[:, 2] < 0, descent_mps,
+                                                                                   cruise_mps))
+    arr = np.empty(len(vox))
+    arr[0] = ready_s + wait_s[0]
+    if len(seg):
+        arr[1:] = arr[0] + np.cumsum(seg + np.concatenate([[0.0], wait_s[1:-1]]))
+    return arr
+
+
+def numpy_expanded(vox, wait_s, arr, hold_s, nx, ny):
+    """``(padded_vox, t_s, wp)``: an entry per arrival, one more at the end of each inner
+    hover wait, and one ``hold_s`` after the last arrival when ``hold_s > 0``; padded flat
+    indices with a one-voxel border."""
+    vox = np.asarray(vox, np.int64)
+    n = len(vox)
+    hover = np.zeros(n, bool)
+    hover[1:n - 1] = wait_s[1:n - 1] > 0
+    reps = 1 + hover.astype(np.int64)
+    wp = np.repeat(np.arange(n), reps)
+    t = np.repeat(arr, reps)
+    second = np.zeros(len(wp), bool)
+    starts = np.cumsum(reps) - reps
+    second[starts[hover] + 1] = True
+    t[second] += wait_s[wp[second]]
+    if hold_s > 0:
+        wp = np.append(wp, n - 1)
+        t = np.append(t, arr[-1] + hold_s)
+    v = vox[wp]
+    pv = (v[:, 0] + 1) + (nx + 2) * ((v[:, 1] + 1) + (ny + 2) * (v[:, 2] + 1))
+    return pv, t, wp

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from naive_fleet import NaiveReservations, naive_first_conflict, naive_min_separation
+from naive_fleet import NaiveReservations, naive_first_conflict, naive_min_separation, numpy_arrivals, numpy_expanded
 from uavfire.config import compose, resolve
 from uavfire.errors import ConfigError
 from uavfire.fleet import (FleetConfig, Reservations, TimedPath, check_separation, plan_fleet,
@@ -432,3 +432,27 @@ def test_stand_off_goals_match_the_slow_greedy(seed):
         else:
             got = assign_goals(grid, goal, n, sep, 5.0, base=base, search_cells=cells)
             assert [tuple(int(c) for c in v) for v in got] == want, (goal, n, sep, cells, base)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_expanded_and_arrivals_equal_the_numpy_reference_to_the_bit(seed):
+    """TimedPath's jitted arrivals and expanded entries against the whole-array numpy code:
+    equal to the bit (the conflict checks compare these times), on random voxel walks with
+    hover waits, ground holds, odd origins and cell sizes, single waypoints and every hold."""
+    rng = np.random.default_rng(900 + seed)
+    n = int(rng.integers(1, 40)) if seed else 1
+    vox = np.cumsum(rng.integers(-2, 3, size=(n, 3)), axis=0) + 50
+    wait = np.where(rng.random(n) < 0.3, rng.random(n) * 20.0, 0.0)
+    origin = tuple(rng.normal(0.0, 1e3, 3)) if seed % 2 else (0.0, 0.0, 0.0)
+    cell = [5.0, 2.5, 3.7, 1.1][seed % 4]
+    grid = VoxelGrid(np.zeros((120, 110, 130), np.uint8), cell, origin)
+    uav = UAVSpec(cruise_mps=float(rng.uniform(5, 30)), ascent_mps=float(rng.uniform(1, 8)),
+                  descent_mps=float(rng.uniform(1, 8)))
+    tp = TimedPath(vox, wait, float(rng.uniform(0, 1e4)))
+    arr = numpy_arrivals(vox, wait, tp.ready_s, origin, cell, uav.cruise_mps, uav.ascent_mps, uav.descent_mps)
+    assert np.array_equal(tp.arrival_times_s(grid, uav), arr)
+    for hold in (np.inf, 0.0, 7.5):
+        got = tp.expanded(grid, uav, hold)
+        want = numpy_expanded(vox, wait, arr, hold, grid.nx, grid.ny)
+        for g, w in zip(got, want):
+            assert g.dtype == w.dtype and np.array_equal(g, w)

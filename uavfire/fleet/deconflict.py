@@ -35,13 +35,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from uavfire._numba import njit
 from uavfire.grid import FREE, VoxelGrid
 from uavfire.motion import MoveSet, move_set
 from uavfire.planners.common import KernelCode
 from uavfire.planners.lattice import LatticeTables, lattice_buffers, lattice_search
 from uavfire.uav import UAVSpec
 from uavfire.validity import max_yaw_deg
-from uavfire.fleet.reservations import Reservations, _padded_index
+from uavfire.fleet.reservations import Reservations
 
 #: seconds added past a reserved window so that touching is not overlap in floats
 EPS_S = 1e-6
@@ -74,16 +75,10 @@ class TimedPath:
 
     def arrival_times_s(self, grid: VoxelGrid, uav: UAVSpec) -> np.ndarray:
         """Arrival time at each waypoint (eq. 8-9 plus waits); ``[0]`` is the take-off."""
-        return self._arrivals(uav.segment_times_s(self.points_m(grid)))
-
-    def _arrivals(self, seg: np.ndarray) -> np.ndarray:
-        arr = np.empty(len(self.vox))
-        arr[0] = self.ready_s + self.wait_s[0]
-        if len(seg):
-            # departure from i is arrival + wait (wait_s[0] is already in arr[0])
-            dep_wait = np.concatenate([[0.0], self.wait_s[1:-1]])
-            arr[1:] = arr[0] + np.cumsum(seg + dep_wait)
-        return arr
+        o = grid.origin_m
+        return _arrival_kernel(self.vox, self.wait_s, float(self.ready_s), float(o[0]), float(o[1]), float(o[2]),
+                               float(grid.cell_m), float(uav.ascent_mps), float(uav.descent_mps),
+                               float(uav.cruise_mps))
 
     def takeoff_s(self) -> float:
         return float(self.ready_s + self.wait_s[0])
@@ -93,7 +88,7 @@ class TimedPath:
         base are ground holds: the trajectory starts at take-off)."""
         pts = self.points_m(grid)
         n = len(pts)
-        arr = self._arrivals(uav.segment_times_s(pts))
+        arr = self.arrival_times_s(grid, uav)
         hover = np.zeros(n, bool)  # an inner waypoint with a wait: twice, the second after it
         hover[1 : n - 1] = self.wait_s[1 : n - 1] > 0
         reps = 1 + hover.astype(np.int64)
@@ -108,29 +103,82 @@ class TimedPath:
         Returns ``(padded_vox, t_s, wp)``: one entry at take-off, one per arrival,
         one more at the end of each hover wait, and (``hold_s > 0``) a final entry
         ``hold_s`` after the arrival (``inf``: for good) for the time on station.
-        ``wp[e]`` is the waypoint of entry ``e``.
+        ``wp[e]`` is the waypoint of entry ``e``. One jitted pass (:func:`_expand_kernel`):
+        the resolution asks for it several times per candidate, and its dozen numpy
+        calls on paths of tens of waypoints cost far more than the arithmetic.
         """
-        n = len(self.vox)
-        arr = self._arrivals(uav.segment_times_s(self.points_m(grid)))
-        hover = np.zeros(n, bool)
-        hover[1 : n - 1] = self.wait_s[1 : n - 1] > 0
-        reps = 1 + hover.astype(np.int64)
-        wp = np.repeat(np.arange(n), reps)
-        t = np.repeat(arr, reps)
-        # second entry of a hovering waypoint: end of the wait
-        second = np.zeros(len(wp), bool)
-        starts = np.cumsum(reps) - reps
-        second[starts[hover] + 1] = True
-        t[second] += self.wait_s[wp[second]]
-        if hold_s > 0:
-            wp = np.append(wp, n - 1)
-            t = np.append(t, arr[-1] + hold_s)
-        pv = _padded_index(grid, self.vox[wp])
-        return pv, t, wp
+        arr = self.arrival_times_s(grid, uav)
+        # the padding of reservations._padded_index (a one-voxel border)
+        return _expand_kernel(self.vox, self.wait_s, arr, float(hold_s), int(grid.nx) + 2, int(grid.ny) + 2)
 
     @property
     def total_wait_s(self) -> float:
         return float(self.wait_s[: max(1, len(self.wait_s) - 1)].sum())
+
+
+@njit
+def _arrival_kernel(vox, wait_s, ready_s, ox, oy, oz, cell_m, ascent_mps, descent_mps, cruise_mps):
+    """:meth:`TimedPath.arrival_times_s` (eq. 8-9 plus waits) in one pass, float64[n].
+
+    The same operations in the same order as the numpy version it replaced (tests keep it
+    as the reference and compare to the bit): waypoint centres ``o + (v + 0.5) cell``,
+    segment lengths ``sqrt((dx^2 + dy^2) + dz^2)`` over their speed (ascent when z rises,
+    descent when it falls, else cruise), then ``arr[k] = arr[0] + cumsum(seg + wait)[k - 1]``
+    with the wait of the waypoint each segment leaves (none at the base: ``wait_s[0]``
+    is already in ``arr[0]``).
+    """
+    n = vox.shape[0]
+    arr = np.empty(n)
+    arr[0] = ready_s + wait_s[0]
+    acc = 0.0
+    for k in range(n - 1):
+        x0 = ox + (np.float64(vox[k, 0]) + 0.5) * cell_m
+        y0 = oy + (np.float64(vox[k, 1]) + 0.5) * cell_m
+        z0 = oz + (np.float64(vox[k, 2]) + 0.5) * cell_m
+        x1 = ox + (np.float64(vox[k + 1, 0]) + 0.5) * cell_m
+        y1 = oy + (np.float64(vox[k + 1, 1]) + 0.5) * cell_m
+        z1 = oz + (np.float64(vox[k + 1, 2]) + 0.5) * cell_m
+        dx = x1 - x0
+        dy = y1 - y0
+        dz = z1 - z0
+        length = np.sqrt((dx * dx + dy * dy) + dz * dz)
+        speed = ascent_mps if dz > 0 else (descent_mps if dz < 0 else cruise_mps)
+        step = length / speed + (wait_s[k] if k > 0 else 0.0)
+        acc = step if k == 0 else acc + step
+        arr[k + 1] = arr[0] + acc
+    return arr
+
+
+@njit
+def _expand_kernel(vox, wait_s, arr, hold_s, px, py):
+    """:meth:`TimedPath.expanded`'s ``(padded_vox, t_s, wp)`` from the arrivals ``arr``: an entry
+    per arrival, a second at the end of each inner waypoint's hover wait, and past
+    ``hold_s > 0`` one at ``arr[-1] + hold_s``; padded indices on a grid of ``px`` x ``py``
+    padded rows (a one-voxel border)."""
+    n = vox.shape[0]
+    m = n + (1 if hold_s > 0 else 0)
+    for i in range(1, n - 1):
+        if wait_s[i] > 0:
+            m += 1
+    wp = np.empty(m, np.int64)
+    t = np.empty(m)
+    e = 0
+    for i in range(n):
+        wp[e] = i
+        t[e] = arr[i]
+        e += 1
+        if 0 < i < n - 1 and wait_s[i] > 0:
+            wp[e] = i
+            t[e] = arr[i] + wait_s[i]
+            e += 1
+    if hold_s > 0:
+        wp[e] = n - 1
+        t[e] = arr[n - 1] + hold_s
+    pv = np.empty(m, np.int64)
+    for e in range(m):
+        i = wp[e]
+        pv[e] = (vox[i, 0] + 1) + px * ((vox[i, 1] + 1) + py * (vox[i, 2] + 1))
+    return pv, t, wp
 
 
 @dataclass
