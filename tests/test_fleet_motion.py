@@ -390,3 +390,66 @@ def test_small_occupancy_bitsets_are_packed_as_the_layer_loop_packs_them(shape, 
                                                                                shape[1] + 2 * pad, -1)
     assert (bits[pad:-pad, pad:-pad, pad:pad + shape[2]] == (occ != 0)).all()
     assert bits[:pad].all() and bits[:, :pad].all() and bits[:, :, :pad].all()
+
+
+def _naive_path_legal(occ, vox, lo, hi, moves, vertical_anywhere, base, goal, top):
+    """The rule of Motion.path_legal written out: waypoints lo..hi inside and free, every move
+    from lo - 1 to hi a hover on a free voxel or a move of the set with a free sweep
+    (naive_motion.legal), vertical ones only in the goal's column or the base's up to top."""
+    nz, ny, nx = occ.shape
+    n = len(vox)
+    for i in range(lo, hi + 1):
+        x, y, z = (int(c) for c in vox[i])
+        if not (0 <= x < nx and 0 <= y < ny and 0 <= z < nz) or occ[z, y, x]:
+            return False
+    for i in range(max(lo - 1, 0), min(hi, n - 2) + 1):
+        v = tuple(int(c) for c in vox[i])
+        d = tuple(int(vox[i + 1][k]) - v[k] for k in range(3))
+        if d == (0, 0, 0):
+            if occ[v[2], v[1], v[0]]:
+                return False
+            continue
+        if d not in moves:
+            return False
+        if d[0] == d[1] == 0 and not vertical_anywhere:
+            in_goal = v[:2] == tuple(goal[:2])
+            in_base = v[:2] == tuple(base[:2]) and (top is None or max(v[2], v[2] + d[2]) <= top)
+            if not (in_goal or in_base):
+                return False
+        if not legal(occ, v, d):
+            return False
+    return True
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_path_legality_kernel_equals_the_written_out_rule(seed):
+    """Motion.path_legal (one jitted pass over the move set's flat tables) against the rule
+    written out with the slow move reference, on random walks of set moves, hovers,
+    verticals in and out of the exempt columns, non-moves and steps out of the grid."""
+    from uavfire.fleet.deconflict import Motion
+
+    rng = np.random.default_rng(1200 + seed)
+    anywhere = seed % 3 == 0
+    ms = move_set("pitch_limited", [30.0, 45.0][seed % 2], 1 + seed % 2, "anywhere" if anywhere else "columns")
+    moves = pitch_moves(ms.max_pitch_deg, ms.reach)
+    occ = (rng.random((6, 12, 12)) < [0.0, 0.05, 0.15][seed % 3]).astype(np.uint8)
+    mv = sorted(moves)
+    n_true = 0
+    for _ in range(40):
+        n = int(rng.integers(2, 12))
+        v = [np.array([int(rng.integers(0, 12)), int(rng.integers(0, 12)), int(rng.integers(0, 6))])]
+        for _ in range(n - 1):
+            r = rng.random()
+            d = (0, 0, 0) if r < 0.05 else (tuple(rng.integers(-3, 4, 3)) if r < 0.15 else mv[rng.integers(len(mv))])
+            v.append(v[-1] + np.array(d))
+        vox = np.array(v, np.int64)
+        if rng.random() < 0.3:  # a vertical climb in the base's column, as at take-off
+            vox[1] = vox[0] + (0, 0, 1)
+        top = None if rng.random() < 0.5 else int(rng.integers(0, 6))
+        mo = Motion.of(ms, vox, top)
+        lo = int(rng.integers(0, n))
+        hi = int(rng.integers(lo, n))
+        want = _naive_path_legal(occ, vox, lo, hi, moves, anywhere, mo.base, mo.goal, top)
+        assert mo.path_legal(VoxelGrid(occ, 5.0), vox, lo, hi) == want, (vox.tolist(), lo, hi, top)
+        n_true += want
+    assert 0 < n_true < 40 or seed % 3 == 0  # both answers come up (an empty grid may be all legal)

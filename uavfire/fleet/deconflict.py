@@ -290,16 +290,82 @@ class Motion:
         return self.ms.is_legal(occ, v, m)
 
     def path_legal(self, grid: VoxelGrid, vox: np.ndarray, lo: int = 0, hi: int | None = None) -> bool:
-        """Waypoints ``lo..hi`` free and every move into, within and out of them legal."""
+        """Waypoints ``lo..hi`` free and every move into, within and out of them legal (:meth:`legal`).
+
+        One jitted pass (:func:`_path_legal_kernel`) over the set's flat tables
+        (:func:`_legal_tables`): per waypoint and swept voxel in Python it was the
+        resolution's largest cost after the ramps."""
         n = len(vox)
         hi = n - 1 if hi is None else hi
-        for i in range(lo, hi + 1):
-            if not grid.is_free(vox[i]):
+        lut, vert, sw_start, sw_off = _legal_tables(self.ms)
+        top = _NO_TOP if self.takeoff_top_z is None else int(self.takeoff_top_z)
+        return bool(_path_legal_kernel(grid.occ, np.ascontiguousarray(vox, np.int64), int(lo), int(hi), lut,
+                                       int(self.ms.reach), int(self.ms.reach_z), vert, sw_start, sw_off,
+                                       bool(self.ms.vertical_anywhere), int(self.base[0]), int(self.base[1]),
+                                       int(self.goal[0]), int(self.goal[1]), top))
+
+
+#: "no take-off top" for :func:`_path_legal_kernel` (any z is below it)
+_NO_TOP = 1 << 62
+#: :func:`_legal_tables` per move set (identity-keyed)
+_LEGAL_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _legal_tables(ms: MoveSet):
+    """``(lut, vertical, sweep_start, sweep_offsets)``: the move set as flat arrays for
+    :func:`_path_legal_kernel`. ``lut[dz + reach_z, dy + reach, dx + reach]`` is the index of
+    move ``(dx, dy, dz)`` (-1: not a move); move ``m`` sweeps ``sweep_offsets[sweep_start[m] :
+    sweep_start[m + 1]]``."""
+    got = _LEGAL_TABLES.get(ms)
+    if got is None:
+        r, rz = ms.reach, ms.reach_z
+        lut = np.full((2 * rz + 1, 2 * r + 1, 2 * r + 1), -1, np.int64)
+        for m, (dx, dy, dz) in enumerate(ms.moves):
+            lut[dz + rz, dy + r, dx + r] = m
+        sweeps = [np.asarray(sw, np.int64).reshape(-1, 3) for sw in ms.sweep]
+        start = np.zeros(len(sweeps) + 1, np.int64)
+        start[1:] = np.cumsum([len(sw) for sw in sweeps])
+        off = np.ascontiguousarray(np.vstack(sweeps)) if sweeps else np.zeros((0, 3), np.int64)
+        got = _LEGAL_TABLES[ms] = (lut, np.ascontiguousarray(ms.vertical, np.bool_), start, off)
+    return got
+
+
+@njit
+def _path_legal_kernel(occ, vox, lo, hi, lut, reach, reach_z, vert, sw_start, sw_off, vert_anywhere, bx, by, gx, gy,
+                       top):
+    """:meth:`Motion.path_legal`: waypoints ``lo .. hi`` inside ``occ`` (z, y, x) and free, and every
+    move from ``max(lo - 1, 0)`` to ``min(hi, n - 2)`` legal: a hover in place on a free voxel,
+    or a move of the set (``lut``) whose swept voxels are inside and free and, if vertical
+    (unless ``vert_anywhere``), in the goal's column ``(gx, gy)`` or the base's ``(bx, by)``
+    with both ends at most ``top``."""
+    nz, ny, nx = occ.shape
+    n = vox.shape[0]
+    for i in range(lo, hi + 1):
+        x, y, z = vox[i, 0], vox[i, 1], vox[i, 2]
+        if not (0 <= x < nx and 0 <= y < ny and 0 <= z < nz) or occ[z, y, x] != 0:
+            return False
+    for i in range(max(lo - 1, 0), min(hi, n - 2) + 1):
+        x, y, z = vox[i, 0], vox[i, 1], vox[i, 2]
+        dx, dy, dz = vox[i + 1, 0] - x, vox[i + 1, 1] - y, vox[i + 1, 2] - z
+        if dx == 0 and dy == 0 and dz == 0:
+            if not (0 <= x < nx and 0 <= y < ny and 0 <= z < nz) or occ[z, y, x] != 0:
                 return False
-        for i in range(max(lo - 1, 0), min(hi, n - 2) + 1):
-            if not self.legal(grid.occ, vox[i], vox[i + 1] - vox[i]):
+            continue
+        if abs(dx) > reach or abs(dy) > reach or abs(dz) > reach_z:
+            return False
+        m = lut[dz + reach_z, dy + reach, dx + reach]
+        if m < 0:
+            return False
+        if vert[m] and not vert_anywhere:
+            in_goal = x == gx and y == gy
+            in_start = x == bx and y == by and max(z, z + dz) <= top
+            if not (in_goal or in_start):
                 return False
-        return True
+        for k in range(sw_start[m], sw_start[m + 1]):
+            cx, cy, cz = x + sw_off[k, 0], y + sw_off[k, 1], z + sw_off[k, 2]
+            if not (0 <= cx < nx and 0 <= cy < ny and 0 <= cz < nz) or occ[cz, cy, cx] != 0:
+                return False
+    return True
 
 
 # per move set (keyed by identity; the set is kept alive beside its entry)
