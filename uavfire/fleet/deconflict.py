@@ -35,13 +35,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from uavfire.grid import VoxelGrid
+from uavfire._numba import njit
+from uavfire.grid import FREE, VoxelGrid
 from uavfire.motion import MoveSet, move_set
 from uavfire.planners.common import KernelCode
 from uavfire.planners.lattice import LatticeTables, lattice_buffers, lattice_search
 from uavfire.uav import UAVSpec
 from uavfire.validity import max_yaw_deg
-from uavfire.fleet.reservations import Reservations, _padded_index
+from uavfire.fleet.reservations import Reservations
 
 #: seconds added past a reserved window so that touching is not overlap in floats
 EPS_S = 1e-6
@@ -74,16 +75,10 @@ class TimedPath:
 
     def arrival_times_s(self, grid: VoxelGrid, uav: UAVSpec) -> np.ndarray:
         """Arrival time at each waypoint (eq. 8-9 plus waits); ``[0]`` is the take-off."""
-        return self._arrivals(uav.segment_times_s(self.points_m(grid)))
-
-    def _arrivals(self, seg: np.ndarray) -> np.ndarray:
-        arr = np.empty(len(self.vox))
-        arr[0] = self.ready_s + self.wait_s[0]
-        if len(seg):
-            # departure from i is arrival + wait (wait_s[0] is already in arr[0])
-            dep_wait = np.concatenate([[0.0], self.wait_s[1:-1]])
-            arr[1:] = arr[0] + np.cumsum(seg + dep_wait)
-        return arr
+        o = grid.origin_m
+        return _arrival_kernel(self.vox, self.wait_s, float(self.ready_s), float(o[0]), float(o[1]), float(o[2]),
+                               float(grid.cell_m), float(uav.ascent_mps), float(uav.descent_mps),
+                               float(uav.cruise_mps))
 
     def takeoff_s(self) -> float:
         return float(self.ready_s + self.wait_s[0])
@@ -93,7 +88,7 @@ class TimedPath:
         base are ground holds: the trajectory starts at take-off)."""
         pts = self.points_m(grid)
         n = len(pts)
-        arr = self._arrivals(uav.segment_times_s(pts))
+        arr = self.arrival_times_s(grid, uav)
         hover = np.zeros(n, bool)  # an inner waypoint with a wait: twice, the second after it
         hover[1 : n - 1] = self.wait_s[1 : n - 1] > 0
         reps = 1 + hover.astype(np.int64)
@@ -108,29 +103,82 @@ class TimedPath:
         Returns ``(padded_vox, t_s, wp)``: one entry at take-off, one per arrival,
         one more at the end of each hover wait, and (``hold_s > 0``) a final entry
         ``hold_s`` after the arrival (``inf``: for good) for the time on station.
-        ``wp[e]`` is the waypoint of entry ``e``.
+        ``wp[e]`` is the waypoint of entry ``e``. One jitted pass (:func:`_expand_kernel`):
+        the resolution asks for it several times per candidate, and its dozen numpy
+        calls on paths of tens of waypoints cost far more than the arithmetic.
         """
-        n = len(self.vox)
-        arr = self._arrivals(uav.segment_times_s(self.points_m(grid)))
-        hover = np.zeros(n, bool)
-        hover[1 : n - 1] = self.wait_s[1 : n - 1] > 0
-        reps = 1 + hover.astype(np.int64)
-        wp = np.repeat(np.arange(n), reps)
-        t = np.repeat(arr, reps)
-        # second entry of a hovering waypoint: end of the wait
-        second = np.zeros(len(wp), bool)
-        starts = np.cumsum(reps) - reps
-        second[starts[hover] + 1] = True
-        t[second] += self.wait_s[wp[second]]
-        if hold_s > 0:
-            wp = np.append(wp, n - 1)
-            t = np.append(t, arr[-1] + hold_s)
-        pv = _padded_index(grid, self.vox[wp])
-        return pv, t, wp
+        arr = self.arrival_times_s(grid, uav)
+        # the padding of reservations._padded_index (a one-voxel border)
+        return _expand_kernel(self.vox, self.wait_s, arr, float(hold_s), int(grid.nx) + 2, int(grid.ny) + 2)
 
     @property
     def total_wait_s(self) -> float:
         return float(self.wait_s[: max(1, len(self.wait_s) - 1)].sum())
+
+
+@njit
+def _arrival_kernel(vox, wait_s, ready_s, ox, oy, oz, cell_m, ascent_mps, descent_mps, cruise_mps):
+    """:meth:`TimedPath.arrival_times_s` (eq. 8-9 plus waits) in one pass, float64[n].
+
+    The same operations in the same order as the numpy version it replaced (tests keep it
+    as the reference and compare to the bit): waypoint centres ``o + (v + 0.5) cell``,
+    segment lengths ``sqrt((dx^2 + dy^2) + dz^2)`` over their speed (ascent when z rises,
+    descent when it falls, else cruise), then ``arr[k] = arr[0] + cumsum(seg + wait)[k - 1]``
+    with the wait of the waypoint each segment leaves (none at the base: ``wait_s[0]``
+    is already in ``arr[0]``).
+    """
+    n = vox.shape[0]
+    arr = np.empty(n)
+    arr[0] = ready_s + wait_s[0]
+    acc = 0.0
+    for k in range(n - 1):
+        x0 = ox + (np.float64(vox[k, 0]) + 0.5) * cell_m
+        y0 = oy + (np.float64(vox[k, 1]) + 0.5) * cell_m
+        z0 = oz + (np.float64(vox[k, 2]) + 0.5) * cell_m
+        x1 = ox + (np.float64(vox[k + 1, 0]) + 0.5) * cell_m
+        y1 = oy + (np.float64(vox[k + 1, 1]) + 0.5) * cell_m
+        z1 = oz + (np.float64(vox[k + 1, 2]) + 0.5) * cell_m
+        dx = x1 - x0
+        dy = y1 - y0
+        dz = z1 - z0
+        length = np.sqrt((dx * dx + dy * dy) + dz * dz)
+        speed = ascent_mps if dz > 0 else (descent_mps if dz < 0 else cruise_mps)
+        step = length / speed + (wait_s[k] if k > 0 else 0.0)
+        acc = step if k == 0 else acc + step
+        arr[k + 1] = arr[0] + acc
+    return arr
+
+
+@njit
+def _expand_kernel(vox, wait_s, arr, hold_s, px, py):
+    """:meth:`TimedPath.expanded`'s ``(padded_vox, t_s, wp)`` from the arrivals ``arr``: an entry
+    per arrival, a second at the end of each inner waypoint's hover wait, and past
+    ``hold_s > 0`` one at ``arr[-1] + hold_s``; padded indices on a grid of ``px`` x ``py``
+    padded rows (a one-voxel border)."""
+    n = vox.shape[0]
+    m = n + (1 if hold_s > 0 else 0)
+    for i in range(1, n - 1):
+        if wait_s[i] > 0:
+            m += 1
+    wp = np.empty(m, np.int64)
+    t = np.empty(m)
+    e = 0
+    for i in range(n):
+        wp[e] = i
+        t[e] = arr[i]
+        e += 1
+        if 0 < i < n - 1 and wait_s[i] > 0:
+            wp[e] = i
+            t[e] = arr[i] + wait_s[i]
+            e += 1
+    if hold_s > 0:
+        wp[e] = n - 1
+        t[e] = arr[n - 1] + hold_s
+    pv = np.empty(m, np.int64)
+    for e in range(m):
+        i = wp[e]
+        pv[e] = (vox[i, 0] + 1) + px * ((vox[i, 1] + 1) + py * (vox[i, 2] + 1))
+    return pv, t, wp
 
 
 @dataclass
@@ -242,16 +290,82 @@ class Motion:
         return self.ms.is_legal(occ, v, m)
 
     def path_legal(self, grid: VoxelGrid, vox: np.ndarray, lo: int = 0, hi: int | None = None) -> bool:
-        """Waypoints ``lo..hi`` free and every move into, within and out of them legal."""
+        """Waypoints ``lo..hi`` free and every move into, within and out of them legal (:meth:`legal`).
+
+        One jitted pass (:func:`_path_legal_kernel`) over the set's flat tables
+        (:func:`_legal_tables`): per waypoint and swept voxel in Python it was the
+        resolution's largest cost after the ramps."""
         n = len(vox)
         hi = n - 1 if hi is None else hi
-        for i in range(lo, hi + 1):
-            if not grid.is_free(vox[i]):
+        lut, vert, sw_start, sw_off = _legal_tables(self.ms)
+        top = _NO_TOP if self.takeoff_top_z is None else int(self.takeoff_top_z)
+        return bool(_path_legal_kernel(grid.occ, np.ascontiguousarray(vox, np.int64), int(lo), int(hi), lut,
+                                       int(self.ms.reach), int(self.ms.reach_z), vert, sw_start, sw_off,
+                                       bool(self.ms.vertical_anywhere), int(self.base[0]), int(self.base[1]),
+                                       int(self.goal[0]), int(self.goal[1]), top))
+
+
+#: "no take-off top" for :func:`_path_legal_kernel` (any z is below it)
+_NO_TOP = 1 << 62
+#: :func:`_legal_tables` per move set (identity-keyed)
+_LEGAL_TABLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _legal_tables(ms: MoveSet):
+    """``(lut, vertical, sweep_start, sweep_offsets)``: the move set as flat arrays for
+    :func:`_path_legal_kernel`. ``lut[dz + reach_z, dy + reach, dx + reach]`` is the index of
+    move ``(dx, dy, dz)`` (-1: not a move); move ``m`` sweeps ``sweep_offsets[sweep_start[m] :
+    sweep_start[m + 1]]``."""
+    got = _LEGAL_TABLES.get(ms)
+    if got is None:
+        r, rz = ms.reach, ms.reach_z
+        lut = np.full((2 * rz + 1, 2 * r + 1, 2 * r + 1), -1, np.int64)
+        for m, (dx, dy, dz) in enumerate(ms.moves):
+            lut[dz + rz, dy + r, dx + r] = m
+        sweeps = [np.asarray(sw, np.int64).reshape(-1, 3) for sw in ms.sweep]
+        start = np.zeros(len(sweeps) + 1, np.int64)
+        start[1:] = np.cumsum([len(sw) for sw in sweeps])
+        off = np.ascontiguousarray(np.vstack(sweeps)) if sweeps else np.zeros((0, 3), np.int64)
+        got = _LEGAL_TABLES[ms] = (lut, np.ascontiguousarray(ms.vertical, np.bool_), start, off)
+    return got
+
+
+@njit
+def _path_legal_kernel(occ, vox, lo, hi, lut, reach, reach_z, vert, sw_start, sw_off, vert_anywhere, bx, by, gx, gy,
+                       top):
+    """:meth:`Motion.path_legal`: waypoints ``lo .. hi`` inside ``occ`` (z, y, x) and free, and every
+    move from ``max(lo - 1, 0)`` to ``min(hi, n - 2)`` legal: a hover in place on a free voxel,
+    or a move of the set (``lut``) whose swept voxels are inside and free and, if vertical
+    (unless ``vert_anywhere``), in the goal's column ``(gx, gy)`` or the base's ``(bx, by)``
+    with both ends at most ``top``."""
+    nz, ny, nx = occ.shape
+    n = vox.shape[0]
+    for i in range(lo, hi + 1):
+        x, y, z = vox[i, 0], vox[i, 1], vox[i, 2]
+        if not (0 <= x < nx and 0 <= y < ny and 0 <= z < nz) or occ[z, y, x] != 0:
+            return False
+    for i in range(max(lo - 1, 0), min(hi, n - 2) + 1):
+        x, y, z = vox[i, 0], vox[i, 1], vox[i, 2]
+        dx, dy, dz = vox[i + 1, 0] - x, vox[i + 1, 1] - y, vox[i + 1, 2] - z
+        if dx == 0 and dy == 0 and dz == 0:
+            if not (0 <= x < nx and 0 <= y < ny and 0 <= z < nz) or occ[z, y, x] != 0:
                 return False
-        for i in range(max(lo - 1, 0), min(hi, n - 2) + 1):
-            if not self.legal(grid.occ, vox[i], vox[i + 1] - vox[i]):
+            continue
+        if abs(dx) > reach or abs(dy) > reach or abs(dz) > reach_z:
+            return False
+        m = lut[dz + reach_z, dy + reach, dx + reach]
+        if m < 0:
+            return False
+        if vert[m] and not vert_anywhere:
+            in_goal = x == gx and y == gy
+            in_start = x == bx and y == by and max(z, z + dz) <= top
+            if not (in_goal or in_start):
                 return False
-        return True
+        for k in range(sw_start[m], sw_start[m + 1]):
+            cx, cy, cz = x + sw_off[k, 0], y + sw_off[k, 1], z + sw_off[k, 2]
+            if not (0 <= cx < nx and 0 <= cy < ny and 0 <= cz < nz) or occ[cz, cy, cx] != 0:
+                return False
+    return True
 
 
 # per move set (keyed by identity; the set is kept alive beside its entry)
@@ -262,6 +376,8 @@ _NO_VERTICAL: dict = {}
 #: RRT* run 1,752 distinct ramps of 3,006 searched); emptied past RAMP_MEMO entries
 _RAMPS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 RAMP_MEMO = 1 << 14
+#: :func:`_ramp_buffers`' pool per (vertical-free) move set, identity-keyed
+_RAMP_BUFFERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _move_index(ms: MoveSet) -> dict:
@@ -305,20 +421,42 @@ def _ramp(grid: VoxelGrid, ms: MoveSet, uav: UAVSpec, a, b, margin: int):
 
 
 def _search_ramp(grid: VoxelGrid, ms: MoveSet, uav: UAVSpec, a: np.ndarray, b: np.ndarray, margin: int):
-    """:func:`_ramp`'s search (not memoised)."""
-    shape = np.array([grid.nx, grid.ny, grid.nz])
-    lo = np.maximum(np.minimum(a, b) - margin, 0)
-    hi = np.minimum(np.maximum(a, b) + margin, shape - 1)
-    box = VoxelGrid(grid.occ[lo[2] : hi[2] + 1, lo[1] : hi[1] + 1, lo[0] : hi[0] + 1], grid.cell_m)
-    if not (box.is_free(tuple(a - lo)) and box.is_free(tuple(b - lo))):
-        return None
-    tables = LatticeTables(box, _no_vertical(ms))
+    """:func:`_ramp`'s search (not memoised), on the box's tables (:meth:`LatticeTables.box`)
+    with this move set's pooled buffers (:func:`_ramp_buffers`)."""
+    # in Python ints: on arrays of three the numpy calls cost more than the arithmetic
+    a, b = a.tolist(), b.tolist()
+    size = (grid.nx, grid.ny, grid.nz)
+    lo = [max(min(a[k], b[k]) - margin, 0) for k in range(3)]
+    hi = [min(max(a[k], b[k]) + margin, size[k] - 1) for k in range(3)]
+    # both ends inside the box and free (the box grid's is_free: the box holds every end inside the grid)
+    for v in (a, b):
+        if not all(lo[k] <= v[k] <= hi[k] for k in range(3)) or grid.occ[v[2], v[1], v[0]] != FREE:
+            return None
+    tables = LatticeTables.box(grid, _no_vertical(ms), lo, hi)
     # the ramp keeps the yaw limit inside itself (eq. 14); its junctions are checked by the caller
-    code, _exp, _d, _cost, path = lattice_search(tables, lattice_buffers(tables), tuple(a - lo), tuple(b - lo), uav,
+    code, _exp, _d, _cost, path = lattice_search(tables, _ramp_buffers(tables), tuple(a[k] - lo[k] for k in range(3)),
+                                                 tuple(b[k] - lo[k] for k in range(3)), uav,
                                                  max_yaw_deg=uav.max_yaw_deg)
     if code != KernelCode.OK:
         return None
-    return path + lo
+    path += np.array(lo, np.int64)  # the traced path is this call's own array
+    return path
+
+
+def _ramp_buffers(tables: LatticeTables):
+    """Search buffers for a ramp box's ``tables``: one pool per move set, for every box of at most
+    its nodes (:func:`~uavfire.planners.lattice.lattice_buffers` with ``n_nodes``), remade twice
+    as large when a box needs more, so memory stays that of the largest box. A pool per
+    box cost a fresh heap, state words and scratch per ramp (0.57 s of heaps alone in a
+    seed's profile); the search is the same on any pool (stale words are another
+    generation's, the heap is emptied after each query and a larger one only grows later
+    or never)."""
+    buf = _RAMP_BUFFERS.get(tables.ms)
+    if buf is None or buf.n < tables.n_nodes:
+        n = max(tables.n_nodes, 2 * buf.n if buf is not None else 1 << 14)
+        buf = _RAMP_BUFFERS[tables.ms] = None  # drop the old pool before allocating the new one
+        buf = _RAMP_BUFFERS[tables.ms] = lattice_buffers(tables, n)
+    return buf
 
 
 def _shifted(tp: TimedPath, a: int, b: int, m: int, grid: VoxelGrid | None = None, motion: Motion | None = None,
