@@ -58,6 +58,7 @@ Between two consecutive jump points the path is a straight run of one unit move,
 
 from __future__ import annotations
 
+import functools
 import itertools
 import time
 from dataclasses import dataclass
@@ -88,15 +89,17 @@ def _block_bit(d) -> int:
     return int((d[0] + 1) + 3 * (d[1] + 1) + 9 * (d[2] + 1))
 
 
-def _box_bits(src, m):
-    """Block bits (around ``x`` = origin) of the box of unit move ``m`` from ``src``, the source
-    excluded; None if a voxel of it lies outside the block."""
+@functools.lru_cache(maxsize=None)
+def _box_bits(src: tuple, m: tuple):
+    """Block bits (around ``x`` = origin) of the box of unit move ``m`` from ``src`` (both
+    tuples of ints), the source excluded; None if a voxel of it lies outside the block.
+    Memoised: :func:`pruning_routes` asks for about 700 distinct boxes 2,664 times."""
     bits = 0
-    for e in itertools.product(*({0, int(c)} for c in m)):
+    for e in itertools.product(*({0, c} for c in m)):
         if e == (0, 0, 0):
             continue
-        v = tuple(int(s) + c for s, c in zip(src, e))
-        if max(abs(c) for c in v) > 1:
+        v = (src[0] + e[0], src[1] + e[1], src[2] + e[2])
+        if max(abs(v[0]), abs(v[1]), abs(v[2])) > 1:
             return None
         bits |= 1 << _block_bit(v)
     return bits
@@ -130,34 +133,38 @@ def pruning_routes(eps: float = 1e-9):
         cost, lying inside the 3x3x3 block; ``mask`` holds the block bits the route needs
         free. ``b = -a`` (straight back to ``p``) gets the empty mask: always pruned.
     """
+    # plain tuples and floats: numpy element access in these 26^3 inner steps was most of the
+    # import time of this module (0.25-0.5 s of every process that imports uavfire.config)
+    moves = [tuple(int(c) for c in m) for m in MOVES]
+    cells = [float(c) for c in MOVE_CELLS]
+    rank = [int(r) for r in _RANK]
     out = []
-    for a, ma in enumerate(MOVES):
-        p = tuple(-int(c) for c in ma)
+    for a, ma in enumerate(moves):
+        p = tuple(-c for c in ma)
         rows = []
-        for b, mb in enumerate(MOVES):
-            n = tuple(int(c) for c in mb)
-            base = MOVE_CELLS[a] + MOVE_CELLS[b]
+        for b, n in enumerate(moves):
+            base = cells[a] + cells[b]
             if n == p:
                 rows.append((b, 0))
                 continue
-            c = _move_index(tuple(a_ - b_ for a_, b_ in zip(n, p)))
+            c = _MOVE_INDEX.get((n[0] - p[0], n[1] - p[1], n[2] - p[2]))
             if c is not None:  # one move p -> n: always cheaper than two (triangle inequality)
-                bits = _box_bits(p, MOVES[c])
+                bits = _box_bits(p, moves[c])
                 if bits is not None:
                     rows.append((b, bits))
-            for b1, m1 in enumerate(MOVES):
-                q = tuple(s + int(d) for s, d in zip(p, m1))
-                if q == (0, 0, 0) or max(abs(v) for v in q) > 1:
+            for b1, m1 in enumerate(moves):
+                q = (p[0] + m1[0], p[1] + m1[1], p[2] + m1[2])
+                if q == (0, 0, 0) or max(abs(q[0]), abs(q[1]), abs(q[2])) > 1:
                     continue  # through x is the route itself; outside the block is not looked at
-                a1 = _move_index(tuple(a_ - b_ for a_, b_ in zip(n, q)))
+                a1 = _MOVE_INDEX.get((n[0] - q[0], n[1] - q[1], n[2] - q[2]))
                 if a1 is None:
                     continue
-                cost = MOVE_CELLS[b1] + MOVE_CELLS[a1]
-                tie_better = abs(cost - base) <= eps and (_RANK[b1], _RANK[a1]) > (_RANK[a], _RANK[b])
+                cost = cells[b1] + cells[a1]
+                tie_better = abs(cost - base) <= eps and (rank[b1], rank[a1]) > (rank[a], rank[b])
                 better = cost < base - eps or tie_better
                 if not better:
                     continue
-                b1bits, a1bits = _box_bits(p, m1), _box_bits(q, MOVES[a1])
+                b1bits, a1bits = _box_bits(p, m1), _box_bits(q, moves[a1])
                 if b1bits is not None and a1bits is not None:
                     rows.append((b, b1bits | a1bits))
         out.append(sorted(set(rows)))
