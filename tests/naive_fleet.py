@@ -7,11 +7,15 @@ import uavfire.fleet kernels).
   reserves every voxel of the grid whose centre is within the radius of a segment.
 - :func:`naive_first_conflict`: loops over segments and the whole list.
 - :func:`naive_min_separation`: brute-force continuous-time pairwise distance.
+- :func:`numpy_check_separation`: the independent checker (``uavfire.fleet.check``) as
+  numpy array operations, the formulation its kernels replaced and must match to the bit.
 """
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from reference import GRID26, box_free, move_time_s, shortest_path
 
@@ -178,3 +182,88 @@ def naive_stand_off_goals(occ, cell_m, goal, n, min_sep_m, d_min_m, base=None, s
     if base is not None:
         out[1:] = sorted(out[1:], key=lambda v: -math.sqrt(d2(v, base)))
     return out
+
+
+def numpy_check_separation(trajectories, d_min_m, grid=None, dt_s=0.1, end_s=None, hold_s=np.inf):
+    """``check_separation``'s violations as tuples ``(kind, uav_a, uav_b, t_s, value_m, limit_m,
+    x_m, y_m, z_m, n_samples)``, computed with whole-array numpy operations (np.interp for the
+    positions, np.unique for the merged time grid); ``grid`` needs only ``occ``, ``cell_m`` and
+    ``origin_m``. The rules are those of the module docstring of ``uavfire.fleet.check``."""
+    free, outside, tol_m = 0, 2, 1e-6
+    trajs = []
+    for t, p in trajectories:
+        t = np.asarray(t, dtype=np.float64).reshape(-1)
+        p = np.asarray(p, dtype=np.float64).reshape(-1, 3)
+        assert len(t) == len(p) and len(t) > 0 and not np.any(np.diff(t) < 0)
+        trajs.append((t, p))
+    out = []
+    if grid is not None:
+        for a, (t, p) in enumerate(trajs):
+            v = _numpy_obstacle_violation(a, t, p, grid, free, outside)
+            if v is not None:
+                out.append(v)
+    if len(trajs) < 2:
+        return out
+
+    def positions(t_s, pts, ts):  # clamped at both ends; duplicate times keep the later point
+        return np.stack([np.interp(ts, t_s, pts[:, k]) for k in range(3)], axis=1)
+
+    t_lo = min(t[0] for t, _ in trajs)
+    hold = float(hold_s) if np.isfinite(hold_s) else 0.0
+    t_hi = max(t[-1] for t, _ in trajs) + hold if end_s is None else float(end_s)
+    n = int(np.ceil((t_hi - t_lo) / dt_s)) + 1
+    ts = np.unique(np.concatenate([t_lo + np.arange(n) * dt_s, *[t for t, _ in trajs], [t_hi]]))
+    ts = ts[ts <= t_hi]
+    pos = [positions(t, p, ts) for t, p in trajs]
+    live = [(ts >= t[0]) & (ts <= t[-1] + hold_s) for t, _ in trajs]
+    for a in range(len(trajs)):
+        for b in range(a + 1, len(trajs)):
+            both = live[a] & live[b]
+            if not both.any():
+                continue
+            r = pos[a] - pos[b]
+            r0, r1 = r[:-1], r[1:]
+            dr = r1 - r0
+            dd = (dr**2).sum(axis=1)
+            s = np.where(dd > 0, -(r0 * dr).sum(axis=1) / np.where(dd > 0, dd, 1.0), 0.0)
+            s = np.clip(s, 0.0, 1.0)
+            d = np.sqrt(((r0 + s[:, None] * dr) ** 2).sum(axis=1))
+            step_live = both[:-1] & both[1:]
+            d_pt = np.sqrt((r**2).sum(axis=1))
+            d = np.where(step_live, d, np.inf)
+            d = np.minimum(d, np.where(both[:-1], d_pt[:-1], np.inf))
+            d = np.append(d, d_pt[-1] if both[-1] else np.inf)
+            bad = d < d_min_m - tol_m
+            if bad.any():
+                k = int(np.argmin(d))
+                tk = ts[k] + (s[k] * (ts[k + 1] - ts[k]) if k < len(s) and step_live[k] else 0.0)
+                x, y, z = positions(*trajs[a], np.array([tk]))[0]
+                out.append(("separation", a, b, float(tk), float(d[k]), float(d_min_m), float(x), float(y),
+                            float(z), int(bad.sum())))
+    return out
+
+
+def _numpy_obstacle_violation(a, t, p, grid, free, outside):
+    step = grid.cell_m / 10.0
+    # segment k sampled at p[k] + (i / m_k) seg_k, i = 1..m_k, m_k = ceil(length / step), after p[0]
+    seg = np.diff(p, axis=0)
+    m = np.maximum(1, np.ceil(np.sqrt((seg**2).sum(axis=1)) / step)).astype(np.int64)
+    k = np.repeat(np.arange(len(seg)), m)
+    i = np.arange(len(k)) - np.repeat(np.cumsum(m) - m, m) + 1
+    q = np.vstack([p[:1], p[k] + (i / m[k])[:, None] * seg[k]])
+    v = np.floor((q - np.asarray(grid.origin_m)) / grid.cell_m).astype(np.int64)
+    nz, ny, nx = grid.occ.shape
+    inside = (v >= 0).all(axis=1) & (v < np.array([nx, ny, nz])).all(axis=1)
+    occ = np.full(len(q), outside, np.int64)
+    vi = v[inside]
+    occ[inside] = grid.occ[vi[:, 2], vi[:, 1], vi[:, 0]]
+    bad = occ != free
+    if not bad.any():
+        return None
+    k = int(np.argmax(bad))
+    # time of the sample: interpolate along the cumulative arc length
+    arc = np.concatenate([[0.0], np.cumsum(np.sqrt((np.diff(q, axis=0) ** 2).sum(axis=1)))])
+    arc_wp = np.concatenate([[0.0], np.cumsum(np.sqrt((np.diff(p, axis=0) ** 2).sum(axis=1)))])
+    tk = float(np.interp(arc[k], arc_wp, t)) if len(p) > 1 else float(t[0])
+    x, y, z = q[k]
+    return ("obstacle", a, -1, tk, float(occ[k]), 0.0, float(x), float(y), float(z), int(bad.sum()))

@@ -9,7 +9,8 @@ Where the references live (one layout, one file per concern):
 - ``naive_planners.py``: what is specific to one planner (improved A*'s eq. 16
   search, APF's distance field) and the random test cities.
 - ``naive_fleet.py``: the fleet references (reservations, first conflict,
-  continuous-time separation, SIPP's minimum flight time).
+  continuous-time separation, the separation checker's numpy formulation, SIPP's
+  minimum flight time).
 - ``naive_motion.py``: the motion model's (pitch-limited move sets, the voxels a
   move sweeps).
 

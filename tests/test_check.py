@@ -1,15 +1,19 @@
-"""The independent checker: vs a brute-force reference, and the ``python -m uavfire.check`` CLI."""
+"""The independent checker: vs a brute-force reference, vs its numpy formulation (bit for bit),
+and the ``python -m uavfire.check`` CLI."""
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from naive_fleet import naive_min_separation
+from naive_fleet import naive_min_separation, numpy_check_separation
 from uavfire import schema
 from uavfire.check import main
 from uavfire.fleet import FleetConfig, check_separation, plan_fleet
@@ -93,6 +97,155 @@ def test_obstacle_contact_is_caught():
     viol = check_separation([through], 5.0, grid)
     assert [v.kind for v in viol] == ["obstacle"] and viol[0].value_m == 1
     assert check_separation([around], 5.0, grid) == []
+
+
+# -- the kernels against the numpy formulation they replaced (tests/naive_fleet.py) -----------
+
+
+def _bits(viol):
+    """Violations as tuples, floats by their bits (so -0.0 != 0.0 and any last-ulp change shows)."""
+    rows = [dataclasses.astuple(v) if dataclasses.is_dataclass(v) else tuple(v) for v in viol]
+    return [tuple(x.hex() if isinstance(x, float) else x for x in r) for r in rows]
+
+
+def _same_as_numpy(trajs, d_min, grid=None, **kw):
+    got = check_separation(trajs, d_min, grid, **kw)
+    assert _bits(got) == _bits(numpy_check_separation(trajs, d_min, grid, **kw))
+    return got
+
+
+def _random_trajectory(rng, box_m=40.0):
+    """Times with repeats (instant hops, hovers), points with repeats (waits), sometimes one point."""
+    n = int(rng.choice([1, 2, 3, 8, 30]))
+    dt = rng.uniform(0.0, 2.0, n) * (rng.random(n) > 0.2)  # some steps of zero time
+    t = rng.uniform(0.0, 6.0) + np.cumsum(dt)
+    if rng.random() < 0.3:
+        t = np.round(t * 10) / 10  # on the 0.1 s grid: waypoint times that coincide with samples
+    p = rng.uniform(0.0, box_m, (n, 3))
+    rep = rng.random(n) < 0.2  # repeated points: waits
+    rep[0] = False
+    for k in np.flatnonzero(rep):
+        p[k] = p[k - 1]
+    return t, p
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_separation_kernel_matches_the_numpy_formulation_bit_for_bit(seed):
+    rng = np.random.default_rng(seed)
+    trajs = [_random_trajectory(rng) for _ in range(int(rng.integers(2, 6)))]
+    kw = {}
+    if rng.random() < 0.5:
+        kw["hold_s"] = float(rng.choice([0.0, rng.uniform(0.0, 5.0), np.inf]))
+    if rng.random() < 0.3:
+        kw["end_s"] = float(rng.uniform(0.0, 20.0))  # may end before some UAVs start or finish
+    if rng.random() < 0.3:
+        kw["dt_s"] = float(rng.uniform(0.01, 0.1))
+    # a limit around the pairs' distances: some pairs pass, some do not
+    viol = _same_as_numpy(trajs, float(rng.uniform(1.0, 40.0)), **kw)
+    assert all(v.kind == "separation" for v in viol)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_a_crossing_between_time_samples_matches_bit_for_bit(seed):
+    """Fast passes whose closest approach falls between samples (and off the waypoint times)."""
+    rng = np.random.default_rng(seed)
+    trajs = []
+    for _ in range(int(rng.integers(2, 5))):
+        c = np.array([20.0, 20.0, 10.0]) + rng.normal(0.0, 1.5, 3)  # all pass near one point
+        v = rng.normal(0.0, 1.0, 3)
+        v *= rng.uniform(10.0, 23.0) / np.linalg.norm(v)
+        t_c = 5.0 + rng.uniform(-0.05, 0.05)
+        t = np.array([t_c - 2.0, t_c + 2.0]) + rng.uniform(0, 0.1)
+        trajs.append((t, np.stack([c - 2.0 * v, c + 2.0 * v])))
+    viol = _same_as_numpy(trajs, 5.0, hold_s=0.0)
+    assert viol or naive_min_separation(trajs, dt=0.002) >= 5.0 - 0.1
+
+
+def test_separation_edge_cases_match_bit_for_bit():
+    t2 = np.array([0.0, 2.0 + 1 / 19])
+    head_on = [(t2, np.array([[0.0, 0, 10], [48.4, 0, 10]])), (t2, np.array([[48.4, 0, 10], [0.0, 0, 10]]))]
+    assert _same_as_numpy(head_on, 5.0)
+    one = (np.array([3.0]), np.array([[10.0, 0, 10]]))  # a single point: on station from t = 3 s
+    passing = (np.array([0.0, 1.0, 1.0, 4.0]), np.array([[0.0, 0, 10], [5.0, 0, 10], [6.0, 0, 10], [12.0, 0, 10]]))
+    assert _same_as_numpy([one, passing], 5.0)
+    assert _same_as_numpy([one, one], 5.0)  # two single points at the same place and time
+    assert _same_as_numpy([one, passing], 5.0, end_s=1.0) == []  # ends before the station is taken
+    late = (np.array([50.0, 51.0]), np.array([[30.0, 0, 10], [12.0, 0, 10]]))
+    for hold in (np.inf, 0.0, 10.0, 60.0):
+        _same_as_numpy([passing, late, one], 5.0, hold_s=hold)
+    same_t = (np.array([2.0, 2.0, 2.0]), np.array([[0.0, 0, 10], [3.0, 0, 10], [6.0, 0, 10]]))  # one instant
+    _same_as_numpy([same_t, passing], 5.0)
+    _same_as_numpy([same_t, passing], 5.0, dt_s=0.03)
+
+
+def _random_city(rng):
+    nz, ny, nx = (int(c) for c in rng.integers(2, 9, 3))
+    occ = (rng.random((nz, ny, nx)) < rng.uniform(0.0, 0.3)).astype(np.uint8)
+    occ[rng.random(occ.shape) < 0.05] = 2  # some no-fly voxels
+    cell_m = float(rng.choice([5.0, 2.5, 3.7]))
+    origin_m = tuple(rng.choice([0.0, -12.3, 101.25], 3))
+    return VoxelGrid(occ, cell_m, origin_m)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_obstacle_kernel_matches_the_numpy_formulation_bit_for_bit(seed):
+    """Random polylines in random grids: inside, touching buildings, leaving the grid (code 2),
+    waits (zero-length segments), single points, sub-step segments."""
+    rng = np.random.default_rng(seed)
+    grid = _random_city(rng)
+    lo = np.asarray(grid.origin_m)
+    hi = lo + np.array([grid.nx, grid.ny, grid.nz]) * grid.cell_m
+    trajs = []
+    for _ in range(int(rng.integers(1, 4))):
+        t, p = _random_trajectory(rng)
+        margin = rng.choice([0.0, 0.1, 0.3])  # sometimes out of the grid
+        p = lo - margin * (hi - lo) + p / 40.0 * (1 + 2 * margin) * (hi - lo)
+        if rng.random() < 0.3:  # a voxel-centre path, as the grid trajectories are
+            p = lo + (np.floor((p - lo) / grid.cell_m) + 0.5) * grid.cell_m
+        if rng.random() < 0.2 and len(p) > 1:  # short segments, shorter than one sample step
+            p[1:] = p[:1] + (p[1:] - p[:1]) * 1e-3
+        trajs.append((t, p))
+    kw = {"hold_s": 0.0} if rng.random() < 0.5 else {}
+    _same_as_numpy(trajs, float(rng.uniform(1.0, 20.0)), grid, **kw)
+
+
+def test_obstacle_edge_cases_match_bit_for_bit():
+    occ = np.zeros((3, 5, 5), np.uint8)
+    occ[:, 2, 2] = 1
+    occ[2, 4, 4] = 2
+    grid = VoxelGrid(occ, 5.0)
+    t1 = np.array([4.0])
+    cases = [
+        (t1, np.array([[12.5, 12.5, 7.5]])),  # one point inside a building
+        (t1, np.array([[-0.5, 12.5, 7.5]])),  # one point outside the grid
+        (t1, np.array([[2.5, 2.5, 2.5]])),  # one free point
+        (np.array([0.0, 1.0]), np.array([[2.5, 12.5, 7.5], [22.5, 12.5, 7.5]])),  # through the building
+        (np.array([0.0, 1.0]), np.array([[10.0, 10.0, 5.0], [15.0, 15.0, 10.0]])),  # along its faces
+        (np.array([0.0, 1.0, 1.0, 3.0]), np.array([[2.5, 2.5, 12.5], [22.4, 22.4, 12.5], [22.4, 22.4, 12.5],
+                                                     [30.0, 22.4, 12.5]])),  # no-fly, then out of the grid
+        (np.array([0.0, 0.0, 2.0]), np.array([[2.5, 12.5, 7.5], [2.5, 12.5, 7.5], [12.5, 12.5, 7.5]])),  # duplicates
+    ]
+    for traj in cases:
+        _same_as_numpy([traj], 5.0, grid)
+    assert len(_same_as_numpy(cases, 5.0, grid)) >= 5  # all at once: obstacles then pairs, in order
+
+
+def test_planned_fleet_checks_match_bit_for_bit():
+    """Grid and smoothed fleet trajectories as plan_fleet checks them, in a city with buildings."""
+    occ = np.zeros((8, 30, 30), np.uint8)
+    occ[:5, 10:14, 8:20] = 1
+    grid = VoxelGrid(occ, 5.0)
+    uav = UAVSpec()
+    r = plan_fleet(grid, (2, 2, 0), (25, 25, 4), uav, FleetConfig(size=4, launch_interval_s=0.0), AStar())
+    assert r.ok, r.message
+    for smoothed in (False, True):
+        trajs = [lg.trajectory(grid, uav, smoothed=smoothed) for lg in r.legs]
+        for d_min in (5.0, 30.0):  # 30 m: the fleet is too close, by design of the test
+            for hold in (np.inf, 0.0):
+                _same_as_numpy(trajs, d_min, grid, hold_s=hold)
 
 
 def _store(tmp_path, trajectories: pd.DataFrame, d_min=5.0, returns=False):
