@@ -293,7 +293,7 @@ def entry_heap_pop_bottom_up(h, size):
 
 
 # ---------------------------------------------------------------------------
-# The indexed 8-ary heap of the exact lattice search (decrease-key): the same order as the
+# The indexed 8-ary heap of the lattice searches, exact and general (decrease-key): the same order as the
 # entry heap (f, ties to the larger g), but each node is in the heap at most once and a node has 8 children
 # (``8 i + 1 .. 8 i + 8``, parent ``(i - 1) >> 3``). The low 32 bits of the caller's
 # per-voxel state word of a node (uint64) hold its position in the heap; the functions
