@@ -38,7 +38,7 @@ install-ray: install ## add the ray extra (hydra-ray-launcher and Ray, about 1 G
 
 lock: ## re-resolve requirements.lock from pyproject.toml (keeps locked versions where they still fit)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet uv
+	$(PY) -m pip install --quiet -c requirements.lock uv
 	$(VENV)/bin/uv pip compile pyproject.toml --extra test --extra osm --extra ray --universal --python-version 3.11 -q -o requirements.lock
 
 test: install ## run the test suite, one pytest worker per core (pytest-xdist; tests with their own tmp dirs)

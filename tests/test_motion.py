@@ -467,3 +467,11 @@ def test_box_tables_on_a_pooled_buffer_search_as_a_box_grid(seed):
         assert (got[4] is None) == (want[4] is None) and (got[4] is None or np.array_equal(got[4], want[4]))
         n_ok += got[0] == KernelCode.OK
     assert n_ok > 0
+
+
+def test_lattice_search_refuses_a_voxel_off_the_grid():
+    occ = np.zeros((6, 10, 12), np.uint8)
+    tables = LatticeTables(VoxelGrid(occ), move_set("pitch_limited", 30.0, 2))
+    for s, t in (((12, 0, 0), (1, 1, 1)), ((1, 1, 1), (0, -1, 0)), ((1, 1, 1), (0, 0, 6))):
+        with pytest.raises(ValueError, match="outside the grid"):
+            lattice_search(tables, lattice_buffers(tables), s, t, UAVSpec())

@@ -1142,6 +1142,13 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
     weights in force at each voxel (eq. 16 as written, :func:`lattice_kernel`) instead of
     the schedule's smallest.
     """
+    pad = tables.pad  # the tables' own extent (a ramp's box tables are smaller than their grid)
+    shape = (tables.px - 2 * pad, tables.py - 2 * pad, tables.pz - 2 * pad)
+    for name, v in (("start", start), ("goal", goal)):
+        # the kernels index without bounds checks: a voxel off the grid would read and write
+        # outside the buffers (the planners check their problems first; this guards direct calls)
+        if len(v) != 3 or not all(0 <= int(c) < n for c, n in zip(v, shape)):
+            raise ValueError(f"lattice_search: {name} {tuple(v)} is outside the grid (x, y, z) < {shape}")
     ms = tables.ms
     cell = tables.grid.cell_m
     top = (tables.pz - 1) if takeoff_top_z is None else int(takeoff_top_z) + tables.pad
