@@ -12,7 +12,7 @@ import numpy as np
 
 from uavfire.grid import FREE, VoxelGrid, move_allowed
 from uavfire.uav import UAVSpec
-from uavfire.validity import clearances_m, pitch_deg, vertical_segments, yaw_deg
+from uavfire.validity import clearances_m, pitch_profile, yaw_deg
 
 
 @dataclass(frozen=True)
@@ -79,28 +79,26 @@ def clearance_violations(grid: VoxelGrid, points_m, d_min_m: float) -> list[Viol
     return [Violation("clearance", int(i), float(c[i]), float(d_min_m)) for i in np.flatnonzero(c < d_min_m - 1e-9)]
 
 
-def pitch_violations(points_m, max_pitch_deg: float, vertical_ok: bool = True) -> list[Violation]:
+def pitch_violations(points_m, max_pitch_deg: float, vertical_ok: bool = True, profile=None) -> list[Violation]:
     """Segments steeper than ``theta_max`` (eq. 13).
 
     With ``vertical_ok`` a vertical segment (:func:`uavfire.validity.vertical_segments`)
     is allowed: rotorcraft climb and descend vertically, and eq. 13 is undefined
-    there (zero horizontal run).
+    there (zero horizontal run). ``profile``: :func:`uavfire.validity.pitch_profile` of
+    the points, when the caller has it already.
     """
-    p = _pts(points_m)
-    vertical = vertical_segments(p)
-    ang = np.abs(pitch_deg(p))
-    out = []
-    for i, a in enumerate(ang):
-        if vertical_ok and vertical[i]:
-            continue
-        if a > max_pitch_deg + 1e-9:
-            out.append(Violation("pitch", i, float(a), float(max_pitch_deg)))
-    return out
+    vertical, ang = pitch_profile(points_m) if profile is None else profile
+    bad = ang > max_pitch_deg + 1e-9
+    if vertical_ok:
+        bad &= ~vertical
+    return [Violation("pitch", int(i), float(ang[i]), float(max_pitch_deg)) for i in np.flatnonzero(bad)]
 
 
-def yaw_violations(points_m, max_yaw_deg: float) -> list[Violation]:
-    """Turns sharper than ``omega_max`` (eq. 14)."""
-    return [Violation("yaw", i, float(a), float(max_yaw_deg)) for i, a in enumerate(yaw_deg(points_m)) if a > max_yaw_deg + 1e-9]
+def yaw_violations(points_m, max_yaw_deg: float, yaw=None) -> list[Violation]:
+    """Turns sharper than ``omega_max`` (eq. 14). ``yaw``: :func:`uavfire.validity.yaw_deg` of
+    the points, when the caller has it already."""
+    y = yaw_deg(points_m) if yaw is None else yaw
+    return [Violation("yaw", int(i), float(y[i]), float(max_yaw_deg)) for i in np.flatnonzero(y > max_yaw_deg + 1e-9)]
 
 
 def path_violations(grid: VoxelGrid, path) -> list[Violation]:

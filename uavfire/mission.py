@@ -30,6 +30,7 @@ Model choices (docs/model.md "Mission"):
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -38,6 +39,7 @@ import numpy as np
 import pandas as pd
 
 from uavfire import metrics, schema, validity
+from uavfire._numba import njit
 from uavfire.fleet import FleetConfig, FleetResult, Reservations, fleet_radius_m, plan_fleet
 from uavfire.fleet.plan import flown_violations
 from uavfire.grid import VoxelGrid
@@ -118,24 +120,53 @@ def feasibility(out_length_m: float, out_time_s: float, back_length_m: float, ba
     return ""
 
 
-def _takeoff_len(points_m: np.ndarray) -> int:
-    """Waypoints of the initial vertical climb above the pad (exempt from the band)."""
-    flying = np.flatnonzero(~validity.vertical_segments(points_m))
+def _takeoff_len(points_m: np.ndarray, vertical: np.ndarray | None = None) -> int:
+    """Waypoints of the initial vertical climb above the pad (exempt from the band).
+
+    ``vertical``: :func:`uavfire.validity.vertical_segments` of the points, when known."""
+    if vertical is None:
+        vertical = validity.vertical_segments(points_m)
+    flying = np.flatnonzero(~vertical)
     return int(flying[0]) + 1 if flying.size else len(points_m)
 
 
 def densify_m(points_m: np.ndarray, step_m: float) -> np.ndarray:
     """The polyline with points inserted so that no piece is longer than ``step_m``."""
-    p = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
+    p = np.ascontiguousarray(np.asarray(points_m, dtype=np.float64).reshape(-1, 3))
     if len(p) < 2:
         return p.copy()
-    seg = np.sqrt((np.diff(p, axis=0) ** 2).sum(axis=1))
-    k = np.maximum(np.ceil(seg / step_m).astype(np.int64), 1)
-    # piece i gets k[i] points p[i] + (j / k[i]) (p[i+1] - p[i]), j = 1..k[i]: all at once
-    i = np.repeat(np.arange(len(k)), k)
-    j = np.arange(i.size) - np.repeat(np.cumsum(k) - k, k) + 1
-    t = (j / k[i])[:, None]
-    return np.vstack([p[:1], p[i] + t * (p[i + 1] - p[i])])
+    return _densify_kernel(p, float(step_m))
+
+
+@njit
+def _densify_kernel(p, step_m):
+    """:func:`densify_m` in two passes (its numpy form built five index arrays per leg).
+
+    Piece ``i`` of length ``L = sqrt((dx^2 + dy^2) + dz^2)`` gets ``k = max(ceil(L / step_m), 1)``
+    points ``p[i] + (j / k) (p[i+1] - p[i])``, ``j = 1..k``, after ``p[0]``: the numpy
+    version's operations in its order (exact IEEE only; tests/naive_flight.py).
+    """
+    n = p.shape[0]
+    ks = np.empty(n - 1, np.int64)
+    total = 1
+    for i in range(n - 1):
+        dx = p[i + 1, 0] - p[i, 0]
+        dy = p[i + 1, 1] - p[i, 1]
+        dz = p[i + 1, 2] - p[i, 2]
+        k = np.int64(math.ceil(math.sqrt(dx * dx + dy * dy + dz * dz) / step_m))
+        ks[i] = max(k, 1)
+        total += ks[i]
+    out = np.empty((total, 3))
+    out[0] = p[0]
+    o = 1
+    for i in range(n - 1):
+        k = ks[i]
+        for j in range(1, k + 1):
+            t = np.float64(j) / np.float64(k)
+            for c in range(3):
+                out[o, c] = p[i, c] + t * (p[i + 1, c] - p[i, c])
+            o += 1
+    return out
 
 
 def leg_checks(air: Airspace, points_m: np.ndarray) -> dict:
@@ -149,7 +180,12 @@ def leg_checks(air: Airspace, points_m: np.ndarray) -> dict:
     p = np.asarray(points_m, dtype=np.float64)
     out = {"altitude": 0, "clearance": 0, "pitch": 0, "yaw": 0}
     found = []
-    k = _takeoff_len(p)  # the vertical climb from the pad: exempt from the band and from clearance
+    # the pitch profile and the turns once: the band, the pitch and yaw counts and the
+    # worst angles all read them
+    profile = validity.pitch_profile(p) if len(p) >= 2 else None
+    yaw = validity.yaw_deg(p)
+    # the vertical climb from the pad: exempt from the band and from clearance
+    k = _takeoff_len(p, None if profile is None else profile[0])
     if air.band_m is not None:
         v = metrics.altitude_violations(p[k:], air.band_m[0], air.band_m[1])
         out["altitude"] = len(v)
@@ -161,14 +197,15 @@ def leg_checks(air: Airspace, points_m: np.ndarray) -> dict:
         seg = np.sqrt((np.diff(p[max(k - 1, 0):], axis=0) ** 2).sum(axis=1))
         cum = np.concatenate([[0.0], np.cumsum(np.maximum(np.ceil(seg / (air.grid.cell_m / 10.0)), 1))])
         found.append((int(np.searchsorted(cum, v[0].index, side="left")) - 1 + max(k - 1, 0), v[0]))
-    v = metrics.pitch_violations(p, air.uav.max_pitch_deg)
+    v = metrics.pitch_violations(p, air.uav.max_pitch_deg, profile=profile) if profile is not None else []
     out["pitch"] = len(v)
     found += [(x.index, x) for x in v[:1]]
-    v = metrics.yaw_violations(p, air.uav.max_yaw_deg)
+    v = metrics.yaw_violations(p, air.uav.max_yaw_deg, yaw=yaw)
     out["yaw"] = len(v)
     found += [(x.index, x) for x in v[:1]]
-    out["max_pitch_deg"] = validity.max_pitch_deg(p)
-    out["max_yaw_deg"] = validity.max_yaw_deg(p)
+    keep = None if profile is None else ~profile[0]
+    out["max_pitch_deg"] = float(profile[1][keep].max()) if keep is not None and keep.any() else 0.0
+    out["max_yaw_deg"] = float(yaw.max()) if yaw.size else 0.0
     out["first"] = found[0] if found else None
     return out
 
@@ -328,11 +365,20 @@ def _checks_memo(air: Airspace) -> "callable":
     def checks(lg, smoothed: bool) -> dict:
         key = (id(lg), smoothed)
         if key not in memo:
-            pts = lg.smoothed.points_m if smoothed else lg.trajectory(air.plan_grid, air.uav)[1]
+            pts = lg.smoothed.points_m if smoothed else _grid_trajectory(air, lg, memo)[1]
             memo[key] = leg_checks(air, pts)
         return memo[key]
 
+    checks.memo = memo  # _leg_rows reads the grid trajectories worked out here
     return checks
+
+
+def _grid_trajectory(air: Airspace, lg, memo: dict):
+    """``lg.trajectory`` of the grid path, worked out once per leg (``memo`` keyed by its id)."""
+    key = (id(lg), "grid")
+    if key not in memo:
+        memo[key] = lg.trajectory(air.plan_grid, air.uav)
+    return memo[key]
 
 
 def _choose_flown(air: Airspace, fr: FleetResult, checks) -> list:
@@ -377,7 +423,7 @@ def _leg_rows(air: Airspace, fr: FleetResult) -> tuple[list[dict], np.ndarray, l
     for lg in fr.legs:
         r = leg_row(lg)
         if lg.ok:
-            t_grid, p_grid = lg.trajectory(air.plan_grid, air.uav)
+            t_grid, p_grid = _grid_trajectory(air, lg, checks_of.memo)
             t_fly, p_fly = t_grid, p_grid
             if lg.smoothed is not None:
                 r["smoothed"] = bool(lg.smoothed_used)

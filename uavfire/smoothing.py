@@ -228,6 +228,8 @@ def _basis(per_piece: int) -> np.ndarray:
 
 
 _BASES: dict = {}
+#: samples per spline piece of :meth:`_Smoother.run` (:func:`bspline_curve`'s default)
+_PER_PIECE = 16
 
 
 def bspline_curve(ctrl: np.ndarray, per_piece: int = 16) -> tuple[np.ndarray, np.ndarray]:
@@ -236,14 +238,23 @@ def bspline_curve(ctrl: np.ndarray, per_piece: int = 16) -> tuple[np.ndarray, np
     Piece ``i`` is ``C(x) = [1 x x^2 x^3] M [P_i .. P_{i+3}]`` for ``x`` in [0, 1].
     Returns the points and, for each, the index of its piece.
     """
-    ctrl = np.asarray(ctrl, dtype=np.float64)
+    pts = _bspline_points(np.asarray(ctrl, dtype=np.float64), per_piece)
+    return pts, _piece_of(np.arange(len(pts)), per_piece)
+
+
+def _bspline_points(ctrl: np.ndarray, per_piece: int) -> np.ndarray:
+    """The points of :func:`bspline_curve` (float64 control points), without the piece index."""
     n_piece = len(ctrl) - 3
     # every piece at once: window i holds P_i .. P_{i+3}; (n_piece, k, 3)
     seg = _basis(per_piece) @ ctrl[np.arange(n_piece)[:, None] + np.arange(4)]
     # a piece's first point is the previous piece's last: kept once
-    pts = np.concatenate([seg[0], seg[1:, 1:].reshape(-1, 3)])
-    piece = np.concatenate([np.zeros(per_piece + 1, np.int64), np.repeat(np.arange(1, n_piece), per_piece)])
-    return pts, piece
+    return np.concatenate([seg[0], seg[1:, 1:].reshape(-1, 3)])
+
+
+def _piece_of(k, per_piece: int):
+    """The piece of point ``k`` of :func:`bspline_curve`: piece 0 holds points ``0..per_piece``,
+    piece ``i > 0`` the ``per_piece`` points after piece ``i - 1``'s (works on arrays too)."""
+    return np.maximum(k - 1, 0) // per_piece
 
 
 def _resample(dense: np.ndarray, spacing_m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -345,7 +356,7 @@ class _Smoother:
         fail_q = None
         for attempt in range(self.max_refine + 1):
             ctrl = np.vstack([pts[keys[0]], pts[keys[0]], pts[keys], pts[keys[-1]], pts[keys[-1]]])
-            dense, piece = bspline_curve(ctrl)
+            dense = _bspline_points(ctrl, _PER_PIECE)  # the piece index only where a check fails
             samples, di = _resample(dense, self.spacing_m)
             samples[0], samples[-1] = pts[0], pts[-1]  # the anchors exactly, not 1 ulp off
             bad = self.first_unclear(samples)
@@ -357,7 +368,7 @@ class _Smoother:
                     return samples
                 bad = self._first_angle_failure(samples, pitch_lim, yaw_lim)
             # piece i is shaped by control points i .. i+3, i.e. keys i-2 .. i+1
-            i = int(piece[di[min(bad, len(di) - 1)]])
+            i = int(_piece_of(int(di[min(bad, len(di) - 1)]), _PER_PIECE))
             q = min(max(i - 1, 0), len(keys) - 2)  # key interval nearest the failure
             fail_q = q
             lo_k = keys[max(q - 1, 0)]

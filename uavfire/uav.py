@@ -7,11 +7,13 @@ as ``uav/uav_schema``): one definition for the YAML, the checks and the planners
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Tuple
 
 import numpy as np
 
+from uavfire._numba import njit
 from uavfire.errors import check, check_range
 
 
@@ -84,12 +86,31 @@ class UAVSpec:
 
     def segment_times_s(self, points_m: np.ndarray) -> np.ndarray:
         """Time of each segment of a polyline of world points, shape (n-1,) (eq. 8)."""
-        p = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
-        d = np.diff(p, axis=0)
-        lengths = np.sqrt((d**2).sum(axis=1))
-        return lengths / self.segment_speeds_mps(d[:, 2])
+        p = np.ascontiguousarray(np.asarray(points_m, dtype=np.float64).reshape(-1, 3))
+        return _segment_times_kernel(p, float(self.ascent_mps), float(self.descent_mps), float(self.cruise_mps))
 
     def waypoint_times_s(self, points_m: np.ndarray, t0_s: float = 0.0) -> np.ndarray:
         """Arrival time at each waypoint of a polyline, starting at ``t0_s``."""
         seg = self.segment_times_s(points_m)
         return t0_s + np.concatenate([[0.0], np.cumsum(seg)])
+
+
+@njit
+def _segment_times_kernel(pts, ascent_mps, descent_mps, cruise_mps):
+    """:meth:`UAVSpec.segment_times_s` in one pass (it ran ~30,000 times a seed as numpy calls
+    on paths of tens of points).
+
+    The numpy version's operations in its order: ``sqrt((dx^2 + dy^2) + dz^2)`` over the
+    eq. 9 speed of :meth:`UAVSpec.segment_speeds_mps` (ascent when z rises, descent when it
+    falls, else cruise); exact IEEE operations only, so the times are the same to the bit
+    (tests/naive_flight.py).
+    """
+    n = pts.shape[0]
+    out = np.empty(max(n - 1, 0))
+    for k in range(n - 1):
+        dx = pts[k + 1, 0] - pts[k, 0]
+        dy = pts[k + 1, 1] - pts[k, 1]
+        dz = pts[k + 1, 2] - pts[k, 2]
+        v = ascent_mps if dz > 0 else (descent_mps if dz < 0 else cruise_mps)
+        out[k] = math.sqrt(dx * dx + dy * dy + dz * dz) / v
+    return out

@@ -132,13 +132,59 @@ def pitch_deg(points_m) -> np.ndarray:
     return np.degrees(np.arctan2(d[:, 2], horiz))
 
 
+def pitch_profile(points_m) -> tuple[np.ndarray, np.ndarray]:
+    """Whether each segment is vertical, and its |pitch| (eq. 13), degrees, shape (n-1,) each.
+
+    :func:`vertical_segments` and ``abs(pitch_deg)`` from one difference and one
+    ``hypot`` pass: the checks of a flown trajectory ask for both, and on paths of tens
+    of points the repeated numpy calls cost more than the arithmetic.
+    """
+    d = np.diff(_pts(points_m), axis=0)
+    horiz = np.hypot(d[:, 0], d[:, 1])
+    return horiz < VERTICAL_TOL_M, np.abs(np.degrees(np.arctan2(d[:, 2], horiz)))
+
+
 def max_pitch_deg(points_m) -> float:
     """Largest |pitch| over the non-vertical segments (eq. 13; vertical ones are exempt), else 0."""
     p = _pts(points_m)
     if len(p) < 2:
         return 0.0
-    keep = ~vertical_segments(p)
-    return float(np.abs(pitch_deg(p)[keep]).max()) if keep.any() else 0.0
+    vertical, pitch = pitch_profile(p)
+    keep = ~vertical
+    return float(pitch[keep].max()) if keep.any() else 0.0
+
+
+@njit
+def _turn_cos_kernel(pts, vertical_tol_m):
+    """Cosines of the turns of :func:`turns_deg` (clipped to [-1, 1]) and the segment each leads into.
+
+    The numpy version's operations in its order, one pass: per segment the horizontal
+    run ``hypot(dx, dy)`` (libm's ``hypot``, as ``np.hypot``); segments with a run of at
+    least ``vertical_tol_m`` give unit headings ``(dx / run, dy / run)``; consecutive
+    headings ``a``, ``b`` give ``b_x a_x + b_y a_y``. Only exact IEEE operations besides
+    ``hypot``, so the cosines are the numpy ones to the bit (tests/naive_flight.py).
+    """
+    n = pts.shape[0]
+    m = max(n - 1, 0)
+    hx = np.empty(m)
+    hy = np.empty(m)
+    seg = np.empty(m, np.int64)
+    k = 0
+    for i in range(m):
+        dx = pts[i + 1, 0] - pts[i, 0]
+        dy = pts[i + 1, 1] - pts[i, 1]
+        h = math.hypot(dx, dy)
+        if h >= vertical_tol_m:
+            hx[k] = dx / h
+            hy[k] = dy / h
+            seg[k] = i
+            k += 1
+    if k < 2:
+        return np.zeros(0), np.zeros(0, np.int64)
+    cos = np.empty(k - 1)
+    for j in range(k - 1):
+        cos[j] = min(max(hx[j + 1] * hx[j] + hy[j + 1] * hy[j], -1.0), 1.0)
+    return cos, seg[1:k].copy()
 
 
 def turns_deg(points_m) -> tuple[np.ndarray, np.ndarray]:
@@ -147,15 +193,15 @@ def turns_deg(points_m) -> tuple[np.ndarray, np.ndarray]:
     The angle is taken between the horizontal headings of consecutive non-vertical
     segments: vertical segments carry no heading and are skipped, so a turn is
     measured between the headings on either side of them.
+
+    Notes
+    -----
+    The cosines come from one kernel (:func:`_turn_cos_kernel`; this ran ~10,000 times
+    a seed as a dozen numpy calls on short paths); ``arccos`` stays numpy's, since the
+    angles are compared with the yaw limit.
     """
-    d = np.diff(_pts(points_m), axis=0)[:, :2]
-    n = np.hypot(d[:, 0], d[:, 1])
-    moving = np.flatnonzero(n >= VERTICAL_TOL_M)
-    if len(moving) < 2:
-        return np.zeros(0), np.zeros(0, np.int64)
-    h = d[moving] / n[moving, None]
-    cos = np.clip((h[1:] * h[:-1]).sum(axis=1), -1.0, 1.0)
-    return np.degrees(np.arccos(cos)), moving[1:]
+    cos, into = _turn_cos_kernel(np.ascontiguousarray(_pts(points_m)), VERTICAL_TOL_M)
+    return np.degrees(np.arccos(cos)), into
 
 
 def yaw_deg(points_m) -> np.ndarray:

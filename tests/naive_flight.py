@@ -1,0 +1,67 @@
+"""Slow, obvious references of the flown-path quantities: eq. 8-9 segment times, turns
+(eq. 14) and the densified polyline of the clearance check.
+
+They are the numpy forms the kernels replaced (``uavfire.uav._segment_times_kernel``,
+``uavfire.validity._turn_cos_kernel``, ``uavfire.mission._densify_kernel``), written out
+from the documentation again; nothing here imports uavfire. The kernels must agree with
+them to the bit (tests/test_flight_kernels.py): their values feed rows and limit checks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: a segment whose horizontal run is below this (metres) is vertical (docs/model.md)
+VERTICAL_TOL_M = 1e-6
+
+
+def segment_times_s(points_m, cruise_mps, ascent_mps, descent_mps) -> np.ndarray:
+    """Eq. 8-9: each segment's length over its speed (ascent when z rises, descent when it falls)."""
+    d = np.diff(np.asarray(points_m, np.float64).reshape(-1, 3), axis=0)
+    lengths = np.sqrt((d**2).sum(axis=1))
+    dz = d[:, 2]
+    return lengths / np.where(dz > 0, ascent_mps, np.where(dz < 0, descent_mps, cruise_mps))
+
+
+def turn_cosines(points_m) -> tuple[np.ndarray, np.ndarray]:
+    """Cosines (clipped) between the unit headings of consecutive non-vertical segments, and
+    the segment each turn leads into."""
+    d = np.diff(np.asarray(points_m, np.float64).reshape(-1, 3), axis=0)[:, :2]
+    n = np.hypot(d[:, 0], d[:, 1])
+    moving = np.flatnonzero(n >= VERTICAL_TOL_M)
+    if len(moving) < 2:
+        return np.zeros(0), np.zeros(0, np.int64)
+    h = d[moving] / n[moving, None]
+    return np.clip((h[1:] * h[:-1]).sum(axis=1), -1.0, 1.0), moving[1:]
+
+
+def turns_deg(points_m) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 14: the turning angles (degrees) and the segment each leads into."""
+    cos, into = turn_cosines(points_m)
+    return np.degrees(np.arccos(cos)), into
+
+
+def max_pitch_deg(points_m) -> float:
+    """Eq. 13: the largest |pitch| of a non-vertical segment, else 0."""
+    d = np.diff(np.asarray(points_m, np.float64).reshape(-1, 3), axis=0)
+    if len(d) == 0:
+        return 0.0
+    horiz = np.hypot(d[:, 0], d[:, 1])
+    keep = ~(horiz < VERTICAL_TOL_M)
+    pitch = np.abs(np.degrees(np.arctan2(d[:, 2], horiz)))
+    return float(pitch[keep].max()) if keep.any() else 0.0
+
+
+def densify_m(points_m, step_m) -> np.ndarray:
+    """The polyline with ``max(ceil(L / step_m), 1)`` evenly spaced points per piece of length L
+    (its end included), after the first point."""
+    p = np.asarray(points_m, np.float64).reshape(-1, 3)
+    if len(p) < 2:
+        return p.copy()
+    out = [p[0]]
+    for i in range(len(p) - 1):
+        d = p[i + 1] - p[i]
+        k = max(int(np.ceil(np.sqrt(((d**2).sum())) / step_m)), 1)
+        for j in range(1, k + 1):
+            out.append(p[i] + (j / k) * d)
+    return np.array(out)
