@@ -65,3 +65,28 @@ def densify_m(points_m, step_m) -> np.ndarray:
         for j in range(1, k + 1):
             out.append(p[i] + (j / k) * d)
     return np.array(out)
+
+
+def resample(dense, spacing_m) -> tuple[np.ndarray, np.ndarray]:
+    """Points at a fixed arc-length spacing along a polyline, and the index of the input point
+    before each: repeated points (closer than 1e-12) dropped, ``m = ceil(total / spacing_m)``
+    samples ``i * total / m`` and ``total`` itself, interpolated linearly on the arc length
+    (np.interp), the ends exactly the polyline's."""
+    dense = np.asarray(dense, np.float64).reshape(-1, 3)
+    seg = [float(np.sqrt(((dense[i] - dense[i - 1]) ** 2).sum())) for i in range(1, len(dense))]
+    idx_map = np.array([0] + [i for i in range(1, len(dense)) if seg[i - 1] > 1e-12], np.int64)
+    d = dense[idx_map]
+    arc = [0.0]
+    for i in range(1, len(d)):
+        arc.append(arc[-1] + float(np.sqrt(((d[i] - d[i - 1]) ** 2).sum())))
+    arc = np.array(arc)
+    total = arc[-1]
+    if total <= 0:
+        return d[:1].copy(), idx_map[:1]
+    m = max(1, int(np.ceil(total / spacing_m - 1e-9)))
+    step = total / m
+    s = np.array([i * step for i in range(m)] + [total])
+    out = np.stack([np.interp(s, arc, d[:, k]) for k in range(3)], axis=1)
+    out[0], out[m] = d[0], d[-1]
+    j = np.clip(np.searchsorted(arc, s, side="right") - 1, 0, len(d) - 1)
+    return out, idx_map[j]

@@ -85,3 +85,27 @@ def test_piece_index_matches_the_spline_layout():
             # piece 0: its per_piece + 1 points; each later piece: per_piece more
             want = np.concatenate([np.zeros(per_piece + 1, np.int64), np.repeat(np.arange(1, n_ctrl - 3), per_piece)])
             assert np.array_equal(piece, want) and len(pts) == len(want)
+
+
+@pytest.mark.parametrize("k", range(len(PATHS)))
+@pytest.mark.parametrize("spacing_m", [0.3, 1.0, 7.0, 1e9])
+def test_resample_matches_numpy_interp_bitwise(k, spacing_m):
+    p = PATHS[k]
+    if len(p) == 0:
+        return
+    got, got_i = smoothing._resample(p, spacing_m)
+    ref, ref_i = naive.resample(p, spacing_m)
+    assert np.array_equal(got, ref) and np.array_equal(got_i, ref_i)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(1, 60), st.integers(0, 2**31), st.floats(0.05, 20.0), st.booleans())
+def test_resample_on_random_and_spline_polylines(n, seed, spacing_m, spline):
+    rng = np.random.default_rng(seed)
+    p = np.cumsum(rng.normal(0, 3, size=(n, 3)), axis=0)
+    p[rng.random(n) < 0.2] = p[0]  # repeated points and returns to the start
+    if spline and n >= 4:
+        p = smoothing.bspline_curve(p)[0]
+    got, got_i = smoothing._resample(p, spacing_m)
+    ref, ref_i = naive.resample(p, spacing_m)
+    assert np.array_equal(got, ref) and np.array_equal(got_i, ref_i)

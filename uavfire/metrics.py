@@ -63,14 +63,10 @@ def altitude_violations(points_m, h_min_m: float, h_max_m: float, skip_ends: int
     may leave the band (docs/model.md "Altitude band, base and take-off").
     """
     p = _pts(points_m)
-    out = []
-    for i in range(skip_ends, len(p) - skip_ends):
-        z = p[i, 2]
-        if z < h_min_m - 1e-9:
-            out.append(Violation("altitude", i, float(z), float(h_min_m)))
-        elif z > h_max_m + 1e-9:
-            out.append(Violation("altitude", i, float(z), float(h_max_m)))
-    return out
+    z = p[skip_ends : max(len(p) - skip_ends, skip_ends), 2]
+    low = z < h_min_m - 1e-9
+    bad = np.flatnonzero(low | (z > h_max_m + 1e-9))
+    return [Violation("altitude", int(i) + skip_ends, float(z[i]), float(h_min_m if low[i] else h_max_m)) for i in bad]
 
 
 def clearance_violations(grid: VoxelGrid, points_m, d_min_m: float) -> list[Violation]:

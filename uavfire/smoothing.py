@@ -272,7 +272,9 @@ def _resample_kernel(dense, spacing_m):
 
     Repeated points (closer than 1e-12) are dropped; the arc length is the running sum of
     the segment lengths; samples ``i * total / m`` for ``i < m`` and ``total`` itself,
-    ``m = ceil(total / spacing_m)``, are interpolated linearly on the arc length.
+    ``m = ceil(total / spacing_m)``, are interpolated linearly on the arc length, to the
+    bit as ``np.interp`` per coordinate and ``searchsorted(arc, s, "right") - 1`` for the
+    index would (tests/naive_flight.py), in one pass rather than four searches.
     """
     n = dense.shape[0]
     keep = np.empty(n, np.bool_)
@@ -299,19 +301,34 @@ def _resample_kernel(dense, spacing_m):
         return d[:1].copy(), idx_map[:1]
     m = max(1, int(math.ceil(total / spacing_m - 1e-9)))
     step = total / m
-    s = np.empty(m + 1)
-    for i in range(m):
-        s[i] = i * step
-    s[m] = total
     out = np.empty((m + 1, 3))
-    for k in range(3):
-        out[:, k] = np.interp(s, arc, d[:, k])
+    idx = np.empty(m + 1, np.int64)
+    # one walk for the three coordinates and the index: the samples rise and ``arc`` does
+    # not fall, so the segment of sample i is found from sample i - 1's. Per coordinate the
+    # value is np.interp's (numba's facsimile of numpy's arr_interp): the segment ``j`` is
+    # the last with ``arc[j] <= s``; at the end or on a knot the knot's value, else
+    # ``slope (s - arc[j]) + f[j]`` (from the other end if that is nan)
+    j = 0
+    for i in range(m + 1):
+        x = i * step if i < m else total
+        while j + 1 < nd and arc[j + 1] <= x:
+            j += 1
+        idx[i] = j
+        if j == nd - 1 or arc[j] == x:
+            for k in range(3):
+                out[i, k] = d[j, k]
+            continue
+        for k in range(3):
+            slope = (d[j + 1, k] - d[j, k]) / (arc[j + 1] - arc[j])
+            v = slope * (x - arc[j]) + d[j, k]
+            if np.isnan(v):
+                v = slope * (x - arc[j + 1]) + d[j + 1, k]
+                if np.isnan(v) and d[j, k] == d[j + 1, k]:
+                    v = d[j, k]
+            out[i, k] = v
     out[0] = d[0]
     out[m] = d[nd - 1]
-    j = np.searchsorted(arc, s, side="right") - 1
-    for i in range(m + 1):
-        j[i] = min(max(j[i], 0), nd - 1)
-    return out, idx_map[j]
+    return out, idx_map[idx]
 
 
 class _Smoother:
@@ -355,7 +372,7 @@ class _Smoother:
             return _resample(pts[[0, -1]], self.spacing_m)[0]
         fail_q = None
         for attempt in range(self.max_refine + 1):
-            ctrl = np.vstack([pts[keys[0]], pts[keys[0]], pts[keys], pts[keys[-1]], pts[keys[-1]]])
+            ctrl = pts[[keys[0], keys[0], *keys, keys[-1], keys[-1]]]  # each end tripled
             dense = _bspline_points(ctrl, _PER_PIECE)  # the piece index only where a check fails
             samples, di = _resample(dense, self.spacing_m)
             samples[0], samples[-1] = pts[0], pts[-1]  # the anchors exactly, not 1 ulp off
