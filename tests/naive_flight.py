@@ -90,3 +90,13 @@ def resample(dense, spacing_m) -> tuple[np.ndarray, np.ndarray]:
     out[0], out[m] = d[0], d[-1]
     j = np.clip(np.searchsorted(arc, s, side="right") - 1, 0, len(d) - 1)
     return out, idx_map[j]
+
+
+def curve_segment_times_s(points_m, cruise_mps, ascent_mps, descent_mps, level_tol_m=1e-6) -> np.ndarray:
+    """The continuous eq. 9 of a smoothed curve: ``max(horizontal / cruise, climb / ascent,
+    drop / descent)`` per segment, a height change below ``level_tol_m`` counting as level."""
+    d = np.diff(np.asarray(points_m, np.float64).reshape(-1, 3), axis=0)
+    horiz = np.hypot(d[:, 0], d[:, 1])
+    dz = np.where(np.abs(d[:, 2]) < level_tol_m, 0.0, d[:, 2])
+    vert = np.where(dz > 0, dz / ascent_mps, -dz / descent_mps)
+    return np.maximum(horiz / cruise_mps, vert)

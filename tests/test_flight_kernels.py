@@ -75,6 +75,7 @@ def test_flight_kernels_on_random_polylines(n, seed, scale):
     assert all(np.array_equal(a, b) for a, b in zip(validity.turns_deg(p), naive.turns_deg(p)))
     assert validity.max_pitch_deg(p) == naive.max_pitch_deg(p)
     assert np.array_equal(mission.densify_m(p, scale / 3), naive.densify_m(p, scale / 3))
+    assert np.array_equal(smoothing._seg_times_s(p, UAV), naive.curve_segment_times_s(p, 23.0, 6.0, 5.0))
 
 
 def test_piece_index_matches_the_spline_layout():
@@ -109,3 +110,13 @@ def test_resample_on_random_and_spline_polylines(n, seed, spacing_m, spline):
     got, got_i = smoothing._resample(p, spacing_m)
     ref, ref_i = naive.resample(p, spacing_m)
     assert np.array_equal(got, ref) and np.array_equal(got_i, ref_i)
+
+
+@pytest.mark.parametrize("k", range(len(PATHS)))
+def test_curve_times_and_cell_units_match_numpy_bitwise(k):
+    p = PATHS[k]
+    got = smoothing._seg_times_s(p, UAV)
+    ref = naive.curve_segment_times_s(p, UAV.cruise_mps, UAV.ascent_mps, UAV.descent_mps, smoothing.LEVEL_TOL_M)
+    assert np.array_equal(got, ref) and np.array_equal(np.signbit(got), np.signbit(ref))
+    origin = np.array([-123.4, 5.25, 0.0])
+    assert np.array_equal(smoothing._cell_units(np.ascontiguousarray(p), origin, 5.0), (p - origin) / 5.0)

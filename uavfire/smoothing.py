@@ -126,6 +126,23 @@ def _clear_kernel(occ, nx, ny, nz, pts, step, r, dirty, shift):
 
 
 @njit
+def _cell_units(pts_m, origin_m, cell_m):
+    """World points in cell units from the grid origin, ``(p - o) / cell`` per coordinate
+    (the numpy expression, one pass: it ran twice per smoothing attempt)."""
+    q = np.empty_like(pts_m)
+    for i in range(pts_m.shape[0]):
+        for k in range(3):
+            q[i, k] = (pts_m[i, k] - origin_m[k]) / cell_m
+    return q
+
+
+@njit
+def _clear_world_kernel(occ, nx, ny, nz, pts_m, origin_m, cell_m, dirty, shift):
+    """:func:`_clear_kernel` of a world polyline at half a cell, sub-steps of 0.1 cell."""
+    return _clear_kernel(occ, nx, ny, nz, _cell_units(pts_m, origin_m, cell_m), 0.1, 0.5 - 1e-9, dirty, shift)
+
+
+@njit
 def _keys_kernel(occ, nx, ny, nz, pts_m, q, pitch_lim_deg, vertical_tol_m, dirty, shift):
     """Key points of a run by line-of-sight pruning: from each key, the farthest next
     point whose chord keeps the pitch limit (eq. 13; a vertical chord is exempt, as in
@@ -211,11 +228,25 @@ def _seg_times_s(pts: np.ndarray, uav: UAVSpec) -> np.ndarray:
     ``t = max(horizontal / v_cruise, climb / v_ascent, drop / v_descent)``. On
     level and vertical segments this *is* eq. 9.
     """
-    d = np.diff(pts, axis=0)
-    horiz = np.hypot(d[:, 0], d[:, 1])
-    dz = np.where(np.abs(d[:, 2]) < LEVEL_TOL_M, 0.0, d[:, 2])
-    vert = np.where(dz > 0, dz / uav.ascent_mps, -dz / uav.descent_mps)
-    return np.maximum(horiz / uav.cruise_mps, vert)
+    return _seg_times_kernel(np.ascontiguousarray(pts, dtype=np.float64), float(uav.cruise_mps), float(uav.ascent_mps),
+                             float(uav.descent_mps), LEVEL_TOL_M)
+
+
+@njit
+def _seg_times_kernel(pts, cruise_mps, ascent_mps, descent_mps, level_tol_m):
+    """:func:`_seg_times_s` in one pass: per segment ``hypot(dx, dy) / cruise`` (libm's hypot, as
+    np.hypot) against ``dz / ascent`` or ``-dz / descent`` (``dz`` zeroed below ``level_tol_m``),
+    the larger as ``np.maximum`` picks it (nan wins; on a tie the second, as numpy's SIMD loop does)."""
+    n = pts.shape[0]
+    out = np.empty(max(n - 1, 0))
+    for k in range(n - 1):
+        h = math.hypot(pts[k + 1, 0] - pts[k, 0], pts[k + 1, 1] - pts[k, 1]) / cruise_mps
+        dz = pts[k + 1, 2] - pts[k, 2]
+        if abs(dz) < level_tol_m:
+            dz = 0.0
+        v = dz / ascent_mps if dz > 0 else -dz / descent_mps
+        out[k] = h if (h > v or np.isnan(h)) else v  # a tie gives v: np.maximum(0.0, -0.0) is -0.0
+    return out
 
 
 def _basis(per_piece: int) -> np.ndarray:
@@ -341,20 +372,21 @@ class _Smoother:
         self.max_refine = max_refine
         self.occ = grid.occ.reshape(-1)
         self.dirty = grid.dirty_blocks
-        self.origin = np.asarray(grid.origin_m)
+        self.origin = np.asarray(grid.origin_m, dtype=np.float64)
+        self._dims = (int(grid.nx), int(grid.ny), int(grid.nz))
         self.n_refined = 0
         self.n_polyline = 0
         self.n_keys = 0
 
     def first_unclear(self, pts_m: np.ndarray) -> int:
         """First segment of a world polyline closer than half a cell to a non-free voxel, or -1."""
-        q = np.ascontiguousarray((pts_m - self.origin) / self.grid.cell_m)
-        return int(_clear_kernel(self.occ, self.grid.nx, self.grid.ny, self.grid.nz, q, 0.1, 0.5 - 1e-9, self.dirty, BLOCK_SHIFT))
+        return int(_clear_world_kernel(self.occ, *self._dims, np.ascontiguousarray(pts_m), self.origin,
+                                       float(self.grid.cell_m), self.dirty, BLOCK_SHIFT))
 
     def keys(self, pts: np.ndarray, pitch_lim: float) -> list[int]:
         """Line-of-sight pruning: indices of key points of a run (ends included, :func:`_keys_kernel`)."""
-        q = np.ascontiguousarray((pts - self.origin) / self.grid.cell_m)
-        return _keys_kernel(self.occ, self.grid.nx, self.grid.ny, self.grid.nz, np.ascontiguousarray(pts), q,
+        q = _cell_units(np.ascontiguousarray(pts), self.origin, float(self.grid.cell_m))
+        return _keys_kernel(self.occ, *self._dims, np.ascontiguousarray(pts), q,
                             float(pitch_lim), VERTICAL_TOL_M, self.dirty, BLOCK_SHIFT).tolist()
 
     def run(self, pts: np.ndarray, depth: int = 0) -> np.ndarray:
