@@ -259,6 +259,8 @@ def _basis(per_piece: int) -> np.ndarray:
 
 
 _BASES: dict = {}
+#: control-point windows of :func:`_bspline_points` by piece count, shape (n_piece, 4)
+_WINDOWS: dict = {}
 #: samples per spline piece of :meth:`_Smoother.run` (:func:`bspline_curve`'s default)
 _PER_PIECE = 16
 
@@ -276,8 +278,11 @@ def bspline_curve(ctrl: np.ndarray, per_piece: int = 16) -> tuple[np.ndarray, np
 def _bspline_points(ctrl: np.ndarray, per_piece: int) -> np.ndarray:
     """The points of :func:`bspline_curve` (float64 control points), without the piece index."""
     n_piece = len(ctrl) - 3
+    win = _WINDOWS.get(n_piece)
+    if win is None:  # cached: building it cost more than the product
+        win = _WINDOWS[n_piece] = np.arange(n_piece)[:, None] + np.arange(4)
     # every piece at once: window i holds P_i .. P_{i+3}; (n_piece, k, 3)
-    seg = _basis(per_piece) @ ctrl[np.arange(n_piece)[:, None] + np.arange(4)]
+    seg = _basis(per_piece) @ ctrl[win]
     # a piece's first point is the previous piece's last: kept once
     return np.concatenate([seg[0], seg[1:, 1:].reshape(-1, 3)])
 
