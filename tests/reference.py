@@ -12,6 +12,9 @@ Where the references live (one layout, one file per concern):
   continuous-time separation, SIPP's minimum flight time).
 - ``naive_motion.py``: the motion model's (pitch-limited move sets, the voxels a
   move sweeps).
+- ``naive_flight.py``: the flown-path quantities in their numpy forms (eq. 8-9 segment
+  times, eq. 14 turns, the densified and the resampled polyline), which the kernels of
+  ``uav``, ``validity``, ``mission`` and ``smoothing`` must match to the bit.
 
 Nothing here imports a kernel or ``uavfire``'s move tables or validity code: the
 rules are written out again from the documentation (docs/planners.md, "Grid" in
