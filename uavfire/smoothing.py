@@ -126,6 +126,23 @@ def _clear_kernel(occ, nx, ny, nz, pts, step, r, dirty, shift):
 
 
 @njit
+def _cell_units(pts_m, origin_m, cell_m):
+    """World points in cell units from the grid origin, ``(p - o) / cell`` per coordinate
+    (the numpy expression, one pass: it ran twice per smoothing attempt)."""
+    q = np.empty_like(pts_m)
+    for i in range(pts_m.shape[0]):
+        for k in range(3):
+            q[i, k] = (pts_m[i, k] - origin_m[k]) / cell_m
+    return q
+
+
+@njit
+def _clear_world_kernel(occ, nx, ny, nz, pts_m, origin_m, cell_m, dirty, shift):
+    """:func:`_clear_kernel` of a world polyline at half a cell, sub-steps of 0.1 cell."""
+    return _clear_kernel(occ, nx, ny, nz, _cell_units(pts_m, origin_m, cell_m), 0.1, 0.5 - 1e-9, dirty, shift)
+
+
+@njit
 def _keys_kernel(occ, nx, ny, nz, pts_m, q, pitch_lim_deg, vertical_tol_m, dirty, shift):
     """Key points of a run by line-of-sight pruning: from each key, the farthest next
     point whose chord keeps the pitch limit (eq. 13; a vertical chord is exempt, as in
@@ -211,11 +228,25 @@ def _seg_times_s(pts: np.ndarray, uav: UAVSpec) -> np.ndarray:
     ``t = max(horizontal / v_cruise, climb / v_ascent, drop / v_descent)``. On
     level and vertical segments this *is* eq. 9.
     """
-    d = np.diff(pts, axis=0)
-    horiz = np.hypot(d[:, 0], d[:, 1])
-    dz = np.where(np.abs(d[:, 2]) < LEVEL_TOL_M, 0.0, d[:, 2])
-    vert = np.where(dz > 0, dz / uav.ascent_mps, -dz / uav.descent_mps)
-    return np.maximum(horiz / uav.cruise_mps, vert)
+    return _seg_times_kernel(np.ascontiguousarray(pts, dtype=np.float64), float(uav.cruise_mps), float(uav.ascent_mps),
+                             float(uav.descent_mps), LEVEL_TOL_M)
+
+
+@njit
+def _seg_times_kernel(pts, cruise_mps, ascent_mps, descent_mps, level_tol_m):
+    """:func:`_seg_times_s` in one pass: per segment ``hypot(dx, dy) / cruise`` (libm's hypot, as
+    np.hypot) against ``dz / ascent`` or ``-dz / descent`` (``dz`` zeroed below ``level_tol_m``),
+    the larger as ``np.maximum`` picks it (nan wins; on a tie the second, as numpy's SIMD loop does)."""
+    n = pts.shape[0]
+    out = np.empty(max(n - 1, 0))
+    for k in range(n - 1):
+        h = math.hypot(pts[k + 1, 0] - pts[k, 0], pts[k + 1, 1] - pts[k, 1]) / cruise_mps
+        dz = pts[k + 1, 2] - pts[k, 2]
+        if abs(dz) < level_tol_m:
+            dz = 0.0
+        v = dz / ascent_mps if dz > 0 else -dz / descent_mps
+        out[k] = h if (h > v or np.isnan(h)) else v  # a tie gives v: np.maximum(0.0, -0.0) is -0.0
+    return out
 
 
 def _basis(per_piece: int) -> np.ndarray:
@@ -228,6 +259,10 @@ def _basis(per_piece: int) -> np.ndarray:
 
 
 _BASES: dict = {}
+#: control-point windows of :func:`_bspline_points` by piece count, shape (n_piece, 4)
+_WINDOWS: dict = {}
+#: samples per spline piece of :meth:`_Smoother.run` (:func:`bspline_curve`'s default)
+_PER_PIECE = 16
 
 
 def bspline_curve(ctrl: np.ndarray, per_piece: int = 16) -> tuple[np.ndarray, np.ndarray]:
@@ -236,14 +271,26 @@ def bspline_curve(ctrl: np.ndarray, per_piece: int = 16) -> tuple[np.ndarray, np
     Piece ``i`` is ``C(x) = [1 x x^2 x^3] M [P_i .. P_{i+3}]`` for ``x`` in [0, 1].
     Returns the points and, for each, the index of its piece.
     """
-    ctrl = np.asarray(ctrl, dtype=np.float64)
+    pts = _bspline_points(np.asarray(ctrl, dtype=np.float64), per_piece)
+    return pts, _piece_of(np.arange(len(pts)), per_piece)
+
+
+def _bspline_points(ctrl: np.ndarray, per_piece: int) -> np.ndarray:
+    """The points of :func:`bspline_curve` (float64 control points), without the piece index."""
     n_piece = len(ctrl) - 3
+    win = _WINDOWS.get(n_piece)
+    if win is None:  # cached: building it cost more than the product
+        win = _WINDOWS[n_piece] = np.arange(n_piece)[:, None] + np.arange(4)
     # every piece at once: window i holds P_i .. P_{i+3}; (n_piece, k, 3)
-    seg = _basis(per_piece) @ ctrl[np.arange(n_piece)[:, None] + np.arange(4)]
+    seg = _basis(per_piece) @ ctrl[win]
     # a piece's first point is the previous piece's last: kept once
-    pts = np.concatenate([seg[0], seg[1:, 1:].reshape(-1, 3)])
-    piece = np.concatenate([np.zeros(per_piece + 1, np.int64), np.repeat(np.arange(1, n_piece), per_piece)])
-    return pts, piece
+    return np.concatenate([seg[0], seg[1:, 1:].reshape(-1, 3)])
+
+
+def _piece_of(k, per_piece: int):
+    """The piece of point ``k`` of :func:`bspline_curve`: piece 0 holds points ``0..per_piece``,
+    piece ``i > 0`` the ``per_piece`` points after piece ``i - 1``'s (works on arrays too)."""
+    return np.maximum(k - 1, 0) // per_piece
 
 
 def _resample(dense: np.ndarray, spacing_m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -261,7 +308,9 @@ def _resample_kernel(dense, spacing_m):
 
     Repeated points (closer than 1e-12) are dropped; the arc length is the running sum of
     the segment lengths; samples ``i * total / m`` for ``i < m`` and ``total`` itself,
-    ``m = ceil(total / spacing_m)``, are interpolated linearly on the arc length.
+    ``m = ceil(total / spacing_m)``, are interpolated linearly on the arc length, to the
+    bit as ``np.interp`` per coordinate and ``searchsorted(arc, s, "right") - 1`` for the
+    index would (tests/naive_flight.py), in one pass rather than four searches.
     """
     n = dense.shape[0]
     keep = np.empty(n, np.bool_)
@@ -288,19 +337,34 @@ def _resample_kernel(dense, spacing_m):
         return d[:1].copy(), idx_map[:1]
     m = max(1, int(math.ceil(total / spacing_m - 1e-9)))
     step = total / m
-    s = np.empty(m + 1)
-    for i in range(m):
-        s[i] = i * step
-    s[m] = total
     out = np.empty((m + 1, 3))
-    for k in range(3):
-        out[:, k] = np.interp(s, arc, d[:, k])
+    idx = np.empty(m + 1, np.int64)
+    # one walk for the three coordinates and the index: the samples rise and ``arc`` does
+    # not fall, so the segment of sample i is found from sample i - 1's. Per coordinate the
+    # value is np.interp's (numba's facsimile of numpy's arr_interp): the segment ``j`` is
+    # the last with ``arc[j] <= s``; at the end or on a knot the knot's value, else
+    # ``slope (s - arc[j]) + f[j]`` (from the other end if that is nan)
+    j = 0
+    for i in range(m + 1):
+        x = i * step if i < m else total
+        while j + 1 < nd and arc[j + 1] <= x:
+            j += 1
+        idx[i] = j
+        if j == nd - 1 or arc[j] == x:
+            for k in range(3):
+                out[i, k] = d[j, k]
+            continue
+        for k in range(3):
+            slope = (d[j + 1, k] - d[j, k]) / (arc[j + 1] - arc[j])
+            v = slope * (x - arc[j]) + d[j, k]
+            if np.isnan(v):
+                v = slope * (x - arc[j + 1]) + d[j + 1, k]
+                if np.isnan(v) and d[j, k] == d[j + 1, k]:
+                    v = d[j, k]
+            out[i, k] = v
     out[0] = d[0]
     out[m] = d[nd - 1]
-    j = np.searchsorted(arc, s, side="right") - 1
-    for i in range(m + 1):
-        j[i] = min(max(j[i], 0), nd - 1)
-    return out, idx_map[j]
+    return out, idx_map[idx]
 
 
 class _Smoother:
@@ -313,20 +377,21 @@ class _Smoother:
         self.max_refine = max_refine
         self.occ = grid.occ.reshape(-1)
         self.dirty = grid.dirty_blocks
-        self.origin = np.asarray(grid.origin_m)
+        self.origin = np.asarray(grid.origin_m, dtype=np.float64)
+        self._dims = (int(grid.nx), int(grid.ny), int(grid.nz))
         self.n_refined = 0
         self.n_polyline = 0
         self.n_keys = 0
 
     def first_unclear(self, pts_m: np.ndarray) -> int:
         """First segment of a world polyline closer than half a cell to a non-free voxel, or -1."""
-        q = np.ascontiguousarray((pts_m - self.origin) / self.grid.cell_m)
-        return int(_clear_kernel(self.occ, self.grid.nx, self.grid.ny, self.grid.nz, q, 0.1, 0.5 - 1e-9, self.dirty, BLOCK_SHIFT))
+        return int(_clear_world_kernel(self.occ, *self._dims, np.ascontiguousarray(pts_m), self.origin,
+                                       float(self.grid.cell_m), self.dirty, BLOCK_SHIFT))
 
     def keys(self, pts: np.ndarray, pitch_lim: float) -> list[int]:
         """Line-of-sight pruning: indices of key points of a run (ends included, :func:`_keys_kernel`)."""
-        q = np.ascontiguousarray((pts - self.origin) / self.grid.cell_m)
-        return _keys_kernel(self.occ, self.grid.nx, self.grid.ny, self.grid.nz, np.ascontiguousarray(pts), q,
+        q = _cell_units(np.ascontiguousarray(pts), self.origin, float(self.grid.cell_m))
+        return _keys_kernel(self.occ, *self._dims, np.ascontiguousarray(pts), q,
                             float(pitch_lim), VERTICAL_TOL_M, self.dirty, BLOCK_SHIFT).tolist()
 
     def run(self, pts: np.ndarray, depth: int = 0) -> np.ndarray:
@@ -344,8 +409,8 @@ class _Smoother:
             return _resample(pts[[0, -1]], self.spacing_m)[0]
         fail_q = None
         for attempt in range(self.max_refine + 1):
-            ctrl = np.vstack([pts[keys[0]], pts[keys[0]], pts[keys], pts[keys[-1]], pts[keys[-1]]])
-            dense, piece = bspline_curve(ctrl)
+            ctrl = pts[[keys[0], keys[0], *keys, keys[-1], keys[-1]]]  # each end tripled
+            dense = _bspline_points(ctrl, _PER_PIECE)  # the piece index only where a check fails
             samples, di = _resample(dense, self.spacing_m)
             samples[0], samples[-1] = pts[0], pts[-1]  # the anchors exactly, not 1 ulp off
             bad = self.first_unclear(samples)
@@ -357,7 +422,7 @@ class _Smoother:
                     return samples
                 bad = self._first_angle_failure(samples, pitch_lim, yaw_lim)
             # piece i is shaped by control points i .. i+3, i.e. keys i-2 .. i+1
-            i = int(piece[di[min(bad, len(di) - 1)]])
+            i = int(_piece_of(int(di[min(bad, len(di) - 1)]), _PER_PIECE))
             q = min(max(i - 1, 0), len(keys) - 2)  # key interval nearest the failure
             fail_q = q
             lo_k = keys[max(q - 1, 0)]
