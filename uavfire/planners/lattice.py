@@ -1216,19 +1216,26 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
 EXACT_HEAP_START = 1 << 16
 
 
-def exact_words(buf: LatticeBuffers):
-    """The exact kernel's state words on ``buf`` (uint64, zero on first use) and this
-    query's generation. The words have their own generations (:data:`WORD_GENS`), cleared
-    before they would wrap."""
-    word = buf.__dict__.get("word")
+def _stamped_words(buf: LatticeBuffers, name: str, gens: int):
+    """The uint64 state words ``name`` on ``buf`` (zero on first use) and this query's
+    generation, kept in ``buf.<name>_gen``: the words are cleared and the count restarts at 1
+    before it would reach ``gens`` (what the words' tags can tell apart)."""
+    word = buf.__dict__.get(name)
     if word is None:
-        word = buf.lazy("word", np.uint64)
-        buf.word_gen = 0
-    buf.word_gen += 1
-    if buf.word_gen >= WORD_GENS:
+        word = buf.lazy(name, np.uint64)
+        setattr(buf, f"{name}_gen", 0)
+    gen = getattr(buf, f"{name}_gen") + 1
+    if gen >= gens:
         word[:] = 0
-        buf.word_gen = 1
-    return word, buf.word_gen
+        gen = 1
+    setattr(buf, f"{name}_gen", gen)
+    return word, gen
+
+
+def exact_words(buf: LatticeBuffers):
+    """The exact kernel's state words on ``buf`` and this query's generation (their own,
+    :data:`WORD_GENS`; :func:`_stamped_words`)."""
+    return _stamped_words(buf, "word", WORD_GENS)
 
 
 #: generations :func:`lattice_kernel`'s words tell apart (four tags a generation) before they are cleared
@@ -1236,18 +1243,10 @@ GWORD_GENS = (1 << (64 - TAG_SHIFT - 2)) - 1
 
 
 def general_words(buf: LatticeBuffers):
-    """:func:`lattice_kernel`'s state words on ``buf`` (uint64, zero on first use) and this
-    query's generation: an array apart from the exact kernel's ``word`` (its tags count four
-    states a generation, the exact kernel's two), with its own generations (:data:`GWORD_GENS`)."""
-    word = buf.__dict__.get("gword")
-    if word is None:
-        word = buf.lazy("gword", np.uint64)
-        buf.gword_gen = 0
-    buf.gword_gen += 1
-    if buf.gword_gen >= GWORD_GENS:
-        word[:] = 0
-        buf.gword_gen = 1
-    return word, buf.gword_gen
+    """:func:`lattice_kernel`'s state words on ``buf`` and this query's generation: an array
+    apart from the exact kernel's ``word`` (its tags count four states a generation, the
+    exact kernel's two), with its own generations (:data:`GWORD_GENS`; :func:`_stamped_words`)."""
+    return _stamped_words(buf, "gword", GWORD_GENS)
 
 
 def _heap_of(buf: LatticeBuffers, ms) -> tuple[np.ndarray, np.ndarray]:
