@@ -261,6 +261,7 @@ def _basis(per_piece: int) -> np.ndarray:
 _BASES: dict = {}
 #: control-point windows of :func:`_bspline_points` by piece count, shape (n_piece, 4)
 _WINDOWS: dict = {}
+_WINDOWS_MAX = 512
 #: samples per spline piece of :meth:`_Smoother.run` (:func:`bspline_curve`'s default)
 _PER_PIECE = 16
 
@@ -280,6 +281,8 @@ def _bspline_points(ctrl: np.ndarray, per_piece: int) -> np.ndarray:
     n_piece = len(ctrl) - 3
     win = _WINDOWS.get(n_piece)
     if win is None:  # cached: building it cost more than the product
+        if len(_WINDOWS) >= _WINDOWS_MAX:  # bounded: an entry holds 32 bytes a piece
+            _WINDOWS.clear()
         win = _WINDOWS[n_piece] = np.arange(n_piece)[:, None] + np.arange(4)
     # every piece at once: window i holds P_i .. P_{i+3}; (n_piece, k, 3)
     seg = _basis(per_piece) @ ctrl[win]
