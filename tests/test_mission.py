@@ -254,3 +254,33 @@ def test_a_runs_peak_memory_is_reset_after_the_previous_citys_grids_are_dropped(
     run(tmp_path, "astar", 1)  # another seed: dropped before the reset
     assert held == [None, first, None]
     E._LastScenario.clear()
+
+
+def test_a_process_warms_up_once_per_config_and_the_rows_do_not_change():
+    """The untimed warm-up mission loads kernels; a process that already flew one for this
+    config (a sweep worker's next seed) skips it, and no row depends on whether it ran."""
+    from uavfire import experiment
+    from uavfire.config import compose, resolve
+    from uavfire.experiment import city_scenario, run_rows
+    from uavfire.planners import make_planner
+
+    cfg = resolve(compose(["city=small", "days=1", "seed=0", "planner=weighted_astar"]))
+    sc = city_scenario(cfg, 0)
+    assert sc.missions
+    experiment._WARMED.discard("warm-test")
+
+    def rows(cfg_hash):
+        timings = {}
+        out = run_rows(cfg, sc, make_planner(cfg.planner), 0, "r", cfg_hash, timings)
+        untimed = [df.drop(columns=[c for c in df.columns if c.endswith("runtime_s")]) for df in out]
+        return untimed, timings
+
+    first, t1 = rows("warm-test")
+    again, t2 = rows("warm-test")
+    unkeyed, t3 = rows("")  # without a config hash (benchmarks, library calls) it always warms up
+    assert t1["warmup_s"] > 0 and "first_plan_s" in t1
+    assert t2["warmup_s"] < t1["warmup_s"] / 10 and "first_plan_s" not in t2
+    assert t3["warmup_s"] > t2["warmup_s"] and "first_plan_s" in t3
+    for a, b in zip(first, again):
+        assert a.drop(columns=["config_hash"]).equals(b.drop(columns=["config_hash"]))
+    experiment._WARMED.discard("warm-test")

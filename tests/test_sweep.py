@@ -149,3 +149,69 @@ def test_same_config_same_rows_across_processes(tmp_path):
     ca = pd.read_parquet(next((outs[0] / "cities").rglob("*.parquet")))
     cb = pd.read_parquet(next((outs[1] / "cities").rglob("*.parquet")))
     pd.testing.assert_frame_equal(ca, cb)
+
+
+def _paper_loader_and_master(extra=()):
+    from hydra import initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.types import RunMode
+
+    from uavfire.config import CONF_MODULE, register
+
+    register()
+    ctx = initialize_config_module(config_module=CONF_MODULE, version_base="1.3")
+    ctx.__enter__()
+    loader = GlobalHydra.instance().config_loader()
+    master = loader.load_configuration("config", ["experiment=paper", "hydra/launcher=joblib", *extra],
+                                       RunMode.MULTIRUN)
+    return ctx, loader, master
+
+
+def test_job_composer_gives_hydras_composition_of_every_job():
+    import pytest
+    from hydra.errors import ConfigCompositionException
+    from omegaconf import OmegaConf
+
+    from uavfire import jobs
+
+    jobs._templates.clear()
+    ctx, loader, master = _paper_loader_and_master(["hydra.launcher.n_jobs=2"])
+    try:
+        composer = jobs.JobComposer(loader)
+        batch = [[f"seed={s}", f"city={c}", f"planner={p}", f"days={d}", f"out=/tmp/o{s}"]
+                 for c in ("small", "large") for p in ("astar", "rrt_star") for s in range(3) for d in (1, 2.5)]
+        # a string is a plain value (the second apf job is derived); a list and an added key are not
+        batch += [["seed=4", "city=small", "planner=apf", "city.base=origin"],
+                  ["seed=5", "city=small", "planner=apf", "city.base=centre"],
+                  ["seed=6", "city=small", "planner=astar", "city.no_fly=[]"],
+                  ["seed=7", "city=small", "planner=astar", "+fleet.note=7"]]
+        for job in batch:
+            ours, hydras = composer.compose(master, job), loader.load_sweep_config(master, job)
+            assert OmegaConf.to_yaml(ours) == OmegaConf.to_yaml(hydras), job
+            assert OmegaConf.to_container(ours) == OmegaConf.to_container(hydras), job
+            assert OmegaConf.is_struct(ours) and not OmegaConf.is_readonly(ours.hydra)
+            assert ours.seed == int(job[0].split("=")[1])
+        # one template per signature: the four (city, planner) pairs, apf with city.base, the list, the added key
+        assert len(jobs._templates) == 4 + 3
+        # a value Hydra refuses is refused the same way, also when a template exists
+        for job in (["seed=abc", "city=small", "planner=astar", "days=1", "out=/tmp/o"],
+                    ["seed=1", "city=small", "planner=astar", "days=1", "ou=/tmp/o"]):
+            with pytest.raises(ConfigCompositionException) as ours:
+                composer.compose(master, job)
+            with pytest.raises(ConfigCompositionException) as hydras:
+                loader.load_sweep_config(master, job)
+            assert str(ours.value) == str(hydras.value)
+    finally:
+        ctx.__exit__(None, None, None)
+        jobs._templates.clear()
+
+
+def test_joblib_sweep_runs_each_job_with_its_own_values(tmp_path):
+    # one worker: the second and third jobs are derived from the first one's template
+    p = bench("--multirun", "experiment=smoke", "planner=astar", "seed=0,1,2", "days=0.5", "hydra/launcher=joblib",
+              "hydra.launcher.n_jobs=1", f"out={tmp_path / 'res'}", f"hydra.sweep.dir={tmp_path / 'sweep'}",
+              cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    store = ResultStore(tmp_path / "res")
+    assert sorted(r["config"]["seed"] for r in store.runs()) == [0, 1, 2]
+    assert all(r["config"]["days"] == 0.5 for r in store.runs())

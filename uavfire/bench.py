@@ -22,6 +22,7 @@ from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict
 
+from uavfire import jobs
 from uavfire.atomic import check_dir_writable, write_text
 from uavfire.config import CONF_PATH, register, resolve
 from uavfire.errors import ConfigError
@@ -129,13 +130,10 @@ def _compose_representatives_only() -> None:
     Called when a uavfire multirun starts, before Hydra builds its sweeper: Hydra has no
     hook for how a sweeper validates, and a sweeper of our own would have to be a
     ``hydra_plugins`` package, which an editable install does not let Hydra discover.
-    The original check stays as ``BasicSweeper._validate_all``.
     """
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 
-    if not hasattr(BasicSweeper, "_validate_all"):
-        BasicSweeper._validate_all = BasicSweeper.validate_batch_is_legal
-        BasicSweeper.validate_batch_is_legal = _validate_representatives
+    BasicSweeper.validate_batch_is_legal = _validate_representatives
 
 
 def representative_jobs(batch, is_group) -> list[list[str]]:
@@ -178,11 +176,17 @@ def representative_jobs(batch, is_group) -> list[list[str]]:
 
 
 def _validate_representatives(sweeper, batch) -> None:
-    """``BasicSweeper.validate_batch_is_legal`` composing :func:`representative_jobs` only."""
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    """``BasicSweeper.validate_batch_is_legal`` composing :func:`representative_jobs` only.
+
+    Each is composed as a job will be (:class:`uavfire.jobs.JobComposer`), so a job that
+    differs from an earlier one only in values costs a copy, not a composition.
+    """
+    from uavfire.jobs import JobComposer
 
     loader = sweeper.hydra_context.config_loader
-    BasicSweeper._validate_all(sweeper, representative_jobs(batch, loader.repository.group_exists))
+    composer = JobComposer(loader)
+    for job in representative_jobs(batch, loader.repository.group_exists):
+        composer.compose(sweeper.config, list(job))
 
 
 class SweepReport(Callback):
@@ -199,6 +203,7 @@ class SweepReport(Callback):
         global _composed
         _composed = True
         _compose_representatives_only()
+        jobs.install()  # the joblib launcher composes each group signature once per worker
         # the swept keys are checked per job; everything else can fail before any job runs
         base = copy.deepcopy(config)
         with open_dict(base):

@@ -212,6 +212,10 @@ def _concat_columns(parts: list[dict], names: list[str]) -> dict | None:
     return {n: np.concatenate([p[n] for p in parts]) for n in names}
 
 
+#: experiment hashes (config without seed) this process has flown a warm-up mission for
+_WARMED: set[str] = set()
+
+
 def warmup_mission(missions: list) -> "Mission":
     """The mission flown, untimed and in a fresh airspace, before a run's timed ones: the
     one nearest its start (ties by fire id). Any mission compiles or loads the same kernels,
@@ -235,14 +239,20 @@ def run_rows(cfg: Config, sc: Scenario, planner, seed: int, run_id: str, cfg_has
     air = airspace(cfg, sc)
     info = planner_info(cfg)
     t1 = time.perf_counter()
-    if sc.missions:  # compile / load kernels and fault in buffers outside the timed missions
+    # compile / load kernels outside the timed missions; a process that has flown this
+    # config (another seed of it) has nothing left to load: a sweep worker warms up once
+    # per (city, planner config), not once per seed (``warmup_s`` 0 on the later seeds)
+    warm = bool(sc.missions) and not (cfg_hash and cfg_hash in _WARMED)
+    if warm:
         m = warmup_mission(sc.missions)
         run_mission(air.fresh(), planner, m.fire_id, m.time_s, m.goal, info, start=m.start)
+        if cfg_hash:
+            _WARMED.add(cfg_hash)
     t2 = time.perf_counter()
     if timings is not None:
         timings.update(airspace_s=t1 - t0, warmup_s=t2 - t1)
         age = process_age_s()
-        if age is not None and sc.missions:
+        if age is not None and warm:
             timings["first_plan_s"] = age
             timings["first_plan_cpu_s"] = time.process_time()  # the same span in CPU seconds
     missions, legs, trajs, traces = [], [], [], []
