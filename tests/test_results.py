@@ -45,6 +45,21 @@ def test_write_and_load_a_run(tmp_path):
     assert list(plain.columns).count("city") == 1 and len(plain) == 3
 
 
+def test_load_reads_only_the_runs_given(tmp_path):
+    store = ResultStore(tmp_path)
+    for seed, city in ((0, "dual"), (1, "dual"), (0, "small")):
+        cfg = {"seed": seed, "city": city, "planner": {"name": "astar"}, "out": str(tmp_path)}
+        store.write_run(config_hash(cfg), cfg, city, "astar", tables(n=seed + 2, seed=seed))
+    runs = store.runs()
+    mine = [r for r in runs if r["city"] == "dual" and r["config"]["seed"] == 1]
+    one = store.load("missions", runs=mine)
+    assert len(one) == 3 and set(one["seed"]) == {1} and set(one["city"]) == {"dual"}
+    full = store.load("missions")
+    assert len(full) == 2 + 3 + 2
+    pd.testing.assert_frame_equal(full[(full["seed"] == 1) & (full["city"] == "dual")].reset_index(drop=True),
+                                  one.reset_index(drop=True))
+
+
 def test_a_run_without_manifest_is_incomplete_and_ignored(tmp_path):
     store = ResultStore(tmp_path)
     store.write_run("a" * 16, {"seed": 0}, "small", "astar", tables())

@@ -291,16 +291,20 @@ class ResultStore:
         """Manifests of the intact runs."""
         return list(self.inspect()[0])
 
-    def load(self, table: str) -> pd.DataFrame:
+    def load(self, table: str, runs: list[dict] | None = None) -> pd.DataFrame:
         """One table of every intact run, with its partition columns as strings.
 
         ``cities`` gives the buildings tables of every (city, seed) written (the
         files that cannot be read are left out; :meth:`city_damage` names them).
+        ``runs`` (manifests from :meth:`runs`) reads only those runs' files: the report's
+        city picture needs one run's trajectories, not the sweep's 7 s of them.
         """
         if table not in schema.SCHEMAS:
             raise ValueError(f"unknown table {table!r}; allowed {tuple(schema.SCHEMAS)}")
         if table == "cities":
             files = [str(p) for p in self._city_files()[0]]
+        elif runs is not None:
+            files = [str(self.root / r["files"][table]) for r in runs]
         else:
             runs = self.runs()
             if not runs:

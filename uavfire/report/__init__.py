@@ -165,15 +165,20 @@ def _city_picture(store: ResultStore, out: Path) -> list[Path]:
     cities = store.load("cities")
     if cities.empty:
         return []
-    traj = store.load("trajectories")
-    traj = traj[~traj["smoothed"]]
+    runs = store.runs()
     for city in figures.ordered(set(cities["city"]), ("large", "dual", "small")):  # presets first, then real cities
-        sub = traj[traj["city"] == city]
-        seeds = sorted(set(cities.loc[cities["city"] == city, "seed"]) & set(sub["seed"]))
-        if not seeds:
+        # the first seed with flown paths: only its runs' trajectories are read
+        for seed in sorted(set(cities.loc[cities["city"] == city, "seed"])):
+            mine = [r for r in runs if r["city"] == city and int(r["config"]["seed"]) == int(seed)]
+            if not mine:
+                continue
+            t = store.load("trajectories", runs=mine)
+            t = t[~t["smoothed"]]
+            if len(t):
+                break
+        else:  # no seed of this city has a flown path
             continue
-        seed = int(seeds[0])
-        t = sub[sub["seed"] == seed]
+        seed = int(seed)
         prefer = [p for p in ("improved_astar", tables.EXACT) if p in set(t["planner"])]
         t = t[t["planner"] == (prefer[0] if prefer else sorted(t["planner"].unique())[0])]
         buildings = store.city(city, seed)
