@@ -98,7 +98,13 @@ def test_bad_override_in_a_late_job_stops_the_sweep_before_any_job(tmp_path):
     p = bench("--multirun", "experiment=smoke", "planner=astar,weighted_astar", "seed=0,1,abc", f"out={tmp_path / 'res'}",
               cwd=tmp_path)
     assert p.returncode == 2 and "Value 'abc'" in p.stderr, p.stderr
-    assert not list((tmp_path / "res").glob("_runs/*.json"))
+    assert not (tmp_path / "res").exists()  # nothing left behind: no run, no sweep directory
+    # into an existing directory: it stays, with nothing new in it
+    (tmp_path / "old").mkdir()
+    (tmp_path / "old" / "keep.txt").write_text("x")
+    p = bench("--multirun", "experiment=smoke", "planner=astar", "seed=0,abc", f"out={tmp_path / 'old'}", cwd=tmp_path)
+    assert p.returncode == 2
+    assert sorted(f.name for f in (tmp_path / "old").iterdir()) == ["keep.txt"]
 
 
 def test_killed_sweep_resumes_without_duplicates(tmp_path):

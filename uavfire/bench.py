@@ -185,8 +185,46 @@ def _validate_representatives(sweeper, batch) -> None:
 
     loader = sweeper.hydra_context.config_loader
     composer = JobComposer(loader)
-    for job in representative_jobs(batch, loader.repository.group_exists):
-        composer.compose(sweeper.config, list(job))
+    try:
+        for job in representative_jobs(batch, loader.repository.group_exists):
+            composer.compose(sweeper.config, list(job))
+    except BaseException:
+        _remove_refused_sweep(sweeper.config.hydra.sweep.dir)
+        raise
+
+
+#: the first directory above a multirun's sweep directory that existed when it started
+_sweep_root: Path | None = None
+
+
+def _first_existing(path: Path) -> Path:
+    path = path.absolute()
+    while not path.exists() and path.parent != path:
+        path = path.parent
+    return path
+
+
+def _remove_refused_sweep(sweep_dir) -> None:
+    """Remove what a multirun refused before its first job wrote: nothing is left behind.
+
+    Hydra's basic sweeper creates the sweep directory and its ``multirun.yaml`` before it
+    checks the jobs, and :class:`SweepReport` adds ``_progress/sweep.json``. When the check
+    refuses a job, those go, and so do the directories created for them (up to the first
+    one that existed when the sweep started, typically inside ``out``).
+    """
+    import shutil
+
+    d = Path(sweep_dir).absolute()
+    if not d.is_dir() or {p.name for p in d.iterdir()} - {"multirun.yaml", "_progress"}:
+        return  # not only what the start wrote: leave it
+    if {p.name for p in (d / "_progress").glob("*")} - {"sweep.json"}:
+        return
+    shutil.rmtree(d)
+    stop = _sweep_root or d.parent
+    p = d.parent
+    while p != stop and stop in p.parents and p.is_dir() and not any(p.iterdir()):
+        p.rmdir()
+        p = p.parent
 
 
 class SweepReport(Callback):
@@ -200,8 +238,9 @@ class SweepReport(Callback):
     """
 
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
-        global _composed
+        global _composed, _sweep_root
         _composed = True
+        _sweep_root = _first_existing(Path(config.hydra.sweep.dir))
         _compose_representatives_only()
         jobs.install()  # the joblib launcher composes each group signature once per worker
         # the swept keys are checked per job; everything else can fail before any job runs
