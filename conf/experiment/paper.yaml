@@ -15,8 +15,9 @@ hydra:
   sweeper:
     # the first key varies slowest: the planners of one (seed, city) run one after another,
     # so a worker reuses the city it just built (uavfire.experiment._LastScenario), and
-    # small, dual and large jobs interleave (no all-large tail on one core)
+    # small, dual and large jobs interleave (no all-large tail on one core); large first,
+    # so the sweep ends on short small-city jobs and neither core waits long for the other
     params:
       seed: range(0,20)
-      city: small,dual,large
+      city: large,dual,small
       planner: astar,improved_astar,weighted_astar,rrt_star,apf
