@@ -9,6 +9,8 @@ still a cycle between the two modules' concerns.
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -169,6 +171,36 @@ def test_config_collector_is_never_imported_back():
 
 def test_errors_module_is_the_bottom():
     assert import_graph()["uavfire.errors"] == set()
+
+
+#: what the path to a run's first plan imports (``python -m uavfire.bench planner=improved_astar
+#: city=dual``: bench.run, experiment.run_experiment, the city and fire builders, the mission) ...
+FIRST_PLAN_IMPORTS = """
+import sys
+import uavfire.bench
+from uavfire import experiment, mission, results
+from uavfire.city import build_city
+from uavfire.fire import sample_fires
+from uavfire.grid import inflate
+from uavfire.io.movingai import MapFormatError
+from uavfire.planners import ImprovedAStarConfig, make_planner
+make_planner(ImprovedAStarConfig())
+print(" ".join(sorted(sys.modules)))
+"""
+#: ... and the modules it defers, each to the function that needs it, for the cold start
+#: (docs/benchmarks.md): the other planners' and SIPP's kernels, projections, the dataset reader, plotting
+DEFERRED = ("matplotlib", "pyproj", "pyarrow.dataset", "uavfire.planners.astar", "uavfire.planners.weighted_astar",
+            "uavfire.planners.jps", "uavfire.planners.rrt_star", "uavfire.planners.apf", "uavfire.fleet.sipp", "uavfire.report",
+            "uavfire.export", "uavfire.view", "uavfire.api", "uavfire.city.osm", "uavfire.city.plot", "tqdm")
+
+
+def test_first_plan_path_imports_no_deferred_module():
+    p = subprocess.run([sys.executable, "-c", FIRST_PLAN_IMPORTS], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    loaded = set(p.stdout.split())
+    assert "uavfire.planners.improved_astar" in loaded and "uavfire.mission" in loaded
+    back = sorted(m for m in DEFERRED if m in loaded)
+    assert not back, f"imported again on the path to the first plan: {back}"
 
 
 # -- the graph reader itself, on a hand-made package ---------------------------------

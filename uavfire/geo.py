@@ -25,11 +25,14 @@ independent geodesic (Vincenty's direct formula) to < 0.1 m over 10 km.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from pyproj import CRS, Transformer
 
 from uavfire.errors import check_range
+
+if TYPE_CHECKING:
+    from pyproj import Transformer
 
 #: The default origin ``(lat_deg, lon_deg, alt_m)`` of a Monte Carlo city: ArduPilot
 #: SITL's default home (the Canberra Model Aircraft Club field), so an exported
@@ -69,6 +72,10 @@ class GeoFrame:
     _inv: Transformer = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
+        # pyproj (0.1-0.2 s to import) only when a frame is built: a Monte Carlo city's run
+        # imports this module for its origin checks and never projects (the cold start)
+        from pyproj import CRS, Transformer
+
         check_origin(self.lat_deg, self.lon_deg, self.alt_m)
         for key in ("lat_deg", "lon_deg", "alt_m"):  # numpy scalars print as np.float64(...)
             object.__setattr__(self, key, float(getattr(self, key)))

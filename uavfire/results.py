@@ -36,7 +36,6 @@ from pathlib import Path
 
 import pandas as pd
 import pyarrow as pa
-import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
 from uavfire import schema
@@ -310,6 +309,8 @@ class ResultStore:
             files = [str(self.root / r["files"][table]) for r in runs]
         if not files:
             return schema.frame(table).assign(**{p: pd.Series([], dtype="string") for p in schema.PARTITIONS[table]})
+        import pyarrow.dataset as ds  # readers only: a run writes without it (the cold start, docs/benchmarks.md)
+
         dataset = ds.dataset(files, format="parquet", partitioning="hive", partition_base_dir=str(self.root / table),
                              schema=schema.dataset_schema(table))
         df = dataset.to_table().to_pandas()

@@ -22,7 +22,6 @@ from uavfire.fleet.deconflict import ResolveStats, TimedPath, resolve_conflicts
 from uavfire.fleet.goals import assign_goals, check_goals
 from uavfire.fleet.reservations import Reservations, required_radius_m
 from uavfire.fleet.returns import exit_s, plan_returns, returns_reserved, sortie
-from uavfire.fleet.sipp import sipp_plan
 
 
 @dataclass
@@ -351,6 +350,10 @@ def _sipp_leg(leg: LegResult, grid, base, uav, res: Reservations, cfg: FleetConf
     (budget exhausted: ``timeout``; no flight, or one that waits longer than
     ``fleet.max_wait_s``: ``infeasible``).
     """
+    # imported here, not at the top: a resolve run never loads SIPP's module (its dispatchers cost
+    # 15-25 ms to build, the cold start to the first plan: docs/benchmarks.md)
+    from uavfire.fleet.sipp import sipp_plan
+
     code, exp, tp, rt = sipp_plan(grid, base, leg.goal, uav, res, leg.owner, leg.ready_s, cfg.sipp_max_expansions,
                                   motion=motion, takeoff_top_z=takeoff_top_z)
     leg.iterations = leg.converge_iter = exp

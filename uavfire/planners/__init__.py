@@ -1,4 +1,5 @@
-"""Planners: one module per planner, each a config dataclass, a planner class and its kernel.
+"""Planners: one module per planner, each a planner class and its kernels; the config
+dataclasses in :mod:`uavfire.planners.configs` (each module re-exports its own).
 
 :data:`PLANNERS` maps a ``planner.name`` to its class; :data:`PLANNER_CONFIGS` to
 its config schema (registered in Hydra's ConfigStore by :mod:`uavfire.config`).
@@ -17,23 +18,68 @@ from __future__ import annotations
 import importlib
 import inspect
 import re
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
-from typing import Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 from uavfire.errors import ConfigError, check
-from uavfire.planners.apf import APF, APFConfig
-from uavfire.planners.astar import AStar, AStarConfig
-from uavfire.planners.improved_astar import ImprovedAStar, ImprovedAStarConfig
-from uavfire.planners.jps import JPS, JPSConfig
-from uavfire.planners.rrt_star import RRTStar, RRTStarConfig
-from uavfire.planners.weighted_astar import WeightedAStar, WeightedAStarConfig
+from uavfire.planners.configs import (APFConfig, AStarConfig, ImprovedAStarConfig, JPSConfig, RRTStarConfig,
+                                      WeightedAStarConfig)
 from uavfire.problem import PlanResult, Problem
 
-PLANNERS = {"astar": AStar, "improved_astar": ImprovedAStar, "weighted_astar": WeightedAStar, "rrt_star": RRTStar,
-            "apf": APF, "jps": JPS}
+if TYPE_CHECKING:
+    from uavfire.planners.apf import APF
+    from uavfire.planners.astar import AStar
+    from uavfire.planners.improved_astar import ImprovedAStar
+    from uavfire.planners.jps import JPS
+    from uavfire.planners.rrt_star import RRTStar
+    from uavfire.planners.weighted_astar import WeightedAStar
+
+#: planner name -> (module, class): each module holds its planner's numba kernels, and a run
+#: imports only the one it plans with (the others' dispatchers cost 0.1-0.2 s to build at
+#: import, the cold start to the first plan: docs/benchmarks.md)
+_CLASSES = {"astar": ("uavfire.planners.astar", "AStar"),
+            "improved_astar": ("uavfire.planners.improved_astar", "ImprovedAStar"),
+            "weighted_astar": ("uavfire.planners.weighted_astar", "WeightedAStar"),
+            "rrt_star": ("uavfire.planners.rrt_star", "RRTStar"),
+            "apf": ("uavfire.planners.apf", "APF"),
+            "jps": ("uavfire.planners.jps", "JPS")}
+
+
+class _Planners(Mapping):
+    """``{planner name: class}``, each class imported on first lookup (its module and kernels)."""
+
+    def __getitem__(self, name: str) -> type:
+        mod, cls = _CLASSES[name]
+        return getattr(importlib.import_module(mod), cls)
+
+    def __contains__(self, name) -> bool:
+        return name in _CLASSES
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(_CLASSES)
+
+    def __len__(self) -> int:
+        return len(_CLASSES)
+
+    def __repr__(self) -> str:
+        return f"PLANNERS({', '.join(_CLASSES)})"
+
+
+PLANNERS: Mapping[str, type] = _Planners()
 PLANNER_CONFIGS = {"astar": AStarConfig, "improved_astar": ImprovedAStarConfig, "weighted_astar": WeightedAStarConfig,
                    "rrt_star": RRTStarConfig, "apf": APFConfig, "jps": JPSConfig}
+
+
+def __getattr__(name: str):
+    """The planner classes (``from uavfire.planners import AStar``), imported on first use (PEP 562)."""
+    for mod, cls in _CLASSES.values():
+        if cls == name:
+            value = getattr(importlib.import_module(mod), cls)
+            globals()[name] = value  # later lookups skip this function
+            return value
+    raise AttributeError(f"module 'uavfire.planners' has no attribute {name!r}")
 
 @runtime_checkable
 class Planner(Protocol):

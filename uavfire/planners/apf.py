@@ -62,18 +62,16 @@ from __future__ import annotations
 import math
 import time
 import weakref
-from dataclasses import dataclass
 
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.errors import check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
-from uavfire.planners.common import ANYTIME_TIME_BUDGET_S
 from uavfire.planners.common import KernelCode, config_or_kwargs, converge_iteration
 from uavfire.planners.lattice import LatticeTables
 from uavfire.problem import PlanResult, Problem, Status, finish_path
 from uavfire.validity import yaw_deg
+from uavfire.planners.configs import APFConfig  # noqa: F401 - re-exported
 
 #: the 26 unit moves as one-word masks and no vertical exemption (``problem.motion`` None)
 _GRID26_REQ = np.ascontiguousarray(MOVE_REQUIRED.astype(np.uint64).reshape(-1, 1))
@@ -834,36 +832,6 @@ def _cut_voxel_loops(vox, head, mv, vert, turn):
                 i = j  # on the same voxel, heading head[i]; the next entry turns as before
         i += 1
     return out[:k]
-
-
-@dataclass
-class APFConfig:
-    """``conf/planner/apf.yaml`` (see ``docs/planners.md``)."""
-
-    name: str = "apf"
-    #: attraction gain k_att (potential per metre of distance to the goal)
-    attract_gain: float = 1.0
-    #: repulsion gain k_rep (potential x m^2)
-    repulse_gain: float = 500.0
-    #: repulsion influence distance rho0 (m)
-    influence_m: float = 10.0
-    #: raise of a local minimum above its lowest neighbour, in cells of attraction
-    raise_cells: float = 1.0
-    #: iteration (step) budget
-    max_iterations: int = 1_000_000
-    #: local-minimum escape budget
-    max_escapes: int = 200_000
-    #: wall-clock budget per query (s), read between kernel chunks; the anytime planners' shared default
-    time_budget_s: float = ANYTIME_TIME_BUDGET_S
-
-    def __post_init__(self):
-        check_range("planner.attract_gain", self.attract_gain, 0.0, 1e6, lo_open=True)
-        check_range("planner.repulse_gain", self.repulse_gain, 0.0, 1e9)
-        check_range("planner.influence_m", self.influence_m, 0.0, 1000.0, lo_open=True)
-        check_range("planner.raise_cells", self.raise_cells, 0.0, 1e6, lo_open=True)
-        check_range("planner.time_budget_s", self.time_budget_s, 0.0, 3600.0, lo_open=True)
-        check_int("planner.max_iterations", self.max_iterations, 1, 10**9)
-        check_int("planner.max_escapes", self.max_escapes, 0, 10**9)
 
 
 class APF:

@@ -24,17 +24,16 @@ is final and lazy deletion in the heap is enough.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.errors import check_int
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
 from uavfire.planners.common import KernelCode, StampedBuffers, buffers_for, config_or_kwargs, octile_cells
 from uavfire.planners.heap import entry_heap_grow, entry_heap_new, entry_heap_pop, entry_heap_push
 from uavfire.planners.lattice import LatticeSearcher
 from uavfire.problem import PlanResult, Problem, Status, finish_path, is_lattice
+from uavfire.planners.configs import MAX_EXPANSIONS, AStarConfig  # noqa: F401 - re-exported
 
 _DX, _DY, _DZ = (np.ascontiguousarray(MOVES[:, k]) for k in range(3))
 
@@ -254,23 +253,6 @@ HEAP_START = 1 << 14
 
 #: Waypoints the path buffer starts with; it grows when a path needs more.
 PATH_START = 1 << 10
-
-
-#: the largest expansion budget (docs/planners.md "Allowed values"): beyond every voxel
-#: of the largest grid uavfire builds, so it never cuts a search that could finish
-MAX_EXPANSIONS = 10**12
-
-
-@dataclass
-class AStarConfig:
-    """``conf/planner/astar.yaml``."""
-
-    name: str = "astar"
-    #: expansion budget; exhausting it ends the query with status ``timeout``
-    max_expansions: int = 200_000_000
-
-    def __post_init__(self):
-        check_int("planner.max_expansions", self.max_expansions, 1, MAX_EXPANSIONS)
 
 
 class AStar:

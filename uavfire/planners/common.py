@@ -23,6 +23,7 @@ from scipy import ndimage
 from uavfire._numba import njit
 from uavfire.grid import SQRT2, SQRT3, VoxelGrid
 from uavfire.problem import Status
+from uavfire.planners.configs import ANYTIME_TIME_BUDGET_S  # noqa: F401 - re-exported
 
 
 class KernelCode(enum.IntEnum):
@@ -209,6 +210,3 @@ def config_or_kwargs(config_cls, cfg, kw: dict):
     return cfg if cfg is not None else config_cls(**kw)
 
 
-#: The wall-clock budget per query (s) that every anytime planner (RRT*, APF) gets by
-#: default (``planner.time_budget_s``; docs/planners.md "Budgets of the anytime planners").
-ANYTIME_TIME_BUDGET_S = 0.2

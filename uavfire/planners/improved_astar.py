@@ -25,27 +25,23 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.errors import check, check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, SQRT2, VoxelGrid
-from uavfire.planners.astar import MAX_EXPANSIONS
+
 from uavfire.planners.common import KernelCode, StampedBuffers, buffers_for, config_or_kwargs, octile_cells, trace_back
 from uavfire.planners.heap import heap_new, heap_pop, heap_push, heap_reserve
 from uavfire.planners.lattice import LatticeSearcher
 from uavfire.problem import PlanResult, Problem, Status, finish_path, is_lattice
+from uavfire.planners.configs import (HEURISTIC_WEIGHTS, MAX_EXPANSIONS, MAX_WEIGHT, NEIGHBOURHOODS,  # noqa: F401 - re-exported
+                                      SCHEDULES, ImprovedAStarConfig)
 
 _DX, _DY, _DZ = (np.ascontiguousarray(MOVES[:, k]) for k in range(3))
 #: heap entries with this bit set are deferred (rest-of-neighbourhood) expansions
 _DEFER = np.uint64(1) << np.uint64(63)
 _ALL_MOVES = (1 << 26) - 1
-
-SCHEDULES = ("constant", "linear")
-HEURISTIC_WEIGHTS = ("current", "smallest")
-NEIGHBOURHOODS = ("reduced", "full")
 
 
 @njit
@@ -287,62 +283,6 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
 def improved_buffers(grid: VoxelGrid) -> StampedBuffers:
     """Improved A* buffers: ``g``, ``pmove`` and three states per query (see the kernel)."""
     return StampedBuffers(grid, 4, g=np.float64, pmove=np.uint8)
-
-
-#: upper end of the eq. 16 weights (docs/planners.md "Allowed values")
-MAX_WEIGHT = 1e6
-
-
-@dataclass
-class ImprovedAStarConfig:
-    """``conf/planner/improved_astar.yaml`` (eq. 16; see ``docs/planners.md``)."""
-
-    name: str = "improved_astar"
-    #: distance weight a (per metre) at the start of the flight
-    a: float = 1.0
-    #: time weight b (per second) at the start of the flight
-    b: float = 0.0
-    #: ``constant`` (a, b throughout) or ``linear`` (a -> a_end, b -> b_end with progress):
-    #: the paper's a falls and b rises in proportion to the flight's progress
-    schedule: str = "linear"
-    #: distance weight at the goal (``linear`` schedule only)
-    a_end: float = 0.5
-    #: time weight at the goal (``linear`` schedule only): with a_end = 0.5 and the M300's
-    #: cruise at 23 m/s, 11.5 keeps a level move's cost equal to its length all the way,
-    #: so the schedule shifts weight only onto slow climbs and descents late in the flight
-    b_end: float = 11.5
-    #: ``reduced`` (heading + altitude hold, rest deferred) or ``full`` (all 26 moves)
-    neighbourhood: str = "reduced"
-    #: half-angle of the horizontal heading cone of the reduced neighbourhood, degrees
-    cone_deg: float = 135.0
-    #: heuristic weight w >= 1 on C1n and C2n (1, as eq. 16 has none; ``weighted_astar`` is w > 1)
-    heuristic_weight: float = 1.0
-    #: ``current``: C1n, C2n weighted with the a, b in force at the voxel (eq. 16 as written);
-    #: ``smallest``: with the schedule's smallest a, b (an admissible bound of the scheduled cost)
-    heuristic_weights: str = "current"
-    #: key increment of a deferred expansion, in level cells of cost at the heuristic weights
-    restore_penalty_cells: float = 50.0
-    #: expansion budget; exhausting it ends the query with status ``timeout``
-    max_expansions: int = 200_000_000
-    #: measure the time term against the fleet's last arrival so far (eq. 10, 16)
-    fleet_coupled: bool = True
-
-    def __post_init__(self):
-        for key in ("a", "b", "a_end", "b_end"):
-            check_range(f"planner.{key}", getattr(self, key), 0.0, MAX_WEIGHT)
-        check(self.a > 0 or self.b > 0, "planner.a", self.a, f"a and b must not both be 0 (b={self.b!r})")
-        check(self.schedule in SCHEDULES, "planner.schedule", self.schedule, f"allowed: {', '.join(SCHEDULES)}")
-        if self.schedule == "linear":
-            check(self.a_end > 0 or self.b_end > 0, "planner.a_end", self.a_end,
-                  f"a_end and b_end must not both be 0 (b_end={self.b_end!r})")
-        check(self.neighbourhood in NEIGHBOURHOODS, "planner.neighbourhood", self.neighbourhood,
-              f"allowed: {', '.join(NEIGHBOURHOODS)}")
-        check_range("planner.cone_deg", self.cone_deg, 45.0, 180.0)
-        check_range("planner.heuristic_weight", self.heuristic_weight, 1.0, 100.0)
-        check(self.heuristic_weights in HEURISTIC_WEIGHTS, "planner.heuristic_weights", self.heuristic_weights,
-              f"allowed: {', '.join(HEURISTIC_WEIGHTS)}")
-        check_range("planner.restore_penalty_cells", self.restore_penalty_cells, 0.0, 1e6)
-        check_int("planner.max_expansions", self.max_expansions, 1, MAX_EXPANSIONS)
 
 
 class ImprovedAStar:

@@ -61,20 +61,18 @@ from __future__ import annotations
 import functools
 import itertools
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
 from uavfire._numba import borrowed, ctlz, cttz, njit, prefetch
-from uavfire.errors import check, check_int, check_range
 from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
-from uavfire.planners.astar import HEAP_START, MAX_EXPANSIONS
+from uavfire.planners.astar import HEAP_START
 from uavfire.planners.common import KernelCode, config_or_kwargs, octile_cells
 from uavfire.planners.heap import entry_heap_grow, entry_heap_new, entry_heap_pop_bottom_up, entry_heap_push
 from uavfire.problem import PlanResult, Problem, Status, finish_path, is_lattice
+from uavfire.planners.configs import (DIAGONAL_SLACK_CELLS, JUMP_SLACK_CELLS, MAX_SLACK_CELLS,  # noqa: F401 - re-exported
+                                      MOTION_MODEL, JPSConfig)
 
-#: the motion model JPS is defined for (docs/planners.md "jps")
-MOTION_MODEL = "grid26"
 #: two costs (cells) closer than this are the same sum of 1, sqrt 2, sqrt 3 in another order
 #: (distinct sums over city-sized paths differ by far more, ~1e-7)
 TIE_CELLS = 1e-9
@@ -301,8 +299,6 @@ def row_offsets(px: int, py: int) -> np.ndarray:
     around ``u``, each from its ``x - 1`` voxel, in block-bit order (``k = (dy + 1) + 3 (dz + 1)``)."""
     return np.array([_FRONT - 1 + dy * px + dz * px * py for dz in (-1, 0, 1) for dy in (-1, 0, 1)],
                     np.int64).view(np.uint64)
-
-
 
 
 @njit(inline="always")
@@ -844,35 +840,6 @@ def _rehash(old, new, gen):
 
 
 _OK, _RUNNING = int(KernelCode.OK), int(KernelCode.RUNNING)
-#: the default slack (cells): measured in docs/planners.md "jps"
-JUMP_SLACK_CELLS = 1e6
-DIAGONAL_SLACK_CELLS = 0.0
-MAX_SLACK_CELLS = 1e9
-
-
-@dataclass
-class JPSConfig:
-    """``conf/planner/jps.yaml``."""
-
-    name: str = "jps"
-    #: expansion budget (pops that expand a jump point); exhausting it ends the query with status ``timeout``
-    max_expansions: int = 200_000_000
-    #: a scan pushes the voxel it stands on once its f exceeds the expanded voxel's by more (cells)
-    jump_slack_cells: float = JUMP_SLACK_CELLS
-    #: the same for a diagonal scan's own steps (the straight scans it runs at each step have the cap above)
-    diagonal_slack_cells: float = DIAGONAL_SLACK_CELLS
-
-    def __post_init__(self):
-        check_int("planner.max_expansions", self.max_expansions, 1, MAX_EXPANSIONS)
-        check_range("planner.jump_slack_cells", self.jump_slack_cells, 0.0, MAX_SLACK_CELLS)
-        check_range("planner.diagonal_slack_cells", self.diagonal_slack_cells, 0.0, MAX_SLACK_CELLS)
-
-    def check_motion(self, model: str) -> None:
-        """Refuse a run whose move set is not ``grid26`` (JPS is defined for the 26 unit moves)."""
-        check(model == MOTION_MODEL, "motion.model", model,
-              f"planner=jps is defined for motion.model={MOTION_MODEL} only (the 26 unit moves; motion.model=auto "
-              f"is pitch_limited on a city): give motion.model={MOTION_MODEL}, or planner=astar for the "
-              f"pitch-limited lattice")
 
 
 class JPS:

@@ -34,18 +34,17 @@ from __future__ import annotations
 import math
 import time
 import weakref
-from dataclasses import dataclass
 
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.errors import check, check_int, check_range
 from uavfire.grid import MOVE_REQUIRED, VoxelGrid
 from uavfire.planners.astar import AStar
 from uavfire.planners.apf import sparse_components
-from uavfire.planners.common import ANYTIME_TIME_BUDGET_S, config_or_kwargs, converge_iteration
+from uavfire.planners.common import config_or_kwargs, converge_iteration
 from uavfire.problem import PlanResult, Problem, Status, finish_path, is_lattice
 from uavfire.validity import turn_ok, yaw_cos
+from uavfire.planners.configs import MAX_BUDGET_S, MAX_ITERATIONS, RRTStarConfig  # noqa: F401 - re-exported
 
 _EPS = 1e-9
 _NOCHAIN = np.empty(0, np.int64)
@@ -1111,52 +1110,6 @@ def held_voxels(problem: Problem, min_dur_s: float) -> np.ndarray:
 
 
 # -- planner ----------------------------------------------------------------------
-
-
-#: upper ends of the documented ranges (docs/planners.md "Allowed values")
-MAX_ITERATIONS = 10_000_000
-MAX_BUDGET_S = 3600.0
-
-
-@dataclass
-class RRTStarConfig:
-    """``conf/planner/rrt_star.yaml`` (see ``docs/planners.md``)."""
-
-    name: str = "rrt_star"
-    #: iteration cap (samples drawn); when it binds before the clock, runs are deterministic
-    max_iterations: int = 1_000_000
-    #: wall-clock budget per query (s), read between kernel chunks; the anytime planners' shared default
-    time_budget_s: float = ANYTIME_TIME_BUDGET_S
-    #: early stop: the best cost fell by at most converge_rtol (relative) over this many iterations (0: never)
-    converge_window: int = 10_000
-    #: early stop: relative improvement over converge_window iterations below which the search stops
-    converge_rtol: float = 1e-3
-    #: sample the informed set (Gammell et al. 2014) once a solution exists
-    informed: bool = True
-    #: find the first solution with RRT-Connect (two trees, greedy connection), then refine it with RRT*
-    connect: bool = True
-    #: steering step eta in cells (also the spatial-hash bucket edge and the radius cap)
-    step_cells: float = 12.0
-    #: probability of sampling the goal
-    goal_bias: float = 0.05
-    #: gamma as a multiple of Karaman & Frazzoli's lower bound gamma* (> 1 for their guarantee)
-    gamma_factor: float = 1.1
-    #: RNG seed, mixed with the start and goal voxels (deterministic per problem)
-    seed: int = 0
-
-    def __post_init__(self):
-        # the tree's arrays hold max_iterations + 2 nodes (about 150 B each, touched only
-        # as the tree grows): 10^7 is 1.5 GB
-        check_int("planner.max_iterations", self.max_iterations, 1, MAX_ITERATIONS)
-        check_range("planner.time_budget_s", self.time_budget_s, 0.0, MAX_BUDGET_S, lo_open=True)
-        check_int("planner.converge_window", self.converge_window, 0, MAX_ITERATIONS)
-        check_range("planner.converge_rtol", self.converge_rtol, 0.0, 1.0)
-        check(isinstance(self.informed, bool), "planner.informed", self.informed, "must be true or false")
-        check(isinstance(self.connect, bool), "planner.connect", self.connect, "must be true or false")
-        check_range("planner.step_cells", self.step_cells, 0.5, 1000.0)
-        check_range("planner.goal_bias", self.goal_bias, 0.0, 1.0, hi_open=True)
-        check_range("planner.gamma_factor", self.gamma_factor, 0.0, 100.0, lo_open=True)
-        check_int("planner.seed", self.seed, 0, 2**64 - 1)
 
 
 _GRID_FACTS: "weakref.WeakKeyDictionary[VoxelGrid, tuple]" = weakref.WeakKeyDictionary()

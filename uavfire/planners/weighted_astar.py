@@ -14,30 +14,11 @@ problem's motion model names).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
-from uavfire.errors import check_int, check_range
-from uavfire.planners.astar import MAX_EXPANSIONS
+
 from uavfire.planners.improved_astar import ImprovedAStar, ImprovedAStarConfig
 from uavfire.problem import PlanResult, Problem
-
-#: Largest heuristic weight accepted (beyond it the search is plain greedy best-first).
-MAX_W = 100.0
-
-
-@dataclass
-class WeightedAStarConfig:
-    """``conf/planner/weighted_astar.yaml``."""
-
-    name: str = "weighted_astar"
-    #: heuristic weight w in [1, 100]; the path costs at most w x the optimum
-    w: float = 1.15
-    #: expansion budget; exhausting it ends the query with status ``timeout``
-    max_expansions: int = 200_000_000
-
-    def __post_init__(self):
-        check_range("planner.w", self.w, 1.0, MAX_W)
-        check_int("planner.max_expansions", self.max_expansions, 1, MAX_EXPANSIONS)
+from uavfire.planners.configs import MAX_EXPANSIONS, MAX_W, WeightedAStarConfig  # noqa: F401 - re-exported
 
 
 class WeightedAStar:
