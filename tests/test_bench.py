@@ -76,3 +76,33 @@ def test_compose_and_resolve_in_process():
     with pytest.raises(ConfigError, match="reps=0"):
         resolve(compose(["reps=0"]))
     assert OmegaConf.select(cfg, "uav.ascent_mps") == 6.0
+
+
+def test_mode_probe_is_skipped_only_where_no_config_can_set_the_mode():
+    """``python -m uavfire.bench`` answers Hydra's ``hydra.mode`` probe without composing (0.3-0.5 s
+    of the cold start) unless an override or option could bring a config that sets the mode."""
+    from uavfire.bench import mode_needs_config
+
+    plain = ["planner=improved_astar", "city=dual", "reps=1", "days=1", "out=/tmp/x", "planner.a=2"]
+    assert not mode_needs_config(plain, plain) and not mode_needs_config(["fleet.size=3"], ["--multirun", "fleet.size=3"])
+    for o in ("hydra.mode=MULTIRUN", "+hydra.job.chdir=true", "++hydra.mode=RUN", "hydra/launcher=joblib",
+              "experiment=paper", "hydra.searchpath=[file:///x]", "~hydra.callbacks"):
+        assert mode_needs_config([*plain, o], [*plain, o]), o
+    for opt in (["--config-dir", "/x"], ["-cd=/x"], ["--config-name", "other"], ["-cp", "/x"]):
+        assert mode_needs_config(plain, [*opt, *plain]), opt
+
+
+def test_packaged_config_leaves_hydra_mode_unset():
+    """What the skipped probe relies on: uavfire's own config sets no ``hydra.mode``."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_module
+
+    from uavfire.config import CONF_MODULE, register
+
+    register()
+    with initialize_config_module(config_module=CONF_MODULE, version_base="1.3"):
+        for city in ("small", "dual"):
+            for planner in ("astar", "improved_astar", "jps"):
+                cfg = hydra_compose(config_name="config", overrides=[f"city={city}", f"planner={planner}"],
+                                    return_hydra_config=True)
+                assert cfg.hydra.mode is None

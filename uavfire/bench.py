@@ -336,6 +336,52 @@ def main(cfg: DictConfig) -> None:
     log.info("done: %d run(s) written, %d already present, out=%s", len(summaries) - skipped, skipped, cfg.out)
 
 
+#: command-line options that add or replace config files (one of them could set ``hydra.mode``)
+_CONFIG_OPTIONS = ("--config-dir", "-cd", "--config-path", "-cp", "--config-name", "-cn")
+
+
+def mode_needs_config(overrides, argv) -> bool:
+    """Whether a command's ``hydra.mode`` could come from its config, not only from ``--multirun``.
+
+    Only a ``hydra...`` or ``experiment=`` override (``hydra.mode=``, ``hydra.searchpath=``, an
+    experiment file, which is ``@package _global_``) or an option that adds or replaces config
+    files can set it: uavfire's own ``conf/config.yaml`` leaves it unset (tests/test_bench.py
+    checks), and its group options are packaged under their group, never under ``hydra``.
+    """
+    if any(a.split("=", 1)[0] in _CONFIG_OPTIONS for a in argv):
+        return True
+    for o in overrides:
+        key = o.split("=", 1)[0].lstrip("+~")
+        if key.split(".", 1)[0].split("/", 1)[0] in ("hydra", "experiment"):
+            return True
+    return False
+
+
+def _probe_mode_only_when_needed() -> None:
+    """Skip Hydra's first composition of a command whose ``hydra.mode`` no config can set.
+
+    Hydra composes every command twice: once to read ``hydra.mode`` (``Hydra.get_mode``), then
+    to run it; a composition costs 0.3-0.5 s, a tenth of a single run's cold start to its first
+    plan (docs/benchmarks.md). ``get_mode`` returns None when the config leaves the mode unset,
+    and Hydra then takes it from ``--multirun``, so answering None without composing changes
+    nothing unless :func:`mode_needs_config` says a config could set it. A bad override still
+    fails, in the composition that runs the command, with the same message.
+    """
+    from hydra._internal.hydra import Hydra
+
+    if getattr(Hydra.get_mode, "_uavfire", False):
+        return
+    probe = Hydra.get_mode
+
+    def get_mode(self, config_name, overrides):
+        if mode_needs_config(overrides, sys.argv[1:]):
+            return probe(self, config_name, overrides)
+        return None
+
+    get_mode._uavfire = True
+    Hydra.get_mode = get_mode
+
+
 def cli() -> None:
     """``python -m uavfire.bench``: :func:`main`, with bad input exiting 2 wherever it is found.
 
@@ -345,6 +391,7 @@ def cli() -> None:
     too, so it exits 2 here like every other refusal; an exit 1 after composition
     (a multirun with failed jobs) is left alone.
     """
+    _probe_mode_only_when_needed()
     try:
         main()
     except SystemExit as exc:
