@@ -124,10 +124,21 @@ def register() -> None:
     if not OmegaConf.has_resolver("uavfire.unique"):
         OmegaConf.register_new_resolver("uavfire.unique", unique_id, use_cache=True)
     cs = ConfigStore.instance()
-    cs.store(name="config_schema", node=Config)
+    # a schema already stored is not converted again (about 5 ms each): ``python -m uavfire.bench``
+    # runs bench.py twice, as __main__ and as the module of its Hydra callback (the cold start)
+    if not _stored(cs, None, "config_schema", Config):
+        cs.store(name="config_schema", node=Config)
     for group, schemas in _group_schemas().items():
         for name, node in schemas.items():
-            cs.store(group=group, name=name, node=node)
+            if not _stored(cs, group, name, node):
+                cs.store(group=group, name=name, node=node)
+
+
+def _stored(cs: ConfigStore, group: str | None, name: str, schema) -> bool:
+    """Whether ``cs`` holds ``group/name`` as a structured config of ``schema``."""
+    cur = cs.repo if group is None else cs.repo.get(group)
+    node = cur.get(f"{name}.yaml") if isinstance(cur, dict) else None
+    return node is not None and OmegaConf.get_type(node.node) is schema
 
 
 def resolve(cfg: DictConfig) -> Config:
