@@ -15,7 +15,7 @@ JOBS   ?= $(shell nproc)
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
 .DEFAULT_GOAL := help
-.PHONY: help install install-ray lock test sweep weights contested bench bench-check bench-baseline bench-peers report check movingai clean
+.PHONY: help install pyc install-ray lock test sweep weights contested bench bench-check bench-baseline bench-peers report check movingai clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-15s %s\n", $$1, $$2}'
@@ -26,12 +26,22 @@ help: ## list the targets
 UV     := $(VENV)/bin/uv
 UVPIP  := $(UV) pip install --quiet --compile-bytecode --python $(PY) -c requirements.lock
 
+# ... and uavfire's own bytecode, which an editable install leaves to the first import: with
+# PYTHONDONTWRITEBYTECODE every process compiled the package again (0.2 s of the cold start to the
+# first plan, docs/benchmarks.md). checked-hash: a file is used only while its source's hash matches,
+# so an edited module compiles in memory as before, never runs stale (`make pyc` refreshes them all)
+PYC    := $(PY) -m compileall -q --invalidation-mode checked-hash uavfire
+
 install: $(STAMP) ## create .venv and install uavfire (editable) with its test and osm extras, at the locked versions
 $(STAMP): pyproject.toml requirements.lock
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet -c requirements.lock uv
 	$(UVPIP) -e '.[test,osm]'
+	$(PYC)
 	touch $(STAMP)
+
+pyc: install ## compile uavfire's bytecode again (after edits; install does it once)
+	$(PYC)
 
 install-ray: install ## add the ray extra (hydra-ray-launcher and Ray, about 1 GB) at the locked versions
 	$(UVPIP) -e '.[test,osm,ray]'
