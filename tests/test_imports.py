@@ -176,8 +176,10 @@ def test_errors_module_is_the_bottom():
 #: what the path to a run's first plan imports (``python -m uavfire.bench planner=improved_astar
 #: city=dual``: bench.run, experiment.run_experiment, the city and fire builders, the mission) ...
 FIRST_PLAN_IMPORTS = """
+import gc
 import sys
 import uavfire.bench
+assert gc.isenabled(), "importing uavfire.bench stopped the garbage collector (only the command may)"
 from uavfire import experiment, mission, results
 from uavfire.city import build_city
 from uavfire.fire import sample_fires

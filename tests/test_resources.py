@@ -35,3 +35,24 @@ def test_a_search_touches_only_the_pages_it_reaches():
     assert r.ok
     spanned_mb = 13 * grid.occ.size / 2**20
     assert peak_rss_mb() - before < 0.25 * spanned_mb
+
+
+def test_hold_and_release_gc():
+    """The cold start's collector hold (uavfire.bench as a command): release restarts only what hold stopped."""
+    import gc
+
+    from uavfire import resources
+
+    assert gc.isenabled()
+    resources.release_gc()  # nothing held: a no-op
+    assert gc.isenabled()
+    try:
+        resources.hold_gc()
+        assert not gc.isenabled()
+        resources.release_gc()
+        assert gc.isenabled() and gc.get_freeze_count() > 0
+        resources.release_gc()
+        assert gc.isenabled()
+    finally:
+        gc.unfreeze()
+        gc.enable()

@@ -8,6 +8,11 @@ key), runs the experiment and writes its rows to the results store under ``out``
 
 from __future__ import annotations
 
+from uavfire.resources import hold_gc, release_gc
+
+if __name__ == "__main__":  # the command, not an import: no collections among its imports (hold_gc)
+    hold_gc()
+
 import copy
 import json
 import logging
@@ -47,6 +52,7 @@ def run(cfg: DictConfig) -> list[dict]:
     from uavfire.io.movingai import MapFormatError
     from uavfire.results import ResultStore
 
+    release_gc()  # imports and composition done (hold_gc)
     c = resolve(cfg)
     config = OmegaConf.to_container(cfg, resolve=True)
     config.pop("hydra", None)
@@ -202,6 +208,7 @@ class SweepReport(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
         global _composed
         _composed = True
+        release_gc()  # a sweep's parent collects as usual (its jobs may run elsewhere, never calling run)
         _compose_representatives_only()
         jobs.install()  # the joblib launcher composes each group signature once per worker
         # the swept keys are checked per job; everything else can fail before any job runs

@@ -9,6 +9,7 @@ file is not writable, the lifetime peak is what can be measured, and the manifes
 
 from __future__ import annotations
 
+import gc
 import resource
 import sys
 from pathlib import Path
@@ -53,3 +54,35 @@ def process_age_s() -> float | None:
         return max(0.0, uptime_s - start_ticks / os.sysconf("SC_CLK_TCK"))
     except (OSError, ValueError, IndexError):
         return None
+
+
+#: whether :func:`hold_gc` stopped the cyclic garbage collector (and :func:`release_gc` has not restarted it)
+_GC_HELD = False
+
+
+def hold_gc() -> None:
+    """Stop the cyclic garbage collector until :func:`release_gc` (the cold start of a run).
+
+    ``python -m uavfire.bench`` imports and composes some 10^5 objects that live as long as the
+    process; the collections that walk them while they are made cost it about 0.2 s before its
+    first plan (docs/benchmarks.md). Called by the command only, never on import.
+    """
+    global _GC_HELD
+    if gc.isenabled():
+        gc.disable()
+        _GC_HELD = True
+
+
+def release_gc() -> None:
+    """Restart the collector :func:`hold_gc` stopped (a no-op otherwise).
+
+    One collection frees the garbage made meanwhile (about 12,000 objects of 136,000 after a
+    composition); what is left (modules, classes, schemas: alive until the process ends) is
+    frozen (:func:`gc.freeze`), so later collections no longer walk it.
+    """
+    global _GC_HELD
+    if _GC_HELD:
+        _GC_HELD = False
+        gc.collect()
+        gc.freeze()
+        gc.enable()
