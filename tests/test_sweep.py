@@ -71,6 +71,15 @@ def test_a_failing_job_does_not_stop_the_others(tmp_path):
     assert len(ResultStore(tmp_path).runs()) == 1
 
 
+def test_a_failing_job_of_a_joblib_sweep_exits_1_not_2(tmp_path):
+    # the sweep's parent only runs the callback (the module uavfire.bench, not __main__):
+    # a failed job after composition is exit 1, as with the basic launcher, not bad input
+    p = bench("--multirun", "experiment=smoke", "planner=astar", "seed=0", "days=1,-1", "hydra/launcher=joblib",
+              "hydra.launcher.n_jobs=2", f"out={tmp_path}", cwd=tmp_path)
+    assert p.returncode == 1, p.stderr
+    assert "sweep: 1 job(s) failed" in p.stderr and "days=-1.0 is not allowed" in p.stderr
+
+
 def test_bad_base_config_stops_the_sweep_before_any_job(tmp_path):
     p = bench("--multirun", "experiment=smoke", "reps=0", f"out={tmp_path / 'res'}", cwd=tmp_path)
     assert p.returncode == 2 and "reps=0 is not allowed" in p.stderr

@@ -8,6 +8,11 @@ key), runs the experiment and writes its rows to the results store under ``out``
 
 from __future__ import annotations
 
+from uavfire.resources import hold_gc, release_gc
+
+if __name__ == "__main__":  # the command, not an import: no collections among its imports (hold_gc)
+    hold_gc()
+
 import copy
 import json
 import logging
@@ -47,6 +52,7 @@ def run(cfg: DictConfig) -> list[dict]:
     from uavfire.io.movingai import MapFormatError
     from uavfire.results import ResultStore
 
+    release_gc()  # imports and composition done (hold_gc)
     c = resolve(cfg)
     config = OmegaConf.to_container(cfg, resolve=True)
     config.pop("hydra", None)
@@ -241,6 +247,7 @@ class SweepReport(Callback):
         global _composed, _sweep_root
         _composed = True
         _sweep_root = _first_existing(Path(config.hydra.sweep.dir))
+        release_gc()  # a sweep's parent collects as usual (its jobs may run elsewhere, never calling run)
         _compose_representatives_only()
         jobs.install()  # the joblib launcher composes each group signature once per worker
         # the swept keys are checked per job; everything else can fail before any job runs
@@ -375,6 +382,63 @@ def main(cfg: DictConfig) -> None:
     log.info("done: %d run(s) written, %d already present, out=%s", len(summaries) - skipped, skipped, cfg.out)
 
 
+#: command-line options that add or replace config files (one of them could set ``hydra.mode``)
+_CONFIG_OPTIONS = ("--config-dir", "-cd", "--config-path", "-cp", "--config-name", "-cn")
+
+
+def mode_needs_config(overrides, argv) -> bool:
+    """Whether a command's ``hydra.mode`` could come from its config, not only from ``--multirun``.
+
+    Only a ``hydra...`` or ``experiment=`` override (``hydra.mode=``, ``hydra.searchpath=``, an
+    experiment file, which is ``@package _global_``) or an option that adds or replaces config
+    files can set it: uavfire's own ``conf/config.yaml`` leaves it unset (tests/test_bench.py
+    checks), and its group options are packaged under their group, never under ``hydra``.
+    """
+    if any(a.split("=", 1)[0] in _CONFIG_OPTIONS for a in argv):
+        return True
+    for o in overrides:
+        key = o.split("=", 1)[0].lstrip("+~")
+        if key.split(".", 1)[0].split("/", 1)[0] in ("hydra", "experiment"):
+            return True
+    return False
+
+
+def _probe_mode_only_when_needed() -> None:
+    """Skip Hydra's first composition of a command whose ``hydra.mode`` no config can set.
+
+    Hydra composes every command twice: once to read ``hydra.mode`` (``Hydra.get_mode``), then
+    to run it; a composition costs 0.3-0.5 s, a tenth of a single run's cold start to its first
+    plan (docs/benchmarks.md). ``get_mode`` returns None when the config leaves the mode unset,
+    and Hydra then takes it from ``--multirun``, so answering None without composing changes
+    nothing unless :func:`mode_needs_config` says a config could set it. A bad override still
+    fails, in the composition that runs the command, with the same message.
+    """
+    from hydra._internal.hydra import Hydra
+
+    if getattr(Hydra.get_mode, "_uavfire", False):
+        return
+    probe = Hydra.get_mode
+
+    def get_mode(self, config_name, overrides):
+        if mode_needs_config(overrides, sys.argv[1:]):
+            return probe(self, config_name, overrides)
+        return None
+
+    get_mode._uavfire = True
+    Hydra.get_mode = get_mode
+
+
+def _was_composed() -> bool:
+    """Whether Hydra composed a config and handed it to us, as either copy of this module saw it.
+
+    ``python -m uavfire.bench`` runs this file twice: as ``__main__`` (:func:`cli`, and
+    :func:`main` in a single run or a basic-launcher sweep) and as ``uavfire.bench``, the
+    module of the :class:`SweepReport` callback, which is all a joblib sweep's parent runs.
+    """
+    mod = sys.modules.get("uavfire.bench")
+    return _composed or bool(getattr(mod, "_composed", False))
+
+
 def cli() -> None:
     """``python -m uavfire.bench``: :func:`main`, with bad input exiting 2 wherever it is found.
 
@@ -384,10 +448,11 @@ def cli() -> None:
     too, so it exits 2 here like every other refusal; an exit 1 after composition
     (a multirun with failed jobs) is left alone.
     """
+    _probe_mode_only_when_needed()
     try:
         main()
     except SystemExit as exc:
-        if exc.code == 1 and not _composed:
+        if exc.code == 1 and not _was_composed():
             sys.exit(2)
         raise
 
