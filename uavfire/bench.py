@@ -191,12 +191,14 @@ def _validate_representatives(sweeper, batch) -> None:
 
     loader = sweeper.hydra_context.config_loader
     composer = JobComposer(loader)
+    global _composed
     try:
         for job in representative_jobs(batch, loader.repository.group_exists):
             composer.compose(sweeper.config, list(job))
     except BaseException:
         _remove_refused_sweep(sweeper.config.hydra.sweep.dir)
         raise
+    _composed = True  # every job composes: a failure from now on is a job's (exit 1), not bad input
 
 
 #: the first directory above a multirun's sweep directory that existed when it started
@@ -245,7 +247,6 @@ class SweepReport(Callback):
 
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
         global _composed, _sweep_root
-        _composed = True
         _sweep_root = _first_existing(Path(config.hydra.sweep.dir))
         release_gc()  # a sweep's parent collects as usual (its jobs may run elsewhere, never calling run)
         _compose_representatives_only()
@@ -262,6 +263,8 @@ class SweepReport(Callback):
             log.error("%s", exc)
             sys.exit(2)
         total = sweep_size(config)
+        if total is None:  # another sweeper: its jobs are composed without our check (below)
+            _composed = True
         write_text(json.dumps({"start": time.time(), "jobs": total}), _progress_dir(config.hydra.sweep.dir) / "sweep.json")
         if total is not None:
             log.info("sweep: %d jobs", total)
