@@ -12,8 +12,8 @@ from a copy of it, with the same function applying the job's value overrides and
 same bookkeeping Hydra does (``hydra.overrides.task``, ``hydra.job.override_dirname``).
 ``tests/test_sweep.py`` checks that the result equals Hydra's own composition.
 
-:func:`execute_job` is the joblib launcher's job function with the composer in place of
-``load_sweep_config``; :func:`install` puts it in the launcher (this process, whose
+:func:`execute_job` runs the joblib launcher's job function with the composer in place of
+the loader's ``load_sweep_config``; :func:`install` puts it in the launcher (this process, whose
 workers unpickle it by reference). The composed config does not change; only the time.
 """
 
@@ -79,7 +79,8 @@ class JobComposer:
         key = self._key(config_name, parsed, values)
         template = _templates.get(key)
         if template is None:
-            cfg = self.loader.load_sweep_config(master, list(sweep_overrides))
+            # the class's method: a job's loader has compose() installed as its own (execute_job)
+            cfg = type(self.loader).load_sweep_config(self.loader, master, list(sweep_overrides))
             if len(_templates) >= _TEMPLATE_CAP:
                 _templates.clear()
             _templates[key] = copy.deepcopy(cfg)
@@ -99,20 +100,13 @@ class JobComposer:
 
 def execute_job(idx: int, overrides, hydra_context, config: DictConfig, task_function,
                 singleton_state: dict[Any, Any]):
-    """``hydra_joblib_launcher._core.execute_job`` composing with :class:`JobComposer`."""
-    from hydra.core.hydra_config import HydraConfig
-    from hydra.core.singleton import Singleton
-    from hydra.core.utils import run_job, setup_globals
+    """The joblib launcher's own job function, with this job's loader composing by :class:`JobComposer`."""
+    from hydra_plugins.hydra_joblib_launcher import _core
 
-    setup_globals()
-    Singleton.set_state(singleton_state)
-    sweep_config = JobComposer(hydra_context.config_loader).compose(config, list(overrides))
-    with open_dict(sweep_config):
-        sweep_config.hydra.job.id = f"{sweep_config.hydra.job.name}_{idx}"
-        sweep_config.hydra.job.num = idx
-    HydraConfig.instance().set_config(sweep_config)
-    return run_job(hydra_context=hydra_context, config=sweep_config, task_function=task_function,
-                   job_dir_key="hydra.sweep.dir", job_subdir_key="hydra.sweep.subdir")
+    loader = hydra_context.config_loader  # unpickled for this job: the attribute dies with it
+    loader.load_sweep_config = JobComposer(loader).compose
+    hydras = getattr(_core, "_hydra_execute_job", _core.execute_job)  # a worker never ran install()
+    return hydras(idx, overrides, hydra_context, config, task_function, singleton_state)
 
 
 def install() -> None:
@@ -127,4 +121,6 @@ def install() -> None:
         from hydra_plugins.hydra_joblib_launcher import _core
     except ImportError:  # another launcher: Hydra's own composition
         return
-    _core.execute_job = execute_job
+    if _core.execute_job is not execute_job:
+        _core._hydra_execute_job = _core.execute_job
+        _core.execute_job = execute_job
