@@ -38,7 +38,7 @@ TARGET_STATES_PER_S = 1.0e6
 @pytest.fixture(scope="module")
 def legs():
     """The 8 SIPP legs of the first fire: each with the reservations ``plan_fleet`` searched it against."""
-    import uavfire.fleet.plan as fleet_plan
+    import uavfire.fleet.sipp as sipp_mod  # plan_fleet imports sipp_plan from it at each SIPP leg
 
     cfg = resolve(compose(["city=small", "seed=0", "days=7"]))
     sc = city_scenario(cfg, 0)
@@ -54,7 +54,7 @@ def legs():
         return out
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(fleet_plan, "sipp_plan", spy)
+        mp.setattr(sipp_mod, "sipp_plan", spy)
         fr = plan_fleet(air.plan_grid, air.base, m.goal, air.uav, fc, a, motion=air.motion,
                         takeoff_top_z=air.takeoff_top_z)
     assert fr.ok, fr.message
