@@ -638,3 +638,36 @@ def test_other_uavs_stations_are_obstacles_and_passing_flights_are_not():
     # without the reservations the path runs through the station's surroundings
     free = RRTStar(max_iterations=5000, time_budget_s=600.0, converge_window=0).plan(Problem(grid, p.start, p.goal))
     assert free.ok and any(tuple(v) in held for v in free.path)
+
+
+@settings(max_examples=300, deadline=None)
+@given(it=st.integers(0, 10**6), chunk=st.integers(1, 4096), cap=st.integers(1, 2 * 10**6),
+       elapsed=st.floats(0.0, 5.0), budget=st.floats(1e-3, 5.0))
+def test_chunk_end_cuts_the_last_chunk_to_the_budget(it, chunk, cap, elapsed, budget):
+    """A kernel call never passes the iteration cap nor runs more than ``chunk`` iterations; far from
+    the budget it runs a whole chunk, near it only what the rest of the budget holds at the rate so far
+    (never fewer than MIN_CHUNK), so a leg's overrun is a fraction of a chunk."""
+    from uavfire.planners.rrt_star import MIN_CHUNK, chunk_end
+
+    it = min(it, cap - 1)
+    end = chunk_end(it, chunk, cap, elapsed, budget)
+    assert it < end <= min(it + chunk, cap)
+    if it == 0 or elapsed == 0.0:
+        assert end == min(it + chunk, cap)  # no rate measured yet: the whole chunk
+        return
+    rate = it / elapsed
+    left = (budget - elapsed) * rate  # iterations the rest of the budget holds
+    if left >= chunk:
+        assert end == min(it + chunk, cap)
+    else:
+        assert end - it <= max(MIN_CHUNK, math.floor(left) + 1) or end == cap
+        assert end - it >= min(MIN_CHUNK, chunk) or end == cap  # never a call of a few iterations
+
+
+def test_chunk_end_without_a_clock_budget_runs_whole_chunks():
+    from uavfire.planners.rrt_star import chunk_end
+
+    assert chunk_end(4096, 2048, 10**6, 0.5, math.inf) == 6144
+    assert chunk_end(4096, 2048, 5000, 0.5, math.inf) == 5000
+    # 0.19 s of a 0.2 s budget spent at 20,480 iterations/s: 205 iterations left
+    assert chunk_end(3891, 2048, 10**6, 0.19, 0.2) == 3891 + int(0.01 * 3891 / 0.19) + 1

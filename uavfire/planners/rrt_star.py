@@ -1175,6 +1175,28 @@ def problem_seed(seed: int, start, goal) -> int:
     return h
 
 
+#: the fewest iterations a kernel call runs when the budget is nearly spent (a call's own cost is ~0.1 ms)
+MIN_CHUNK = 64
+
+
+def chunk_end(it: int, chunk: int, max_iterations: int, elapsed_s: float, budget_s: float) -> int:
+    """The iteration at which the next kernel call stops: ``chunk`` iterations on, fewer near the budget.
+
+    The clock is read between kernel calls only. A fixed chunk of 2048 iterations (about 30 ms
+    on the city grids) overran the 0.2 s budget by about half a chunk per leg (the paper sweep's
+    RRT* legs took a median 0.215 s). Past the first chunk, the rest of the budget at the rate
+    measured so far (``it / elapsed_s``) bounds the call, at least :data:`MIN_CHUNK` iterations;
+    the rate of the calls so far is a fair guess, since an iteration's cost grows only with the
+    logarithm of the tree. An iteration cap ``max_iterations`` always holds exactly.
+    """
+    end = it + chunk
+    if it > 0 and elapsed_s > 0.0 and math.isfinite(budget_s):
+        left = (budget_s - elapsed_s) * (it / elapsed_s)  # may be huge (a tiny elapsed) or negative
+        if left < chunk:
+            end = it + min(chunk, max(MIN_CHUNK, int(left) + 1 if left > 0.0 else 0))
+    return min(end, max_iterations)
+
+
 class RRTStar:
     """RRT* planner (continuous, anytime; cost = path length, eq. 6).
 
@@ -1354,7 +1376,7 @@ class RRTStar:
         # the budget is shared: a first solution found at its end leaves no refinement
         timed_out = timed_out or (it > 0 and time.perf_counter() - t_start >= c.time_budget_s)
         while it < c.max_iterations and not timed_out:
-            end = min(it + self.chunk, c.max_iterations)
+            end = chunk_end(it, self.chunk, c.max_iterations, time.perf_counter() - t_start, c.time_budget_s)
             trace = _room(trace, end)
             it = _rrt_chunk(pg.occ, pg.px, pg.py, nx, ny, nz, gpt[0], gpt[1], gpt[2], eta, gamma, float(c.goal_bias),
                             rng, pos, parent, cost, child, sib_next, sib_prev, dgoal, head, bhead, bnext, bbox,
@@ -1451,7 +1473,7 @@ class RRTStar:
         level = 0
         timed_out = False
         while it < c.max_iterations:
-            end = min(it + self.bound_chunk, c.max_iterations)
+            end = chunk_end(it, self.bound_chunk, c.max_iterations, time.perf_counter() - t_start, c.time_budget_s)
             # the cost bound of this chunk's samples: 1.25, 1.5, 2, 3, 5, 9, ... x the straight line
             bound = cmin * (1.0 + 0.25 * 2.0 ** level) if level < self.bound_levels and cmin > 0 else np.inf
             level += 1
