@@ -3,8 +3,9 @@
 Run: ``.venv/bin/python -m pytest benchmarks/bench_planners.py -s`` (the numbers the issue
 asks for are printed and stored in each benchmark's ``extra_info``).
 
-- improved A* vs exact A* on the MovingAI Simple.3dmap scenarios and on a synthetic
-  city-like grid: expansion ratio (sum, per-mission mean and median) and length / time gap.
+- improved A* and weighted A* vs exact A* on the MovingAI Simple.3dmap scenarios (and improved
+  A* on a synthetic city-like grid): expansion ratio (sum, per-mission mean and median) and
+  length / time gap; weighted A* (the former improved A* default) holds the issue 4 target.
 - RRT* iterations per second on a synthetic 1-million-voxel city-like grid.
 - APF ms per mission across a synthetic large city (6.4 M voxels); the distance field
   and component labels are built once per grid and timed separately.
@@ -23,6 +24,7 @@ from uavfire.planners.astar import AStar
 from uavfire.planners.common import free_components
 from uavfire.planners.improved_astar import ImprovedAStar
 from uavfire.planners.rrt_star import RRTStar
+from uavfire.planners.weighted_astar import WeightedAStar
 from uavfire.problem import Problem
 
 
@@ -87,19 +89,31 @@ def city1m():
 
 
 @pytest.mark.parametrize("variant", [
-    dict(),  # the yaml defaults: a=1, b=0, reduced, w=1.5
+    dict(),  # eq. 16 as written (the config defaults): a 1 -> 0.5, b 0 -> 11.5, reduced neighbourhood, w = 1
     dict(b=5.0),  # time weighted (1 s = 5 m)
     dict(schedule="linear", a=1.0, b=0.0, a_end=0.5, b_end=10.0),
 ], ids=["default", "time_b5", "linear_schedule"])
 def test_improved_astar_movingai(benchmark, simple, variant):
+    """Improved A* against exact A* on Simple.3dmap: the gaps are measured, not targets (eq. 16 is a
+    different objective, not a faster search; docs/planners.md)."""
     problems, ref = simple
     planner = ImprovedAStar(**variant)
     planner.plan(problems[0])
     stats = benchmark.pedantic(compare, args=(problems, planner, ref), rounds=1, iterations=1)
     benchmark.extra_info.update(stats)
     print("\nimproved_astar Simple.3dmap", variant, {k: round(v, 3) for k, v in stats.items()})
-    if not variant:
-        assert stats["expansion_ratio_mean"] >= 3.0 and stats["length_gap_mean_pct"] < 3.0
+
+
+def test_weighted_astar_movingai(benchmark, simple):
+    """The former improved A* default, now ``weighted_astar`` (w = 1.15): the issue 4 target, at least
+    3x fewer expansions than exact A* at a mean length gap under 3 %."""
+    problems, ref = simple
+    planner = WeightedAStar()
+    planner.plan(problems[0])
+    stats = benchmark.pedantic(compare, args=(problems, planner, ref), rounds=1, iterations=1)
+    benchmark.extra_info.update(stats)
+    print("\nweighted_astar Simple.3dmap", {k: round(v, 3) for k, v in stats.items()})
+    assert stats["expansion_ratio_mean"] >= 3.0 and stats["length_gap_mean_pct"] < 3.0
 
 
 def test_improved_astar_city(benchmark, city1m):
