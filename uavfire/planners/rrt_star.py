@@ -1185,9 +1185,12 @@ def chunk_end(it: int, chunk: int, max_iterations: int, elapsed_s: float, budget
     The clock is read between kernel calls only. A fixed chunk of 2048 iterations (about 30 ms
     on the city grids) overran the 0.2 s budget by about half a chunk per leg (the paper sweep's
     RRT* legs took a median 0.215 s). Past the first chunk, the rest of the budget at the rate
-    measured so far (``it / elapsed_s``) bounds the call, at least :data:`MIN_CHUNK` iterations;
-    the rate of the calls so far is a fair guess, since an iteration's cost grows only with the
-    logarithm of the tree. An iteration cap ``max_iterations`` always holds exactly.
+    measured so far (``it / elapsed_s``) bounds the call, at least :data:`MIN_CHUNK` iterations.
+    Iterations get dearer as the tree grows (more near nodes), so the rate so far overestimates
+    the next call's and the call may still end a little past the budget; the next clock read
+    then stops the search. In the first-solution search a cut chunk also raises its cost bound
+    one level sooner, which only matters in the last chunk before the budget. An iteration cap
+    ``max_iterations`` always holds exactly.
     """
     end = it + chunk
     if it > 0 and elapsed_s > 0.0 and math.isfinite(budget_s):
