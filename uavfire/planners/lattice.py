@@ -300,11 +300,47 @@ def _h_now(ddx, ddy, ddz, Wl, Wt, W0, W1, fold_z, p, a, b, hw, coupled, t_so_far
     return hw * h
 
 
+@njit(inline="always")
+def gauge_h8z(ddx, ddy, ddz, wx, wy, wz, fold_z):
+    """:func:`gauge_h` 8 vertices at a time (:func:`gauge_h8`), folded in z or not (``ddz`` signed):
+    the same value to the bit (each vertex's sum rounded as in :func:`gauge_h`, the max exact)."""
+    ax = abs(ddx)
+    ay = abs(ddy)
+    if ay > ax:
+        ax, ay = ay, ax
+    fx = np.float64(ax)
+    fy = np.float64(ay)
+    fz = np.float64(abs(ddz) if fold_z else ddz)
+    h = 0.0
+    for k in range(0, wx.shape[0], 8):
+        h = max(h, max_dot3_8(wx, wy, wz, k, fx, fy, fz))
+    return h
+
+
+@njit(inline="always")
+def _h_now8(ddx, ddy, ddz, lx, ly, lz, tx_, ty_, tz_, x0, y0, z0, x1, y1, z1, fold_z, p, a, b, hw, coupled,
+            t_so_far, last_c):
+    """:func:`_h_now` with its gauges ``Wl, Wt, W0, W1`` as lanes (:func:`gauge_lanes`: ``lx, ly, lz``
+    ..., :func:`gauge_h8z`): the same value to the bit, the same operations in the same order."""
+    if coupled:
+        h = 0.0
+        if a > 0.0:
+            h += a * gauge_h8z(ddx, ddy, ddz, lx, ly, lz, True)
+        if b > 0.0:
+            h += b * max(0.0, t_so_far + gauge_h8z(ddx, ddy, ddz, tx_, ty_, tz_, False) - last_c)
+        return hw * h
+    h = gauge_h8z(ddx, ddy, ddz, x0, y0, z0, fold_z)
+    if p > 0.0:
+        h = (1.0 - p) * h + p * gauge_h8z(ddx, ddy, ddz, x1, y1, z1, fold_z)
+    return hw * h
+
+
 @njit
 def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf, hgv, size, expansions, deferred,
                    delta, req, reach, row_dy, row_dz, len_c, time_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
-                   W, fold_z, a0, b0, a1, b1, linear, c0, reduced, cos_cone, penalty,
-                   coupled, last_c, Wt, wb, gt, turn_ok, h_now, Wl, W0, W1, hw, vclear):
+                   W8, fold_z, a0, b0, a1, b1, linear, c0, reduced, cos_cone, penalty,
+                   coupled, last_c, Wt8, wb, gt, succ, nsucc, lvl, nlvl, h_now, Wl8, W08, W18, hw, vclear,
+                   blocked, cand, rel, relg, chn):
     """Search from padded index ``s`` to ``t`` over a move set, resumable.
 
     Parameters
@@ -354,8 +390,10 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
         Vertical moves legal everywhere (hover-climb option).
     take_top_z : int
         Highest padded layer a vertical move may reach in the start's column.
-    W : float64[k, 3]
-        Folded vertices of the heuristic (:func:`gauge`), the heuristic weight included.
+    W8 : float64[3, 8 j]
+        Folded vertices of the heuristic (:func:`gauge`), the heuristic weight included, as
+        lanes (:func:`gauge_lanes`, evaluated by :func:`gauge_h8z`: the values of
+        :func:`gauge_h` to the bit).
     fold_z : bool
         The costs are symmetric in z: fold ``dz`` too (:func:`gauge_h`).
     a0, b0, a1, b1, linear, c0 : float, float, float, float, bool, float
@@ -377,30 +415,36 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
         lies past ``last_c``, so the sum is how much this flight delays the fleet.
     last_c : float
         The fleet's last arrival so far, relative to this flight's start (kernel units).
-    Wt : float64[k, 3]
-        Unweighted time gauge (for the coupled bound); ``wb`` its weight ``w min b``.
+    Wt8 : float64[3, 8 j]
+        Unweighted time gauge (for the coupled bound), as lanes; ``wb`` its weight ``w min b``.
     gt : float64[:]
         Per-voxel flight time so far (used only when ``coupled``; size 1 otherwise).
-    turn_ok : bool[m, m]
-        Whether move ``m`` may follow move ``k`` (``turn_ok[k, m]``): the horizontal
-        turn between them is within the yaw limit (eq. 14). A voxel keeps one label
-        (the move that reached it first at its best cost), so with a yaw limit the
-        search is restricted, not exact in (voxel, heading) space; all-True tables
-        give the plain search.
+    succ : uint64[m + 1, m], nsucc : int64[m + 1]
+        The moves that may follow move ``k`` (:meth:`LatticeTables.successors`, in move
+        order; row ``m`` the start's): the horizontal turn between them is within the yaw
+        limit (eq. 14). A voxel keeps one label (the move that reached it first at its best
+        cost), so with a yaw limit the search is restricted, not exact in (voxel, heading)
+        space; without a limit every row holds every move.
+    lvl : uint64[m + 1, m], nlvl : int64[m + 1]
+        ``succ`` without the vertical moves (:meth:`LatticeTables.level_successors`): the
+        candidates of an expansion in open air outside the exempt columns.
     h_now : bool
         eq. 16 as written: the bounds still to go, ``C1n`` (length gauge ``Wl``) and
         ``C2n`` (time gauge ``Wt``, past ``last_c`` when ``coupled``), weighted by the
         ``a`` and ``b`` in force at the voxel's own progress, times ``hw``. Not a lower
         bound of the scheduled cost still to pay (the later ``a`` is smaller), so the
         search is greedier than with ``W``, which uses the schedule's smallest weights.
-    Wl, W0, W1 : float64[k, 3]
+    Wl8, W08, W18 : float64[3, 8 j]
         Unweighted gauges of the length (folded in z) and of the step costs at progress
-        0 and 1 (folded as ``W``), for ``h_now`` (:func:`_h_now`).
+        0 and 1 (folded as ``W``), as lanes, for ``h_now`` (:func:`_h_now`).
     hw : float
         Heuristic weight (``h_now`` only; ``W`` has it built in).
     vclear : uint64[:]
         Voxels whose whole block is free (:func:`voxel_clear`): an expansion there reads
         no block and tests no sweep, as in :func:`lattice_exact_kernel`.
+    blocked : uint64[w], cand, rel : uint64[m], relg, chn : float64[m]
+        Scratch: the block bits of an expansion, its candidate and relaxed moves, the
+        relaxed moves' ``g``, and each move's horizontal norm times ``cos_cone``.
 
     Returns
     -------
@@ -415,7 +459,25 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
     Notes
     -----
     eq. 6 (length), eq. 8-9 (time), eq. 13 (pitch, by the move set), eq. 16.
+
+    The expansion is :func:`lattice_exact_kernel`'s: successor lists instead of a turn test
+    per move, the level list in open air outside the exempt columns, the next node's
+    targets asked for before the pop, and two passes, one deciding without branches on
+    loaded values which moves relax, one pushing those in move order. Each relaxation
+    touches only its own target, so the pushes, their keys and their order are those of
+    one pass over every move (the rows are the same to the bit).
     """
+    bits, word, pos, g, hf, hgv = borrowed(bits), borrowed(word), borrowed(pos), borrowed(g), borrowed(hf), borrowed(hgv)
+    delta, req, row_dy, row_dz, len_c = borrowed(delta), borrowed(req), borrowed(row_dy), borrowed(row_dz), borrowed(len_c)
+    time_c, mdx, mdy, mdz, vert = borrowed(time_c), borrowed(mdx), borrowed(mdy), borrowed(mdz), borrowed(vert)
+    gt, succ, nsucc, lvl, nlvl = borrowed(gt), borrowed(succ), borrowed(nsucc), borrowed(lvl), borrowed(nlvl)
+    vclear = borrowed(vclear)
+    W8, Wt8, Wl8, W08, W18 = borrowed(W8), borrowed(Wt8), borrowed(Wl8), borrowed(W08), borrowed(W18)
+    wx, wy, wz = W8[0], W8[1], W8[2]
+    tlx, tly, tlz = Wt8[0], Wt8[1], Wt8[2]
+    llx, lly, llz = Wl8[0], Wl8[1], Wl8[2]
+    x0_, y0_, z0_ = W08[0], W08[1], W08[2]
+    x1_, y1_, z1_ = W18[0], W18[1], W18[2]
     nm = delta.shape[1]
     nw = req.shape[1]
     open_t = np.uint64(4 * gen)
@@ -428,11 +490,15 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
     t = np.uint64(t)
     tx, ty, tz = brick_xyz(t, nbx, nby)
     sx, sy, sz = brick_xyz(s, nbx, nby)
-    blocked = np.zeros(nw, np.uint64)
-    kept = np.zeros(nm, np.bool_)
-    hn_ = np.zeros(nm, np.float64)  # horizontal norm of each move (cone test)
+    blocked, cand, rel, relg, chn = borrowed(blocked), borrowed(cand), borrowed(rel), borrowed(relg), borrowed(chn)
+    # a move out of the cone or against the goal's altitude exists whatever the heading
+    # when the set has up and down moves (altitude hold drops every vertical part at hz = 0)
+    has_up = False
+    has_down = False
     for m in range(nm):
-        hn_[m] = math.sqrt(float(mdx[m] * mdx[m] + mdy[m] * mdy[m]))
+        chn[m] = cos_cone * math.sqrt(float(mdx[m] * mdx[m] + mdy[m] * mdy[m]))
+        has_up |= mdz[m] > 0
+        has_down |= mdz[m] < 0
 
     room = hgv.shape[0] // 2 - nm - 1  # an expansion pushes at most every move and its rest
     first = size == 0 and expansions == 0 and deferred == 0
@@ -442,17 +508,27 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
         if coupled:
             gt[s] = 0.0
     if h_now:
-        h0 = _h_now(tx - sx, ty - sy, tz - sz, Wl, Wt, W0, W1, fold_z, 0.0, a0, b0, hw, coupled, 0.0, last_c)
+        h0 = _h_now8(tx - sx, ty - sy, tz - sz, llx, lly, llz, tlx, tly, tlz, x0_, y0_, z0_, x1_, y1_, z1_, fold_z,
+                     0.0, a0, b0, hw, coupled, 0.0, last_c)
     else:
-        h0 = gauge_h(tx - sx, ty - sy, tz - sz, W, fold_z)
+        h0 = gauge_h8z(tx - sx, ty - sy, tz - sz, wx, wy, wz, fold_z)
         if coupled:
-            h0 += wb * max(0.0, gauge_h(tx - sx, ty - sy, tz - sz, Wt, False) - last_c)
+            h0 += wb * max(0.0, gauge_h8z(tx - sx, ty - sy, tz - sz, tlx, tly, tlz, False) - last_c)
     if first:
         size = split_heap_push(hf, hgv, pos, 0, s, h0, 0.0)
 
     while size > 0:
         if size > room:  # checked before the pop, so a resumed call continues exactly here
             return KernelCode.RUNNING, expansions, deferred, np.inf, size
+        # the next node's targets (its level list) asked for before the pop's descent
+        u = np.uint64(np.int64(hgv[1]))  # du, row: also the expansion's below (the pop leaves u's move)
+        pm = (word[u] >> _MOVE_SHIFT) & np.uint64(255)
+        row = nm if pm == 255 else np.int64(pm)
+        du = delta[np.int64(u & np.uint64(255))]
+        for k in range(nlvl[row]):
+            v = u + du[lvl[row, k]]
+            prefetch(word, v)
+            prefetch(g, v)
         u, fu, gu, size = split_heap_pop(hf, hgv, pos, size)
         wu = word[u]
         mu = wu & _MOVE_FIELD
@@ -471,31 +547,26 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
         any_blocked = False  # a clear voxel's block has no bit set: ``blocked`` is then not read
         if not (vclear[u >> np.uint64(6)] >> (u & np.uint64(63))) & np.uint64(1):
             any_blocked = read_block(bits, rw, ux, uy, uz, py, reach, row_dy, row_dz, blocked)
-        du = delta[np.int64(u & np.uint64(255))]
         in_start_col = ux == sx and uy == sy
         in_goal_col = ux == tx and uy == ty
 
-        # which moves are first-round moves (all of them unless reduced in open space)
+        # the heading to the goal (reduced neighbourhood in open space)
         use_reduced = reduced and not any_blocked
-        if use_reduced:
-            hx = float(tx - ux)
-            hy = float(ty - uy)
-            hz = tz - uz
-            hnorm = math.sqrt(hx * hx + hy * hy)
-            has_rest = False
-            for m in range(nm):
-                dz = mdz[m]
-                keep = True
-                if dz != 0 and (hz == 0 or (dz > 0) != (hz > 0)):
-                    keep = False
-                elif hn_[m] > 0.0 and hnorm > 0.0:
-                    if mdx[m] * hx + mdy[m] * hy < cos_cone * hn_[m] * hnorm - 1e-9:
-                        keep = False
-                kept[m] = keep
-                if not keep:
-                    has_rest = True
-            if not is_rest:
-                word[u] = (half_w if has_rest else full_w) | mu
+        hx = float(tx - ux)
+        hy = float(ty - uy)
+        hz = tz - uz
+        hnorm = math.sqrt(hx * hx + hy * hy) if use_reduced else 0.0
+        if use_reduced and not is_rest:
+            has_rest = (hz == 0 and (has_up or has_down)) or (hz > 0 and has_down) or (hz < 0 and has_up)
+            if not has_rest:  # only the cone can drop a move: test them all
+                for m in range(nm):
+                    dz = mdz[m]
+                    if dz != 0 and (hz == 0 or (dz > 0) != (hz > 0)):
+                        has_rest = True
+                    elif ((mdx[m] | mdy[m]) != 0 and hnorm > 0.0
+                          and mdx[m] * hx + mdy[m] * hy < chn[m] * hnorm - 1e-9):
+                        has_rest = True
+            word[u] = (half_w if has_rest else full_w) | mu
         elif not is_rest:
             word[u] = full_w | mu
 
@@ -508,50 +579,66 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
         else:
             au = a0
             bu = b0
+        gtu = gt[u] if coupled else 0.0
 
-        pm = np.int64(mu >> _MOVE_SHIFT)
-        pushed = 0
-        for m in range(nm):
+        # the candidates, in move order: the level successor list in open air outside the
+        # exempt columns; elsewhere the successors that pass the vertical rule and the sweep
+        if any_blocked or ((in_start_col or in_goal_col) and not vert_anywhere):
+            sr = succ[row]
+            nc = 0
+            nwt = nw if any_blocked else 0
+            for k in range(nsucc[row]):
+                m = sr[k]
+                ok = (not vert[m] or vert_anywhere or in_goal_col
+                      or (in_start_col and max(uz, uz + mdz[m]) <= take_top_z))
+                hit = np.uint64(0)
+                for w in range(nwt):
+                    hit |= blocked[w] & req[m, w]
+                cand[nc] = m
+                nc += np.int64(ok & (hit == np.uint64(0)))
+            cm = cand
+        else:
+            cm = lvl[row]
+            nc = nlvl[row]
+
+        # pass 1: the moves that relax (this round's, target neither expanded nor improved upon)
+        na = 0
+        for k in range(nc):
+            m = cm[k]
             if use_reduced:
-                if is_rest == kept[m]:  # first round: kept moves only; rest round: the others
-                    continue
-            if pm != 255 and not turn_ok[pm, m]:  # eq. 14: no sharper turn than the yaw limit
-                continue
-            if vert[m] and not vert_anywhere:
-                if in_goal_col:
-                    pass
-                elif in_start_col and max(uz, uz + mdz[m]) <= take_top_z:
-                    pass
-                else:
-                    continue
-            if any_blocked:
-                bad = False
-                for w in range(nw):
-                    if blocked[w] & req[m, w]:
-                        bad = True
-                        break
-                if bad:
+                dz = mdz[m]
+                keep = True
+                if dz != 0 and (hz == 0 or (dz > 0) != (hz > 0)):
+                    keep = False
+                elif (mdx[m] | mdy[m]) != 0 and hnorm > 0.0:
+                    if mdx[m] * hx + mdy[m] * hy < chn[m] * hnorm - 1e-9:
+                        keep = False
+                if is_rest == keep:  # first round: kept moves only; rest round: the others
                     continue
             v = u + du[m]
-            wv = word[v]
-            tv_ = wv >> _TAG_SHIFT
-            if tv_ == half_t or tv_ == full_t:
-                continue
+            tv_ = word[v] >> _TAG_SHIFT
             tau = time_c[m]
             if coupled:  # only the time past the fleet's last arrival counts (eq. 10)
-                tu = gt[u]
-                tau = max(0.0, min(tau, tu + tau - last_c))
+                tau = max(0.0, min(tau, gtu + tau - last_c))
             ng = gu + au * len_c[m] + bu * tau
             is_open = tv_ == open_t
-            if is_open and ng >= g[v]:
-                continue
+            rel[na] = m
+            relg[na] = ng
+            na += np.int64((tv_ != half_t) & (tv_ != full_t) & (~is_open | (ng < g[v])))
+
+        # pass 2: push or improve them, in move order
+        for k in range(na):
+            m = rel[k]
+            ng = relg[k]
+            v = u + du[m]
+            wv = word[v]
             g[v] = ng
             ddx = tx - ux - mdx[m]
             ddy = ty - uy - mdy[m]
             ddz = tz - uz - mdz[m]
             tv = 0.0
             if coupled:
-                tv = gt[u] + time_c[m]
+                tv = gtu + time_c[m]
                 gt[v] = tv
             if h_now:
                 av = a0
@@ -562,14 +649,14 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
                     pv = min(1.0, max(0.0, pv))
                     av = a0 + (a1 - a0) * pv
                     bv = b0 + (b1 - b0) * pv
-                nf = ng + _h_now(ddx, ddy, ddz, Wl, Wt, W0, W1, fold_z, pv, av, bv, hw, coupled, tv, last_c)
+                nf = ng + _h_now8(ddx, ddy, ddz, llx, lly, llz, tlx, tly, tlz, x0_, y0_, z0_, x1_, y1_, z1_, fold_z,
+                                  pv, av, bv, hw, coupled, tv, last_c)
             else:
-                nf = ng + gauge_h(ddx, ddy, ddz, W, fold_z)
+                nf = ng + gauge_h8z(ddx, ddy, ddz, wx, wy, wz, fold_z)
                 if coupled:
-                    nf += wb * max(0.0, tv + gauge_h(ddx, ddy, ddz, Wt, False) - last_c)
-            pushed += 1
-            mw = np.uint64(m) << _MOVE_SHIFT
-            if is_open:
+                    nf += wb * max(0.0, tv + gauge_h8z(ddx, ddy, ddz, tlx, tly, tlz, False) - last_c)
+            mw = m << _MOVE_SHIFT
+            if wv >> _TAG_SHIFT == open_t:
                 word[v] = open_w | mw | (wv & POS_MASK)
                 split_heap_update(hf, hgv, pos, size, v, nf, ng)
             else:
@@ -578,7 +665,7 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
 
         if use_reduced and not is_rest and word[u] >> _TAG_SHIFT == half_t:
             # defer the rest of the neighbourhood (u's own entry now); a dead end restores it at once
-            nf = fu + penalty if pushed > 0 else fu
+            nf = fu + penalty if na > 0 else fu
             size = split_heap_push(hf, hgv, pos, size, u, nf, gu)
     return KernelCode.UNREACHABLE, expansions, deferred, np.inf, size
 
@@ -1190,15 +1277,20 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
     word, gen = general_words(buf)
     hf, hgv = _heap_of(buf, ms)
     tb = tables
+    succ, nsucc = tables.successors(max_yaw_deg)
+    lvl, nlvl = tables.level_successors(max_yaw_deg)
+    blocked, cand, rel, relg, chn = _general_scratch(buf, tb.req.shape[1], ms.n)
+    W8, Wt8, Wl8, W08, W18 = (gauge_lanes(x) for x in (W, Wt, Wl, W0, W1))  # gauge_h8z's rows
     s, t = tb.node(start), tb.node(goal)
     size = exp = deferred = 0
     while True:
         code, exp, deferred, cost, size = lattice_kernel(
             tb.bits, tb.rw, tb.py, tb.nbx, tb.nby, s, t, int(max_expansions), word, word.view(np.uint32), buf.g, gen,
             hf, hgv, size, exp, deferred, tb.delta, tb.req, ms.reach, tb.row_dy, tb.row_dz, len_c, time_c, tables.mdx,
-            tables.mdy, tables.mdz, tables.vert, bool(ms.vertical_anywhere), top, W, fold_z, float(a0), float(b0), float(a1),
-            float(b1), bool(linear), c0, bool(reduced), math.cos(math.radians(cone_deg)), float(penalty), coupled, last_c,
-            Wt, wb, gt, tables.turn_table(max_yaw_deg), bool(h_now), Wl, W0, W1, float(h_weight), tb.vclear,
+            tables.mdy, tables.mdz, tables.vert, bool(ms.vertical_anywhere), top, W8, fold_z, float(a0), float(b0),
+            float(a1), float(b1), bool(linear), c0, bool(reduced), math.cos(math.radians(cone_deg)), float(penalty),
+            coupled, last_c, Wt8, wb, gt, succ, nsucc, lvl, nlvl, bool(h_now), Wl8, W08, W18, float(h_weight),
+            tb.vclear, blocked, cand, rel, relg, chn,
         )
         if code != _RUNNING:
             break
@@ -1210,6 +1302,16 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
     if code == KernelCode.OK:
         path = trace_word(np.uint64(t), word, tb.nbx, tb.nby, tb.mdx, tb.mdy, tb.mdz) - tb.pad
     return code, exp, deferred, cost * cell, path
+
+
+def _general_scratch(buf: LatticeBuffers, nw: int, nm: int):
+    """:func:`lattice_kernel`'s scratch (block words, candidate and relaxed moves and their ``g``,
+    the cone norms), kept with the buffers."""
+    sc = buf.__dict__.get("gscratch")
+    if sc is None or sc[0].shape[0] != nw or sc[1].shape[0] != nm:
+        sc = buf.__dict__["gscratch"] = (np.zeros(nw, np.uint64), np.zeros(nm, np.uint64), np.zeros(nm, np.uint64),
+                                         np.zeros(nm), np.zeros(nm))
+    return sc
 
 
 #: Heap entries an exact search starts with; doubled (outside the kernel) when a query needs more.
