@@ -339,7 +339,7 @@ def _h_now8(ddx, ddy, ddz, lx, ly, lz, tx_, ty_, tz_, x0, y0, z0, x1, y1, z1, fo
 def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf, hgv, size, expansions, deferred,
                    delta, req, reach, row_dy, row_dz, len_c, time_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
                    W8, fold_z, a0, b0, a1, b1, linear, c0, reduced, cos_cone, penalty,
-                   coupled, last_c, Wt8, wb, gt, succ, nsucc, lvl, nlvl, h_now, Wl8, W08, W18, hw, vclear,
+                   coupled, last_c, Wt8, wb, gt, gs, succ, nsucc, lvl, nlvl, h_now, Wl8, W08, W18, hw, vclear,
                    blocked, cand, rel, relg, chn):
     """Search from padded index ``s`` to ``t`` over a move set, resumable.
 
@@ -362,7 +362,7 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
         fully expanded; any other tag is unseen. ``pos`` is ``word`` as uint32 (the heap
         writes positions into the words' low halves).
     g : float64[:]
-        Per-voxel ``g`` (valid where the word's tag is this generation's).
+        Per-voxel ``g`` (valid where the word's tag is this generation's), at ``g[v gs]``.
     gen : int
         This query's generation (below :data:`GWORD_GENS`).
     hf, hgv : float64[:]
@@ -417,8 +417,11 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
         The fleet's last arrival so far, relative to this flight's start (kernel units).
     Wt8 : float64[3, 8 j]
         Unweighted time gauge (for the coupled bound), as lanes; ``wb`` its weight ``w min b``.
-    gt : float64[:]
-        Per-voxel flight time so far (used only when ``coupled``; size 1 otherwise).
+    gt : float64[:], gs : int
+        Per-voxel flight time so far (used only when ``coupled``; size 1 otherwise), and the
+        stride of both per-voxel float arrays: node ``v``'s ``g`` is ``g[v gs]``, its time
+        ``gt[v gs]``. Coupled, ``g`` and ``gt`` are one array's even and odd entries
+        (``gs = 2``: a target's ``g`` and time on one cache line); otherwise ``gs = 1``.
     succ : uint64[m + 1, m], nsucc : int64[m + 1]
         The moves that may follow move ``k`` (:meth:`LatticeTables.successors`, in move
         order; row ``m`` the start's): the horizontal turn between them is within the yaw
@@ -487,6 +490,7 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
     half_w = half_t << _TAG_SHIFT
     full_w = full_t << _TAG_SHIFT
     s = np.uint64(s)
+    gs = np.uint64(gs)
     t = np.uint64(t)
     tx, ty, tz = brick_xyz(t, nbx, nby)
     sx, sy, sz = brick_xyz(s, nbx, nby)
@@ -504,9 +508,9 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
     first = size == 0 and expansions == 0 and deferred == 0
     if first:
         word[s] = open_w | (np.uint64(255) << _MOVE_SHIFT)
-        g[s] = 0.0
+        g[s * gs] = 0.0
         if coupled:
-            gt[s] = 0.0
+            gt[s * gs] = 0.0
     if h_now:
         h0 = _h_now8(tx - sx, ty - sy, tz - sz, llx, lly, llz, tlx, tly, tlz, x0_, y0_, z0_, x1_, y1_, z1_, fold_z,
                      0.0, a0, b0, hw, coupled, 0.0, last_c)
@@ -528,7 +532,7 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
         for k in range(nlvl[row]):
             v = u + du[lvl[row, k]]
             prefetch(word, v)
-            prefetch(g, v)
+            prefetch(g, v * gs)
         u, fu, gu, size = split_heap_pop(hf, hgv, pos, size)
         wu = word[u]
         mu = wu & _MOVE_FIELD
@@ -579,7 +583,7 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
         else:
             au = a0
             bu = b0
-        gtu = gt[u] if coupled else 0.0
+        gtu = gt[u * gs] if coupled else 0.0
 
         # the candidates, in move order: the level successor list in open air outside the
         # exempt columns; elsewhere the successors that pass the vertical rule and the sweep
@@ -624,7 +628,7 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
             is_open = tv_ == open_t
             rel[na] = m
             relg[na] = ng
-            na += np.int64((tv_ != half_t) & (tv_ != full_t) & (~is_open | (ng < g[v])))
+            na += np.int64((tv_ != half_t) & (tv_ != full_t) & (~is_open | (ng < g[v * gs])))
 
         # pass 2: push or improve them, in move order
         for k in range(na):
@@ -632,14 +636,14 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
             ng = relg[k]
             v = u + du[m]
             wv = word[v]
-            g[v] = ng
+            g[v * gs] = ng
             ddx = tx - ux - mdx[m]
             ddy = ty - uy - mdy[m]
             ddz = tz - uz - mdz[m]
             tv = 0.0
             if coupled:
                 tv = gtu + time_c[m]
-                gt[v] = tv
+                gt[v * gs] = tv
             if h_now:
                 av = a0
                 bv = b0
@@ -1271,7 +1275,11 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
         Wl = W0 = W1 = np.zeros((1, 3))
     wb = float(h_weight) * b_h
     last_c = (float(last_arrival_s) - float(t0_s)) / cell if coupled else 0.0
-    gt = buf.lazy("gt", np.float64) if coupled else np.zeros(1)
+    if coupled:  # g and the flight time interleaved: node v's at 2 v and 2 v + 1 (one cache line)
+        g2 = buf.lazy("ggt", np.float64, 2)
+        g, gt, gs = g2, g2[1:], 2
+    else:
+        g, gt, gs = buf.g, np.zeros(1), 1
     # one level cell of cost at the cheaper end of the schedule
     penalty = penalty_cells * h_weight * min(a0 + b0 / uav.cruise_mps, a1 + b1 / uav.cruise_mps)
     word, gen = general_words(buf)
@@ -1285,11 +1293,11 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
     size = exp = deferred = 0
     while True:
         code, exp, deferred, cost, size = lattice_kernel(
-            tb.bits, tb.rw, tb.py, tb.nbx, tb.nby, s, t, int(max_expansions), word, word.view(np.uint32), buf.g, gen,
+            tb.bits, tb.rw, tb.py, tb.nbx, tb.nby, s, t, int(max_expansions), word, word.view(np.uint32), g, gen,
             hf, hgv, size, exp, deferred, tb.delta, tb.req, ms.reach, tb.row_dy, tb.row_dz, len_c, time_c, tables.mdx,
             tables.mdy, tables.mdz, tables.vert, bool(ms.vertical_anywhere), top, W8, fold_z, float(a0), float(b0),
             float(a1), float(b1), bool(linear), c0, bool(reduced), math.cos(math.radians(cone_deg)), float(penalty),
-            coupled, last_c, Wt8, wb, gt, succ, nsucc, lvl, nlvl, bool(h_now), Wl8, W08, W18, float(h_weight),
+            coupled, last_c, Wt8, wb, gt, gs, succ, nsucc, lvl, nlvl, bool(h_now), Wl8, W08, W18, float(h_weight),
             tb.vclear, blocked, cand, rel, relg, chn,
         )
         if code != _RUNNING:
