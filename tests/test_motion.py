@@ -401,6 +401,39 @@ def test_vector_gauge_equals_the_scalar_gauge_to_the_bit(pitch, reach):
     assert np.array_equal(out[:, 0], out[:, 1])
 
 
+
+@pytest.mark.parametrize("fold", [True, False])
+def test_general_kernel_heuristic_equals_the_scalar_one_to_the_bit(fold):
+    # lattice_kernel's gauges 8 vertices at a time (gauge_h8z, folded in z or not) and eq. 16's
+    # bound built on them (_h_now8) must give the very floats of gauge_h and _h_now: the keys,
+    # hence the expansion order and the rows, depend on them to the last bit
+    from uavfire._numba import njit
+    from uavfire.planners.lattice import _h_now, _h_now8, cached_gauge, gauge_h, gauge_h8z, gauge_lanes
+
+    @njit
+    def both(Wl, Wt, W0, W1, ll, tl, l0, l1, d, p, coupled):
+        out = np.empty((d.shape[0], 4))
+        for i in range(d.shape[0]):
+            out[i, 0] = gauge_h(d[i, 0], d[i, 1], d[i, 2], W0, fold)
+            out[i, 1] = gauge_h8z(d[i, 0], d[i, 1], d[i, 2], l0[0], l0[1], l0[2], fold)
+            a, b = 1.0 - 0.5 * p[i], 11.5 * p[i]
+            out[i, 2] = _h_now(d[i, 0], d[i, 1], d[i, 2], Wl, Wt, W0, W1, fold, p[i], a, b, 1.15, coupled, 7.0 * p[i], 3.0)
+            out[i, 3] = _h_now8(d[i, 0], d[i, 1], d[i, 2], ll[0], ll[1], ll[2], tl[0], tl[1], tl[2], l0[0], l0[1], l0[2],
+                                l1[0], l1[1], l1[2], fold, p[i], a, b, 1.15, coupled, 7.0 * p[i], 3.0)
+        return out
+
+    ms = move_set("pitch_limited", 30.0, 2)
+    time_c = ms.cells / np.where(ms.moves[:, 2] > 0, 6.0, np.where(ms.moves[:, 2] < 0, 5.0, 23.0))
+    Wl, Wt = cached_gauge(ms, ms.cells, True), cached_gauge(ms, time_c, False)
+    W0, W1 = cached_gauge(ms, ms.cells, fold), cached_gauge(ms, 0.5 * ms.cells + 11.5 * time_c, fold)
+    rng = np.random.default_rng(int(fold))
+    d = rng.integers(-3000, 3000, (20000, 3))
+    p = rng.random(20000) * (rng.random(20000) < 0.9)  # some at progress 0
+    for coupled in (True, False):
+        out = both(Wl, Wt, W0, W1, *(gauge_lanes(W) for W in (Wl, Wt, W0, W1)), d, p, coupled)
+        assert np.array_equal(out[:, 0], out[:, 1])
+        assert np.array_equal(out[:, 2], out[:, 3])
+
 @pytest.mark.parametrize("seed", range(6))
 def test_box_bits_are_the_padded_box_voxel_by_voxel(seed):
     """:func:`box_bits` against the obvious reference: bit ``x & 63`` of word

@@ -1138,7 +1138,8 @@ class LatticeBuffers:
     Every array is made on first use by :func:`lazy_zeros` (pages mapped when touched,
     4 KB at a time), so a planner holds only what its kernel reads: exact A* its state
     ``word`` (uint64) and ``g``, the other searches their ``gword`` (the same layout,
-    four tags a generation), ``g`` and, fleet-coupled, ``gt``. Entries of other
+    four tags a generation) and ``g``, or fleet-coupled ``ggt`` (``g`` and the flight time
+    interleaved, two entries a voxel). Entries of other
     generations are stale (each kernel's own stamps say which ``g`` is this query's). The
     split heap (``heap``) is shared by both kernels: each query leaves it empty.
     """
