@@ -335,6 +335,37 @@ def _h_now8(ddx, ddy, ddz, lx, ly, lz, tx_, ty_, tz_, x0, y0, z0, x1, y1, z1, fo
     return hw * h
 
 
+@njit(inline="always")
+def candidate_moves(row, any_blocked, in_start_col, in_goal_col, vert_anywhere, uz, take_top_z, succ, nsucc, lvl,
+                    nlvl, vert, mdz, blocked, req, nw, cand):
+    """The moves an expansion tries, in move order, and how many: ``(moves, n)``.
+
+    In open air outside the exempt columns (most expansions) they are the level successor
+    list ``lvl[row]`` as it is; elsewhere the successors ``succ[row]`` that pass the vertical
+    rule (take-off column up to ``take_top_z``, the goal's column, or ``vert_anywhere``) and,
+    when the block was read (``any_blocked``), whose swept block bits ``req[m]`` are all free,
+    written into the scratch ``cand``. Shared by :func:`lattice_exact_kernel` and
+    :func:`lattice_kernel`; inlined, as the loop it was.
+    """
+    if any_blocked or ((in_start_col or in_goal_col) and not vert_anywhere):
+        sr = succ[row]
+        nc = 0
+        # ``blocked`` holds this expansion's block only if it was read: a clear node in an
+        # exempt column tests no sweep (its scratch words are an earlier expansion's)
+        nwt = nw if any_blocked else 0
+        for k in range(nsucc[row]):
+            m = sr[k]  # uint64: unsigned indices below, no wraparound select on each table read
+            ok = (not vert[m] or vert_anywhere or in_goal_col
+                  or (in_start_col and max(uz, uz + mdz[m]) <= take_top_z))
+            hit = np.uint64(0)
+            for w in range(nwt):
+                hit |= blocked[w] & req[m, w]
+            cand[nc] = m
+            nc += np.int64(ok & (hit == np.uint64(0)))
+        return cand, nc
+    return lvl[row], nlvl[row]
+
+
 @njit
 def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf, hgv, size, expansions, deferred,
                    delta, req, reach, row_dy, row_dz, len_c, time_c, mdx, mdy, mdz, vert, vert_anywhere, take_top_z,
@@ -587,23 +618,8 @@ def lattice_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, g, gen, hf,
 
         # the candidates, in move order: the level successor list in open air outside the
         # exempt columns; elsewhere the successors that pass the vertical rule and the sweep
-        if any_blocked or ((in_start_col or in_goal_col) and not vert_anywhere):
-            sr = succ[row]
-            nc = 0
-            nwt = nw if any_blocked else 0
-            for k in range(nsucc[row]):
-                m = sr[k]
-                ok = (not vert[m] or vert_anywhere or in_goal_col
-                      or (in_start_col and max(uz, uz + mdz[m]) <= take_top_z))
-                hit = np.uint64(0)
-                for w in range(nwt):
-                    hit |= blocked[w] & req[m, w]
-                cand[nc] = m
-                nc += np.int64(ok & (hit == np.uint64(0)))
-            cm = cand
-        else:
-            cm = lvl[row]
-            nc = nlvl[row]
+        cm, nc = candidate_moves(row, any_blocked, in_start_col, in_goal_col, vert_anywhere, uz, take_top_z, succ,
+                                 nsucc, lvl, nlvl, vert, mdz, blocked, req, nw, cand)
 
         # pass 1: the moves that relax (this round's, target neither expanded nor improved upon)
         na = 0
@@ -867,25 +883,8 @@ def lattice_exact_kernel(bits, rw, py, nbx, nby, s, t, max_exp, word, pos, gv, g
         # The candidate moves, in move order. In open air outside the exempt columns (most
         # expansions) they are the successor list without the vertical moves, as they are;
         # elsewhere the legal ones are picked out first (vertical rule, swept block).
-        if any_blocked or ((in_start_col or in_goal_col) and not vert_anywhere):
-            sr = succ[row]
-            nc = 0
-            # ``blocked`` holds this expansion's block only if it was read: a clear node in an
-            # exempt column tests no sweep (its scratch words are an earlier expansion's)
-            nwt = nw if any_blocked else 0
-            for k in range(nsucc[row]):
-                m = sr[k]  # uint64: unsigned indices below, no wraparound select on each table read
-                ok = (not vert[m] or vert_anywhere or in_goal_col
-                      or (in_start_col and max(uz, uz + mdz[m]) <= take_top_z))
-                hit = np.uint64(0)
-                for w in range(nwt):
-                    hit |= blocked[w] & req[m, w]
-                cand[nc] = m
-                nc += np.int64(ok & (hit == np.uint64(0)))
-            cm = cand
-        else:
-            cm = lvl[row]
-            nc = nlvl[row]
+        cm, nc = candidate_moves(row, any_blocked, in_start_col, in_goal_col, vert_anywhere, uz, take_top_z, succ,
+                                 nsucc, lvl, nlvl, vert, mdz, blocked, req, nw, cand)
 
         # Two passes over the candidates. The first decides, without a branch on any loaded
         # value, which targets a move relaxes (not closed, new or improved) and keeps those
