@@ -135,6 +135,7 @@ def large_city():
 
 
 @pytest.mark.gate
+@pytest.mark.memory_bound  # its time varies 0.96-3.3 s between processes on an unchanged tree
 def test_astar_large_city(benchmark, large_city):
     grid, problems, planner = large_city
     assert grid.occ.size >= 50_000_000

@@ -8,7 +8,9 @@ Their times, in the order taken, go into the benchmark's
 ``extra_info["calibration_s"]`` in the pytest-benchmark JSON. ``gate.py`` divides
 the benchmark's lower quartile by theirs, so load that slows the benchmark while it
 runs slows its calibration too, and a load that changes half-way through shows as
-a drift between the first and second half of the samples.
+a drift between the first and second half of the samples. A benchmark marked
+``memory_bound`` says so in ``extra_info["memory_bound"]`` (the gate gives it a
+wider bound: ``gate.py``'s docstring says why).
 """
 
 import os
@@ -25,6 +27,7 @@ MOVINGAI = SHARED / "data" / "movingai"
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "gate: in the CI performance gate (make bench-check; docs/benchmarks.md)")
+    config.addinivalue_line("markers", "memory_bound: the gate holds it to --memory-tolerance (docs/benchmarks.md)")
 
 
 @pytest.fixture(scope="session")
@@ -63,6 +66,8 @@ def _calibration_bracket(request):
         return pedantic(target, *args, setup=sample_then_setup, **kwargs)
 
     bench.pedantic = interleaved
+    if request.node.get_closest_marker("memory_bound"):
+        bench.extra_info["memory_bound"] = True
     yield
     for k, v in cal.sample(timer).items():
         samples[k] += v

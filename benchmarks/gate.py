@@ -23,7 +23,8 @@ verdict, in this order:
   baseline of a different benchmark set (the missing and extra benchmarks are
   named), another format or timer, a run without calibration samples;
 - **regression** (exit 1): the ratio of a benchmark whose own calibration was
-  stable grew by more than ``--tolerance`` (25 %) over the baseline's, and again
+  stable grew by more than ``--tolerance`` (25 %; ``--memory-tolerance``, 150 %, for
+  a memory-bound benchmark, below) over the baseline's, and again
   in each of ``CONFIRMATIONS`` (2) further (stable) measurements of the benchmarks
   that grew (``check`` makes them; ``--no-confirm`` skips them), whatever the
   other benchmarks' calibration did;
@@ -36,6 +37,15 @@ verdict, in this order:
 - **suite failed** (exit 4): a benchmark errored or its own assertion failed;
 - **pass** (exit 0), with improvements over the tolerance listed (a hint to
   re-record the baseline).
+
+A **memory-bound** benchmark (marked ``memory_bound``: exact A* on the 101 M-voxel
+``large`` city, whose searches touch about 30 MB of 4 KB pages spread through
+846 MB arrays) has its own, wider tolerance. On an unchanged tree and an idle
+machine its ratio ranged from 29 to 65 between processes (its time 0.96-3.3 s for
+the same 1,162,791 expansions) while every calibration workload stayed within
+about 30 %, and no workload tried tracked it (docs/benchmarks.md, "The
+memory-bound benchmark"): a 25 % bound on it fails CI on noise, a 150 % bound still
+catches a kernel made several times slower.
 
 docs/benchmarks.md says when and how to re-record the baseline.
 """
@@ -60,11 +70,14 @@ ROOT = HERE.parent
 BASELINE = HERE / "baseline.json"
 #: Where the last gate run's pytest-benchmark JSON is kept for inspection (git-ignored, ``make clean``).
 LAST_RUN_DIR = ROOT / ".benchmarks" / "gate"
-#: 2: lower quartiles instead of medians, interleaved calibration, the 128 MiB chase (a format-1 baseline is refused)
-FORMAT = "uavfire-bench-gate 2"
+#: 2: lower quartiles instead of medians, interleaved calibration, the 128 MiB chase;
+#: 3: memory-bound benchmarks flagged (an older baseline is refused)
+FORMAT = "uavfire-bench-gate 3"
 TIMER = "time.process_time"
 #: A ratio may grow by this fraction before the gate fails.
 TOLERANCE = 0.25
+#: ... and a memory-bound benchmark's by this one (its ratio's range on an unchanged tree: 29-65).
+MEMORY_TOLERANCE = 1.5
 #: Largest interquartile range / lower quartile of one calibration workload over one benchmark's samples.
 MAX_SPREAD = 0.25
 #: Largest relative difference between the lower quartiles of the first and second half of those samples.
@@ -156,7 +169,7 @@ def ratios(run: dict) -> dict[str, dict]:
         ref = math.exp(sum(math.log(v) for v in per.values()) / len(per))
         t = lower_quartile(bench_samples(b))
         out[b["fullname"]] = {"time_s": t, "median_s": float(b["stats"]["median"]), "calibration_s": ref,
-                              "ratio": t / ref}
+                              "ratio": t / ref, "memory_bound": bool(b["extra_info"].get("memory_bound", False))}
     return out
 
 
@@ -222,13 +235,16 @@ def run_measurement(run: dict, name: str) -> int:
 
 
 def compare(run: dict, baseline: dict | None, tolerance: float = TOLERANCE, max_spread: float = MAX_SPREAD,
-            max_drift: float = MAX_DRIFT, confirm: dict | None = None) -> Verdict:
+            max_drift: float = MAX_DRIFT, confirm: dict | None = None,
+            memory_tolerance: float = MEMORY_TOLERANCE) -> Verdict:
     """The gate's verdict on one run (pytest-benchmark JSON) against a baseline (see the module docstring).
 
     ``confirm``, if given, is a second measurement of (some of) the benchmarks: one
     that grew beyond the tolerance is a regression only if it grew beyond it in
     ``confirm`` too (a benchmark ``confirm`` does not hold cannot be confirmed, so it
-    stays a regression); ``confirm``'s calibration must be stable as well.
+    stays a regression); ``confirm``'s calibration must be stable as well. A
+    benchmark flagged memory-bound (in the run or the baseline) is held to
+    ``memory_tolerance`` instead of ``tolerance``.
     """
     if baseline is None:
         return Verdict(BAD_INPUT, [f"no baseline: {RECORD_HINT}"])
@@ -265,15 +281,17 @@ def compare(run: dict, baseline: dict | None, tolerance: float = TOLERANCE, max_
         b, r = float(base[name]["ratio"]), now[name]["ratio"]
         change = r / b - 1.0
         mark = ""
+        memory_bound = now[name]["memory_bound"] or bool(base[name].get("memory_bound"))
+        tol = memory_tolerance if memory_bound else tolerance
         if name in unstable:
             undecided += unstable[name]
             mark = "  no verdict (calibration unstable)"
-        elif change > tolerance:
+        elif change > tol:
             change2 = again[name]["ratio"] / b - 1.0 if name in again else None
             if name in unstable_again:
                 undecided += unstable_again[name]
                 mark = "  not confirmed (calibration unstable while confirming)"
-            elif change2 is None or change2 > tolerance:
+            elif change2 is None or change2 > tol:
                 slower.append(name)
                 mark = "  SLOWER" + (f" (again {100 * change2:+.1f}%)" if change2 is not None else "")
             else:
@@ -281,11 +299,13 @@ def compare(run: dict, baseline: dict | None, tolerance: float = TOLERANCE, max_
         elif change < -tolerance:
             faster.append(name)
             mark = "  faster"
+        if memory_bound and not mark:
+            mark = f"  (memory-bound: bound +{100 * tol:.0f} %)"
         shown = name.removeprefix("benchmarks/")
         lines.append(f"{shown:70s} {b:9.4g} {r:9.4g} {100 * change:+7.1f}%{mark}")
     if slower:
-        lines.append(f"REGRESSION: {len(slower)} benchmark(s) grew by more than {100 * tolerance:.0f} % over the "
-                     f"baseline (ratio = time / calibration){' in every measurement' if again else ''}: "
+        lines.append(f"REGRESSION: {len(slower)} benchmark(s) grew by more than their bound ({100 * tolerance:.0f} %; "
+                     f"{100 * memory_tolerance:.0f} % if memory-bound) over the baseline (ratio = time / calibration){' in every measurement' if again else ''}: "
                      f"{', '.join(slower)}")
         if undecided:
             lines.append(f"(and {len(undecided)} calibration problem(s) left other benchmarks without a verdict)")
@@ -294,7 +314,8 @@ def compare(run: dict, baseline: dict | None, tolerance: float = TOLERANCE, max_
         return Verdict(UNSTABLE, ["unstable machine: the calibration varies too much for a verdict "
                                   "(not a regression; rerun on a quieter machine):", *[f"  {p}" for p in undecided],
                                   *lines])
-    lines.append(f"pass: {len(now)} benchmarks within +{100 * tolerance:.0f} % of the baseline")
+    lines.append(f"pass: {len(now)} benchmarks within their bounds of the baseline (+{100 * tolerance:.0f} %; "
+                 f"+{100 * memory_tolerance:.0f} % if memory-bound)")
     if faster:
         lines.append(f"{len(faster)} benchmark(s) got faster by more than {100 * tolerance:.0f} %: "
                      f"{', '.join(faster)}; if that is a kept improvement, {RECORD_HINT}")
@@ -331,6 +352,8 @@ def make_baseline(runs: list[dict], max_spread: float = MAX_SPREAD, max_drift: f
         rs = [r[n]["ratio"] for r in per_run]
         benches[n] = {"ratio": _median(rs), "time_s": _median([r[n]["time_s"] for r in per_run]),
                       "median_s": _median([r[n]["median_s"] for r in per_run]), "ratio_runs": rs}
+        if any(r[n]["memory_bound"] for r in per_run):
+            benches[n]["memory_bound"] = True
     cal = {}
     for run in runs:
         for b in run["benchmarks"]:
@@ -421,6 +444,8 @@ def main(argv=None) -> int:
                        help="largest change of the calibration between the first and second half of a benchmark")
         if name != "baseline":
             p.add_argument("--tolerance", type=float, default=TOLERANCE, help="largest allowed growth of a ratio")
+            p.add_argument("--memory-tolerance", type=float, default=MEMORY_TOLERANCE,
+                           help="largest allowed growth of a memory-bound benchmark's ratio")
         if name != "compare":
             p.add_argument("--retries", type=int, default=RETRIES,
                            help="times a benchmark with an unstable calibration is measured again")
@@ -436,7 +461,7 @@ def main(argv=None) -> int:
             p.add_argument("--from", dest="from_runs", nargs="+", type=Path, metavar="RUN.json",
                            help="record from saved gate runs (pytest-benchmark JSON) instead of running the suite")
     a = ap.parse_args(argv)
-    for key in ("max_spread", "max_drift", "tolerance"):
+    for key in ("max_spread", "max_drift", "tolerance", "memory_tolerance"):
         v = getattr(a, key, None)
         if v is not None and not (math.isfinite(v) and v > 0):
             print(f"gate: --{key.replace('_', '-')} must be a number > 0; got {v}", file=sys.stderr)
@@ -491,7 +516,7 @@ def main(argv=None) -> int:
     except GateInputError as exc:
         print(f"gate: {exc}", file=sys.stderr)
         return BAD_INPUT
-    v = compare(run, baseline, a.tolerance, a.max_spread, a.max_drift, confirm)
+    v = compare(run, baseline, a.tolerance, a.max_spread, a.max_drift, confirm, a.memory_tolerance)
     if a.cmd == "check" and a.confirm and v.code == REGRESSION:
         # a regression must show in CONFIRMATIONS further measurements of the same benchmarks (one
         # false alarm in nine unchanged runs under load 10-11 with a single measurement; on this
@@ -509,7 +534,7 @@ def main(argv=None) -> int:
                 return SUITE_FAILED
             # each benchmark's latest measurement: a regression grew in the run and in every confirmation
             confirm = merge(confirm, again) if confirm else again
-            v = compare(run, baseline, a.tolerance, a.max_spread, a.max_drift, confirm)
+            v = compare(run, baseline, a.tolerance, a.max_spread, a.max_drift, confirm, a.memory_tolerance)
             if v.code != REGRESSION:
                 break
             slower = v.slower

@@ -282,3 +282,54 @@ def test_a_baseline_of_the_old_format_is_refused(baseline):
     old = {**baseline, "format": "uavfire-bench-gate 1"}
     v = gate.compare(run(bench(NAMES[0], 0.10), bench(NAMES[1], 0.50)), old)
     assert v.code == gate.BAD_INPUT and "make bench-baseline" in v.text
+
+
+# -- a memory-bound benchmark's own bound ----------------------------------------------
+
+LARGE = "benchmarks/bench_large_grids.py::test_astar_large_city"
+
+
+def memory_bound(b: dict) -> dict:
+    b["extra_info"]["memory_bound"] = True
+    return b
+
+
+@pytest.fixture
+def memory_baseline():
+    return gate.make_baseline([run(bench(NAMES[0], 0.10), memory_bound(bench(LARGE, 1.0)))])
+
+
+def test_the_baseline_flags_the_memory_bound_benchmarks(memory_baseline):
+    assert memory_baseline["benchmarks"][LARGE]["memory_bound"] is True
+    assert "memory_bound" not in memory_baseline["benchmarks"][NAMES[0]]
+
+
+def test_a_memory_bound_benchmark_is_held_to_its_own_wider_bound(memory_baseline):
+    # +100 %: within the range an unchanged tree showed (ratio 29-65), not a regression
+    v = gate.compare(run(bench(NAMES[0], 0.10), memory_bound(bench(LARGE, 2.0))), memory_baseline)
+    assert v.code == gate.PASS, v.text
+    assert "memory-bound: bound +150 %" in v.text
+    # a kernel made 3x slower is caught
+    v = gate.compare(run(bench(NAMES[0], 0.10), memory_bound(bench(LARGE, 3.0))), memory_baseline)
+    assert v.code == gate.REGRESSION and v.slower == [LARGE], v.text
+    # ... and the other benchmarks keep the 25 % bound
+    v = gate.compare(run(bench(NAMES[0], 0.13), memory_bound(bench(LARGE, 1.0))), memory_baseline)
+    assert v.code == gate.REGRESSION and v.slower == [NAMES[0]], v.text
+    # the bound is an option
+    v = gate.compare(run(bench(NAMES[0], 0.10), memory_bound(bench(LARGE, 2.0))), memory_baseline,
+                     memory_tolerance=0.5)
+    assert v.code == gate.REGRESSION and v.slower == [LARGE], v.text
+
+
+def test_the_baselines_flag_holds_when_a_run_lacks_it(memory_baseline):
+    # a run made without the marker (an edited benchmark) is still judged as memory-bound by the baseline
+    v = gate.compare(run(bench(NAMES[0], 0.10), bench(LARGE, 2.0)), memory_baseline)
+    assert v.code == gate.PASS, v.text
+
+
+def test_cli_rejects_a_bad_memory_tolerance(tmp_path, memory_baseline):
+    base = tmp_path / "baseline.json"
+    base.write_text(json.dumps(memory_baseline))
+    r = subprocess.run([sys.executable, str(GATE_PATH), "compare", str(base), "--baseline", str(base),
+                        "--memory-tolerance", "-1"], capture_output=True, text=True)
+    assert r.returncode == gate.BAD_INPUT and "--memory-tolerance" in r.stderr
