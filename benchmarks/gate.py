@@ -296,7 +296,7 @@ def compare(run: dict, baseline: dict | None, tolerance: float = TOLERANCE, max_
                 mark = "  SLOWER" + (f" (again {100 * change2:+.1f}%)" if change2 is not None else "")
             else:
                 mark = f"  not confirmed (again {100 * change2:+.1f}%)"
-        elif change < -tolerance:
+        elif change < (1.0 / (1.0 + tol) - 1.0 if memory_bound else -tolerance):  # memory-bound: 2.5x faster
             faster.append(name)
             mark = "  faster"
         if memory_bound and not mark:
@@ -305,8 +305,8 @@ def compare(run: dict, baseline: dict | None, tolerance: float = TOLERANCE, max_
         lines.append(f"{shown:70s} {b:9.4g} {r:9.4g} {100 * change:+7.1f}%{mark}")
     if slower:
         lines.append(f"REGRESSION: {len(slower)} benchmark(s) grew by more than their bound ({100 * tolerance:.0f} %; "
-                     f"{100 * memory_tolerance:.0f} % if memory-bound) over the baseline (ratio = time / calibration){' in every measurement' if again else ''}: "
-                     f"{', '.join(slower)}")
+                     f"{100 * memory_tolerance:.0f} % if memory-bound) over the baseline (ratio = time / "
+                     f"calibration){' in every measurement' if again else ''}: {', '.join(slower)}")
         if undecided:
             lines.append(f"(and {len(undecided)} calibration problem(s) left other benchmarks without a verdict)")
         return Verdict(REGRESSION, lines, slower)

@@ -333,3 +333,10 @@ def test_cli_rejects_a_bad_memory_tolerance(tmp_path, memory_baseline):
     r = subprocess.run([sys.executable, str(GATE_PATH), "compare", str(base), "--baseline", str(base),
                         "--memory-tolerance", "-1"], capture_output=True, text=True)
     assert r.returncode == gate.BAD_INPUT and "--memory-tolerance" in r.stderr
+
+
+def test_a_memory_bound_benchmark_is_called_faster_only_beyond_its_bound(memory_baseline):
+    v = gate.compare(run(bench(NAMES[0], 0.10), memory_bound(bench(LARGE, 0.5))), memory_baseline)
+    assert v.code == gate.PASS and "got faster" not in v.text, v.text  # within its noise
+    v = gate.compare(run(bench(NAMES[0], 0.10), memory_bound(bench(LARGE, 0.3))), memory_baseline)
+    assert v.code == gate.PASS and "got faster" in v.text and LARGE in v.text, v.text
