@@ -42,8 +42,7 @@ from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
 from uavfire.planners.common import KernelCode, octile_cells
 from uavfire.planners.heap import (entry_heap_fits, entry_heap_grow, entry_heap_new, entry_heap_pop_bottom_up,
                                   entry_heap_push)
-from uavfire.planners.lattice import (LatticeTables, cached_gauge, candidate_moves, gauge_h8z, gauge_lanes,
-                                      occupancy_bits, read_block)
+from uavfire.planners.lattice import LatticeTables, cached_gauge, gauge_h, occupancy_bits, read_block
 from uavfire.uav import UAVSpec
 from uavfire.fleet.reservations import Reservations, _hash_slot, segment_cover
 
@@ -64,10 +63,7 @@ _NOT_VERTICAL = np.zeros(len(MOVES), np.bool_)
 #: grid26: no yaw rule (as the lattice A*): every move may follow every move (and the start)
 _ALL_SUCC = np.tile(np.arange(len(MOVES), dtype=np.int64), (len(MOVES) + 1, 1))
 _ALL_NSUCC = np.full(len(MOVES) + 1, len(MOVES), np.int64)
-#: grid26 has no clear table (:func:`_block_clear`): every expansion reads its (3 x 3 x 3) block
-_NO_CLEAR = np.zeros(1, np.uint64)
-#: grid26 has no gauge (its heuristic is :func:`_h_s`): lanes of zeros for the unused argument
-_NO_GAUGE = np.zeros((3, 8), np.float64)
+_NO_GAUGE = np.zeros((1, 3), np.float64)
 #: grid26's block read (:func:`uavfire.planners.lattice.read_block`): reach 1, rows dy fastest, then dz
 #: (the bit order of :func:`uavfire.grid.block_bit`)
 _ROW_DY26 = np.tile(np.arange(-1, 2, dtype=np.int64), 3)
@@ -76,9 +72,6 @@ _EPS = 1e-6
 #: the lattice's block read, compiled again to be inlined into SIPP's search loop (once an
 #: expansion; called, its five arrays cost 35 words of arguments)
 _read_block = njit(inline="always")(read_block.py_func)
-#: the heap's push, likewise inlined into the search loop (4.2 pushes an expansion on the bench legs):
-#: the same function, so the same heap after each push
-_heap_push = njit(inline="always")(entry_heap_push.py_func)
 
 
 @njit
@@ -160,21 +153,14 @@ def _h_s(x, y, z, tx, ty, tz, hc, hv):
 # search has seen the voxel, whether it is busy (then the index of its first record) and whether
 # its only state is closed. A voxel's safe intervals are computed once per search (when first
 # seen), not once per visit. The per-voxel arrays cover the whole grid but are zero-allocated
-# (``vmap``) or left uninitialised (their values used only where ``vmap`` says seen), so only the
-# pages searches touch are mapped; they are kept between searches (:class:`_Buffers`) and the
-# kernel clears ``vmap`` behind it.
+# (``vmap``) or left uninitialised (read only where ``vmap`` says seen), so only the pages
+# searches touch are mapped; they are kept between searches (:class:`_Buffers`) and the kernel
+# clears ``vmap`` behind it.
 #
 # Most expansions have no reservation of any owner within a move's reach: the *near map* (one
 # byte per 4 x 4 x 2 voxels, kept and cleared as ``vmap``) marks the cells that do, when the
 # search starts, and an expansion of a free voxel in an unmarked cell runs a short move loop
 # without covers, reservation marks or records (the same pushes as the general loop).
-#
-# An expansion is laid out as the lattice A*'s (:func:`uavfire.planners.lattice.lattice_exact_kernel`):
-# its targets' state asked for before the pop, the block read only where the move set's clear
-# table says it is not free, the legal moves as a list (:func:`uavfire.planners.lattice.
-# candidate_moves`), and the short loop in two passes (which targets relax, then their pushes).
-# The heap and its order are untouched: which of several equal keys pops first depends on the
-# heap's layout, and so would the paths (docs/fleet.md, "State layout").
 #
 # A heap entry or a parent names a state as a *node*: the voxel (free) or ``_REC_NODE | record``.
 
@@ -212,27 +198,6 @@ def _near_index(v, rpx, rpy, ncx, ncy):
     """The near-map cell of voxel ``v`` (reservation index)."""
     r = v // rpx
     return (((r // rpy) >> _NEAR_SHIFT_Z) * ncy + ((r % rpy) >> _NEAR_SHIFT_XY)) * ncx + ((v % rpx) >> _NEAR_SHIFT_XY)
-
-
-@njit(inline="always")
-def _near_index_xyz(ux, uy, uz, ncx, ncy):
-    """:func:`_near_index` of the voxel at unpadded ``(ux, uy, uz)``, from its coordinates (which an
-    expansion has already worked out) instead of two more divisions of its index."""
-    return ((((uz + 1) >> _NEAR_SHIFT_Z) * ncy + ((uy + 1) >> _NEAR_SHIFT_XY)) * ncx
-            + ((ux + 1) >> _NEAR_SHIFT_XY))
-
-
-@njit(inline="always")
-def _block_clear(x, y, z, vclear, nbx, nby):
-    """Whether the block around padded voxel ``(x, y, z)`` (the lattice's padding) is free by the clear
-    table ``vclear`` (:func:`uavfire.planners.lattice.voxel_clear`, a bit per brick node, bricks
-    ``nbx`` x ``nby`` a layer): :func:`~uavfire.planners.lattice.read_block` would find no bit set.
-    ``nbx == 0``: no table (grid26), never clear."""
-    if nbx == 0:
-        return False
-    b = ((z >> 2) * nby + (y >> 3)) * nbx + (x >> 3)
-    node = (b << 8) | ((z & 3) << 6) | ((y & 7) << 3) | (x & 7)
-    return ((vclear[node >> 6] >> np.uint64(node & 63)) & np.uint64(1)) != 0
 
 
 @njit
@@ -298,13 +263,11 @@ def _touch(v, vmap, vg, tl, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ig
 
 
 @njit(inline="always")
-def _h_at(x, y, z, tx, ty, tz, hmode, hc, hv, wx, wy, wz):
-    """Heuristic at voxel ``(x, y, z)``: ``hmode`` 0: :func:`_h_s`; 1: the gauge as lanes ``wx, wy, wz``
-    (:func:`~uavfire.planners.lattice.gauge_lanes`; :func:`~uavfire.planners.lattice.gauge_h8z`, the
-    value of ``gauge_h(tx - x, ty - y, tz - z, W, False)`` to the bit, 8 vertices per vector step)."""
+def _h_at(x, y, z, tx, ty, tz, hmode, hc, hv, W):
+    """Heuristic at voxel ``(x, y, z)``: ``hmode`` 0: :func:`_h_s`; 1: the gauge ``W``."""
     if hmode == 0:
         return _h_s(x, y, z, tx, ty, tz, hc, hv)
-    return gauge_h8z(tx - x, ty - y, tz - z, wx, wy, wz, False)
+    return gauge_h(tx - x, ty - y, tz - z, W, False)
 
 
 @njit
@@ -316,6 +279,20 @@ def _earliest_clear(dep, dur, n, buf_lo, buf_hi):
         if buf_hi[i] > dep:
             dep = buf_hi[i] + _EPS
     return dep
+
+
+@njit(inline="always")
+def _move_legal(m, vert, vert_anywhere, in_goal, in_start, uz, mdz, top_z, blocked, req, nwt):
+    """Whether move ``m`` may leave the expanded voxel: a vertical move only in an exempt
+    column (:func:`_sipp_kernel`), and none of its block bits blocked (the first ``nwt`` words
+    of ``blocked``; 0: a free block)."""
+    if vert[m] and not vert_anywhere:
+        if not (in_goal or (in_start and max(uz, uz + mdz[m]) <= top_z)):
+            return False
+    for w in range(nwt):
+        if blocked[w] & req[m, w]:
+            return False
+    return True
 
 
 @njit
@@ -362,10 +339,9 @@ def _room(st, ns, new_per_exp, tl, touches, hsize, hp, pushes):
 
 
 @njit
-def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx, rpy, roff, mdx, mdy, mdz, req,
-                 cptr, coff, vert, vert_anywhere, succ, nsucc, lvl, nlvl, sx, sy, top_z, tau, hmode, hc, hv, wx, wy,
-                 wz, s, t, ready_s, max_exp, vmap, vg, vmv, near, chunks, keys, heads, nxt, lo_s, hi_s, own, shift,
-                 ign_lo, ign_hi):
+def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, vert,
+                 vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, s, t, ready_s, max_exp, vmap, vg,
+                 vmv, near, chunks, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi):
     """SIPP over a move set from ``s`` to ``t`` (reservation indices), on the ground at ``ready_s``.
 
     States are keyed by the *reservation* index (one-voxel padding, that of
@@ -392,17 +368,13 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
         (:func:`uavfire.planners.lattice.occupancy_bits`).
     reach, row_dy, row_dz
         The block read around a voxel (:func:`uavfire.planners.lattice.read_block`).
-    vclear : uint64[:], nbx, nby : int
-        The move set's clear table (:func:`uavfire.planners.lattice.voxel_clear`, on the lattice's
-        brick grid of ``nbx`` x ``nby`` bricks a layer, border ``pad``): an expansion whose block it
-        says free reads no block. ``nbx = 0``: none (grid26; every expansion reads its block).
     roff : int64[nm]
         Move offsets in the reservation index.
     mdx, mdy, mdz : int64[nm]
         The moves' components (cells).
     req : uint64[nm, nw]
         Block bits each move needs free (:meth:`uavfire.motion.MoveSet.block_bit` order).
-    succ : uint64 or int64[nm + 1, nm], nsucc : int64[nm + 1]
+    succ : int64[nm + 1, nm], nsucc : int64[nm + 1]
         The moves that may follow move ``k``, in move order: ``succ[k, :nsucc[k]]``
         (:meth:`uavfire.planners.lattice.LatticeTables.successors`): the horizontal turn
         between them is within the yaw limit (eq. 14); row ``nm``: every move (no heading
@@ -410,19 +382,13 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
         heading, as in :func:`uavfire.validity.turns_deg`, which skips vertical segments);
         a state keeps one parent, so with a limit the search is restricted, not exact in
         (voxel, interval, heading) space (as the lattice A*'s).
-    lvl, nlvl : as ``succ, nsucc``
-        ``succ`` without the vertical moves (:meth:`uavfire.planners.lattice.LatticeTables.
-        level_successors`; ``succ`` itself with ``vert_anywhere``): the legal moves of an
-        expansion outside the exempt columns whose block is free, tested no further
-        (:func:`uavfire.planners.lattice.candidate_moves`).
     tau : float64[nm]
         Duration of each move (eq. 8-9).
-    hmode, hc, hv, wx, wy, wz
+    hmode, hc, hv, W
         Heuristic (seconds, consistent): 0: the 26-move bound of the module docstring
         (``hc = cell / v_cruise``, ``hv = cell / max(v_ascent, v_descent)``); 1: the
         relaxed-lattice time bound ``max_k W[k] . offset``
-        (:func:`uavfire.planners.lattice.gauge`), ``W`` as lanes ``wx, wy, wz``
-        (:func:`uavfire.planners.lattice.gauge_lanes`).
+        (:func:`uavfire.planners.lattice.gauge`).
     max_exp : int
         Expansion budget.
     vmap : uint32[:]
@@ -462,8 +428,6 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
     ilo = np.empty(MAX_INTERVALS, np.float64)
     ihi = np.empty(MAX_INTERVALS, np.float64)
     blocked = np.zeros(nw, np.uint64)
-    cand = np.empty_like(succ[nm])  # an expansion's legal moves (candidate_moves), succ's own dtype
-    rel = np.empty(nm, np.int64)  # the moves of its short loop that relax
 
     # the voxels this search touches, to clear vmap behind it (the caller keeps the arrays)
     tl = np.empty(1 << 14, np.int64)
@@ -490,8 +454,8 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
     x0 = s % rpx - 1
     r = s // rpx
     e, ns = _touch(s, vmap, vg, tl, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, buf_lo, buf_hi,
-                   ilo, ihi, _h_at(x0, r % rpy - 1, r // rpy - 1, tx, ty, tz, hmode, hc, hv, wx, wy, wz))
-    h0 = _h_at(x0, r % rpy - 1, r // rpy - 1, tx, ty, tz, hmode, hc, hv, wx, wy, wz)
+                   ilo, ihi, _h_at(x0, r % rpy - 1, r // rpy - 1, tx, ty, tz, hmode, hc, hv, W))
+    h0 = _h_at(x0, r % rpy - 1, r // rpy - 1, tx, ty, tz, hmode, hc, hv, W)
     if e & _VM_BUSY:
         k0 = (e & _VM_INDEX) - 1
         for i in range(si[_REC * k0 + _NINT]):
@@ -511,11 +475,10 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
     expansions = 0
     while True:
         code, goal, hsize, ns, expansions = _sipp_search(
-            bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx, rpy, roff, mdx, mdy, mdz, req, cptr,
-            coff, vert, vert_anywhere, succ, nsucc, lvl, nlvl, sx, sy, top_z, tau, hmode, hc, hv, wx, wy, wz, t, tx,
-            ty, tz, max_exp, vmap, vg, vmv, near, ncx, ncy, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi,
-            st, hp, tl, blocked, cand, rel, buf_lo, buf_hi, cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes,
-            hsize, ns, expansions)
+            bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, vert,
+            vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, t, tx, ty, tz, max_exp, vmap, vg, vmv,
+            near, ncx, ncy, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl, blocked, buf_lo,
+            buf_hi, cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions)
         if code != KernelCode.RUNNING:
             break
         # room for the next expansion's new records, touches and pushes
@@ -551,11 +514,10 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
 
 
 @njit
-def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx, rpy, roff, mdx, mdy, mdz, req,
-                 cptr, coff, vert, vert_anywhere, succ, nsucc, lvl, nlvl, sx, sy, top_z, tau, hmode, hc, hv, wx, wy,
-                 wz, t, tx, ty, tz, max_exp, vmap, vg, vmv, near, ncx, ncy, keys, heads, nxt, lo_s, hi_s, own, shift,
-                 ign_lo, ign_hi, st, hp, tl, blocked, cand, rel, buf_lo, buf_hi, cov_lo, cov_hi, ilo, ihi, new_per_exp,
-                 touches, pushes, hsize, ns, expansions):
+def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, vert,
+                 vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, t, tx, ty, tz, max_exp, vmap, vg,
+                 vmv, near, ncx, ncy, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl, blocked,
+                 buf_lo, buf_hi, cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions):
     """The search loop of :func:`_sipp_kernel` (its arguments), on borrowed views (:func:`uavfire._numba.borrowed`)
     of every array, so that the helpers it calls count no references; it allocates nothing.
 
@@ -565,7 +527,6 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
     returned counts.
     """
     bits = borrowed(bits)
-    vclear = borrowed(vclear)
     row_dy = borrowed(row_dy)
     row_dz = borrowed(row_dz)
     roff = borrowed(roff)
@@ -579,11 +540,7 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
     succ = borrowed(succ)
     nsucc = borrowed(nsucc)
     tau = borrowed(tau)
-    lvl = borrowed(lvl)
-    nlvl = borrowed(nlvl)
-    wx = borrowed(wx)
-    wy = borrowed(wy)
-    wz = borrowed(wz)
+    W = borrowed(W)
     vmap = borrowed(vmap)
     vg = borrowed(vg)
     vmv = borrowed(vmv)
@@ -599,8 +556,6 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
     hp = borrowed(hp)
     tl = borrowed(tl)
     blocked = borrowed(blocked)
-    cand = borrowed(cand)
-    rel = borrowed(rel)
     buf_lo = borrowed(buf_lo)
     buf_hi = borrowed(buf_hi)
     cov_lo = borrowed(cov_lo)
@@ -612,95 +567,74 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
     while hsize > 0:
         if not _room(st, ns, new_per_exp, tl, touches, hsize, hp, pushes):
             return KernelCode.RUNNING, np.int64(-1), hsize, ns, expansions
-        # The root is the entry the pop below yields: when it is not stale (lazy deletion), its
-        # targets' per-voxel state is asked for before the pop's descent, whose misses then
-        # overlap those reads (after the pop, only the block read stood between them and the
-        # moves' loop). The heading (its successor list) is known before the pop: it depends on
-        # the node's parent chain only, not on the heap or the node's own closing below.
-        node = np.int64(hp[2])
-        gu = hp[1]
-        a = 0
-        hm = nm
+        top, _f, gu, hsize = entry_heap_pop_bottom_up(hp, hsize)
+        node = np.int64(top)
         if node & _REC_NODE:
             a = _REC * (node - _REC_NODE)
-            stale = si[a + _MOVE] >= _CLOSED or gu > st[a + _G]
-            u = si[a + _VOX]
-        else:
-            stale = (np.int64(vmap[node]) & _VM_CLOSED) != 0 or gu > vg[node]
-            u = node
-        if not stale:
-            hm = _heading_move(node, vmap, vmv, si, roff, vert)
-            if hm < 0:
-                hm = nm  # no heading yet: the start's row, every move
-            # the level successors: the candidates of all but the expansions in the exempt columns
-            for k in range(nlvl[hm]):
-                wv = u + roff[lvl[hm, k]]
-                prefetch(vmap, wv)
-                prefetch(vg, wv)
-        _top, _f, _g, hsize = entry_heap_pop_bottom_up(hp, hsize)
-        if stale:
-            continue
-        if node & _REC_NODE:
+            if si[a + _MOVE] >= _CLOSED or gu > st[a + _G]:
+                continue  # a stale heap entry (lazy deletion)
             si[a + _MOVE] += _CLOSED
+            u = si[a + _VOX]
             end_u = st[a + _HI]
             uj = node - _REC_NODE - ((np.int64(vmap[u]) & _VM_INDEX) - 1)  # its interval
             if si[a + _NINT] == 1:
                 vmap[u] |= _VM_CLOSED
         else:
+            u = node
+            if np.int64(vmap[u]) & _VM_CLOSED or gu > vg[u]:
+                continue
             vmap[u] |= _VM_CLOSED
             end_u = np.inf
             uj = 0
         expansions += 1
         if u == t and end_u == np.inf:
             return KernelCode.OK, node, hsize, ns, expansions
+        hm = _heading_move(node, vmap, vmv, si, roff, vert)
+        if hm < 0:
+            hm = nm
         if expansions >= max_exp:
             return KernelCode.BUDGET, np.int64(-1), hsize, ns, expansions
+        # the targets' per-voxel state, asked for at once: the moves' loop reads it one
+        # target after the other, each read a likely cache miss (a uint32 and a float64 per voxel)
+        for k in range(nsucc[hm]):
+            wv = u + roff[succ[hm, k]]
+            prefetch(vmap, wv)
+            prefetch(vg, wv)
         ux = u % rpx - 1
         r = u // rpx
         uy = r % rpy - 1
         uz = r // rpy - 1
-        # where the lattice's clear table says the block is free (most of the open air), no block read:
-        # it would find no bit set (any_blocked false; then ``blocked`` is not read)
-        any_blocked = False
-        if not _block_clear(ux + pad, uy + pad, uz + pad, vclear, nbx, nby):
-            any_blocked = _read_block(bits, rw, ux + pad, uy + pad, uz + pad, py, reach, row_dy, row_dz, blocked)
+        any_blocked = _read_block(bits, rw, ux + pad, uy + pad, uz + pad, py, reach, row_dy, row_dz, blocked)
+        nwt = nw if any_blocked else 0  # a free block: no move's sweep to test
         in_start = ux == sx and uy == sy
         in_goal = ux == tx and uy == ty
-        # the legal moves in move order (eq. 14: only the turns the yaw limit allows; the vertical
-        # rule; the swept block): the level list as it is in open air outside the exempt columns,
-        # else the successors that pass (the lattice A*'s own selection)
-        cm, ncand = candidate_moves(hm, any_blocked, in_start, in_goal, vert_anywhere, uz, top_z, succ, nsucc, lvl,
-                                    nlvl, vert, mdz, blocked, req, nw, cand)
-        if not (node & _REC_NODE) and not near[_near_index_xyz(ux, uy, uz, ncx, ncy)]:
+        if not (node & _REC_NODE) and not near[_near_index(u, rpx, rpy, ncx, ncy)]:
             # no reservation of any owner within a move's reach of u, which is free: every target
             # and cover voxel is free, each move's window is (gu, inf), so the loop below
             # reduces to this one (the same pushes): no cover voxels read, no reservation or
-            # busy branches (71 % of the bench legs' expansions). In two passes, as the lattice
-            # A*'s: the first decides without a branch on a loaded value which targets relax (not
-            # closed, and unseen or improved; an unseen voxel's vg is garbage, read but not used),
-            # the second touches and pushes those in move order. Each relaxation writes only its
-            # own target (distinct per move), so the first pass decides as the one branchy loop
-            # did, whose tests on each target's vmap and vg waited on its misses in turn.
-            na = 0
-            for k in range(ncand):
-                m = np.int64(cm[k])
+            # busy branches (71 % of the bench legs' expansions)
+            for k in range(nsucc[hm]):
+                m = succ[hm, k]
+                if not _move_legal(m, vert, vert_anywhere, in_goal, in_start, uz, mdz, top_z, blocked, req, nwt):
+                    continue
                 wv = u + roff[m]
                 e = np.int64(vmap[wv])
-                rel[na] = m
-                na += np.int64(((e & _VM_CLOSED) == 0) & (((e & _VM_SEEN) == 0) | (gu + tau[m] < vg[wv])))
-            for k in range(na):
-                m = rel[k]
-                wv = u + roff[m]
-                if not (np.int64(vmap[wv]) & _VM_SEEN):
+                if e & _VM_CLOSED:
+                    continue
+                if not (e & _VM_SEEN):
                     _touch_free(wv, vmap, vg, tl)
                 arr = gu + tau[m]
+                if arr >= vg[wv]:
+                    continue
                 vg[wv] = arr
                 vmv[wv] = m + 1
-                hw = _h_at(ux + mdx[m], uy + mdy[m], uz + mdz[m], tx, ty, tz, hmode, hc, hv, wx, wy, wz)
-                hsize = _heap_push(hp, hsize, np.uint64(wv), arr + hw, arr)
+                hw = _h_at(ux + mdx[m], uy + mdy[m], uz + mdz[m], tx, ty, tz, hmode, hc, hv, W)
+                hsize = entry_heap_push(hp, hsize, np.uint64(wv), arr + hw, arr)
             continue
-        for k in range(ncand):
-            m = np.int64(cm[k])
+        for k in range(nsucc[hm]):  # eq. 14: only the turns the yaw limit allows
+            m = succ[hm, k]
+            if not _move_legal(m, vert, vert_anywhere, in_goal, in_start, uz, mdz, top_z, blocked, req, nwt):
+                continue
             dur = tau[m]
             latest = end_u - dur - _EPS  # leave u before its interval closes
             if latest < gu:
@@ -719,7 +653,7 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
                     if not (ec & _VM_RES):
                         continue  # no reservation at all: free, and nothing to remember
                     r = v // rpx
-                    hc_v = _h_at(v % rpx - 1, r % rpy - 1, r // rpy - 1, tx, ty, tz, hmode, hc, hv, wx, wy, wz)
+                    hc_v = _h_at(v % rpx - 1, r % rpy - 1, r // rpy - 1, tx, ty, tz, hmode, hc, hv, W)
                     ec, ns = _touch(v, vmap, vg, tl, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi,
                                     buf_lo, buf_hi, ilo, ihi, hc_v)
                 if ec & _VM_BUSY:
@@ -747,7 +681,7 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
                     continue  # more reservations than the buffer: treat the move as blocked (conservative)
             if not (e & _VM_SEEN):  # first sight of this voxel in this search
                 if e & _VM_RES:
-                    hq = _h_at(ux + mdx[m], uy + mdy[m], uz + mdz[m], tx, ty, tz, hmode, hc, hv, wx, wy, wz)
+                    hq = _h_at(ux + mdx[m], uy + mdy[m], uz + mdz[m], tx, ty, tz, hmode, hc, hv, W)
                     e, ns = _touch(wv, vmap, vg, tl, st, ns, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo,
                                    ign_hi, buf_lo, buf_hi, ilo, ihi, hq)
                 else:
@@ -764,8 +698,8 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
                     continue
                 vg[wv] = arr
                 vmv[wv] = (m + 1) | (uj << 8)
-                hw = _h_at(ux + mdx[m], uy + mdy[m], uz + mdz[m], tx, ty, tz, hmode, hc, hv, wx, wy, wz)
-                hsize = _heap_push(hp, hsize, np.uint64(wv), arr + hw, arr)
+                hw = _h_at(ux + mdx[m], uy + mdy[m], uz + mdz[m], tx, ty, tz, hmode, hc, hv, W)
+                hsize = entry_heap_push(hp, hsize, np.uint64(wv), arr + hw, arr)
                 continue
             q0 = (e & _VM_INDEX) - 1
             for j in range(si[_REC * q0 + _NINT]):
@@ -784,7 +718,7 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, vclear, nbx, nby, rpx
                 st[aq + _G] = arr
                 si[aq + _PAR] = node
                 si[aq + _MOVE] = m + 1
-                hsize = _heap_push(hp, hsize, np.uint64(_REC_NODE | q), arr + st[aq + _H], arr)
+                hsize = entry_heap_push(hp, hsize, np.uint64(_REC_NODE | q), arr + st[aq + _H], arr)
     return KernelCode.UNREACHABLE, np.int64(-1), hsize, ns, expansions
 
 
@@ -945,23 +879,20 @@ def sipp_plan(grid: VoxelGrid, start, goal, uav: UAVSpec, res: Reservations, own
         tb = _lattice_tables(grid, motion)
         lt = tb.lattice
         tau = lattice_durations_s(grid.cell_m, uav, motion)
-        wl = gauge_lanes(cached_gauge(motion, tau, False))
+        W = cached_gauge(motion, tau, False)
         top = grid.nz if takeoff_top_z is None else int(takeoff_top_z)
-        tables = (lt.bits, lt.rw, lt.py, motion.reach, lt.row_dy, lt.row_dz, lt.pad, lt.vclear, lt.nbx, lt.nby, rpx,
-                  rpy, tb.roff, tb.mdx, tb.mdy,
+        tables = (lt.bits, lt.rw, lt.py, motion.reach, lt.row_dy, lt.row_dz, lt.pad, rpx, rpy, tb.roff, tb.mdx, tb.mdy,
                   tb.mdz, tb.req, tb.cptr, tb.coff, tb.vert, bool(motion.vertical_anywhere),
-                  *lt.successors(uav.max_yaw_deg), *lt.level_successors(uav.max_yaw_deg), int(start[0]),
-                  int(start[1]), top, tau, 1, 0.0, 0.0, wl[0], wl[1], wl[2])
+                  *lt.successors(uav.max_yaw_deg), int(start[0]), int(start[1]), top, tau, 1, 0.0, 0.0, W)
     else:
         bits, rw = occupancy_bits(grid, 1)  # border 1: its flat index is the reservation index
         tau = move_durations_s(grid.cell_m, uav)
         hc = grid.cell_m / uav.cruise_mps
         hv = grid.cell_m / max(uav.ascent_mps, uav.descent_mps)
         roff = np.ascontiguousarray(_DX + rpx * (_DY + rpy * _DZ))
-        tables = (bits, rw, rpy, 1, _ROW_DY26, _ROW_DZ26, 1, _NO_CLEAR, 0, 0, rpx, rpy, roff, _DX, _DY, _DZ,
-                  _REQ_WORDS, _NO_COVER_PTR, _NO_COVER, _NOT_VERTICAL, True, _ALL_SUCC, _ALL_NSUCC, _ALL_SUCC,
-                  _ALL_NSUCC, int(start[0]), int(start[1]), grid.nz, tau, 0, hc, hv, _NO_GAUGE[0], _NO_GAUGE[1],
-                  _NO_GAUGE[2])
+        tables = (bits, rw, rpy, 1, _ROW_DY26, _ROW_DZ26, 1, rpx, rpy, roff, _DX, _DY, _DZ, _REQ_WORDS, _NO_COVER_PTR,
+                  _NO_COVER, _NOT_VERTICAL, True, _ALL_SUCC, _ALL_NSUCC, int(start[0]), int(start[1]), grid.nz, tau, 0,
+                  hc, hv, _NO_GAUGE)
     buf = _buffers(grid)
     buf.dirty = True  # until the kernel returns (it clears vmap behind it)
     code, exp, pv, pa, pm = _sipp_kernel(
