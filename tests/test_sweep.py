@@ -255,26 +255,3 @@ def test_a_worker_keeps_its_plugin_registry_from_job_to_job():
     finally:
         Singleton._instances = saved
 
-
-def test_refreeze_frees_a_cycle_that_died_among_the_frozen_objects():
-    import gc
-    import weakref
-
-    from uavfire.resources import refreeze
-
-    class Node:
-        pass
-
-    a, b = Node(), Node()
-    a.other, b.other = b, a  # a reference cycle: only the collector frees it
-    dead = weakref.ref(a)
-    gc.freeze()
-    try:
-        del a, b
-        gc.collect()
-        assert dead() is not None  # frozen: a plain collection does not walk it
-        refreeze()
-        assert dead() is None
-        assert gc.get_freeze_count() > 0  # what survived is frozen again
-    finally:
-        gc.unfreeze()

@@ -24,8 +24,6 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from uavfire.resources import refreeze
-
 #: templates kept per process (one per signature: the paper sweep has 15); cleared when full
 _TEMPLATE_CAP = 64
 _templates: dict[tuple, DictConfig] = {}
@@ -100,19 +98,6 @@ class JobComposer:
         return cfg
 
 
-#: a worker re-freezes its surviving objects after its first job and then after every this many
-#: (:func:`uavfire.resources.refreeze`: one full collection instead of one after every job)
-REFREEZE_EVERY = 16
-_jobs_done = 0
-
-
-def _after_job() -> None:
-    global _jobs_done
-    _jobs_done += 1
-    if _jobs_done == 1 or _jobs_done % REFREEZE_EVERY == 0:
-        refreeze()
-
-
 def keep_plugins(singleton_state: dict[Any, Any]) -> dict[Any, Any]:
     """``singleton_state`` with this process's Hydra plugin registry in it, if it has one.
 
@@ -135,20 +120,14 @@ def execute_job(idx: int, overrides, hydra_context, config: DictConfig, task_fun
                 singleton_state: dict[Any, Any]):
     """The joblib launcher's own job function, with this job's loader composing by :class:`JobComposer`.
 
-    The worker keeps its plugin registry from job to job (:func:`keep_plugins`), and
-    after the job its long-lived objects are frozen (:func:`_after_job`), so the full
-    collection the launcher's worker runs between jobs walks only what the last jobs
-    made (docs/benchmarks.md, "The paper sweep on another machine").
+    The worker keeps its plugin registry from job to job (:func:`keep_plugins`).
     """
     from hydra_plugins.hydra_joblib_launcher import _core
 
     loader = hydra_context.config_loader  # unpickled for this job: the attribute dies with it
     loader.load_sweep_config = JobComposer(loader).compose
     hydras = getattr(_core, "_hydra_execute_job", _core.execute_job)  # a worker never ran install()
-    try:
-        return hydras(idx, overrides, hydra_context, config, task_function, keep_plugins(singleton_state))
-    finally:
-        _after_job()
+    return hydras(idx, overrides, hydra_context, config, task_function, keep_plugins(singleton_state))
 
 
 def install() -> None:

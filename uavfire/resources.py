@@ -73,21 +73,6 @@ def hold_gc() -> None:
         _GC_HELD = True
 
 
-def refreeze() -> None:
-    """Collect every object, frozen ones included, then freeze what survives (:func:`gc.freeze`).
-
-    For a sweep worker between its jobs (:func:`uavfire.jobs.execute_job`): the joblib
-    launcher's worker runs a full collection after each job that took over a second (loky,
-    without psutil: every job here), and a worker that has flown a few planners holds about
-    180,000 objects (modules, numba dispatchers, pandas, the composed config templates),
-    whose walk took 130-150 ms a collection. Frozen, they are not walked; unfreezing first
-    lets a cycle that died among them since the last call be freed.
-    """
-    gc.unfreeze()
-    gc.collect()
-    gc.freeze()
-
-
 def release_gc() -> None:
     """Restart the collector :func:`hold_gc` stopped (a no-op otherwise).
 
