@@ -230,28 +230,3 @@ def test_joblib_sweep_runs_each_job_with_its_own_values(tmp_path):
     store = ResultStore(tmp_path / "res")
     assert sorted(r["config"]["seed"] for r in store.runs()) == [0, 1, 2]
     assert all(r["config"]["days"] == 0.5 for r in store.runs())
-
-
-def test_a_worker_keeps_its_plugin_registry_from_job_to_job():
-    from hydra.core.plugins import Plugins
-    from hydra.core.singleton import Singleton
-
-    from uavfire import jobs
-
-    saved = dict(Singleton._instances)
-    try:
-        live = Plugins.instance()
-        state = Singleton.get_state()  # what the launcher sends a job: without the registry
-        assert Plugins not in state["instances"]
-        kept = jobs.keep_plugins(state)
-        assert Plugins not in state["instances"]  # the job's own state is not modified
-        Singleton.set_state(kept)
-        assert Plugins.instance() is live  # no new scan of the plugin modules
-        # a fresh process (no registry yet) gets the launcher's state as it is
-        Singleton._instances.pop(Plugins)
-        assert jobs.keep_plugins(state) is state
-        Singleton.set_state(state)
-        assert Plugins.instance() is not live  # Hydra scanned again, as it always does
-    finally:
-        Singleton._instances = saved
-

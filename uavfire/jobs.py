@@ -98,36 +98,15 @@ class JobComposer:
         return cfg
 
 
-def keep_plugins(singleton_state: dict[Any, Any]) -> dict[Any, Any]:
-    """``singleton_state`` with this process's Hydra plugin registry in it, if it has one.
-
-    The launcher sends each job Hydra's singletons without the plugin registry
-    (``Singleton.get_state`` drops it), so ``Singleton.set_state`` scans every plugin
-    module again for each job: 55 ms a job in a sweep worker (py-spy, 40 jobs). The
-    plugins a worker can see do not change between its jobs, so the registry its first
-    job built is kept. The state given is not modified.
-    """
-    from hydra.core.plugins import Plugins
-    from hydra.core.singleton import Singleton
-
-    plugins = Singleton._instances.get(Plugins)
-    if plugins is None or Plugins in singleton_state["instances"]:
-        return singleton_state
-    return {**singleton_state, "instances": {**singleton_state["instances"], Plugins: plugins}}
-
-
 def execute_job(idx: int, overrides, hydra_context, config: DictConfig, task_function,
                 singleton_state: dict[Any, Any]):
-    """The joblib launcher's own job function, with this job's loader composing by :class:`JobComposer`.
-
-    The worker keeps its plugin registry from job to job (:func:`keep_plugins`).
-    """
+    """The joblib launcher's own job function, with this job's loader composing by :class:`JobComposer`."""
     from hydra_plugins.hydra_joblib_launcher import _core
 
     loader = hydra_context.config_loader  # unpickled for this job: the attribute dies with it
     loader.load_sweep_config = JobComposer(loader).compose
     hydras = getattr(_core, "_hydra_execute_job", _core.execute_job)  # a worker never ran install()
-    return hydras(idx, overrides, hydra_context, config, task_function, keep_plugins(singleton_state))
+    return hydras(idx, overrides, hydra_context, config, task_function, singleton_state)
 
 
 def install() -> None:
