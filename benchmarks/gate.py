@@ -317,7 +317,8 @@ def compare(run: dict, baseline: dict | None, tolerance: float = TOLERANCE, max_
     lines.append(f"pass: {len(now)} benchmarks within their bounds of the baseline (+{100 * tolerance:.0f} %; "
                  f"+{100 * memory_tolerance:.0f} % if memory-bound)")
     if faster:
-        lines.append(f"{len(faster)} benchmark(s) got faster by more than {100 * tolerance:.0f} %: "
+        lines.append(f"{len(faster)} benchmark(s) got faster by more than {100 * tolerance:.0f} % "
+                     f"({100 * (1 - 1 / (1 + memory_tolerance)):.0f} % if memory-bound): "
                      f"{', '.join(faster)}; if that is a kept improvement, {RECORD_HINT}")
     return Verdict(PASS, lines)
 

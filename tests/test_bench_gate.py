@@ -340,3 +340,4 @@ def test_a_memory_bound_benchmark_is_called_faster_only_beyond_its_bound(memory_
     assert v.code == gate.PASS and "got faster" not in v.text, v.text  # within its noise
     v = gate.compare(run(bench(NAMES[0], 0.10), memory_bound(bench(LARGE, 0.3))), memory_baseline)
     assert v.code == gate.PASS and "got faster" in v.text and LARGE in v.text, v.text
+    assert "60 % if memory-bound" in v.text

@@ -401,7 +401,6 @@ def test_vector_gauge_equals_the_scalar_gauge_to_the_bit(pitch, reach):
     assert np.array_equal(out[:, 0], out[:, 1])
 
 
-
 @pytest.mark.parametrize("fold", [True, False])
 def test_general_kernel_heuristic_equals_the_scalar_one_to_the_bit(fold):
     # lattice_kernel's gauges 8 vertices at a time (gauge_h8z, folded in z or not) and eq. 16's
@@ -433,6 +432,7 @@ def test_general_kernel_heuristic_equals_the_scalar_one_to_the_bit(fold):
         out = both(Wl, Wt, W0, W1, *(gauge_lanes(W) for W in (Wl, Wt, W0, W1)), d, p, coupled)
         assert np.array_equal(out[:, 0], out[:, 1])
         assert np.array_equal(out[:, 2], out[:, 3])
+
 
 @pytest.mark.parametrize("seed", range(6))
 def test_box_bits_are_the_padded_box_voxel_by_voxel(seed):
