@@ -182,6 +182,31 @@ def test_ramps_are_remembered_per_grid_and_equal_a_fresh_search(monkeypatch):
     assert D._ramp(other, MS, UAV, pairs[0][0], pairs[0][1], 3) is None
 
 
+def test_a_ramp_search_does_not_keep_its_grid_alive():
+    """The ramp memo and the pooled ramp buffers live as long as the process (per move set, and
+    the move sets are cached): they must not hold the grid they last searched, or a sweep worker
+    carries the last city's planning grid (and its padded copies, about 300 MB for `large`)
+    into every later job."""
+    import gc
+    import weakref
+
+    from uavfire.fleet import deconflict as D
+
+    rng = np.random.default_rng(11)
+    occ = (rng.random((9, 14, 30)) < 0.1).astype(np.uint8)
+    grid = VoxelGrid(occ, 5.0)
+    grid.padded_by(MS.pad)  # the cached padded copy goes with the grid
+    free = np.argwhere(occ == 0)[:, ::-1]
+    found = sum(D._ramp(grid, MS, UAV, free[i], free[j], 3) is not None
+                for i, j in rng.integers(0, len(free), size=(8, 2)))
+    assert found >= 1 and D._RAMP_BUFFERS.get(D._no_vertical(MS)) is not None  # the pool is in use
+    alive = weakref.ref(grid)
+    del grid
+    gc.collect()
+    assert alive() is None
+    assert D._RAMP_BUFFERS[D._no_vertical(MS)].grid is None  # and the pool says so
+
+
 def _max_turn_deg(vox) -> float:
     """Largest horizontal heading change between consecutive non-vertical moves (eq. 14), by hand."""
     d = np.diff(np.asarray(vox, float), axis=0)[:, :2]

@@ -1144,9 +1144,18 @@ class LatticeBuffers:
     """
 
     def __init__(self, tables: LatticeTables, n_nodes: int = 0):
-        self.grid = tables.grid
+        # weakly: a pool outlives its city (the ramp pool of uavfire.fleet.deconflict is
+        # per move set, and the move sets are cached for the process), and a strong reference
+        # kept the last city's planning grid and its padded copies (about 300 MB for `large`)
+        # alive through a worker's later jobs
+        self._grid = weakref.ref(tables.grid)
         self.pad = tables.pad
         self.n = max(tables.n_nodes, int(n_nodes))
+
+    @property
+    def grid(self):
+        """The grid these buffers were made on, or None once it is gone (identity checks only)."""
+        return self._grid()
 
     _DTYPES = {"g": np.float64}
 

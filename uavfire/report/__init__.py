@@ -111,7 +111,8 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
         emit("convergence", "Iterations to converge", tables.convergence_table(missions))
         emit("repetitions", "Total cost per repetition (Fig. 6)", rep, markdown=False)
         emit("violations", "Share of ok missions with constraint violations", tables.violation_rates(missions))
-        emit("resources", "Peak resident memory per run (MiB; docs/results.md, \"What a run cost\")",
+        emit("resources", "Peak resident memory per run, and what the process held when it began "
+             "(MiB; docs/results.md, \"What a run cost\")",
              tables.resources(runs, groups))
         emit("airspace", "Airspace: conflicts, waits and altitude shifts per mission, per fleet method",
              tables.airspace_table(missions, legs), note=(

@@ -234,8 +234,11 @@ def run_seeds(manifests: list[dict], groups: pd.DataFrame) -> pd.DataFrame:
 def resources(manifests: list[dict], groups: pd.DataFrame) -> pd.DataFrame:
     """Peak resident memory per planner config (the manifests' ``peak_rss_mb``, MiB).
 
-    Columns ``group_label, label, runs, peak_rss_mb_median, peak_rss_mb_max, scope``;
-    runs written before the field existed are left out (``runs`` counts those that have it).
+    Columns ``group_label, label, runs, peak_rss_mb_median, peak_rss_mb_max,
+    start_rss_mb_median, scope``: ``start_rss_mb`` is what the process held when the run
+    began (interpreter, libraries, loaded kernels; in a sweep worker also what its earlier
+    runs left), so ``peak - start`` is the run's own growth. Runs written before a field
+    existed are left out of it (``runs`` counts those with a peak; a start missing is NaN).
     """
     label = dict(zip(groups["config_hash"], zip(groups["group_label"], groups["label"])))
     rows = []
@@ -244,14 +247,16 @@ def resources(manifests: list[dict], groups: pd.DataFrame) -> pd.DataFrame:
         if mb is None:
             continue
         g, lab = label[m.get("config_hash") or experiment_hash(m["config"])]
-        rows.append((g, lab, float(mb), m.get("peak_rss_scope", "process")))
-    cols = ["group_label", "label", "runs", "peak_rss_mb_median", "peak_rss_mb_max", "scope"]
+        start = m.get("start_rss_mb")
+        rows.append((g, lab, float(mb), float("nan") if start is None else float(start),
+                     m.get("peak_rss_scope", "process")))
+    cols = ["group_label", "label", "runs", "peak_rss_mb_median", "peak_rss_mb_max", "start_rss_mb_median", "scope"]
     if not rows:
         return pd.DataFrame(columns=cols)
-    df = pd.DataFrame(rows, columns=["group_label", "label", "mb", "scope"])
+    df = pd.DataFrame(rows, columns=["group_label", "label", "mb", "start", "scope"])
     out = df.groupby(["group_label", "label"], sort=False).agg(
         runs=("mb", "size"), peak_rss_mb_median=("mb", "median"), peak_rss_mb_max=("mb", "max"),
-        scope=("scope", lambda s: "/".join(sorted(set(s)))))
+        start_rss_mb_median=("start", "median"), scope=("scope", lambda s: "/".join(sorted(set(s)))))
     return out.reset_index()[cols]
 
 
