@@ -239,11 +239,9 @@ def test_a_runs_peak_memory_is_reset_after_the_previous_citys_grids_are_dropped(
     from uavfire.config import compose, resolve
     from uavfire.results import ResultStore
 
-    held, order = [], []
-    real, trim = E.reset_peak_rss, E.release_freed_memory
-    monkeypatch.setattr(E, "reset_peak_rss",
-                        lambda: (held.append(E._LastScenario.scenario), order.append("reset"), real())[2])
-    monkeypatch.setattr(E, "release_freed_memory", lambda: (order.append("trim"), trim())[1])
+    held = []
+    real = E.reset_peak_rss
+    monkeypatch.setattr(E, "reset_peak_rss", lambda: (held.append(E._LastScenario.scenario), real())[1])
 
     def run(out, planner, seed):
         cfg = compose(["city=small", "days=0.5", f"planner={planner}", f"seed={seed}", "reps=1", f"out={out}"])
@@ -255,7 +253,6 @@ def test_a_runs_peak_memory_is_reset_after_the_previous_citys_grids_are_dropped(
     run(tmp_path, "astar", 0)  # same scenario: kept through the reset, reused
     run(tmp_path, "astar", 1)  # another seed: dropped before the reset
     assert held == [None, first, None]
-    assert order == ["trim", "reset"] * 3  # the freed heap goes back before each run's peak starts
     import json
     for man in (tmp_path / "_runs").glob("*.json"):
         res = json.loads(man.read_text())

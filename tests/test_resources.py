@@ -5,7 +5,7 @@ import sys
 import numpy as np
 import pytest
 
-from uavfire.resources import peak_rss_mb, release_freed_memory, reset_peak_rss
+from uavfire.resources import peak_rss_mb, reset_peak_rss
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the per-run reset is Linux's /proc/self/clear_refs")
@@ -18,37 +18,6 @@ def test_the_peak_is_reset_between_runs():
     del big
     assert reset_peak_rss()
     assert peak_rss_mb() < big_peak - 200  # a later run is not charged with the earlier one
-
-
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's malloc_trim")
-def test_freed_heap_memory_goes_back_before_a_run():
-    """A worker's next run starts from what the last one left resident: heap blocks freed in
-    the middle of the C heap stay resident until trimmed (glibc returns only its top)."""
-    import ctypes
-    import ctypes.util
-
-    libc = ctypes.CDLL(ctypes.util.find_library("c"))
-    libc.malloc.restype = ctypes.c_void_p
-    libc.free.argtypes = [ctypes.c_void_p]
-    libc.memset.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_size_t]
-    size, n = 64 * 1024, 3000  # 190 MiB of blocks below the mmap threshold, each page touched
-    blocks = [libc.malloc(size) for _ in range(n)]
-    for b in blocks:
-        libc.memset(b, 1, size)
-    for b in blocks[:-1]:  # the last one pins the heap's top, as a live array would
-        libc.free(b)
-    before = _rss_mb()
-    assert release_freed_memory()
-    after = _rss_mb()
-    libc.free(blocks[-1])
-    assert before - after > 0.5 * size * n / 2**20
-
-
-def _rss_mb() -> float:
-    for line in open("/proc/self/status"):
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024.0
-    raise AssertionError("no VmRSS")
 
 
 def test_a_search_touches_only_the_pages_it_reaches():

@@ -38,7 +38,7 @@ from uavfire.config import Config
 from uavfire.errors import ConfigError, check
 from uavfire.log import Progress
 from uavfire.mission import TRACE_ROW, TRAJ_COLUMNS, Airspace, run_mission
-from uavfire.resources import peak_rss_mb, process_age_s, release_freed_memory, reset_peak_rss, rss_mb
+from uavfire.resources import peak_rss_mb, process_age_s, reset_peak_rss, rss_mb
 from uavfire.results import ResultStore, config_hash, experiment_hash
 
 log = logging.getLogger(__name__)
@@ -334,7 +334,6 @@ def run_experiment(cfg: Config, config: dict, store: ResultStore, progress=None)
             continue
         key = scenario_key(config, seed)
         _LastScenario.keep_only(key)
-        release_freed_memory()  # what earlier runs of this worker freed, so this run's peak is its own
         per_run = reset_peak_rss()  # this run's peak, not an earlier run's in the same worker
         start_mb = rss_mb()  # what the process holds before the run: its interpreter, libraries, kernels
         t0 = time.perf_counter()

@@ -27,38 +27,6 @@ def reset_peak_rss() -> bool:
     return True
 
 
-def _libc_trim():
-    """glibc's ``malloc_trim``, or None where the C library has none (musl, macOS, Windows)."""
-    import ctypes
-    import ctypes.util
-
-    try:
-        return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
-    except (OSError, AttributeError):
-        return None
-
-
-_TRIM: list = []
-
-
-def release_freed_memory() -> bool:
-    """Hand the C heap's free pages back to the OS (glibc's ``malloc_trim(0)``); False where unavailable.
-
-    A worker runs job after job: what one run freed stays in the process's heap (glibc
-    returns memory from the heap's top only, and the many mid-sized arrays a run makes and
-    drops, numba's among them, leave its free space in the middle), so the next run's
-    resident size, and its peak, start from the last run's. Called before each run's peak
-    is reset; measured, it takes 60-120 MB off a worker's small- and dual-city runs after a
-    large-city one (docs/benchmarks.md, "Memory of one job").
-    """
-    if not _TRIM:
-        _TRIM.append(_libc_trim())
-    if _TRIM[0] is None:
-        return False
-    _TRIM[0](0)
-    return True
-
-
 def rss_mb() -> float | None:
     """Resident memory now, MiB (Linux ``VmRSS``); None where unknown."""
     try:
