@@ -182,7 +182,7 @@ def test_ramps_are_remembered_per_grid_and_equal_a_fresh_search(monkeypatch):
     assert D._ramp(other, MS, UAV, pairs[0][0], pairs[0][1], 3) is None
 
 
-def test_a_ramp_search_does_not_keep_its_grid_alive():
+def test_a_ramp_search_does_not_keep_its_grid_alive(monkeypatch):
     """The ramp memo and the pooled ramp buffers live as long as the process (per move set, and
     the move sets are cached): they must not hold the grid they last searched, or a sweep worker
     carries the last city's planning grid (and its padded copies, about 300 MB for `large`)
@@ -192,6 +192,8 @@ def test_a_ramp_search_does_not_keep_its_grid_alive():
 
     from uavfire.fleet import deconflict as D
 
+    # a pool of this test's own (another test's pool in this process was made on its grid)
+    monkeypatch.setattr(D, "_RAMP_BUFFERS", weakref.WeakKeyDictionary())
     rng = np.random.default_rng(11)
     occ = (rng.random((9, 14, 30)) < 0.1).astype(np.uint8)
     grid = VoxelGrid(occ, 5.0)
