@@ -27,25 +27,27 @@ def reset_peak_rss() -> bool:
     return True
 
 
-def rss_mb() -> float | None:
-    """Resident memory now, MiB (Linux ``VmRSS``); None where unknown."""
+def _status_mb(field: str) -> float | None:
+    """A ``/proc/self/status`` memory field (``VmRSS``, ``VmHWM``; kB there), MiB; None where unknown."""
     try:
         for line in _STATUS.read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024.0  # kB
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) / 1024.0
     except OSError:
         pass
     return None
 
 
+def rss_mb() -> float | None:
+    """Resident memory now, MiB (Linux ``VmRSS``); None where unknown."""
+    return _status_mb("VmRSS")
+
+
 def peak_rss_mb() -> float:
     """Peak resident memory since the last :func:`reset_peak_rss` (or since start), MiB."""
-    try:
-        for line in _STATUS.read_text().splitlines():
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1]) / 1024.0  # kB
-    except OSError:
-        pass
+    peak = _status_mb("VmHWM")
+    if peak is not None:
+        return peak
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return peak / 2**20 if sys.platform == "darwin" else peak / 1024.0  # bytes on macOS, kB elsewhere
 
