@@ -256,7 +256,8 @@ def test_a_runs_peak_memory_is_reset_after_the_previous_citys_grids_are_dropped(
     import json
     for man in (tmp_path / "_runs").glob("*.json"):
         res = json.loads(man.read_text())
-        assert 0 < res["start_rss_mb"] <= res["peak_rss_mb"] and res["peak_rss_scope"] == "run"
+        # the kernel syncs its per-thread RSS counters lazily: VmRSS and VmHWM can differ by a few 100 kB
+        assert 0 < res["start_rss_mb"] <= res["peak_rss_mb"] + 2.0 and res["peak_rss_scope"] == "run"
     E._LastScenario.clear()
 
 
