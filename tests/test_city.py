@@ -107,6 +107,19 @@ def test_lognormal_sampler_ks():
     assert stats.kstest(h, lambda x: _trunc_lognorm_cdf(x, mu=0.6, sigma=4.5)).pvalue < 1e-6
 
 
+def test_lognormal_sampler_matches_scipy_quantile():
+    """The stdlib quantile the sampler uses agrees with scipy's ndtr/ndtri form of eq. 1."""
+    from scipy import special
+
+    u = np.concatenate([[0.0, 1e-300, 0.5, 1.0 - 2.0**-53], np.random.default_rng(2).random(20000)])
+    for mu, sigma, h_max in ((4.5, 0.6, 200.0), (4.5, 0.6, 400.0), (3.0, 1.2, 60.0)):
+        f_max = special.ndtr((math.log(h_max) - mu) / sigma)
+        ref = np.exp(mu + sigma * special.ndtri(u * f_max))
+        h = lognormal_truncated_ppf(u, mu, sigma, h_max)
+        assert h[0] == 0.0 and np.all(h[1:] > 0) and np.all(h < h_max)
+        np.testing.assert_allclose(h, ref, rtol=1e-13, atol=0)
+
+
 def test_commercial_heights_in_city_ks():
     cfg = CityConfig(
         name="ks_comm", width_m=3000.0, depth_m=3000.0, height_m=200.0, h_max_m=200.0, band_max_m=190.0,
@@ -291,6 +304,25 @@ def test_no_fly_box_and_base_avoids_it():
     bx, by, _ = base
     assert not (10 <= bx < 18 and 10 <= by < 18)
     assert (occ[:3, by, bx] == FREE).all()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_near_buildings_is_the_distance_transform_rule(seed):
+    """The clearance window ORed in marks the columns scipy's distance transform marks, on
+    random maps and clearances (the large ones take the transform's own path)."""
+    from scipy import ndimage
+
+    from uavfire.city.voxel import near_buildings
+
+    rng = np.random.default_rng(seed)
+    for _ in range(60):
+        ny, nx = (int(v) for v in rng.integers(1, 50, 2))
+        built = rng.random((ny, nx)) < rng.choice([0.002, 0.02, 0.2, 0.6])
+        built[rng.integers(ny), rng.integers(nx)] = True
+        cell_m = float(rng.choice([1.0, 2.5, 5.0, 10.0]))
+        clear_m = float(rng.choice([0.5, 5.0, 15.0, 15.0 - 1e-9, 17.5, 30.0, 120.0, 400.0]))
+        ref = ndimage.distance_transform_edt(~built) * cell_m - cell_m * np.sqrt(0.5) < clear_m
+        np.testing.assert_array_equal(near_buildings(built, cell_m, clear_m), ref)
 
 
 def test_base_origin_is_the_open_column_nearest_the_grid_origin(presets, small):

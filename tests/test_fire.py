@@ -74,6 +74,27 @@ def test_p_base_normalised_and_fields_in_range(city, cfg):
     assert r.B[0, 0] == 0.0 and r.B[city.top_z.shape[0] // 2, city.top_z.shape[1] // 2] > 0.1
 
 
+def test_building_density_is_the_window_mean(city):
+    """B (eq. 4) is scipy's constant-mode uniform filter of the built map, exactly the count
+    of built cells in each window over the window's area (outside the city unbuilt)."""
+    from scipy import ndimage
+
+    from uavfire.fire.risk import building_density
+
+    rng = np.random.default_rng(3)
+    maps = [city.top_z] + [(rng.random((int(ny), int(nx))) < 0.3) * 7 for ny, nx in rng.integers(1, 40, (20, 2))]
+    for top in maps:
+        for cell_m, radius_m in ((5.0, 50.0), (5.0, 5.0), (2.0, 13.0), (10.0, 1.0)):
+            b = building_density(top, cell_m, radius_m)
+            r = max(1, int(round(radius_m / cell_m)))
+            ref = ndimage.uniform_filter((top > 0).astype(np.float64), size=2 * r + 1, mode="constant")
+            np.testing.assert_allclose(b, ref, rtol=0, atol=1e-14)
+            assert b.dtype == np.float64 and b.min() >= 0.0 and b.max() <= 1.0
+            y, x = rng.integers(top.shape[0]), rng.integers(top.shape[1])  # one window by hand
+            win = (top > 0)[max(0, y - r):y + r + 1, max(0, x - r):x + r + 1]
+            assert b[y, x] == win.sum() / (2 * r + 1) ** 2
+
+
 def test_alpha_beta_weights(city, cfg):
     only_b = risk_map(city, dataclasses.replace(cfg.fire, alpha=1.0, beta=0.0))
     only_n = risk_map(city, dataclasses.replace(cfg.fire, alpha=0.0, beta=1.0))

@@ -190,10 +190,12 @@ make_planner(ImprovedAStarConfig())
 print(" ".join(sorted(sys.modules)))
 """
 #: ... and the modules it defers, each to the function that needs it, for the cold start
-#: (docs/benchmarks.md): the other planners' and SIPP's kernels, projections, the dataset reader, plotting
+#: (docs/benchmarks.md): the other planners' and SIPP's kernels, projections, the dataset reader, plotting,
+#: scipy's heavy subpackages (tests/test_gauge_store.py runs a warm first plan without them)
 DEFERRED = ("matplotlib", "pyproj", "pyarrow.dataset", "uavfire.planners.astar", "uavfire.planners.weighted_astar",
             "uavfire.planners.jps", "uavfire.planners.rrt_star", "uavfire.planners.apf", "uavfire.fleet.sipp", "uavfire.report",
-            "uavfire.export", "uavfire.view", "uavfire.api", "uavfire.city.osm", "uavfire.city.plot", "tqdm")
+            "uavfire.export", "uavfire.view", "uavfire.api", "uavfire.city.osm", "uavfire.city.plot", "tqdm",
+            "scipy.special", "scipy.ndimage", "scipy.spatial", "scipy.sparse")
 
 
 def test_first_plan_path_imports_no_deferred_module():

@@ -84,29 +84,24 @@ def supercover(d) -> np.ndarray:
     d = np.asarray(d, dtype=np.int64)
     lo = np.minimum(d, 0) - 1
     hi = np.maximum(d, 0) + 1
-    out = []
     eps = 1e-12
-    for cx in range(lo[0], hi[0] + 1):
-        for cy in range(lo[1], hi[1] + 1):
-            for cz in range(lo[2], hi[2] + 1):
-                c = (cx, cy, cz)
-                if c == (0, 0, 0):
-                    continue
-                t0, t1 = 0.0, 1.0
-                for k in range(3):
-                    a, b = c[k] - 0.5, c[k] + 0.5
-                    if d[k] == 0:
-                        if not (a - eps <= 0.0 <= b + eps):
-                            t0, t1 = 1.0, 0.0
-                            break
-                        continue
-                    u, v = a / d[k], b / d[k]
-                    if u > v:
-                        u, v = v, u
-                    t0, t1 = max(t0, u), min(t1, v)
-                if t0 <= t1 + eps:
-                    out.append(c)
-    return np.asarray(sorted(out), dtype=np.int64).reshape(-1, 3)
+    # every cube of the bounding box at once, in lexicographic (x, y, z) order: the move set
+    # sweeps some 50 moves per process, and a loop per cube was 85 ms of the cold start
+    axes = [np.arange(lo[k], hi[k] + 1) for k in range(3)]
+    c = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+    a, b = c - 0.5, c + 0.5
+    t0 = np.zeros(len(c))
+    t1 = np.ones(len(c))
+    hit = np.any(c != 0, axis=1)  # the source is not swept
+    for k in range(3):
+        if d[k] == 0:  # the segment stays in the plane x_k = 0: the slab must contain it
+            hit &= (a[:, k] - eps <= 0.0) & (0.0 <= b[:, k] + eps)
+            continue
+        u, v = a[:, k] / d[k], b[:, k] / d[k]
+        t0 = np.maximum(t0, np.minimum(u, v))
+        t1 = np.minimum(t1, np.maximum(u, v))
+    hit &= t0 <= t1 + eps
+    return np.ascontiguousarray(c[hit], dtype=np.int64).reshape(-1, 3)
 
 
 def _grid26_moves() -> np.ndarray:

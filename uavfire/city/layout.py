@@ -27,10 +27,12 @@ Both are sampled by inverse CDF, so one uniform per draw, vectorised.
 from __future__ import annotations
 
 import math
+from statistics import NormalDist
 
 import numpy as np
-from scipy import special
 
+#: the standard normal of :func:`lognormal_truncated_ppf`
+_STD_NORMAL = NormalDist()
 #: Building types of the buildings table (its ``type`` column); the first is commercial.
 BUILDING_TYPES = ("commercial", "highrise_residential", "single_storey", "villa")
 #: A cluster's support: lots farther than this many radii from its centre are never drawn.
@@ -102,8 +104,15 @@ def lognormal_truncated_ppf(u, mu: float, sigma: float, h_max_m: float) -> np.nd
     ``e^4.5 = 90 m``. ``u`` in [0, 1) maps to ``F^-1(u F(h_max))``.
     """
     u = np.asarray(u, dtype=np.float64)
-    f_max = special.ndtr((math.log(h_max_m) - mu) / sigma)
-    return np.exp(mu + sigma * special.ndtri(u * f_max))
+    # the standard library's normal CDF and quantile (Wichura's AS241, within 1.1e-15
+    # relative of scipy.special.ndtri): scipy.special costs a city's first build about
+    # 0.2 s of import (docs/benchmarks.md, "The cold start"); erfc keeps the upper tail exact
+    f_max = 0.5 * math.erfc(-(math.log(h_max_m) - mu) / sigma / math.sqrt(2.0))
+    p = u * f_max
+    z = np.full(p.shape, -np.inf)  # u = 0 draws the lower end, h -> 0 (inv_cdf refuses 0)
+    pos = p > 0.0
+    z[pos] = np.fromiter(map(_STD_NORMAL.inv_cdf, p[pos].tolist()), dtype=np.float64, count=int(pos.sum()))
+    return np.exp(mu + sigma * z)
 
 
 def weibull_shifted_ppf(u, lam_m, k, h_min_m, h_max_m: float) -> np.ndarray:

@@ -114,6 +114,47 @@ def _no_fly_slices(cfg: CityConfig):
     return [(rng(b.z0_m, b.z1_m, nz), rng(b.y0_m, b.y1_m, ny), rng(b.x0_m, b.x1_m, nx)) for b in cfg.no_fly]
 
 
+#: the widest square window (cells) whose offsets :func:`near_buildings` ORs in; a wider one
+#: (a clearance over about 150 m on 5 m cells) asks scipy for the distance transform
+_MAX_NEAR_WINDOW = 65
+
+
+def near_buildings(built: np.ndarray, cell_m: float, clearance_m: float) -> np.ndarray:
+    """Columns whose footprint may come nearer than ``clearance_m`` to a built column's.
+
+    The horizontal distance between two column footprints is at least their centre
+    distance minus half a cell diagonal, so column ``(y, x)`` is near when a built
+    column at offset ``(dy, dx)`` has ``hypot(dx, dy) cell_m - cell_m sqrt(1/2) <
+    clearance_m``: the rule ``distance_transform_edt(~built) cell_m - cell_m sqrt(1/2) <
+    clearance_m``, the same float operations on the same distances, so the same columns.
+
+    Notes
+    -----
+    The window's offsets are ORed in (45 at the default 15 m on 5 m cells), which
+    keeps scipy.ndimage, 0.1-0.2 s of import, off a run's path to its first plan (docs/benchmarks.md,
+    "The cold start"); a clearance whose window exceeds ``_MAX_NEAR_OFFSETS`` offsets uses the
+    distance transform itself (a window wider than ``_MAX_NEAR_WINDOW`` cells).
+    """
+    built = np.asarray(built, dtype=bool)
+    s = cell_m * math.sqrt(0.5)
+    r = int(math.ceil(clearance_m / cell_m + math.sqrt(0.5))) + 1  # every offset that can be near
+    if 2 * r + 1 > _MAX_NEAR_WINDOW:
+        from scipy import ndimage
+
+        return ndimage.distance_transform_edt(~built) * cell_m - s < clearance_m
+    offsets = [(dy, dx) for dy in range(-r, r + 1) for dx in range(-r, r + 1)
+               if math.sqrt(float(dx * dx + dy * dy)) * cell_m - s < clearance_m]
+    ny, nx = built.shape
+    near = np.zeros_like(built)
+    for dy, dx in offsets:
+        if abs(dy) >= ny or abs(dx) >= nx:
+            continue
+        # near[y, x] |= built[y + dy, x + dx] wherever both are on the map
+        near[max(0, -dy):ny - max(0, dy), max(0, -dx):nx - max(0, dx)] |= \
+            built[max(0, dy):ny + min(0, dy), max(0, dx):nx + min(0, dx)]
+    return near
+
+
 def locate_base(top: np.ndarray, cfg: CityConfig) -> tuple[int, int, int]:
     """The base voxel ``(x, y, 0)``: the open ground column nearest the requested point.
 
@@ -125,18 +166,13 @@ def locate_base(top: np.ndarray, cfg: CityConfig) -> tuple[int, int, int]:
     lies at least ``base_clearance_m`` horizontally from every building. Ties go
     to the lowest flat index, so the choice depends only on the grid.
     """
-    from scipy import ndimage
-
     z_lo, _ = cfg.band_voxels()
     ok = top == 0
     for sz, sy, sx in _no_fly_slices(cfg):
         if sz.start <= z_lo and sz.stop > 0:
             ok[sy, sx] = False
     if cfg.base_clearance_m > 0 and (top > 0).any():
-        # horizontal distance from a column centre to the nearest building column's
-        # footprint is at least the centre distance minus half a cell diagonal
-        centre_m = ndimage.distance_transform_edt(top == 0) * cfg.cell_m
-        ok &= centre_m - cfg.cell_m * math.sqrt(0.5) >= cfg.base_clearance_m
+        ok &= ~near_buildings(top > 0, cfg.cell_m, cfg.base_clearance_m)
     if not ok.any():
         # found only once the city is built, but still an input error naming the key
         raise ConfigError(

@@ -20,7 +20,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from uavfire.errors import ConfigError
 from uavfire.fire.config import FIRE_CLASSES, FireConfig
@@ -90,9 +89,17 @@ def building_density(top_z: np.ndarray, cell_m: float, radius_m: float) -> np.nd
     Outside the city counts as unbuilt, so B falls off at the edge as it would
     over open land.
     """
-    size = 2 * max(1, int(round(radius_m / cell_m))) + 1
-    b = ndimage.uniform_filter((top_z > 0).astype(np.float64), size=size, mode="constant", cval=0.0)
-    return np.clip(b, 0.0, 1.0, out=b)  # the running sum leaves +-1e-16 noise
+    r = max(1, int(round(radius_m / cell_m)))
+    size = 2 * r + 1
+    # the built cells of each window, counted exactly from integer prefix sums of the
+    # zero-padded map (scipy.ndimage.uniform_filter's mode="constant" mean, without its
+    # +-1e-16 running-sum noise or its 0.1 s of import on a run's path to its first plan)
+    built = np.pad((np.asarray(top_z) > 0).astype(np.int64), r)
+    s = np.zeros((built.shape[0] + 1, built.shape[1] + 1), dtype=np.int64)
+    np.cumsum(np.cumsum(built, axis=0), axis=1, out=s[1:, 1:])
+    ny, nx = np.shape(top_z)
+    count = s[size:size + ny, size:size + nx] - s[:ny, size:size + nx] - s[size:size + ny, :nx] + s[:ny, :nx]
+    return count / float(size * size)
 
 
 def population_density(clusters, weights: dict, shape, cell_m: float) -> np.ndarray:

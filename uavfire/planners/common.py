@@ -18,7 +18,6 @@ import enum
 import weakref
 
 import numpy as np
-from scipy import ndimage
 
 from uavfire._numba import njit
 from uavfire.grid import SQRT2, SQRT3, VoxelGrid
@@ -174,6 +173,8 @@ def free_components(grid: VoxelGrid) -> np.ndarray:
     """
     lab = _COMPONENTS.get(grid)
     if lab is None:
+        from scipy import ndimage  # off the import path of a run's first plan (the cold start)
+
         lab, _ = ndimage.label(grid.occ == 0)
         _COMPONENTS[grid] = lab
     return lab

@@ -1219,10 +1219,20 @@ def _length_gauge(ms):
 
 
 def cached_gauge(ms, costs, fold_z: bool) -> np.ndarray:
+    """:func:`gauge`, kept for the process and on disk (:mod:`uavfire.planners.gauge_store`:
+    a warm process loads the very array qhull gave, and never imports scipy.spatial)."""
     key = (ms.moves.tobytes(), np.asarray(costs, dtype=np.float64).tobytes(), fold_z)
-    if key not in _GAUGES:
-        _GAUGES[key] = gauge(ms, costs, fold_z)
-    return _GAUGES[key]
+    w = _GAUGES.get(key)
+    if w is None:
+        from uavfire.planners import gauge_store
+
+        name = gauge_store.digest(gauge, ms.moves, costs, fold_z)
+        w = gauge_store.load(name)
+        if w is None:
+            w = gauge(ms, costs, fold_z)
+            gauge_store.save(name, w)
+        _GAUGES[key] = w
+    return w
 
 
 def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav, *, a0=1.0, b0=0.0,
