@@ -89,13 +89,15 @@ def hold_gc() -> None:
 def release_gc() -> None:
     """Restart the collector :func:`hold_gc` stopped (a no-op otherwise).
 
-    One collection frees the garbage made meanwhile (about 12,000 objects of 136,000 after a
-    composition); what is left (modules, classes, schemas: alive until the process ends) is
-    frozen (:func:`gc.freeze`), so later collections no longer walk it.
+    Everything made meanwhile (modules, classes, schemas: alive until the process ends) is
+    frozen (:func:`gc.freeze`), so later collections never walk it. The garbage among it, about
+    12,000 of 132,000 objects after a composition (1.5 MB, Hydra's defaults-tree nodes), is
+    frozen with it instead of collected first: that collection walked all 132,000 and took
+    0.10-0.17 s of the cold start (docs/benchmarks.md), for memory the allocator would have kept
+    (the resident size did not fall).
     """
     global _GC_HELD
     if _GC_HELD:
         _GC_HELD = False
-        gc.collect()
         gc.freeze()
         gc.enable()
