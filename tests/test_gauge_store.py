@@ -59,6 +59,19 @@ def test_every_input_and_the_function_key_its_own_file(store):
 
     assert gauge_store.digest(other, ms.moves, ms.cells, True) not in keys
 
+    def nested(ms, costs, fold_z=False):  # a function with a nested code object keys the same file in every process
+        return np.array([[c for c in (0.0, 0.0, 0.0)]])
+
+    code = f"""
+import numpy as np
+from uavfire.planners import gauge_store
+def nested(ms, costs, fold_z=False):
+    return np.array([[c for c in (0.0, 0.0, 0.0)]])
+print(gauge_store.digest(nested, np.zeros((2, 3), np.int64), np.ones(2), True))
+"""
+    other_process = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert other_process == gauge_store.digest(nested, np.zeros((2, 3), np.int64), np.ones(2), True)
+
 
 @pytest.mark.parametrize("damage", [b"", b"not a numpy file", "wrong shape", "not finite"])
 def test_a_damaged_file_is_recomputed_and_replaced(store, damage):

@@ -48,14 +48,24 @@ def store_dir() -> Path | None:
 def digest(func, moves: np.ndarray, costs: np.ndarray, fold_z: bool) -> str:
     """Hex digest of a gauge's inputs and of ``func``'s code (its bytecode and constants)."""
     h = hashlib.sha256(FORMAT)
-    code = func.__code__
-    h.update(code.co_code)
-    h.update(repr(code.co_consts).encode())
+    _hash_code(h, func.__code__)
     for a in (np.ascontiguousarray(moves), np.ascontiguousarray(costs, dtype=np.float64)):
         h.update(f"{a.dtype.str}{a.shape}".encode())
         h.update(a.tobytes())
     h.update(b"fold" if fold_z else b"full")
     return h.hexdigest()[:32]
+
+
+def _hash_code(h, code) -> None:
+    """Feed ``code``'s bytecode and constants to ``h``, nested code objects by their own content
+    (a code object's ``repr`` holds its address, which differs in every process)."""
+    h.update(code.co_code)
+    for c in code.co_consts:
+        if hasattr(c, "co_code"):
+            _hash_code(h, c)
+        else:
+            h.update(repr(c).encode())
+    h.update(repr(code.co_names).encode())
 
 
 def load(key: str) -> np.ndarray | None:
