@@ -118,6 +118,8 @@ def test_lognormal_sampler_matches_scipy_quantile():
         h = lognormal_truncated_ppf(u, mu, sigma, h_max)
         assert h[0] == 0.0 and np.all(h[1:] > 0) and np.all(h < h_max)
         np.testing.assert_allclose(h, ref, rtol=1e-13, atol=0)
+    odd = np.array([np.nan, -0.5, 1.5])  # never drawn, but NaN where ndtri gives NaN, never a height
+    assert np.isnan(lognormal_truncated_ppf(odd, 4.5, 0.6, 200.0)).all()
 
 
 def test_commercial_heights_in_city_ks():

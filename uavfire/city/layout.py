@@ -109,9 +109,11 @@ def lognormal_truncated_ppf(u, mu: float, sigma: float, h_max_m: float) -> np.nd
     # 0.2 s of import (docs/benchmarks.md, "The cold start"); erfc keeps the upper tail exact
     f_max = 0.5 * math.erfc(-(math.log(h_max_m) - mu) / sigma / math.sqrt(2.0))
     p = u * f_max
-    z = np.full(p.shape, -np.inf)  # u = 0 draws the lower end, h -> 0 (inv_cdf refuses 0)
-    pos = p > 0.0
-    z[pos] = np.fromiter(map(_STD_NORMAL.inv_cdf, p[pos].tolist()), dtype=np.float64, count=int(pos.sum()))
+    # ndtri's values where inv_cdf refuses: 0 -> -inf (u = 0 draws the lower end, h = 0),
+    # 1 -> +inf, outside [0, 1] or NaN -> NaN
+    z = np.where(p == 0.0, -np.inf, np.where(p == 1.0, np.inf, np.nan))
+    inner = (p > 0.0) & (p < 1.0)
+    z[inner] = np.fromiter(map(_STD_NORMAL.inv_cdf, p[inner].tolist()), dtype=np.float64, count=int(inner.sum()))
     return np.exp(mu + sigma * z)
 
 
