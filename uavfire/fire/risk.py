@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uavfire._numba import njit
 from uavfire.errors import ConfigError
 from uavfire.fire.config import FIRE_CLASSES, FireConfig
 
@@ -90,16 +91,48 @@ def building_density(top_z: np.ndarray, cell_m: float, radius_m: float) -> np.nd
     over open land.
     """
     r = max(1, int(round(radius_m / cell_m)))
-    size = 2 * r + 1
-    # the built cells of each window, counted exactly from integer prefix sums of the
-    # zero-padded map (scipy.ndimage.uniform_filter's mode="constant" mean, without its
-    # +-1e-16 running-sum noise or its 0.1 s of import on a run's path to its first plan)
-    built = np.pad((np.asarray(top_z) > 0).astype(np.int64), r)
-    s = np.zeros((built.shape[0] + 1, built.shape[1] + 1), dtype=np.int64)
-    np.cumsum(np.cumsum(built, axis=0), axis=1, out=s[1:, 1:])
     ny, nx = np.shape(top_z)
-    count = s[size:size + ny, size:size + nx] - s[:ny, size:size + nx] - s[size:size + ny, :nx] + s[:ny, :nx]
-    return count / float(size * size)
+    built = np.ascontiguousarray(np.asarray(top_z).reshape(-1) > 0, dtype=np.uint8)
+    out = np.empty(ny * nx, dtype=np.float64)
+    _window_mean_kernel(built, ny, nx, r, out)
+    return out.reshape(ny, nx)
+
+
+@njit
+def _window_mean_kernel(built, ny, nx, r, out):
+    """``out[y, x]``: the built cells of the ``(2r + 1)^2`` window centred there, over its area.
+
+    Flat row-major ``built`` (0/1) and ``out``. Two running integer sums, along rows then along
+    columns, so every count is exact (scipy.ndimage.uniform_filter's mode="constant" mean, without
+    its +-1e-16 running-sum noise, and without its 0.1-0.2 s of import on the path to a run's first
+    plan: docs/benchmarks.md, "The cold start").
+    """
+    rows = np.empty(ny * nx, dtype=np.int32)
+    for y in range(ny):
+        base = y * nx
+        acc = 0
+        for x in range(min(r, nx)):  # the window of x = 0 without its right edge
+            acc += built[base + x]
+        for x in range(nx):
+            if x + r < nx:
+                acc += built[base + x + r]
+            if x - r - 1 >= 0:
+                acc -= built[base + x - r - 1]
+            rows[base + x] = acc
+    area = float((2 * r + 1) * (2 * r + 1))
+    col = np.zeros(nx, dtype=np.int64)
+    for y in range(min(r, ny)):
+        for x in range(nx):
+            col[x] += rows[y * nx + x]
+    for y in range(ny):
+        if y + r < ny:
+            for x in range(nx):
+                col[x] += rows[(y + r) * nx + x]
+        if y - r - 1 >= 0:
+            for x in range(nx):
+                col[x] -= rows[(y - r - 1) * nx + x]
+        for x in range(nx):
+            out[y * nx + x] = col[x] / area
 
 
 def population_density(clusters, weights: dict, shape, cell_m: float) -> np.ndarray:
