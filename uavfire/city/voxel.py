@@ -120,20 +120,21 @@ _MAX_NEAR_WINDOW = 65
 
 
 def near_buildings(built: np.ndarray, cell_m: float, clearance_m: float) -> np.ndarray:
-    """Columns whose footprint may come nearer than ``clearance_m`` to a built column's.
+    """Columns whose centre may come nearer than ``clearance_m`` to a built column's footprint.
 
-    The horizontal distance between two column footprints is at least their centre
-    distance minus half a cell diagonal, so column ``(y, x)`` is near when a built
-    column at offset ``(dy, dx)`` has ``hypot(dx, dy) cell_m - cell_m sqrt(1/2) <
-    clearance_m``: the rule ``distance_transform_edt(~built) cell_m - cell_m sqrt(1/2) <
-    clearance_m``, the same float operations on the same distances, so the same columns.
+    The horizontal distance from a column's centre to a built column's footprint is at
+    least their centre distance minus half a cell diagonal, so column ``(y, x)`` is near
+    when a built column at offset ``(dy, dx)`` has ``hypot(dx, dy) cell_m - cell_m
+    sqrt(1/2) < clearance_m``: the rule ``distance_transform_edt(~built) cell_m - cell_m
+    sqrt(1/2) < clearance_m``, the same float operations on the same distances, so the
+    same columns (the base keeps eq. 12's clearance on take-off).
 
     Notes
     -----
-    The window's offsets are ORed in (45 at the default 15 m on 5 m cells), which
-    keeps scipy.ndimage, 0.1-0.2 s of import, off a run's path to its first plan (docs/benchmarks.md,
-    "The cold start"); a clearance whose window exceeds ``_MAX_NEAR_OFFSETS`` offsets uses the
-    distance transform itself (a window wider than ``_MAX_NEAR_WINDOW`` cells).
+    The window's offsets are ORed in (45 at the default 15 m on 5 m cells), which keeps
+    scipy.ndimage, 0.1-0.2 s of import, off a run's path to its first plan
+    (docs/benchmarks.md, "The cold start"); a window wider than ``_MAX_NEAR_WINDOW``
+    cells uses the distance transform itself.
     """
     built = np.asarray(built, dtype=bool)
     s = cell_m * math.sqrt(0.5)
