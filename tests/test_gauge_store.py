@@ -58,6 +58,15 @@ def test_every_input_and_the_function_key_its_own_file(store):
         return np.zeros((1, 3))
 
     assert gauge_store.digest(other, ms.moves, ms.cells, True) not in keys
+    # another scipy (another qhull) keys another file: read from its version file, scipy not imported
+    assert b"version" in gauge_store._scipy_version_text()
+    gauge_store._scipy_version_text.cache_clear()
+    try:
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(gauge_store, "_scipy_version_text", lambda: b'version = "0.0"')
+            assert gauge_store.digest(lattice.gauge, ms.moves, ms.cells, True) not in keys
+    finally:
+        gauge_store._scipy_version_text.cache_clear()
 
     def nested(ms, costs, fold_z=False):  # a function with a nested code object keys the same file in every process
         return np.array([[c for c in (0.0, 0.0, 0.0)]])

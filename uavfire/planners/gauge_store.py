@@ -7,8 +7,8 @@ polytope, the heuristic of eq. 16's lattice search, and scipy's qhull computes i
 "The cold start"), while the gauge itself takes about a millisecond. So, like numba's
 ``cache=True`` kernels, a gauge is computed once and kept on disk: one ``.npy`` file per
 input, named by a digest of everything the result depends on (the moves, the costs, the fold,
-the gauge function's own code), so a changed input or a changed function never reads an old
-file. A process that finds the file loads exactly the array the computing process got.
+the gauge function's own code, the installed scipy's version file, which names its qhull), so a
+changed input, a changed function or an upgraded scipy never reads an old file. A process that finds the file loads exactly the array the computing process got.
 
 Where: ``$UAVFIRE_GAUGE_CACHE`` if set (``off`` disables the store), else ``uavfire-gauges``
 in ``$NUMBA_CACHE_DIR`` when that is set (a cluster's shared cache, README "Scale-out"), else
@@ -20,7 +20,9 @@ costs the computation: the store is an optimisation, never a source of error.
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import importlib.util
 import os
 from pathlib import Path
 
@@ -45,9 +47,21 @@ def store_dir() -> Path | None:
     return Path(__file__).resolve().parent / "__pycache__" / "gauges"
 
 
+@functools.lru_cache(maxsize=1)
+def _scipy_version_text() -> bytes:
+    """The installed scipy's ``version.py`` (version and git revision), read without importing scipy."""
+    try:
+        spec = importlib.util.find_spec("scipy")
+        return Path(spec.submodule_search_locations[0], "version.py").read_bytes()
+    except (AttributeError, ImportError, IndexError, OSError, TypeError):
+        return b"scipy: unknown"
+
+
 def digest(func, moves: np.ndarray, costs: np.ndarray, fold_z: bool) -> str:
-    """Hex digest of a gauge's inputs and of ``func``'s code (its bytecode and constants)."""
+    """Hex digest of a gauge's inputs, of ``func``'s code (its bytecode, constants and names)
+    and of the installed scipy's version."""
     h = hashlib.sha256(FORMAT)
+    h.update(_scipy_version_text())
     _hash_code(h, func.__code__)
     for a in (np.ascontiguousarray(moves), np.ascontiguousarray(costs, dtype=np.float64)):
         h.update(f"{a.dtype.str}{a.shape}".encode())

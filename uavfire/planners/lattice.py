@@ -34,6 +34,7 @@ import weakref
 import numpy as np
 
 from uavfire._numba import borrowed, max_dot3_8, njit, prefetch
+from uavfire.planners import gauge_store
 from uavfire.planners.common import KernelCode
 from uavfire.planners.heap import (POS_BITS, POS_MASK, split_heap_cap, split_heap_clear, split_heap_decrease,
                                   split_heap_grow, split_heap_new, split_heap_pop, split_heap_push, split_heap_update)
@@ -1224,8 +1225,6 @@ def cached_gauge(ms, costs, fold_z: bool) -> np.ndarray:
     key = (ms.moves.tobytes(), np.asarray(costs, dtype=np.float64).tobytes(), fold_z)
     w = _GAUGES.get(key)
     if w is None:
-        from uavfire.planners import gauge_store
-
         name = gauge_store.digest(gauge, ms.moves, costs, fold_z)
         w = gauge_store.load(name)
         if w is None:
