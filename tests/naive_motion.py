@@ -4,6 +4,7 @@
   set, from reference.py).
 - :func:`pitch_moves`: the primitive offsets within a reach whose pitch is in the limit.
 - :func:`legal`: the move rule, :func:`reference.sweep_free` (written once, in reference.py).
+- :func:`legal_mask`: :func:`legal` for every voxel at once.
 - :func:`dijkstra_cost`: scipy's csgraph Dijkstra over the explicit move graph.
 """
 
@@ -12,10 +13,11 @@ from __future__ import annotations
 import math
 from itertools import product
 
+import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from reference import sweep_free, swept_offsets
+from reference import free_mask, sweep_free, swept_offsets
 
 
 def swept_voxels(d) -> set:
@@ -46,30 +48,37 @@ def legal(occ, v, d) -> bool:
     return sweep_free(occ, tuple(int(c) for c in v), tuple(int(c) for c in d))
 
 
+def legal_mask(occ, d):
+    """:func:`legal` for every voxel at once: ``mask[z, y, x]`` is whether move ``d`` from
+    ``(x, y, z)`` is legal (:func:`reference.free_mask` over :func:`swept_voxels`' offsets;
+    the source is not checked)."""
+    return free_mask(occ, tuple(swept_offsets(tuple(int(c) for c in d))))
+
+
 def dijkstra_cost(occ, start, goal, moves, vertical="columns", takeoff_top_z=None, cost=None):
-    """Least cost from ``start`` to ``goal`` (cells; ``cost(d)`` overrides the length)."""
+    """Least cost from ``start`` to ``goal`` (cells; ``cost(d)`` overrides the length) over the
+    explicit move graph: an edge from every free voxel along every legal move
+    (:func:`legal_mask`); with ``vertical="columns"`` a vertical move only in the start's
+    column (up to ``takeoff_top_z``, default the grid top) and in the goal's column."""
     nz, ny, nx = occ.shape
-    idx = lambda v: v[0] + nx * (v[1] + ny * v[2])  # noqa: E731
+    z, y, x = np.indices(occ.shape)
+    top = nz - 1 if takeoff_top_z is None else takeoff_top_z
     rows, cols, w = [], [], []
-    for z, y, x in product(range(nz), range(ny), range(nx)):
-        if occ[z, y, x]:
-            continue
-        v = (x, y, z)
-        for d in moves:
-            if d[0] == 0 and d[1] == 0 and vertical == "columns":
-                top = nz - 1 if takeoff_top_z is None else takeoff_top_z
-                in_start = (x, y) == tuple(start[:2]) and max(z, z + d[2]) <= top
-                in_goal = (x, y) == tuple(goal[:2])
-                if not (in_start or in_goal):
-                    continue
-            if legal(occ, v, d):
-                rows.append(idx(v))
-                cols.append(idx((x + d[0], y + d[1], z + d[2])))
-                w.append(math.sqrt(sum(c * c for c in d)) if cost is None else cost(d))
+    for d in moves:
+        m = (occ == 0) & legal_mask(occ, d)
+        if d[0] == 0 and d[1] == 0 and vertical == "columns":
+            in_start = (x == start[0]) & (y == start[1]) & (np.maximum(z, z + d[2]) <= top)
+            in_goal = (x == goal[0]) & (y == goal[1])
+            m &= in_start | in_goal
+        vz, vy, vx = np.nonzero(m)
+        rows.append(vx + nx * (vy + ny * vz))
+        cols.append((vx + d[0]) + nx * ((vy + d[1]) + ny * (vz + d[2])))
+        w.append(np.full(vx.size, math.sqrt(sum(c * c for c in d)) if cost is None else cost(d), np.float64))
     n = nx * ny * nz
-    graph = csr_matrix((w, (rows, cols)), shape=(n, n))
-    dist = dijkstra(graph, indices=idx(start))
-    return float(dist[idx(goal)])
+    graph = csr_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+    i = lambda v: v[0] + nx * (v[1] + ny * v[2])  # noqa: E731
+    dist = dijkstra(graph, indices=i(start))
+    return float(dist[i(goal)])
 
 
 def max_turn_deg(path) -> float:

@@ -80,6 +80,36 @@ def swept_offsets(m) -> frozenset:
     return frozenset(e for e in itertools.product(*rng) if e != (0, 0, 0) and segment_touches_box(a, b, e))
 
 
+def box_offsets(m) -> tuple:
+    """Offsets of the voxels :func:`box_free` checks for the unit move ``m`` (its box, the source excluded)."""
+    return tuple(e for e in itertools.product(*((0, c) if c else (0,) for c in m)) if e != (0, 0, 0))
+
+
+def free_mask(occ, offsets):
+    """For every voxel ``v``, whether ``v + e`` lies in the grid and is free for every offset
+    ``e``: :func:`box_free` or :func:`sweep_free` for all voxels at once (one shifted view
+    of the occupancy per offset instead of one :func:`is_free` call per voxel and offset;
+    ``test_masks_are_the_move_rules`` compares them)."""
+    nz, ny, nx = occ.shape
+    p = 1 + max((abs(c) for e in offsets for c in e), default=0)  # outside the grid counts as blocked
+    blocked = np.ones((nz + 2 * p, ny + 2 * p, nx + 2 * p), bool)
+    blocked[p:p + nz, p:p + ny, p:p + nx] = occ != 0
+    ok = np.ones(occ.shape, bool)
+    for ex, ey, ez in offsets:
+        ok &= ~blocked[p + ez:p + ez + nz, p + ey:p + ey + ny, p + ex:p + ex + nx]
+    return ok
+
+
+def rule_offsets(allowed, m):
+    """The offsets rule ``allowed`` checks for move ``m``, when it is one of the two written-out
+    rules (:func:`box_free`, :func:`sweep_free`); ``None`` for any other rule."""
+    if allowed is box_free:
+        return box_offsets(tuple(m))
+    if allowed is sweep_free:
+        return tuple(swept_offsets(tuple(int(c) for c in m)))
+    return None
+
+
 def length_cells(v, m, g=0.0) -> float:
     """Edge cost: the move's length in cells (eq. 6 over cell_m)."""
     return math.sqrt(m[0] ** 2 + m[1] ** 2 + m[2] ** 2)
@@ -92,11 +122,19 @@ def move_time_s(m, cell_m, cruise, ascent, descent) -> float:
     return cell_m * length_cells(None, m) / v
 
 
-def legal_moves(occ, v, moves=GRID26, allowed=box_free):
-    """Yield ``(target, move)`` of every allowed move from free voxel ``v``."""
-    for m in moves:
-        if allowed(occ, v, m):
+def legal_moves(occ, v, moves=GRID26, allowed=box_free, masks=None):
+    """Yield ``(target, move)`` of every allowed move from free voxel ``v`` (in the order of
+    ``moves``); ``masks``: :func:`allowed_masks` of the same arguments, to read instead of
+    calling ``allowed``."""
+    for k, m in enumerate(moves):
+        if allowed(occ, v, m) if masks is None else masks[k][v[2], v[1], v[0]]:
             yield (v[0] + m[0], v[1] + m[1], v[2] + m[2]), m
+
+
+def allowed_masks(occ, moves, allowed):
+    """``[free_mask]`` of each move for one of the two written-out rules, else ``None``."""
+    offs = [rule_offsets(allowed, m) for m in moves]
+    return None if any(o is None for o in offs) else [free_mask(occ, o) for o in offs]
 
 
 def shortest_path(occ, start, goal, moves=GRID26, allowed=box_free, cost=length_cells):
@@ -107,6 +145,8 @@ def shortest_path(occ, start, goal, moves=GRID26, allowed=box_free, cost=length_
     start, goal = tuple(start), tuple(goal)
     if not (is_free(occ, start) and is_free(occ, goal)):
         return math.inf, None
+    moves = list(moves)
+    masks = allowed_masks(occ, moves, allowed)
     dist = {start: 0.0}
     parent = {start: None}
     heap = [(0.0, start)]
@@ -121,7 +161,7 @@ def shortest_path(occ, start, goal, moves=GRID26, allowed=box_free, cost=length_
             while parent[path[-1]] is not None:
                 path.append(parent[path[-1]])
             return d, path[::-1]
-        for w, m in legal_moves(occ, v, moves, allowed):
+        for w, m in legal_moves(occ, v, moves, allowed, masks):
             nd = d + cost(v, m, d)
             if nd < dist.get(w, math.inf):
                 dist[w] = nd

@@ -13,6 +13,8 @@ import venv
 from pathlib import Path
 
 import pytest
+from numba.core import config as numba_config
+from numba.core.caching import UserProvidedCacheLocator
 from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
 
@@ -64,6 +66,36 @@ def run(cmd, cwd, env, timeout=900):
     return p
 
 
+def seed_numba_cache(installed_pkg: Path, cache_dir: Path) -> int:
+    """Copy this checkout's numba cache files to where numba looks for the installed copy's
+    (``NUMBA_CACHE_DIR=cache_dir``); returns the number of files copied.
+
+    A cached kernel carries the hash of its source file's content (numba >= 0.61) and numba
+    uses it only where the file it is asked for hashes the same: a copy under the installed
+    copy's path is therefore used exactly where the installed module is byte-identical to
+    the checkout's, and compiled afresh elsewhere. Why: compiling every mission kernel again
+    was about 150 s of one CI worker, and compiling is not what this test is about.
+    """
+    import uavfire
+
+    src_pkg = Path(uavfire.__file__).parent
+    n = 0
+    for src in sorted(src_pkg.rglob("*.py")):
+        dst = installed_pkg / src.relative_to(src_pkg)
+        if not dst.is_file() or dst.read_bytes() != src.read_bytes():
+            continue
+        if numba_config.CACHE_DIR:
+            src_cache = Path(numba_config.CACHE_DIR) / UserProvidedCacheLocator.get_suitable_cache_subpath(str(src))
+        else:
+            src_cache = src.parent / "__pycache__"
+        dst_cache = cache_dir / UserProvidedCacheLocator.get_suitable_cache_subpath(str(dst))
+        for f in src_cache.glob(f"{src.stem}.*.nb[ic]"):
+            dst_cache.mkdir(parents=True, exist_ok=True)
+            (dst_cache / f.name).write_bytes(f.read_bytes())
+            n += 1
+    return n
+
+
 @pytest.mark.slow
 def test_wheel_installed_outside_the_checkout_runs_from_another_directory(tmp_path):
     """Build the wheel, install it (locked versions) into a fresh venv that cannot see the
@@ -79,9 +111,12 @@ def test_wheel_installed_outside_the_checkout_runs_from_another_directory(tmp_pa
     bin_dir = env_dir / "bin"
     py = bin_dir / "python"
     # uv installs the same locked versions as pip into the venv, from its cache in seconds
-    # (pip took a minute of CI unpacking numpy, scipy, pandas, pyarrow, numba, matplotlib again);
-    # bytecode compiled as pip does (PYTHONDONTWRITEBYTECODE may be set: every import from source)
-    run([sys.executable, "-m", "uv", "pip", "install", "--quiet", "--compile-bytecode", "--python", py, "-c",
+    # (pip took a minute of CI unpacking numpy, scipy, pandas, pyarrow, numba, matplotlib again).
+    # No --compile-bytecode (uv's default): compiling all of those packages took a minute of CI;
+    # instead the venv's processes may write bytecode (PYTHONDONTWRITEBYTECODE may be set here),
+    # so the first one compiles what it imports and the later ones reuse it
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    run([sys.executable, "-m", "uv", "pip", "install", "--quiet", "--python", py, "-c",
          ROOT / "requirements.lock", wheel], cwd=tmp_path, env=env)
 
     work = tmp_path / "elsewhere"
@@ -92,6 +127,8 @@ def test_wheel_installed_outside_the_checkout_runs_from_another_directory(tmp_pa
         assert Path(p).resolve().is_relative_to(env_dir.resolve()), p
     assert (Path(where[1]) / "config.yaml").is_file() and (Path(where[1]) / "planner" / "astar.yaml").is_file()
 
+    # the kernels this checkout compiled, for the installed copy's identical modules
+    seed_numba_cache(Path(where[0]).parent, Path(env["NUMBA_CACHE_DIR"]))
     for name in SCRIPTS:
         run([bin_dir / name, "--help"], cwd=work, env=env)
     run([bin_dir / "uavfire-bench", "city=small", "planner=astar", "days=1", "reps=1", "out=res"], cwd=work, env=env)

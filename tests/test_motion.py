@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from naive_motion import dijkstra_cost, legal, pitch_moves, swept_voxels
+from naive_motion import dijkstra_cost, legal, legal_mask, pitch_moves, swept_voxels
+from reference import GRID26, box_free, free_mask, rule_offsets, shortest_path, sweep_free
 from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid
 from uavfire.motion import MAX_REACH, move_set, supercover
@@ -83,6 +84,37 @@ def _random_case(rng, shape=(5, 9, 9), density=0.25):
     free = np.argwhere(occ == 0)
     a, b = free[rng.choice(len(free), 2, replace=False)]
     return occ, (int(a[2]), int(a[1]), int(a[0])), (int(b[2]), int(b[1]), int(b[0]))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_masks_are_the_move_rules_at_every_voxel(seed):
+    """The references' vectorised legality (one array per move: ``legal_mask``,
+    ``reference.free_mask``) is the written-out rule itself, voxel by voxel: the sweep rule
+    for long and unit moves, the box rule for the 26 unit moves, at the border too."""
+    rng = np.random.default_rng(seed)
+    occ = (rng.random((5, 6, 7)) < 0.25).astype(np.uint8)
+    moves = pitch_moves(30.0, 3) | pitch_moves(45.0, 1) | {(0, 0, 1), (0, 0, -1)}
+    for d in sorted(moves):
+        mask = legal_mask(occ, d)
+        for z, y, x in np.ndindex(occ.shape):
+            assert mask[z, y, x] == legal(occ, (x, y, z), d), (d, (x, y, z))
+    for m in GRID26:
+        mask = free_mask(occ, rule_offsets(box_free, m))
+        for z, y, x in np.ndindex(occ.shape):
+            assert mask[z, y, x] == box_free(occ, (x, y, z), m), (m, (x, y, z))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_reference_dijkstra_reads_the_masks_as_it_called_the_rule(seed):
+    """``reference.shortest_path`` with the masks of the written-out rules pops and returns
+    what it did calling the rule at every step (the same cost and the same path)."""
+    rng = np.random.default_rng(seed)
+    occ = (rng.random((6, 12, 12)) < 0.3).astype(np.uint8)
+    free = np.argwhere(occ == 0)
+    a, b = free[0][::-1], free[-1][::-1]
+    for moves, rule in [(GRID26, box_free), (sorted(pitch_moves(30.0, 2) | {(0, 0, 1), (0, 0, -1)}), sweep_free)]:
+        calling = lambda o, v, m, rule=rule: rule(o, v, m)  # noqa: E731 - not the rule itself: no masks
+        assert shortest_path(occ, a, b, moves, rule) == shortest_path(occ, a, b, moves, calling)
 
 
 @pytest.mark.parametrize("seed", range(40))

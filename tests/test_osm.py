@@ -188,11 +188,16 @@ def test_helsinki_voxels_match_a_brute_force_raster(helsinki):
     """Every ground cell whose square overlaps a footprint with positive area is blocked, and no other."""
     c = helsinki.cfg.cell_m
     polys = shapely.from_wkt(helsinki.buildings.footprint_wkt.to_numpy())
-    union = shapely.union_all(polys)
     ny, nx = helsinki.top_z.shape
     iy, ix = np.mgrid[0:ny, 0:nx]
     cells = shapely.box(ix.ravel() * c, iy.ravel() * c, (ix.ravel() + 1) * c, (iy.ravel() + 1) * c)
-    want = (shapely.area(shapely.intersection(cells, union)) > 1e-9).reshape(ny, nx)
+    # every (cell, footprint) pair that touches at all, then the area of each overlap
+    # (intersecting each cell with the union of all footprints took 25 s)
+    ci, pj = shapely.STRtree(polys).query(cells, predicate="intersects")
+    pos = shapely.area(shapely.intersection(cells[ci], polys[pj])) > 1e-9
+    want = np.zeros(ny * nx, bool)
+    want[ci[pos]] = True
+    want = want.reshape(ny, nx)
     np.testing.assert_array_equal(helsinki.top_z > 0, want)
     assert int((helsinki.grid.occ == BUILDING).sum()) == int(helsinki.top_z.sum())
     # per column, the tallest footprint over it sets the top
