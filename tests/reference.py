@@ -89,7 +89,7 @@ def free_mask(occ, offsets):
     """For every voxel ``v``, whether ``v + e`` lies in the grid and is free for every offset
     ``e``: :func:`box_free` or :func:`sweep_free` for all voxels at once (one shifted view
     of the occupancy per offset instead of one :func:`is_free` call per voxel and offset;
-    ``test_masks_are_the_move_rules`` compares them)."""
+    ``test_motion.test_masks_are_the_move_rules_at_every_voxel`` compares them)."""
     nz, ny, nx = occ.shape
     p = 1 + max((abs(c) for e in offsets for c in e), default=0)  # outside the grid counts as blocked
     blocked = np.ones((nz + 2 * p, ny + 2 * p, nx + 2 * p), bool)
