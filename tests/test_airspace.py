@@ -2,6 +2,7 @@
 
 - ``city.base: origin`` on a UAV whose range cannot reach every fire: those fires are
   ``infeasible`` rows that say so, the others fly (never a crash, never a drop).
+- ``experiment=paper_origin``: the paper sweep from the origin, in its own directory.
 - ``experiment=contested``: a shared pool, 4 UAVs per fire and a fire every 10 minutes give
   overlapping missions and real conflicts; the independent checker finds no violation in
   the stored sorties, for ``resolve`` and for ``sipp``, and the report tabulates both.
@@ -28,6 +29,31 @@ def bench(*args, cwd):
                        timeout=1800)
     assert p.returncode == 0, p.stderr[-3000:]
     return p
+
+
+def test_paper_origin_is_the_paper_sweep_from_the_origin_in_its_own_directory():
+    """The same jobs and settings as ``experiment=paper`` but the base (and the directory):
+    the paper's take-off point is one experiment away, and its runs never mix with the
+    centre-based sweep's."""
+    from hydra import initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.types import RunMode
+    from omegaconf import OmegaConf
+
+    from uavfire.config import CONF_MODULE, register
+
+    register()
+    with initialize_config_module(config_module=CONF_MODULE, version_base="1.3"):
+        loader = GlobalHydra.instance().config_loader()
+        paper, origin = (OmegaConf.to_container(loader.load_configuration("config", [f"experiment={e}"],
+                                                                          RunMode.MULTIRUN))
+                         for e in ("paper", "paper_origin"))
+    assert (paper["city"]["base"], paper["out"]) == ("centre", "results/paper")
+    assert (origin["city"]["base"], origin["out"]) == ("origin", "results/paper_origin")
+    assert origin["hydra"]["sweeper"]["params"] == paper["hydra"]["sweeper"]["params"]
+    for d in (paper, origin):
+        d["city"].pop("base"), d.pop("out"), d["hydra"].pop("overrides"), d["hydra"].pop("job"), d["hydra"].pop("runtime")
+    assert origin == paper
 
 
 @pytest.mark.slow

@@ -9,7 +9,7 @@ city:
   # The paper takes off from the grid origin (section 3.2.1): `city.base=origin`. Measured, that
   # multiplies exact A*'s expansions per mission by 5-20 (a 4-6x longer approach), far
   # beyond this sweep's 15-min budget, so the sweep keeps the centre until the planners can afford
-  # it (docs/model.md "city.base").
+  # it (docs/model.md "city.base"); `experiment=paper_origin` is this sweep from the origin.
   base: centre
 hydra:
   sweeper:
