@@ -67,6 +67,9 @@ def test_every_input_and_the_function_key_its_own_file(store):
             assert gauge_store.digest(lattice.gauge, ms.moves, ms.cells, True) not in keys
     finally:
         gauge_store._scipy_version_text.cache_clear()
+    with pytest.MonkeyPatch.context() as mp:  # and so does another numpy
+        mp.setattr(gauge_store.np, "__version__", "0.0")
+        assert gauge_store.digest(lattice.gauge, ms.moves, ms.cells, True) not in keys
 
     def nested(ms, costs, fold_z=False):  # a function with a nested code object keys the same file in every process
         return np.array([[c for c in (0.0, 0.0, 0.0)]])

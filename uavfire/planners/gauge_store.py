@@ -7,8 +7,9 @@ polytope, the heuristic of eq. 16's lattice search, and scipy's qhull computes i
 "The cold start"), while the gauge itself takes about a millisecond. So, like numba's
 ``cache=True`` kernels, a gauge is computed once and kept on disk: one ``.npy`` file per
 input, named by a digest of everything the result depends on (the moves, the costs, the fold,
-the gauge function's own code, the installed scipy's version file, which names its qhull), so a
-changed input, a changed function or an upgraded scipy never reads an old file. A process that finds the file loads exactly the array the computing process got.
+the gauge function's own code, the installed scipy's version file, which names its qhull, and
+numpy's version), so a changed input, a changed function or an upgraded scipy or numpy never
+reads an old file. A process that finds the file loads exactly the array the computing process got.
 
 Where: ``$UAVFIRE_GAUGE_CACHE`` if set (``off`` disables the store), else ``uavfire-gauges``
 in ``$NUMBA_CACHE_DIR`` when that is set (a cluster's shared cache, README "Scale-out"), else
@@ -59,9 +60,11 @@ def _scipy_version_text() -> bytes:
 
 def digest(func, moves: np.ndarray, costs: np.ndarray, fold_z: bool) -> str:
     """Hex digest of a gauge's inputs, of ``func``'s code (its bytecode, constants and names)
-    and of the installed scipy's version."""
+    and of the installed scipy's and numpy's versions (qhull's input and the gauge's own
+    arithmetic are numpy's)."""
     h = hashlib.sha256(FORMAT)
     h.update(_scipy_version_text())
+    h.update(f"numpy {np.__version__}".encode())
     _hash_code(h, func.__code__)
     for a in (np.ascontiguousarray(moves), np.ascontiguousarray(costs, dtype=np.float64)):
         h.update(f"{a.dtype.str}{a.shape}".encode())
