@@ -70,11 +70,13 @@ def seed_numba_cache(installed_pkg: Path, cache_dir: Path) -> int:
     """Copy this checkout's numba cache files to where numba looks for the installed copy's
     (``NUMBA_CACHE_DIR=cache_dir``); returns the number of files copied.
 
-    A cached kernel carries the hash of its source file's content (numba >= 0.61) and numba
-    uses it only where the file it is asked for hashes the same: a copy under the installed
-    copy's path is therefore used exactly where the installed module is byte-identical to
-    the checkout's, and compiled afresh elsewhere. Why: compiling every mission kernel again
-    was about 150 s of one CI worker, and compiling is not what this test is about.
+    A cached kernel's index carries a stamp of its source file (with the locked numba 0.68, the
+    hash of the file's content) and numba uses it only where the file it is asked for gives the
+    same stamp: a copy under the installed copy's path is therefore used exactly where the
+    installed module is byte-identical to the checkout's, and compiled afresh elsewhere (also
+    with a numba whose stamp is a modification time). Why: compiling every mission kernel
+    again was about 150 s of one CI worker, and compiling is not what this test is about; the
+    installed copy still imports, composes and runs its own modules.
     """
     import uavfire
 
