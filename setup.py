@@ -15,5 +15,6 @@ CONF = ["uavfire.conf"] + [f"uavfire.conf.{p}" for p in find_namespace_packages(
 setup(
     packages=find_packages(include=["uavfire", "uavfire.*"]) + CONF,
     package_dir={"uavfire.conf": "conf"},
-    package_data={p: ["*.yaml"] for p in CONF},
+    # the lazy packages' __init__.pyi: their __init__.py reads the names from it (lazy_loader.attach_stub)
+    package_data={"": ["*.pyi"], **{p: ["*.yaml"] for p in CONF}},
 )

@@ -1,7 +1,7 @@
 """Slow, obvious references of the flown-path quantities: eq. 8-9 segment times, turns
 (eq. 14) and the densified polyline of the clearance check.
 
-They are the numpy forms the kernels replaced (``uavfire.uav._segment_times_kernel``,
+They are the numpy forms the kernels replaced (``uavfire.flight_time.segment_times_kernel``,
 ``uavfire.validity._turn_cos_kernel``, ``uavfire.mission._densify_kernel``), written out
 from the documentation again; nothing here imports uavfire. The kernels must agree with
 them to the bit (tests/test_flight_kernels.py): their values feed rows and limit checks.

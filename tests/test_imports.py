@@ -3,7 +3,8 @@
 The graph is read from the source with :mod:`ast`, so nothing is imported to build
 it. Every ``import`` and ``from ... import`` counts, at module level and inside
 functions alike: a function-level import that dodges a cycle at import time is
-still a cycle between the two modules' concerns.
+still a cycle between the two modules' concerns. A lazy package's names
+(``__init__.pyi``, read by lazy_loader on first use) count as its ``__init__``'s imports.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ def imports_of(module: str, path: Path, modules: dict[str, Path]) -> set[str]:
     package, else of ``P``; ``import P.Q`` is an import of ``P.Q``.
     """
     tree = ast.parse(path.read_text(), filename=str(path))
-    is_package = path.name == "__init__.py"
+    is_package = path.stem == "__init__"
     out: set[str] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -70,7 +71,11 @@ def imports_of(module: str, path: Path, modules: dict[str, Path]) -> set[str]:
 
 def import_graph(root: Path = ROOT) -> dict[str, set[str]]:
     modules = package_modules(root)
-    return {m: imports_of(m, p, modules) for m, p in modules.items()}
+    graph = {m: imports_of(m, p, modules) for m, p in modules.items()}
+    for m, p in modules.items():  # a lazy package imports what its stub names, on first use
+        if p.name == "__init__.py" and p.with_suffix(".pyi").is_file():
+            graph[m] |= imports_of(m, p.with_suffix(".pyi"), modules)
+    return graph
 
 
 def tangles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -205,6 +210,48 @@ def test_first_plan_path_imports_no_deferred_module():
     assert "uavfire.planners.improved_astar" in loaded and "uavfire.mission" in loaded
     back = sorted(m for m in DEFERRED if m in loaded)
     assert not back, f"imported again on the path to the first plan: {back}"
+
+
+#: bad values that the config schemas refuse (exit 2) before a run's modules load, one per schema
+#: group: the command itself, its composition and the checks need neither numba nor pandas
+REFUSED_EARLY = [("uav.max_pitch_deg=95", "uav.max_pitch_deg=95.0 is not allowed"),
+                 ("city.cell_m=0.01", "city.cell_m=0.01 is not allowed"),
+                 ("fleet.size=1000", "fleet.size=1000 is not allowed"),
+                 ("fire.standoff_m=inf", "fire.standoff_m=inf is not allowed"),
+                 ("planner=improved_astar planner.heuristic_weight=0.5", "planner.heuristic_weight=0.5 is not allowed"),
+                 ("motion.model=nope", "motion.model='nope' is not allowed"),
+                 ("planner=bogus", "Could not find 'planner/bogus'")]
+HEAVY = ("numba", "pandas", "pyarrow", "scipy", "matplotlib", "llvmlite")
+
+
+@pytest.mark.parametrize("override, message", REFUSED_EARLY)
+def test_a_bad_value_is_refused_before_numba_and_pandas_load(tmp_path, override, message):
+    cmd = [sys.executable, "-X", "importtime", "-m", "uavfire.bench", "city=small", *override.split(),
+           f"out={tmp_path / 'out'}"]
+    p = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2, p.stderr[-2000:]
+    assert message in p.stderr
+    imported = {line.rsplit("|", 1)[-1].strip() for line in p.stderr.splitlines() if line.startswith("import time:")}
+    assert "uavfire.config" in imported  # the checks ran (the schemas were imported)
+    heavy = sorted(m for m in imported if m.split(".")[0] in HEAVY)
+    assert not heavy, f"imported before the refusal: {heavy[:10]}"
+    assert not (tmp_path / "out").exists()
+
+
+def test_lazy_packages_export_what_their_stubs_name():
+    """Each name of a lazy package's ``__init__.pyi`` loads, from the module the stub names."""
+    import importlib
+
+    for stub in sorted(ROOT.rglob("__init__.pyi")):
+        pkg_name = _module_name(stub.with_suffix(".py"), ROOT)
+        pkg = importlib.import_module(pkg_name)
+        tree = ast.parse(stub.read_text())
+        names = [(n.module, a.name) for n in tree.body if isinstance(n, ast.ImportFrom) for a in n.names]
+        assert names and sorted(a for _, a in names) == sorted(pkg.__all__)
+        for mod, name in names:
+            value = getattr(pkg, name)
+            assert value is getattr(importlib.import_module(f"{pkg_name}.{mod}"), name)
+        assert set(dir(pkg)) >= set(pkg.__all__)
 
 
 # -- the graph reader itself, on a hand-made package ---------------------------------

@@ -30,7 +30,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from uavfire import jobs
 from uavfire.atomic import check_dir_writable, write_text
 from uavfire.config import CONF_PATH, register, resolve
-from uavfire.errors import ConfigError
+from uavfire.errors import ConfigError, ResultsError
 from uavfire.log import duration, eta
 
 register()
@@ -48,12 +48,14 @@ def run(cfg: DictConfig) -> list[dict]:
     Every check that needs no scenario runs first, the output directories
     included; nothing is created until the first file of a complete run is written.
     """
+    # every value is checked before the run's modules load: the schemas need neither numba nor
+    # pandas, so a bad value exits 2 in about a second instead of three (tests/test_imports.py)
+    c = resolve(cfg)
     from uavfire.experiment import run_experiment
     from uavfire.io.movingai import MapFormatError
     from uavfire.results import ResultStore
 
     release_gc()  # imports and composition done (hold_gc)
-    c = resolve(cfg)
     config = OmegaConf.to_container(cfg, resolve=True)
     config.pop("hydra", None)
     check_outputs(c)
@@ -359,8 +361,6 @@ def _record_failure(exc: BaseException) -> None:
 
 @hydra.main(config_path=CONF_PATH, config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    from uavfire.results import ResultsError
-
     global _composed
     _composed = True
 

@@ -14,6 +14,13 @@ class ConfigError(ValueError):
     """A config value or input that is not allowed; the message names the key."""
 
 
+class ResultsError(ValueError):
+    """A results directory that cannot be used; the message names the path.
+
+    Raised by :mod:`uavfire.results` (which re-exports it); defined here so that the
+    commands can catch it without importing pandas and pyarrow first."""
+
+
 def check(cond: bool, key: str, value, allowed: str) -> None:
     """Raise :class:`ConfigError` naming ``key``, ``value`` and what is allowed."""
     if not cond:

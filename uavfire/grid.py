@@ -25,27 +25,12 @@ FREE = 0
 BUILDING = 1
 NO_FLY = 2
 
-#: The largest grid uavfire builds (a city) or reads (a MovingAI map): four times the
-#: ``large`` preset's 100.8 M voxels. A bigger one is refused before it is allocated.
-MAX_VOXELS = 400_000_000
 
 #: log2 of the edge (voxels) of a coarse block of :attr:`VoxelGrid.dirty_blocks`
 BLOCK_SHIFT = 2
 #: bits of :attr:`VoxelGrid.dirty_blocks`: the block holds a non-free voxel / a building voxel
 DIRTY_NONFREE = 1
 DIRTY_BUILDING = 2
-
-
-def available_bytes() -> int:
-    """Memory available to this process (MemAvailable), or a large number if unknown."""
-    try:
-        with open("/proc/meminfo") as f:
-            for row in f:
-                if row.startswith("MemAvailable:"):
-                    return int(row.split()[1]) * 1024
-    except OSError:
-        pass
-    return 1 << 62
 
 
 SQRT2 = float(np.sqrt(2.0))

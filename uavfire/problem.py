@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from uavfire.grid import VoxelGrid
 from uavfire.uav import UAVSpec
+
+if TYPE_CHECKING:  # an annotation only: the planners' config checks import this module without numba
+    from uavfire.grid import VoxelGrid
 
 
 class Status(str, enum.Enum):

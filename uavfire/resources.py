@@ -1,4 +1,9 @@
-"""Peak resident memory of one run, for the results (issue 12: <= 1 GB per large-city job).
+"""What a process may allocate (the grid cap, the memory available) and the peak resident
+memory of one run, for the results (issue 12: <= 1 GB per large-city job).
+
+The cap and the available memory live here, not in :mod:`uavfire.grid`, because the config
+checks read them before any work (:meth:`uavfire.city.config.CityConfig.check_size`): this
+module imports nothing beyond the standard library, so a bad value is refused without numba.
 
 A multirun's worker processes run many jobs one after another (joblib reuses them), so the
 process's lifetime peak (``ru_maxrss``) would charge a small-city run with an earlier
@@ -13,6 +18,23 @@ import gc
 import resource
 import sys
 from pathlib import Path
+
+#: The largest grid uavfire builds (a city) or reads (a MovingAI map): four times the
+#: ``large`` preset's 100.8 M voxels. A bigger one is refused before it is allocated.
+MAX_VOXELS = 400_000_000
+
+
+def available_bytes() -> int:
+    """Memory available to this process (MemAvailable), or a large number if unknown."""
+    try:
+        with open("/proc/meminfo") as f:
+            for row in f:
+                if row.startswith("MemAvailable:"):
+                    return int(row.split()[1]) * 1024
+    except OSError:
+        pass
+    return 1 << 62
+
 
 _STATUS = Path("/proc/self/status")
 _CLEAR_REFS = Path("/proc/self/clear_refs")

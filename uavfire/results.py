@@ -41,13 +41,10 @@ import pyarrow.parquet as pq
 from uavfire import schema
 from uavfire._version import __version__
 from uavfire.atomic import atomic_path, create_once, write_text
+from uavfire.errors import ResultsError  # noqa: F401 - re-exported: uavfire.results.ResultsError
 
 RUN_TABLES = schema.RUN_TABLES
 PARTITIONS = schema.PARTITIONS["missions"]
-
-
-class ResultsError(ValueError):
-    """A results directory that cannot be used; the message names the path."""
 
 
 def config_hash(config: dict) -> str:

@@ -13,7 +13,6 @@ from typing import Tuple
 
 import numpy as np
 
-from uavfire._numba import njit
 from uavfire.errors import check, check_range
 
 
@@ -95,22 +94,12 @@ class UAVSpec:
         return t0_s + np.concatenate([[0.0], np.cumsum(seg)])
 
 
-@njit
 def _segment_times_kernel(pts, ascent_mps, descent_mps, cruise_mps):
-    """:meth:`UAVSpec.segment_times_s` in one pass (it ran ~30,000 times a seed as numpy calls
-    on paths of tens of points).
+    """:func:`uavfire.flight_time.segment_times_kernel`, imported on the first call, which
+    replaces this function by it: the config checks build a UAVSpec without loading numba,
+    and later calls cost no import statement (2 us each, some 30,000 calls a seed)."""
+    global _segment_times_kernel
+    from uavfire.flight_time import segment_times_kernel
 
-    The numpy version's operations in its order: ``sqrt((dx^2 + dy^2) + dz^2)`` over the
-    eq. 9 speed of :meth:`UAVSpec.segment_speeds_mps` (ascent when z rises, descent when it
-    falls, else cruise); exact IEEE operations only, so the times are the same to the bit
-    (tests/naive_flight.py).
-    """
-    n = pts.shape[0]
-    out = np.empty(max(n - 1, 0))
-    for k in range(n - 1):
-        dx = pts[k + 1, 0] - pts[k, 0]
-        dy = pts[k + 1, 1] - pts[k, 1]
-        dz = pts[k + 1, 2] - pts[k, 2]
-        v = ascent_mps if dz > 0 else (descent_mps if dz < 0 else cruise_mps)
-        out[k] = math.sqrt(dx * dx + dy * dy + dz * dz) / v
-    return out
+    _segment_times_kernel = segment_times_kernel
+    return segment_times_kernel(pts, ascent_mps, descent_mps, cruise_mps)

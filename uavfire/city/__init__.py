@@ -8,27 +8,9 @@ Public API::
     city_from_table(buildings, cfg) -> City
 """
 
-from uavfire.city.config import CityConfig, ClusterConfig, NoFlyBox, ResidentialType
-from uavfire.city.layout import BUILDING_TYPES
-from uavfire.city.model import City, build_city, city_from_table, scenario_rng, scenario_seed
-from uavfire.city.table import COLUMNS, TableError, read_buildings, validate_buildings, write_buildings
-from uavfire.city.voxel import voxelise
+# The names load on first use (lazy_loader, SPEC 1), from the imports in __init__.pyi (which
+# type checkers and IDEs read): a config check imports the
+# city's config schema alone, without pandas and numba.
+import lazy_loader as _lazy
 
-__all__ = [
-    "BUILDING_TYPES",
-    "COLUMNS",
-    "City",
-    "CityConfig",
-    "ClusterConfig",
-    "NoFlyBox",
-    "ResidentialType",
-    "TableError",
-    "build_city",
-    "city_from_table",
-    "read_buildings",
-    "scenario_rng",
-    "scenario_seed",
-    "validate_buildings",
-    "voxelise",
-    "write_buildings",
-]
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

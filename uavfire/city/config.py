@@ -17,7 +17,7 @@ from typing import Dict, List, Optional
 from uavfire.city.layout import BUILDING_TYPES, MIN_SETBACK_M, PLOTS_PER_SIDE, SUPPORT_RADII, lot_counts, lots_per_axis
 from uavfire.errors import ConfigError, check, check_int, check_range
 from uavfire.geo import ALT_RANGE_M, DEFAULT_ORIGIN, check_origin
-from uavfire.grid import MAX_VOXELS, available_bytes
+from uavfire.resources import MAX_VOXELS, available_bytes
 
 #: upper ends of the documented ranges (docs/model.md "Allowed values")
 MAX_EXTENT_M = 100_000.0
@@ -100,7 +100,7 @@ class CityConfig:
     depth_m: float = 2400.0
     height_m: float = 250.0
     #: voxel edge (the paper uses 5 m): at most lot_m / 4, and the grid within
-    #: uavfire.grid.MAX_VOXELS and the memory available (:meth:`check_size`)
+    #: uavfire.resources.MAX_VOXELS and the memory available (:meth:`check_size`)
     cell_m: float = 5.0
     #: block lattice: square blocks of block_m separated by streets of street_m
     block_m: float = 100.0
@@ -292,7 +292,7 @@ class CityConfig:
         check_origin(self.origin_lat_deg, self.origin_lon_deg, self.origin_alt_m)
 
     def check_size(self, limit_bytes: int | None = None) -> None:
-        """Refuse a grid beyond :data:`uavfire.grid.MAX_VOXELS` or the memory available, before allocating it.
+        """Refuse a grid beyond :data:`uavfire.resources.MAX_VOXELS` or the memory available, before allocating it.
 
         ``limit_bytes`` (default: the memory available now) is compared with
         :data:`BYTES_PER_VOXEL` times the voxel count.

@@ -7,8 +7,9 @@ Public API::
     sample_fires(city, cfg, seed, days) -> DataFrame  # the Poisson event stream
 """
 
-from uavfire.fire.config import FIRE_CLASSES, FireConfig
-from uavfire.fire.events import EVENT_COLUMNS, GOAL_KINDS, sample_fires, standoff_cells
-from uavfire.fire.risk import RiskMap, f_h, ignition_weights, risk_map
+# The names load on first use (lazy_loader, SPEC 1), from the imports in __init__.pyi (which
+# type checkers and IDEs read): a config check imports the
+# fire model's config schema alone, without pandas and numba.
+import lazy_loader as _lazy
 
-__all__ = ["EVENT_COLUMNS", "FIRE_CLASSES", "GOAL_KINDS", "FireConfig", "RiskMap", "f_h", "ignition_weights", "risk_map", "sample_fires", "standoff_cells"]
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

@@ -9,25 +9,9 @@ Public API::
 See docs/fleet.md for the rules and every decision behind them.
 """
 
-from uavfire.fleet.check import SeparationViolation, check_separation
-from uavfire.fleet.config import FleetConfig
-from uavfire.fleet.deconflict import ResolveStats, TimedPath, resolve_conflicts
-from uavfire.fleet.goals import assign_goals
-from uavfire.fleet.plan import FleetResult, LegResult, fleet_radius_m, plan_fleet
-from uavfire.fleet.reservations import Conflict, Reservations, required_radius_m
+# The names load on first use (lazy_loader, SPEC 1), from the imports in __init__.pyi (which
+# type checkers and IDEs read): a config check imports the fleet's config schema alone, and a
+# resolve-after run never SIPP's kernels.
+import lazy_loader as _lazy
 
-__all__ = [
-    "Conflict", "FleetConfig", "FleetResult", "LegResult", "Reservations", "ResolveStats", "SeparationViolation",
-    "TimedPath", "assign_goals", "check_separation", "fleet_radius_m", "plan_fleet", "required_radius_m",
-    "resolve_conflicts", "sipp_plan",
-]
-
-
-def __getattr__(name: str):
-    """``sipp_plan`` on first use (PEP 562): a ``fleet.method=resolve`` run never imports SIPP's kernels."""
-    if name == "sipp_plan":
-        from uavfire.fleet.sipp import sipp_plan
-
-        globals()[name] = sipp_plan
-        return sipp_plan
-    raise AttributeError(f"module 'uavfire.fleet' has no attribute {name!r}")
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

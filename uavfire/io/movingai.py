@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from uavfire.grid import BUILDING, MAX_VOXELS, VoxelGrid, available_bytes
+from uavfire.grid import BUILDING, VoxelGrid
+from uavfire.resources import MAX_VOXELS, available_bytes
 
 PASSABLE_2D = set(".GS")
 TERRAIN_2D = set(".G@OTSW")
