@@ -28,13 +28,21 @@ def test_tiny_multirun_prints_where_the_time_went(tmp_path):
     assert lines["all"][1] == "2" and lines["astar"][1] == "1"
     store = ResultStore(out)
     legs = store.load("legs")
+    cold = []
     for man in store.runs():
         run_id, t = man["run_id"], man["timings_s"]
         assert set(STAGES) <= set(t) and all(t[k] >= 0 for k in STAGES)
         mine = legs[legs["run_id"] == run_id]
         assert t["planning_s"] == pytest.approx(float(np.nansum(mine["plan_runtime_s"])), abs=1e-3)
         assert t["deconfliction_s"] == pytest.approx(float(np.nansum(mine["deconflict_runtime_s"])), abs=1e-3)
-        assert t["first_plan_s"] > 0 and t["startup_s"] <= t["first_plan_s"]
+        assert t["warmup_s"] > 0  # each planner config warms up once in the process
+        if "startup_s" in t:
+            assert t["first_plan_s"] > 0 and t["startup_s"] <= t["first_plan_s"]
+            cold.append(man["planner"])
+        else:
+            assert "first_plan_s" not in t
+    # the basic launcher runs both jobs in one process: only its first run is a cold start
+    assert cold == ["astar"]
     # the "all" row sums the planners' totals
     assert float(lines["all"][-2]) == pytest.approx(float(lines["astar"][-2]) + float(lines["improved_astar"][-2]),
                                                     abs=0.15)

@@ -214,6 +214,10 @@ def _concat_columns(parts: list[dict], names: list[str]) -> dict | None:
 
 #: experiment hashes (config without seed) this process has flown a warm-up mission for
 _WARMED: set[str] = set()
+#: whether this process has yet to start a run: only its first run records the cold start
+#: (``startup_s``, ``first_plan_s``); in a sweep worker the process age at a later job's start
+#: would be the time of the jobs before it, not a start-up
+_COLD_START_PENDING = True
 
 
 def warmup_mission(missions: list) -> "Mission":
@@ -324,7 +328,10 @@ def run_experiment(cfg: Config, config: dict, store: ResultStore, progress=None)
         raise ConfigError(f"map={cfg.map!r} is not a file; give a MovingAI .map or .3dmap file")
     check(cfg.fleet is not None, "fleet", cfg.fleet, "give a fleet config (fleet=default)")
     planner = make_planner(cfg.planner)
-    startup_s = process_age_s()  # interpreter, imports, config: before the first run's work
+    # interpreter, imports, config: before the process's first run's work (None for later runs)
+    global _COLD_START_PENDING
+    startup_s = process_age_s() if _COLD_START_PENDING else None
+    _COLD_START_PENDING = False
     out = []
     for seed in range(cfg.seed, cfg.seed + cfg.reps):
         sconf = seed_config(config, seed)
