@@ -153,9 +153,12 @@ def convergence_curves(traces: pd.DataFrame, legs: pd.DataFrame | None, groups: 
     leg = ["city", "seed", "fire_id", "uav"]
     for (group, label), sub in t.groupby(["group_label", "label"], sort=False):
         reference = sub["reference"].iloc[0]
-        per_leg = [(g["iteration"].to_numpy(np.float64), g["elapsed_s"].to_numpy(np.float64),
-                    g["cost_m"].to_numpy(np.float64) / g["ref_m"].iloc[0])
-                   for _, g in sub.sort_values("iteration").groupby(["config_hash", *leg])]
+        # each leg's rows in iteration order, sliced from whole columns by the groupby's
+        # positions (a DataFrame per leg cost 3 s for the paper sweep's 3,424 legs)
+        s = sub.sort_values("iteration")
+        it, el = s["iteration"].to_numpy(np.float64), s["elapsed_s"].to_numpy(np.float64)
+        cost, ref = s["cost_m"].to_numpy(np.float64), s["ref_m"].to_numpy(np.float64)
+        per_leg = [(it[i], el[i], cost[i] / ref[i[0]]) for i in s.groupby(["config_hash", *leg]).indices.values()]
         for axis, col in (("iterations", 0), ("time_s", 1)):
             xs = np.concatenate([p[col] for p in per_leg])
             lo, hi = max(xs.min(), 1.0 if axis == "iterations" else 1e-6), max(xs.max(), 1e-6)
