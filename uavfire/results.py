@@ -333,9 +333,13 @@ class ResultStore:
         """City files that cannot be read (rewritten by the next run of that city and seed)."""
         return self._city_files()[1]
 
-    def city(self, city: str, seed: int) -> pd.DataFrame | None:
-        """The buildings table of ``(city, seed)`` (the first city config written), or None."""
-        b = self.load("cities")
+    def city(self, city: str, seed: int, cities: pd.DataFrame | None = None) -> pd.DataFrame | None:
+        """The buildings table of ``(city, seed)`` (the first city config written), or None.
+
+        ``cities``: the ``cities`` table as :meth:`load` gave it, if the caller holds it
+        already (it is filtered instead of read again).
+        """
+        b = self.load("cities") if cities is None else cities
         b = b[(b["city"] == city) & (b["seed"] == int(seed))]
         if b.empty:
             return None

@@ -167,9 +167,10 @@ def _city_picture(store: ResultStore, out: Path) -> list[Path]:
     if cities.empty:
         return []
     runs = store.runs()
-    for city in figures.ordered(set(cities["city"]), ("large", "dual", "small")):  # presets first, then real cities
+    # sets of the unique values: iterating the 131,534 buildings' (Arrow) strings one by one took 0.4 s
+    for city in figures.ordered(set(cities["city"].unique()), ("large", "dual", "small")):  # presets, then real cities
         # the first seed with flown paths: only its runs' trajectories are read
-        for seed in sorted(set(cities.loc[cities["city"] == city, "seed"])):
+        for seed in sorted(set(cities.loc[cities["city"] == city, "seed"].unique().tolist())):
             mine = [r for r in runs if r["city"] == city and int(r["config"]["seed"]) == int(seed)]
             if not mine:
                 continue
@@ -180,9 +181,9 @@ def _city_picture(store: ResultStore, out: Path) -> list[Path]:
         else:  # no seed of this city has a flown path
             continue
         seed = int(seed)
-        prefer = [p for p in ("improved_astar", tables.EXACT) if p in set(t["planner"])]
+        prefer = [p for p in ("improved_astar", tables.EXACT) if p in set(t["planner"].unique())]
         t = t[t["planner"] == (prefer[0] if prefer else sorted(t["planner"].unique())[0])]
-        buildings = store.city(city, seed)
+        buildings = store.city(city, seed, cities)  # from the table read above, not read again
         return list(figures.city_paths(buildings, t, f"{city} city, seed {seed}, "
                                        f"{figures.display_name(t['planner'].iloc[0])}",
                                        out / f"city_{city}_top.png", out / f"city_{city}_3d.png"))

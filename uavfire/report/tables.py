@@ -366,9 +366,10 @@ def mission_windows(legs: pd.DataFrame) -> pd.DataFrame:
 def overlapping(windows: pd.DataFrame) -> pd.Series:
     """Per ``(run_id, fire_id)``: whether the mission's window overlaps another mission's of the same run."""
     out = {}
-    for run, w in windows.groupby("run_id"):
-        w = w.sort_values("start_s")
-        s, e, f = w["start_s"].to_numpy(), w["end_s"].to_numpy(), w["fire_id"].to_numpy()
+    start, end, fire_id = (windows[c].to_numpy() for c in ("start_s", "end_s", "fire_id"))
+    for run, i in windows.groupby("run_id").indices.items():  # a run's rows by position, no frame per run
+        i = i[np.argsort(start[i], kind="quicksort")]  # as sort_values("start_s") orders them (no NaN here)
+        s, e, f = start[i], end[i], fire_id[i]
         # a mission overlaps another when one that started earlier is still out, or the next starts before it ends
         prev_end = np.maximum.accumulate(np.concatenate([[-np.inf], e[:-1]]))
         nxt = np.concatenate([s[1:], [np.inf]])
@@ -394,7 +395,7 @@ def airspace_table(m: pd.DataFrame, legs: pd.DataFrame | None = None) -> pd.Data
         m = m.assign(fleet_method="")
     over = None
     if legs is not None and len(legs):
-        over = overlapping(mission_windows(legs))
+        over = overlapping(mission_windows(legs)).to_dict()  # a dict: 8,560 Series.get on a MultiIndex took 1 s
     rows = []
     for (_g, _order, _h, method), d in m.groupby(["group", "order", "config_hash", "fleet_method"], sort=True):
         if over is not None:
