@@ -16,9 +16,9 @@ matplotlib.use("Agg")  # files only; never open a window
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
-from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.collections import PathCollection  # noqa: E402
+from matplotlib.path import Path as MplPath  # noqa: E402
 import shapely  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from uavfire.atomic import save_figure  # noqa: E402
@@ -294,8 +294,11 @@ def city_paths(buildings: pd.DataFrame, traj: pd.DataFrame, title: str, path_top
     """A city with its UAV paths: top view (footprints by height) and a 3D view."""
     b = buildings
     fig, ax = plt.subplots(figsize=(7, 7))
-    rings = _footprints(b)
-    pc = PatchCollection([Polygon(r) for r in rings], cmap="viridis", linewidth=0)
+    # the paths a PatchCollection of Polygon(ring) holds (Path(ring, closed=True), the ring closed first),
+    # without building a Polygon patch per building (4,000 in a large city: 0.7 s)
+    paths = [MplPath(r if len(r) > 1 and (r[0] == r[-1]).all() else np.concatenate([r, r[:1]]), closed=True)
+             for r in _footprints(b)]
+    pc = PathCollection(paths, cmap="viridis", linewidth=0)
     pc.set_array(b.height_m.to_numpy())
     ax.add_collection(pc)
     fig.colorbar(pc, ax=ax, shrink=0.7, label="building height (m)")

@@ -203,10 +203,12 @@ def groups_table(groups: pd.DataFrame, m: pd.DataFrame) -> pd.DataFrame:
 
 def per_repetition(m: pd.DataFrame) -> pd.DataFrame:
     """Mean total cost (ratio to exact A*) and success rate of each (group, config, seed)."""
-    g = m.groupby(["group", "group_label", "city", "label", "planner", "config_hash", "seed"])
+    keys = ["group", "group_label", "city", "label", "planner", "config_hash", "seed"]
+    g = m.groupby(keys)
     return pd.DataFrame({
         "total_cost": g["total_cost"].mean(),
-        "success_rate": g["status"].apply(lambda s: float((s == "ok").mean())),
+        # the mean of 0/1 per group (exact sums): the same floats as a Python lambda per group, without the lambdas
+        "success_rate": (m["status"] == "ok").groupby([m[k] for k in keys]).mean(),
         "missions": g.size(),
     }).reset_index()
 
