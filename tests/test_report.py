@@ -242,3 +242,26 @@ def test_airspace_table_means_per_mission_and_method():
     assert t["dispatch_wait_s"] == 10.0 and t["separation_violations"] == 0
     assert t["overlapping"] == 0.5  # fires 0 and 1 are in the air together; 2 and 3 alone
     assert np.isnan(tables.airspace_table(a).iloc[0]["overlapping"])
+
+
+def test_figures_drawn_in_a_second_process_are_the_same_files(tmp_path, movingai_dir, monkeypatch):
+    """A large results directory has its figures drawn in a worker process beside the tables
+    (uavfire.report.PARALLEL_MIN_RUNS): every file of the report is byte-for-byte the one the
+    single process writes (the PDFs' dates fixed by SOURCE_DATE_EPOCH)."""
+    import uavfire.report as report
+
+    run_map(tmp_path, movingai_dir)
+    run_map(tmp_path, movingai_dir, "planner=improved_astar")
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1766620800")
+    files = {}
+    for name, threshold in (("serial", 10**9), ("parallel", 1)):
+        monkeypatch.setattr(report, "PARALLEL_MIN_RUNS", threshold)
+        rep = report.make_report(tmp_path)
+        files[name] = {p.name: p.read_bytes() for p in rep.iterdir()}
+    assert files["serial"].keys() == files["parallel"].keys() and "fig6_total_cost.pdf" in files["serial"]
+    assert [n for n in files["serial"] if files["serial"][n] != files["parallel"][n]] == []
+    drawer = report._Drawer(parallel=True)
+    try:
+        assert drawer._pool is not None and drawer.submit(report.figures.display_name, "astar").result() == "Exact A*"
+    finally:
+        drawer.close()

@@ -9,9 +9,12 @@ half report. The normalisation of the total cost is documented in
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import shutil
 import tempfile
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +36,62 @@ def _latex(view: pd.DataFrame, caption: str) -> str:
                            column_format="l" * len(view.columns))
 
 
+#: a results directory with at least this many runs has its city picture and Fig. 4 and 6 drawn in a
+#: second process while this one makes the tables and Fig. 5 (docs/benchmarks.md, "The report's time");
+#: a smaller one draws everything here: the second process's start and imports cost about 2 s of CPU
+PARALLEL_MIN_RUNS = 50
+
+
+def _warm_up() -> None:
+    """Nothing: the worker's first job, so that it imports this module (matplotlib, pandas) while the
+    parent still checks the store."""
+
+
+class _Job:
+    """A figure job: drawn now, here (``future`` None), or in the worker; :meth:`result` waits for it
+    (and draws it here if the worker died: killed, out of memory)."""
+
+    def __init__(self, fn, args, future: Future | None = None):
+        self.fn, self.args, self.future = fn, args, future
+        self.value = fn(*args) if future is None else None
+
+    def result(self):
+        if self.future is not None:
+            try:
+                return self.future.result()
+            except BrokenProcessPool:
+                self.future, self.value = None, self.fn(*self.args)
+        return self.value
+
+
+class _Drawer:
+    """Runs figure jobs in one spawned worker process (no threads inherited), or here when ``parallel``
+    is False or no process can be started. The files are the same either way: each figure is drawn
+    from its own data, and the worker imports :mod:`uavfire.report.figures` (its rcParams) as this one."""
+
+    def __init__(self, parallel: bool):
+        self._pool = None
+        if parallel:
+            try:
+                self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+                self._pool.submit(_warm_up)
+            except (OSError, NotImplementedError, ImportError, BrokenProcessPool):
+                self.close()
+                self._pool = None
+
+    def submit(self, fn, *args) -> _Job:
+        if self._pool is not None:
+            try:
+                return _Job(fn, args, self._pool.submit(fn, *args))
+            except BrokenProcessPool:
+                pass
+        return _Job(fn, args)
+
+    def close(self, cancel: bool = False) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=cancel)
+
+
 def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation(), warn=None) -> Path:
     """Write ``results_dir/report/``; returns its path.
 
@@ -48,6 +107,15 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
     root = Path(results_dir)
     if not root.is_dir():
         raise ResultsError(f"{results_dir}: not a directory; give a results directory written by uavfire.bench")
+    n_runs = sum(1 for _ in (root / "_runs").glob("*.json")) if (root / "_runs").is_dir() else 0
+    drawer = _Drawer(parallel=n_runs >= PARALLEL_MIN_RUNS and (os.cpu_count() or 1) > 1)
+    try:
+        return _make_report(root, norm, warn, drawer)
+    finally:
+        drawer.close(cancel=True)  # waits for a running job: nothing writes into the report after this
+
+
+def _make_report(root: Path, norm: tables.Normalisation, warn, drawer: _Drawer) -> Path:
     store = ResultStore(root)
     damaged = store.damaged() + store.city_damage()
     for d in damaged:
@@ -63,6 +131,7 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
     final = root / "report"
     tmp = Path(tempfile.mkdtemp(prefix=".report-", dir=root))
     try:
+        pictures = drawer.submit(_city_picture_at, root, tmp, runs)
         rep = tables.per_repetition(missions)
         sections = []
 
@@ -124,10 +193,12 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
         if damaged:
             emit("damaged", "Damaged runs (left out; the next bench over this directory reruns them)",
                  pd.DataFrame([vars(d) for d in damaged]))
-        figures.fig4_fires(fires, tmp / "fig4_fires.png")
+        jobs = [drawer.submit(figures.fig4_fires, fires, tmp / "fig4_fires.png"),
+                drawer.submit(figures.fig6_boxplots, rep, tmp / "fig6_total_cost.png")]
         figures.fig5_convergence(curves, tmp / "fig5_convergence.png")
-        figures.fig6_boxplots(rep, tmp / "fig6_total_cost.png")
-        pictures = _city_picture(store, tmp)
+        pictures = pictures.result()
+        for job in jobs:
+            job.result()
         header = (f"# uavfire report\n\nResults: `{root}`; intact runs: {len(runs)}; missions: {len(missions)}; "
                   f"groups: {len(gt)}"
                   + (f"; **damaged runs: {len(damaged)}** (see the last section)" if damaged else "") + ".\n\n"
@@ -139,6 +210,7 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
             shutil.rmtree(final)
         os.replace(tmp, final)
     finally:
+        drawer.close(cancel=True)  # a job still running writes into tmp: wait for it before removing tmp
         if tmp.exists():
             shutil.rmtree(tmp)
     return final
@@ -161,12 +233,20 @@ def _table2_view(t2: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _city_picture(store: ResultStore, out: Path) -> list[Path]:
-    """Top and 3D views of the first city with trajectories (largest city type first)."""
+def _city_picture_at(root: Path, out: Path, runs: list[dict]) -> list[Path]:
+    """:func:`_city_picture` of the results directory ``root`` (a job of :class:`_Drawer`)."""
+    return _city_picture(ResultStore(root), out, runs)
+
+
+def _city_picture(store: ResultStore, out: Path, runs: list[dict] | None = None) -> list[Path]:
+    """Top and 3D views of the first city with trajectories (largest city type first).
+
+    ``runs``: the intact runs' manifests, if the caller has them (else :meth:`ResultStore.runs`).
+    """
     cities = store.load("cities")
     if cities.empty:
         return []
-    runs = store.runs()
+    runs = store.runs() if runs is None else runs
     # sets of the unique values: iterating the 131,534 buildings' (Arrow) strings one by one took 0.4 s
     for city in figures.ordered(set(cities["city"].unique()), ("large", "dual", "small")):  # presets, then real cities
         # the first seed with flown paths: only its runs' trajectories are read
