@@ -256,7 +256,7 @@ def test_figures_drawn_in_a_second_process_are_the_same_files(tmp_path, movingai
     files = {}
     for name, threshold in (("serial", 10**9), ("parallel", 1)):
         monkeypatch.setattr(report, "PARALLEL_MIN_RUNS", threshold)
-        rep = report.make_report(tmp_path)
+        rep = report.make_report(tmp_path, parallel=True)
         files[name] = {p.name: p.read_bytes() for p in rep.iterdir()}
     assert files["serial"].keys() == files["parallel"].keys() and "fig6_total_cost.pdf" in files["serial"]
     assert [n for n in files["serial"] if files["serial"][n] != files["parallel"][n]] == []

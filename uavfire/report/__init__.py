@@ -36,9 +36,10 @@ def _latex(view: pd.DataFrame, caption: str) -> str:
                            column_format="l" * len(view.columns))
 
 
-#: a results directory with at least this many runs has its city picture and Fig. 4 and 6 drawn in a
-#: second process while this one makes the tables and Fig. 5 (docs/benchmarks.md, "The report's time");
-#: a smaller one draws everything here: the second process's start and imports cost about 2 s of CPU
+#: with ``make_report(parallel=True)`` (the CLI), a results directory with at least this many runs has its
+#: city picture and Fig. 4 and 6 drawn in a second process while this one makes the tables and Fig. 5
+#: (docs/benchmarks.md, "The report's time"); a smaller one draws everything here: the second process's
+#: start and imports cost about 2 s of CPU
 PARALLEL_MIN_RUNS = 50
 
 
@@ -92,11 +93,17 @@ class _Drawer:
             self._pool.shutdown(wait=True, cancel_futures=cancel)
 
 
-def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation(), warn=None) -> Path:
+def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation(), warn=None,
+                parallel: bool = False) -> Path:
     """Write ``results_dir/report/``; returns its path.
 
     ``warn(message)`` is called for every damaged run (docs/results.md): the report
     covers the intact runs and lists the damaged ones.
+
+    ``parallel``: draw the city picture and Fig. 4 and 6 in a second process when the
+    directory holds at least :data:`PARALLEL_MIN_RUNS` runs (the same files). The CLI
+    asks for it; a library caller must then guard its script's top level with
+    ``if __name__ == "__main__":``, as for any spawned process (the worker imports it).
 
     Raises
     ------
@@ -108,7 +115,7 @@ def make_report(results_dir, norm: tables.Normalisation = tables.Normalisation()
     if not root.is_dir():
         raise ResultsError(f"{results_dir}: not a directory; give a results directory written by uavfire.bench")
     n_runs = sum(1 for _ in (root / "_runs").glob("*.json")) if (root / "_runs").is_dir() else 0
-    drawer = _Drawer(parallel=n_runs >= PARALLEL_MIN_RUNS and (os.cpu_count() or 1) > 1)
+    drawer = _Drawer(parallel=parallel and n_runs >= PARALLEL_MIN_RUNS and (os.cpu_count() or 1) > 1)
     try:
         return _make_report(root, norm, warn, drawer)
     finally:

@@ -24,7 +24,7 @@ def main(argv=None) -> int:
     ulog.configure(a)
     try:
         norm = Normalisation(a.w_length, a.w_time)
-        out = make_report(a.results_dir, norm, warn=log.warning)
+        out = make_report(a.results_dir, norm, warn=log.warning, parallel=True)
     except (ResultsError, ValueError) as exc:
         log.error("%s", exc)
         return 2
