@@ -16,9 +16,9 @@ matplotlib.use("Agg")  # files only; never open a window
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
-from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.collections import PathCollection  # noqa: E402
+from matplotlib.path import Path as MplPath  # noqa: E402
 import shapely  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from uavfire.atomic import save_figure  # noqa: E402
@@ -153,9 +153,12 @@ def convergence_curves(traces: pd.DataFrame, legs: pd.DataFrame | None, groups: 
     leg = ["city", "seed", "fire_id", "uav"]
     for (group, label), sub in t.groupby(["group_label", "label"], sort=False):
         reference = sub["reference"].iloc[0]
-        per_leg = [(g["iteration"].to_numpy(np.float64), g["elapsed_s"].to_numpy(np.float64),
-                    g["cost_m"].to_numpy(np.float64) / g["ref_m"].iloc[0])
-                   for _, g in sub.sort_values("iteration").groupby(["config_hash", *leg])]
+        # each leg's rows in iteration order, sliced from whole columns by the groupby's
+        # positions (a DataFrame per leg cost 3 s for the paper sweep's 3,424 legs)
+        s = sub.sort_values("iteration")
+        it, el = s["iteration"].to_numpy(np.float64), s["elapsed_s"].to_numpy(np.float64)
+        cost, ref = s["cost_m"].to_numpy(np.float64), s["ref_m"].to_numpy(np.float64)
+        per_leg = [(it[i], el[i], cost[i] / ref[i[0]]) for i in s.groupby(["config_hash", *leg]).indices.values()]
         for axis, col in (("iterations", 0), ("time_s", 1)):
             xs = np.concatenate([p[col] for p in per_leg])
             lo, hi = max(xs.min(), 1.0 if axis == "iterations" else 1e-6), max(xs.max(), 1e-6)
@@ -291,8 +294,11 @@ def city_paths(buildings: pd.DataFrame, traj: pd.DataFrame, title: str, path_top
     """A city with its UAV paths: top view (footprints by height) and a 3D view."""
     b = buildings
     fig, ax = plt.subplots(figsize=(7, 7))
-    rings = _footprints(b)
-    pc = PatchCollection([Polygon(r) for r in rings], cmap="viridis", linewidth=0)
+    # the paths a PatchCollection of Polygon(ring) holds (Path(ring, closed=True), the ring closed first),
+    # without building a Polygon patch per building (4,000 in a large city: 0.7 s)
+    paths = [MplPath(r if len(r) > 1 and (r[0] == r[-1]).all() else np.concatenate([r, r[:1]]), closed=True)
+             for r in _footprints(b)]
+    pc = PathCollection(paths, cmap="viridis", linewidth=0)
     pc.set_array(b.height_m.to_numpy())
     ax.add_collection(pc)
     fig.colorbar(pc, ax=ax, shrink=0.7, label="building height (m)")
