@@ -7,7 +7,6 @@ as ``uav/uav_schema``): one definition for the YAML, the checks and the planners
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Tuple
 
