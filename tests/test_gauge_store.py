@@ -126,8 +126,10 @@ def test_the_store_follows_the_numba_cache(tmp_path, monkeypatch):
 
 #: scipy's subpackages that a run's path to its first plan once imported (about 0.45 s: the
 #: city's height quantiles, the fire risk's window mean, the base's clearance, the heuristic's
-#: qhull) and that a warm run now never imports (numba itself imports scipy.linalg for BLAS)
-HEAVY_SCIPY = ("scipy.special", "scipy.ndimage", "scipy.spatial", "scipy.sparse")
+#: qhull) and that a warm run now never imports; nor numba's lowering registries, which
+#: ``uavfire._numba`` no longer loads for a cached kernel (with them scipy.linalg, for BLAS)
+HEAVY_SCIPY = ("scipy.special", "scipy.ndimage", "scipy.spatial", "scipy.sparse", "scipy.linalg",
+               "numba.np.arraymath")
 
 
 def test_a_warm_run_imports_no_heavy_scipy_subpackage(tmp_path):

@@ -164,3 +164,36 @@ def max_dot3_8(typingctx, wx, wy, wz, i, x, y, z):
         return builder.extract_element(v, ir.IntType(32)(0))
 
     return types.float64(wx, wy, wz, i, x, y, z), codegen
+
+
+
+def _load_cached_without_registries() -> None:
+    """Load a cached kernel without importing numba's compile-time implementation registries.
+
+    numba's ``Cache.load_overload`` calls ``target_context.refresh()`` before it reads a cached
+    kernel. The first such call imports every lowering registry numba has (``arraymath``, the
+    unicode, list, set, dict and random implementations, ``linalg`` and, for its BLAS check,
+    ``scipy.linalg``): 0.3-0.4 s of a warm run's 2.5-3.5 s to its first plan (docs/benchmarks.md,
+    "The cold start, tenth sitting"), though loading machine code from the cache uses none of
+    them. What a cached kernel does need at load is in the LLVM symbol table: the NRT's
+    functions (``rtsys.initialize``, which ``refresh`` calls first), the C helpers and math
+    functions (installed when the target context is made) and the hash secret that
+    ``numba.cpython.hashing`` adds on import (for kernels that hash strings). This load does
+    those and nothing else. A cache miss compiles as before: numba's compiler calls
+    ``refresh()`` itself before it types anything, so the registries load then.
+    """
+    from numba.core import caching
+    from numba.core.runtime import rtsys
+
+    def load_overload(self, sig, target_context):
+        rtsys.initialize(target_context)
+        import numba.cpython.hashing  # noqa: F401  (its import adds the hash-secret symbols)
+
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
+
+    load_overload.__doc__ = caching.Cache.load_overload.__doc__
+    caching.Cache.load_overload = load_overload
+
+
+_load_cached_without_registries()
