@@ -253,13 +253,25 @@ def test_figures_drawn_in_a_second_process_are_the_same_files(tmp_path, movingai
     run_map(tmp_path, movingai_dir)
     run_map(tmp_path, movingai_dir, "planner=improved_astar")
     monkeypatch.setenv("SOURCE_DATE_EPOCH", "1766620800")
-    files = {}
+    files, where = {}, {}
+    result = report._Job.result
+
+    def spied(job):  # where each figure job was drawn: in the worker if its future held the value
+        value = result(job)
+        where[name].append(job.future is not None)
+        return value
+
+    monkeypatch.setattr(report._Job, "result", spied)
     for name, threshold in (("serial", 10**9), ("parallel", 1)):
         monkeypatch.setattr(report, "PARALLEL_MIN_RUNS", threshold)
+        where[name] = []
         rep = report.make_report(tmp_path, parallel=True)
         files[name] = {p.name: p.read_bytes() for p in rep.iterdir()}
     assert files["serial"].keys() == files["parallel"].keys() and "fig6_total_cost.pdf" in files["serial"]
     assert [n for n in files["serial"] if files["serial"][n] != files["parallel"][n]] == []
+    # the comparison means something only if the worker drew them (no silent fallback to this process)
+    assert where["serial"] and not any(where["serial"])
+    assert len(where["parallel"]) == len(where["serial"]) and all(where["parallel"]), where
     drawer = report._Drawer(parallel=True)
     try:
         assert drawer._pool is not None and drawer.submit(report.figures.display_name, "astar").result() == "Exact A*"
