@@ -189,13 +189,14 @@ def naive_stand_off_goals(occ, cell_m, goal, n, min_sep_m, d_min_m, base=None, s
 
 
 def numpy_arrivals(vox, wait_s, ready_s, origin_m, cell_m, cruise_mps, ascent_mps, descent_mps):
-    """Arrival time at each waypoint (eq. 8-9 plus waits): segment times from the world
+    """Arrival time at each waypoint (eq. 8-9 as a speed envelope, plus waits): segment times from the world
     centres, then ``arr[0] + cumsum(seg + wait of the waypoint left)``."""
     vox = np.asarray(vox, np.float64)
     pts = np.asarray(origin_m) + (vox + 0.5) * cell_m
     d = np.diff(pts, axis=0)
-    seg = np.sqrt((d**2).sum(axis=1)) / np.where(d[:, 2] > 0, ascent_mps, np.where(d[:, 2] < 0, descent_mps,
-                                                                                   cruise_mps))
+    # the speed envelope of eq. 8-9: horizontal run at cruise against climb / drop at its rate
+    dz = np.where(np.abs(d[:, 2]) < 1e-6, 0.0, d[:, 2])
+    seg = np.maximum(np.hypot(d[:, 0], d[:, 1]) / cruise_mps, np.where(dz > 0, dz / ascent_mps, -dz / descent_mps))
     arr = np.empty(len(vox))
     arr[0] = ready_s + wait_s[0]
     if len(seg):

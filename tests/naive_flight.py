@@ -1,4 +1,4 @@
-"""Slow, obvious references of the flown-path quantities: eq. 8-9 segment times, turns
+"""Slow, obvious references of the flown-path quantities: eq. 8-9 segment times (the speed envelope), turns
 (eq. 14) and the densified polyline of the clearance check.
 
 They are the numpy forms the kernels replaced (``uavfire.flight_time.segment_times_kernel``,
@@ -16,11 +16,10 @@ VERTICAL_TOL_M = 1e-6
 
 
 def segment_times_s(points_m, cruise_mps, ascent_mps, descent_mps) -> np.ndarray:
-    """Eq. 8-9: each segment's length over its speed (ascent when z rises, descent when it falls)."""
-    d = np.diff(np.asarray(points_m, np.float64).reshape(-1, 3), axis=0)
-    lengths = np.sqrt((d**2).sum(axis=1))
-    dz = d[:, 2]
-    return lengths / np.where(dz > 0, ascent_mps, np.where(dz < 0, descent_mps, cruise_mps))
+    """Eq. 8-9 as a speed envelope: each segment's horizontal run at cruise against its climb
+    at the ascent rate or its drop at the descent rate, whichever takes longer (a height
+    change below 1e-6 m is level); the same as :func:`curve_segment_times_s`."""
+    return curve_segment_times_s(points_m, cruise_mps, ascent_mps, descent_mps)
 
 
 def turn_cosines(points_m) -> tuple[np.ndarray, np.ndarray]:

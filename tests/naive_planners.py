@@ -58,16 +58,21 @@ def _octile(a):
 
 
 def heuristic_ref(v, goal, cell_m, speeds, a_h, b_h):
-    """``a_h C1n + b_h C2n``: octile length, and vertical-at-climb-speed + horizontal octile at cruise."""
+    """``a_h C1n + b_h C2n``: octile length, and the least time without obstacles under the speed
+    envelope: each of the |dz| layer moves takes a cell over the climb (descent) rate and carries up
+    to a cell of each horizontal axis along, the rest flies level at cruise (while both vertical
+    rates are at most cruise / sqrt 2; else the larger of the two parts' own bounds)."""
     cruise, ascent, descent = speeds
     d = [goal[k] - v[k] for k in range(3)]
     h = a_h * cell_m * _octile(d)
     if b_h > 0:
-        if max(ascent, descent) <= (math.sqrt(2) - 1) * cruise:
+        az = abs(d[2])
+        if max(ascent, descent) * math.sqrt(2) <= cruise:
             vz = ascent if d[2] > 0 else descent
-            h += b_h * cell_m * (abs(d[2]) / vz + _octile([d[0], d[1], 0]) / cruise)
+            rest = [max(abs(d[0]) - az, 0), max(abs(d[1]) - az, 0), 0]
+            h += b_h * cell_m * (az / vz + _octile(rest) / cruise)
         else:
-            h += b_h * cell_m * _octile(d) / max(speeds)
+            h += b_h * cell_m * max(az / max(ascent, descent), _octile([d[0], d[1], 0]) / cruise)
     return h
 
 

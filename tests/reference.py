@@ -116,10 +116,11 @@ def length_cells(v, m, g=0.0) -> float:
 
 
 def move_time_s(m, cell_m, cruise, ascent, descent) -> float:
-    """Eq. 8-9: a move's length over the speed chosen by the sign of its dz
-    (ascent speed when z increases)."""
-    v = ascent if m[2] > 0 else descent if m[2] < 0 else cruise
-    return cell_m * length_cells(None, m) / v
+    """Eq. 8-9 as a speed envelope: the horizontal part at cruise or the height change at the
+    ascent (z increases) or descent rate, whichever takes longer."""
+    h = cell_m * math.hypot(m[0], m[1]) / cruise
+    v = cell_m * m[2] / ascent if m[2] > 0 else -cell_m * m[2] / descent
+    return max(h, v)
 
 
 def legal_moves(occ, v, moves=GRID26, allowed=box_free, masks=None):

@@ -358,14 +358,16 @@ def test_check_cli_lets_a_landed_uav_leave_the_airspace(tmp_path):
 
 
 def _move_time_s(d, cell_m=5.0):
-    """eq. 9: the move's length over the climb, level or descent speed."""
-    speed = UAV.ascent_mps if d[2] > 0 else UAV.descent_mps if d[2] < 0 else UAV.cruise_mps
-    return cell_m * math.sqrt(sum(c * c for c in d)) / speed
+    """eq. 8-9 as a speed envelope: the horizontal part at cruise or the height change at the
+    climb or descent rate, whichever takes longer."""
+    h = cell_m * math.hypot(d[0], d[1]) / UAV.cruise_mps
+    v = cell_m * d[2] / UAV.ascent_mps if d[2] > 0 else -cell_m * d[2] / UAV.descent_mps
+    return max(h, v)
 
 
 @pytest.mark.parametrize("seed", range(5))
 def test_sipp_on_the_lattice_without_reservations_is_time_optimal(seed):
-    """Against a Dijkstra over the same move graph (eq. 9 times, the exempt vertical columns)."""
+    """Against a Dijkstra over the same move graph (eq. 8-9 envelope times, the exempt vertical columns)."""
     rng = np.random.default_rng(seed)
     occ = (rng.random((5, 11, 11)) < 0.2).astype(np.uint8)
     start, goal = (0, 0, 0), (10, 10, 4)

@@ -78,11 +78,16 @@ def test_move_allowed_matches_the_reference_rule(seed):
 def test_eq9_speeds_and_eq8_times():
     uav = UAVSpec()
     pts = np.array([[0, 0, 0], [0, 0, 12.0], [23.0, 0, 12.0], [23.0, 0, 2.0], [26.0, 4.0, 2.0]])
-    assert uav.segment_speeds_mps(np.diff(pts, axis=0)[:, 2]).tolist() == [6.0, 23.0, 5.0, 23.0]
+    # level and vertical segments: eq. 9 as printed (ascent, cruise, descent, cruise)
     assert uav.segment_times_s(pts) == pytest.approx([2.0, 1.0, 2.0, 5 / 23])
     assert metrics.flight_time_s(pts, uav, delay_s=3.0) == pytest.approx(5.0 + 5 / 23 + 3.0)
-    # a slanted climb uses the ascent speed over its whole length (eq. 9 as written)
-    assert uav.segment_times_s([[0, 0, 0], [3.0, 0, 4.0]]) == pytest.approx([5.0 / 6.0])
+    # a slanted segment flies within the envelope: the slower of its horizontal part at cruise
+    # and its height change at the climb (descent) rate, not its whole length at 6 (5) m/s
+    assert uav.segment_times_s([[0, 0, 0], [3.0, 0, 4.0]]) == pytest.approx([4.0 / 6.0])
+    assert uav.segment_times_s([[0, 0, 0], [191.0, 0, -15.0]]) == pytest.approx([191.0 / 23.0])
+    assert uav.segment_times_s([[0, 0, 50.0], [10.0, 0, 40.0]]) == pytest.approx([10.0 / 5.0])
+    # the same rule for a displacement on its own, in metres or in cells
+    assert uav.move_times_s([[3.0, 0, 4.0], [2.0, 1.0, 0.0]]) == pytest.approx([4.0 / 6.0, 5**0.5 / 23.0])
     assert uav.waypoint_times_s(pts, t0_s=10.0)[-1] == pytest.approx(15.0 + 5 / 23)
     with pytest.raises(ValueError, match="uav.ascent_mps"):
         UAVSpec(ascent_mps=0)

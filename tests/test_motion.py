@@ -172,8 +172,10 @@ def test_eq16_weights_match_dijkstra_with_the_same_step_costs(seed):
 
     def step(d):
         length = math.sqrt(sum(c * c for c in d))
-        v = uav.ascent_mps if d[2] > 0 else uav.descent_mps if d[2] < 0 else uav.cruise_mps
-        return a * length + b * length / v  # per cell edge (eq. 16 with eq. 9 speeds)
+        # per cell edge: eq. 16 with the eq. 8-9 speed envelope (horizontal run at cruise,
+        # height change at the climb or descent rate, whichever takes longer)
+        climb = d[2] / uav.ascent_mps if d[2] > 0 else -d[2] / uav.descent_mps
+        return a * length + b * max(math.hypot(d[0], d[1]) / uav.cruise_mps, climb)
 
     code, _e, _d, cost, _p = _search(occ, s, t, ms, a0=a, b0=b)
     ref = dijkstra_cost(occ, s, t, {tuple(int(c) for c in d) for d in ms.moves}, cost=step)
@@ -189,8 +191,7 @@ def test_gauge_heuristic_is_consistent_and_exact_on_lattice_offsets(a, b):
 
     ms = move_set("pitch_limited", 30.0, 2)
     uav = UAVSpec()
-    vz = np.where(ms.moves[:, 2] > 0, uav.ascent_mps, np.where(ms.moves[:, 2] < 0, uav.descent_mps, uav.cruise_mps))
-    costs = a * ms.cells + b * ms.cells / vz
+    costs = a * ms.cells + b * uav.move_times_s(ms.moves)
     fold = b == 0.0
     W = gauge(ms, costs, fold)
     rng = np.random.default_rng(7)

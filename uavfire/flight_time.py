@@ -1,5 +1,6 @@
-"""The eq. 8-9 flight time of each segment of a polyline: the kernel behind
-:meth:`uavfire.uav.UAVSpec.segment_times_s`.
+"""Flight time of each segment of a polyline (eq. 8-9 as a speed envelope): the kernel behind
+:meth:`uavfire.uav.UAVSpec.segment_times_s`, shared by grid paths, RRT*'s and APF's chords,
+smoothed curves, SIPP's moves and improved A*'s time term.
 
 Its own module so that :mod:`uavfire.uav` (a config schema the bad-input checks build)
 imports no numba.
@@ -13,23 +14,36 @@ import numpy as np
 
 from uavfire._numba import njit
 
+#: a height change below this (metres) counts as level: a smoothed curve's float noise must not
+#: make a level stretch a climb (grid points differ by whole cells or not at all)
+LEVEL_TOL_M = 1e-6
+
 
 @njit
-def segment_times_kernel(pts, ascent_mps, descent_mps, cruise_mps):
-    """:meth:`UAVSpec.segment_times_s` in one pass (it ran ~30,000 times a seed as numpy calls
-    on paths of tens of points).
+def envelope_times_kernel(pts, cruise_mps, ascent_mps, descent_mps, level_tol_m):
+    """Time of each segment of ``pts`` (n, 3), float64[n - 1]: the horizontal speed at most
+    ``cruise_mps`` and the vertical speed at most ``ascent_mps`` / ``descent_mps``,
+    ``t = max(hypot(dx, dy) / cruise, dz / ascent if dz > 0 else -dz / descent)``
+    (eq. 8-9 read as a speed envelope; docs/model.md, "UAV and objectives"). On level and
+    vertical segments this is eq. 9 as printed.
 
-    The numpy version's operations in its order: ``sqrt((dx^2 + dy^2) + dz^2)`` over the
-    eq. 9 speed of :meth:`UAVSpec.segment_speeds_mps` (ascent when z rises, descent when it
-    falls, else cruise); exact IEEE operations only, so the times are the same to the bit
-    (tests/naive_flight.py).
+    ``dz`` below ``level_tol_m`` is zeroed; libm's hypot (as np.hypot); the larger as
+    ``np.maximum`` picks it (nan wins; on a tie the second, as numpy's SIMD loop does), so
+    the numpy form in tests/naive_flight.py gives the same bits.
     """
     n = pts.shape[0]
     out = np.empty(max(n - 1, 0))
     for k in range(n - 1):
-        dx = pts[k + 1, 0] - pts[k, 0]
-        dy = pts[k + 1, 1] - pts[k, 1]
+        h = math.hypot(pts[k + 1, 0] - pts[k, 0], pts[k + 1, 1] - pts[k, 1]) / cruise_mps
         dz = pts[k + 1, 2] - pts[k, 2]
-        v = ascent_mps if dz > 0 else (descent_mps if dz < 0 else cruise_mps)
-        out[k] = math.sqrt(dx * dx + dy * dy + dz * dz) / v
+        if abs(dz) < level_tol_m:
+            dz = 0.0
+        v = dz / ascent_mps if dz > 0 else -dz / descent_mps
+        out[k] = h if (h > v or np.isnan(h)) else v  # a tie gives v: np.maximum(0.0, -0.0) is -0.0
     return out
+
+
+@njit
+def segment_times_kernel(pts, cruise_mps, ascent_mps, descent_mps):
+    """:func:`envelope_times_kernel` at :data:`LEVEL_TOL_M` (:meth:`UAVSpec.segment_times_s`)."""
+    return envelope_times_kernel(pts, cruise_mps, ascent_mps, descent_mps, LEVEL_TOL_M)

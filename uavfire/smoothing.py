@@ -37,14 +37,13 @@ import numpy as np
 
 from uavfire._numba import njit
 from uavfire.grid import BLOCK_SHIFT, DIRTY_NONFREE, FREE, VoxelGrid, range_clean
+from uavfire.flight_time import LEVEL_TOL_M  # a sample whose height changes by less is level
 from uavfire.metrics import path_length_m
 from uavfire.uav import UAVSpec
 from uavfire.validity import VERTICAL_TOL_M, box_gap2, max_pitch_deg, max_yaw_deg, pitch_deg, turns_deg, vertical_segments
 
 #: uniform cubic B-spline basis matrix of eq. 17 (rows: powers 1, x, x^2, x^3)
 BSPLINE_M = np.array([[1.0, 4.0, 1.0, 0.0], [-3.0, 0.0, 3.0, 0.0], [3.0, -6.0, 3.0, 0.0], [-1.0, 3.0, -3.0, 1.0]]) / 6.0
-#: a sample segment whose height changes by less than this is level (eq. 9)
-LEVEL_TOL_M = 1e-6
 
 
 @njit
@@ -219,34 +218,10 @@ class SmoothResult:
 
 
 def _seg_times_s(pts: np.ndarray, uav: UAVSpec) -> np.ndarray:
-    """Time of each sample segment of a smoothed curve (the continuous form of eq. 9).
-
-    Eq. 9 picks one speed per grid move from the sign of its height change. On a
-    curve that rule would fly every gently climbing sample at the ascent speed
-    (6 m/s instead of 23), so a curve is flown with the horizontal speed at most
-    ``cruise_mps`` and the vertical speed at most ``ascent_mps`` / ``descent_mps``:
-    ``t = max(horizontal / v_cruise, climb / v_ascent, drop / v_descent)``. On
-    level and vertical segments this *is* eq. 9.
-    """
-    return _seg_times_kernel(np.ascontiguousarray(pts, dtype=np.float64), float(uav.cruise_mps), float(uav.ascent_mps),
-                             float(uav.descent_mps), LEVEL_TOL_M)
-
-
-@njit
-def _seg_times_kernel(pts, cruise_mps, ascent_mps, descent_mps, level_tol_m):
-    """:func:`_seg_times_s` in one pass: per segment ``hypot(dx, dy) / cruise`` (libm's hypot, as
-    np.hypot) against ``dz / ascent`` or ``-dz / descent`` (``dz`` zeroed below ``level_tol_m``),
-    the larger as ``np.maximum`` picks it (nan wins; on a tie the second, as numpy's SIMD loop does)."""
-    n = pts.shape[0]
-    out = np.empty(max(n - 1, 0))
-    for k in range(n - 1):
-        h = math.hypot(pts[k + 1, 0] - pts[k, 0], pts[k + 1, 1] - pts[k, 1]) / cruise_mps
-        dz = pts[k + 1, 2] - pts[k, 2]
-        if abs(dz) < level_tol_m:
-            dz = 0.0
-        v = dz / ascent_mps if dz > 0 else -dz / descent_mps
-        out[k] = h if (h > v or np.isnan(h)) else v  # a tie gives v: np.maximum(0.0, -0.0) is -0.0
-    return out
+    """Time of each sample segment of a smoothed curve: :meth:`UAVSpec.segment_times_s`, the
+    envelope rule every trajectory is timed by (``max(horizontal / v_cruise, climb / v_ascent,
+    drop / v_descent)``; a height change below :data:`LEVEL_TOL_M` is level)."""
+    return uav.segment_times_s(pts)
 
 
 def _basis(per_piece: int) -> np.ndarray:

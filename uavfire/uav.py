@@ -69,23 +69,31 @@ class UAVSpec:
         for i, v in enumerate(self.size_m):
             check_range(f"uav.size_m[{i}]", v, 0.0, MAX_SIZE_M, lo_open=True)
 
-    def segment_speeds_mps(self, dz: np.ndarray) -> np.ndarray:
-        """Speed of each segment from its height change (eq. 9).
+    def segment_times_s(self, points_m: np.ndarray) -> np.ndarray:
+        """Time of each segment of a polyline of world points, shape (n-1,) (eq. 8-9).
 
         Notes
         -----
-        Eq. 9 as printed assigns the descent symbol to ``z_i > z_{i-1}``; its text
-        names the speeds the other way round. We use the ascent speed when z
-        increases, the descent speed when it decreases, cruise when level
-        (docs/model.md "UAV and objectives").
+        Eq. 9 gives a segment the ascent speed when z rises, the descent speed when it
+        falls and cruise when level (as printed it swaps the two symbols; its text names
+        them the other way round). Read literally, a segment with any height change flies
+        its whole length at 6 or 5 m/s: a 190 m chord that descends 15 m would take 38 s
+        instead of 8 s. Every trajectory here, a grid path, RRT*'s and APF's chords or a
+        smoothed curve, is timed by one rule, the envelope those speeds define (horizontal
+        speed at most cruise, climb and descent rate at most ascent and descent), which on
+        level and vertical segments is eq. 9 as printed (docs/model.md, "UAV and objectives").
         """
-        dz = np.asarray(dz, dtype=np.float64)
-        return np.where(dz > 0, self.ascent_mps, np.where(dz < 0, self.descent_mps, self.cruise_mps))
-
-    def segment_times_s(self, points_m: np.ndarray) -> np.ndarray:
-        """Time of each segment of a polyline of world points, shape (n-1,) (eq. 8)."""
         p = np.ascontiguousarray(np.asarray(points_m, dtype=np.float64).reshape(-1, 3))
-        return _segment_times_kernel(p, float(self.ascent_mps), float(self.descent_mps), float(self.cruise_mps))
+        return _segment_times_kernel(p, float(self.cruise_mps), float(self.ascent_mps), float(self.descent_mps))
+
+    def move_times_s(self, offsets) -> np.ndarray:
+        """Time of each displacement ``offsets`` (m, shape (k, 3)) by :meth:`segment_times_s`'s rule;
+        given in cells, the times are per metre of cell (seconds / ``cell_m``)."""
+        d = np.asarray(offsets, dtype=np.float64).reshape(-1, 3)
+        pts = np.empty((2 * len(d), 3))
+        pts[0::2] = 0.0
+        pts[1::2] = d
+        return self.segment_times_s(pts)[0::2]
 
     def waypoint_times_s(self, points_m: np.ndarray, t0_s: float = 0.0) -> np.ndarray:
         """Arrival time at each waypoint of a polyline, starting at ``t0_s``."""
@@ -93,7 +101,7 @@ class UAVSpec:
         return t0_s + np.concatenate([[0.0], np.cumsum(seg)])
 
 
-def _segment_times_kernel(pts, ascent_mps, descent_mps, cruise_mps):
+def _segment_times_kernel(pts, cruise_mps, ascent_mps, descent_mps):
     """:func:`uavfire.flight_time.segment_times_kernel`, imported on the first call, which
     replaces this function by it: the config checks build a UAVSpec without loading numba,
     and later calls cost no import statement (2 us each, some 30,000 calls a seed)."""
@@ -101,4 +109,4 @@ def _segment_times_kernel(pts, ascent_mps, descent_mps, cruise_mps):
     from uavfire.flight_time import segment_times_kernel
 
     _segment_times_kernel = segment_times_kernel
-    return segment_times_kernel(pts, ascent_mps, descent_mps, cruise_mps)
+    return segment_times_kernel(pts, cruise_mps, ascent_mps, descent_mps)

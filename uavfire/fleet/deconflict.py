@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uavfire._numba import njit
+from uavfire.flight_time import LEVEL_TOL_M
 from uavfire.grid import FREE, VoxelGrid
 from uavfire.motion import MoveSet, move_set
 from uavfire.planners.common import KernelCode
@@ -120,12 +121,12 @@ class TimedPath:
 def _arrival_kernel(vox, wait_s, ready_s, ox, oy, oz, cell_m, ascent_mps, descent_mps, cruise_mps):
     """:meth:`TimedPath.arrival_times_s` (eq. 8-9 plus waits) in one pass, float64[n].
 
-    The same operations in the same order as the numpy version it replaced (tests keep it
-    as the reference and compare to the bit): waypoint centres ``o + (v + 0.5) cell``,
-    segment lengths ``sqrt((dx^2 + dy^2) + dz^2)`` over their speed (ascent when z rises,
-    descent when it falls, else cruise), then ``arr[k] = arr[0] + cumsum(seg + wait)[k - 1]``
-    with the wait of the waypoint each segment leaves (none at the base: ``wait_s[0]``
-    is already in ``arr[0]``).
+    The same operations in the same order as the numpy version (tests keep it as the
+    reference and compare to the bit): waypoint centres ``o + (v + 0.5) cell``, each
+    segment's time by the speed envelope of :func:`uavfire.flight_time.envelope_times_kernel`
+    (``max(hypot(dx, dy) / cruise, climb / ascent, drop / descent)``), then
+    ``arr[k] = arr[0] + cumsum(seg + wait)[k - 1]`` with the wait of the waypoint each
+    segment leaves (none at the base: ``wait_s[0]`` is already in ``arr[0]``).
     """
     n = vox.shape[0]
     arr = np.empty(n)
@@ -141,9 +142,12 @@ def _arrival_kernel(vox, wait_s, ready_s, ox, oy, oz, cell_m, ascent_mps, descen
         dx = x1 - x0
         dy = y1 - y0
         dz = z1 - z0
-        length = np.sqrt((dx * dx + dy * dy) + dz * dz)
-        speed = ascent_mps if dz > 0 else (descent_mps if dz < 0 else cruise_mps)
-        step = length / speed + (wait_s[k] if k > 0 else 0.0)
+        h = math.hypot(dx, dy) / cruise_mps
+        if abs(dz) < LEVEL_TOL_M:
+            dz = 0.0
+        v = dz / ascent_mps if dz > 0 else -dz / descent_mps
+        seg = h if (h > v or np.isnan(h)) else v
+        step = seg + (wait_s[k] if k > 0 else 0.0)
         acc = step if k == 0 else acc + step
         arr[k + 1] = arr[0] + acc
     return arr

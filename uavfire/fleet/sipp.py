@@ -19,10 +19,10 @@ moves the yaw limit (eq. 14) restricts which move may follow a state's heading; 
 state keeps one parent, so there the search is restricted (never a sharper turn,
 possibly a later arrival than a heading-exact search; docs/fleet.md, "Yaw limit").
 
-Heuristic (seconds, consistent): ``max(octile * cell / v_cruise, |dz| * cell /
-max(v_ascent, v_descent))``; every move costs at least its length over the
-cruise speed, and a move that changes z by one layer at least one cell over the
-faster vertical speed.
+Heuristic (seconds, consistent): ``max(octile_xy * cell / v_cruise, |dz| * cell /
+max(v_ascent, v_descent))`` with the horizontal octile distance; every move flies its
+horizontal part at most at cruise speed and its height change at most at the faster
+vertical speed (the speed envelope of eq. 8-9, :meth:`UAVSpec.segment_times_s`).
 
 The states live in per-voxel arrays (free voxels) and records (voxels with
 reservations); the per-voxel arrays are kept for the grid between searches, only
@@ -139,7 +139,7 @@ def _safe_intervals(v, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi,
 def _h_s(x, y, z, tx, ty, tz, hc, hv):
     """The 26-move heuristic of the module docstring, seconds."""
     az = abs(z - tz)
-    return max(octile_cells(abs(x - tx), abs(y - ty), az) * hc, az * hv)
+    return max(octile_cells(abs(x - tx), abs(y - ty), 0) * hc, az * hv)
 
 
 # -- the search ---------------------------------------------------------------------------------
@@ -776,8 +776,8 @@ def _parent(q, vmap, vmv, si, roff):
 
 
 def move_durations_s(cell_m: float, uav: UAVSpec) -> np.ndarray:
-    """Duration of each of the 26 moves (eq. 8-9: length over the climb / level / descent speed)."""
-    return MOVE_CELLS * cell_m / uav.segment_speeds_mps(MOVES[:, 2].astype(np.float64))
+    """Duration of each of the 26 moves (eq. 8-9, the speed envelope of :meth:`UAVSpec.segment_times_s`)."""
+    return uav.move_times_s(MOVES.astype(np.float64) * cell_m)
 
 
 class _LatticeTables:
@@ -849,8 +849,8 @@ def _buffers(grid: VoxelGrid) -> _Buffers:
 
 
 def lattice_durations_s(cell_m: float, uav: UAVSpec, ms) -> np.ndarray:
-    """Duration of each move of a move set (eq. 8-9: length over the climb / level / descent speed)."""
-    return ms.cells * cell_m / uav.segment_speeds_mps(ms.moves[:, 2].astype(np.float64))
+    """Duration of each move of a move set (eq. 8-9, the speed envelope of :meth:`UAVSpec.segment_times_s`)."""
+    return uav.move_times_s(ms.moves.astype(np.float64) * cell_m)
 
 
 def sipp_plan(grid: VoxelGrid, start, goal, uav: UAVSpec, res: Reservations, owner: int, ready_s: float,

@@ -56,12 +56,15 @@ def _octile2(ax, ay):
 def _heuristic(ddx, ddy, ddz, cell_m, v_cruise, v_asc, v_desc, split_time, a_h, b_h):
     """``a_h C1n + b_h C2n`` from a voxel ``(ddx, ddy, ddz)`` cells short of the goal.
 
-    ``C1n`` is the 3D octile length (metres). ``C2n`` is, with ``split_time``, the
-    exact obstacle-free minimum time: |dz| vertical cells at the climb or descent
-    speed plus the horizontal octile length at cruise speed, which is the cheapest
-    way to fly when both vertical speeds are at most (sqrt 2 - 1) x cruise (the
-    wrapper checks this); otherwise the octile length at the fastest speed. Both are
-    distances in a relaxed graph, hence consistent.
+    ``C1n`` is the 3D octile length (metres). ``C2n`` is, with ``split_time``, the exact
+    obstacle-free minimum time under the speed envelope of eq. 8-9
+    (:meth:`UAVSpec.segment_times_s`): a move that changes z by one layer takes one cell
+    over the climb or descent speed whatever its horizontal part when both vertical
+    speeds are at most cruise / sqrt 2 (the wrapper checks this), so |dz| such moves take
+    up to |dz| cells of each horizontal axis along and the rest flies level at cruise:
+    ``|dz| / v_z + octile_xy(max(|dx| - |dz|, 0), max(|dy| - |dz|, 0)) / v_cruise``.
+    Otherwise ``max(|dz| / max(v_asc, v_desc), octile_xy / v_cruise)``. Both are distances in a
+    relaxed graph or a maximum of such, hence consistent.
     """
     ax = abs(ddx)
     ay = abs(ddy)
@@ -72,9 +75,9 @@ def _heuristic(ddx, ddy, ddz, cell_m, v_cruise, v_asc, v_desc, split_time, a_h, 
     if b_h > 0.0:
         if split_time:
             vz = v_asc if ddz > 0 else v_desc
-            h += b_h * cell_m * (az / vz + _octile2(ax, ay) / v_cruise)
+            h += b_h * cell_m * (az / vz + _octile2(max(ax - az, 0), max(ay - az, 0)) / v_cruise)
         else:
-            h += b_h * cell_m * octile_cells(ax, ay, az) / max(v_cruise, max(v_asc, v_desc))
+            h += b_h * cell_m * max(az / max(v_asc, v_desc), _octile2(ax, ay) / v_cruise)
     return h
 
 
@@ -120,7 +123,7 @@ def _improved_kernel(occ, px, py, offsets, dxs, dys, dzs, req, block_off, s, t, 
     gen : int
         This query's generation.
     len_m, time_s : float64[26]
-        Length (metres) and flight time (seconds, eq. 9 speed) of each move, in the
+        Length (metres) and flight time (seconds, the envelope of eq. 8-9) of each move, in the
         cost unit of the call (the wrapper passes both divided by ``cell_m``).
     cell_m, v_cruise, v_asc, v_desc : float
         Cell edge in that unit (the wrapper passes 1) and the UAV's level, climb and
@@ -338,8 +341,8 @@ class ImprovedAStar:
         # a = 1, b = 0 its arithmetic is exact A*'s to the bit, so f ties stay ties and
         # the tie-break (deeper first) is not scrambled by rounding of cell_m multiples.
         len_u = MOVE_CELLS.copy()
-        time_u = MOVE_CELLS / uav.segment_speeds_mps(MOVES[:, 2].astype(np.float64))
-        split_time = max(uav.ascent_mps, uav.descent_mps) <= (SQRT2 - 1.0) * uav.cruise_mps
+        time_u = uav.move_times_s(MOVES)  # offsets in cells: seconds / cell_m (the envelope of eq. 8-9)
+        split_time = max(uav.ascent_mps, uav.descent_mps) * SQRT2 <= uav.cruise_mps
         linear = c.schedule == "linear"
         a1, b1 = (c.a_end, c.b_end) if linear else (c.a, c.b)
         ds = np.subtract(problem.goal, problem.start)  # signed: the time bound climbs or descends

@@ -1270,9 +1270,8 @@ def lattice_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, uav,
     b1 = b0 if b1 is None else b1
     # Costs per cell edge (metres / cell_m, seconds / cell_m): with a = 1, b = 0 the sums
     # are the plain move lengths, so equal costs tie exactly and the tie-break holds.
-    vz = np.where(ms.moves[:, 2] > 0, uav.ascent_mps, np.where(ms.moves[:, 2] < 0, uav.descent_mps, uav.cruise_mps))
     len_c = ms.cells.copy()
-    time_c = ms.cells / vz
+    time_c = uav.move_times_s(ms.moves)  # offsets in cells: seconds / cell_m (the envelope of eq. 8-9)
     a_h, b_h = min(a0, a1), min(b0, b1)
     coupled = bool(np.isfinite(last_arrival_s)) and max(b0, b1) > 0.0
     # each step costs at least its cheaper end of the schedule (a, b are linear in progress)
