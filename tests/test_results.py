@@ -124,11 +124,19 @@ def _damage(root, run_id, how):
         b[len(b) // 2] ^= 0xFF
         f.write_bytes(bytes(b))
         return files["missions"], "corrupt"
+    if how in ("older model", "no model version"):  # intact files, measured by an older uavfire
+        m = json.loads(man.read_text())
+        if how == "older model":
+            m["model_version"] = 1
+        else:
+            del m["model_version"]
+        man.write_text(json.dumps(m))
+        return str(man.relative_to(root)), "model version 1"
     raise AssertionError(how)
 
 
 @pytest.mark.parametrize("how", ["empty manifest", "truncated manifest", "missing file", "truncated parquet",
-                                 "corrupt parquet"])
+                                 "corrupt parquet", "older model", "no model version"])
 def test_a_damaged_run_is_named_skipped_and_rerun(tmp_path, how):
     store = ResultStore(tmp_path)
     store.write_run("a" * 16, {"seed": 0}, "small", "astar", tables())

@@ -44,6 +44,13 @@ from uavfire.atomic import atomic_path, create_once, write_text
 from uavfire.errors import ResultsError  # noqa: F401 - re-exported: uavfire.results.ResultsError
 
 RUN_TABLES = schema.RUN_TABLES
+
+#: What a run's numbers mean for a given config. Raised when uavfire starts to measure the same
+#: config differently, so that a sweep over an older results directory reruns those runs instead
+#: of keeping their rows beside new ones (a run of another version is treated as damaged:
+#: skipped by readers, rerun by the next ``bench``). 2: every trajectory timed by the speed
+#: envelope of eq. 8-9 (25 December 2026; docs/model.md). A manifest without the field is 1.
+MODEL_VERSION = 2
 PARTITIONS = schema.PARTITIONS["missions"]
 
 
@@ -189,7 +196,7 @@ class ResultStore:
             resources = {**resources, "timings_s": {**resources["timings_s"],
                                                     "write_s": round(time.perf_counter() - t_write, 4)}}
         manifest = {"run_id": run_id, "config_hash": experiment_hash(config), "city": city, "planner": planner,
-                    "files": files, "digests": digests, "config": config,
+                    "files": files, "digests": digests, "config": config, "model_version": MODEL_VERSION,
                     **{k: prov[k] for k in ("uavfire.version", "uavfire.git_revision")}, **(resources or {})}
         write_text(json.dumps(manifest, indent=1, sort_keys=True, default=str), self.manifest_path(run_id))
 
@@ -232,6 +239,10 @@ class ResultStore:
         files = manifest.get("files") if isinstance(manifest, dict) else None
         if not isinstance(files, dict) or set(RUN_TABLES) - set(files) or "config" not in manifest:
             return None, Damage(run_id, rel, f"manifest lacks 'config' or a file of each table {RUN_TABLES}")
+        version = manifest.get("model_version", 1)
+        if version != MODEL_VERSION:
+            return None, Damage(run_id, rel, f"written by a uavfire that measured with model version {version}; this one "
+                                             f"measures with {MODEL_VERSION} (uavfire.results.MODEL_VERSION): rerun it")
         digests = manifest.get("digests") or {}
         for table in RUN_TABLES:
             f = self.root / files[table]
