@@ -166,7 +166,6 @@ def max_dot3_8(typingctx, wx, wy, wz, i, x, y, z):
     return types.float64(wx, wy, wz, i, x, y, z), codegen
 
 
-
 def _load_cached_without_registries() -> None:
     """Load a cached kernel without importing numba's compile-time implementation registries.
 

@@ -38,7 +38,7 @@ import weakref
 import numpy as np
 
 from uavfire._numba import borrowed, njit, prefetch
-from uavfire.grid import MOVE_CELLS, MOVE_REQUIRED, MOVES, VoxelGrid
+from uavfire.grid import MOVE_REQUIRED, MOVES, VoxelGrid
 from uavfire.planners.common import KernelCode, octile_cells
 from uavfire.planners.heap import (entry_heap_fits, entry_heap_grow, entry_heap_new, entry_heap_pop_bottom_up,
                                   entry_heap_push)
