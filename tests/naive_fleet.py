@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from naive_flight import curve_segment_times_s
 from reference import GRID26, box_free, move_time_s, shortest_path
 
 
@@ -193,10 +194,7 @@ def numpy_arrivals(vox, wait_s, ready_s, origin_m, cell_m, cruise_mps, ascent_mp
     centres, then ``arr[0] + cumsum(seg + wait of the waypoint left)``."""
     vox = np.asarray(vox, np.float64)
     pts = np.asarray(origin_m) + (vox + 0.5) * cell_m
-    d = np.diff(pts, axis=0)
-    # the speed envelope of eq. 8-9: horizontal run at cruise against climb / drop at its rate
-    dz = np.where(np.abs(d[:, 2]) < 1e-6, 0.0, d[:, 2])
-    seg = np.maximum(np.hypot(d[:, 0], d[:, 1]) / cruise_mps, np.where(dz > 0, dz / ascent_mps, -dz / descent_mps))
+    seg = curve_segment_times_s(pts, cruise_mps, ascent_mps, descent_mps)  # the speed envelope of eq. 8-9
     arr = np.empty(len(vox))
     arr[0] = ready_s + wait_s[0]
     if len(seg):

@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 from naive_fleet import naive_min_separation, naive_segment_cover
 from naive_motion import dijkstra_cost, legal, pitch_moves
+from reference import move_time_s
 from uavfire.fleet import (FleetConfig, Reservations, check_separation, plan_fleet, required_radius_m,
                            resolve_conflicts, sipp_plan)
 from uavfire.fleet.reservations import segment_cover
@@ -358,11 +359,8 @@ def test_check_cli_lets_a_landed_uav_leave_the_airspace(tmp_path):
 
 
 def _move_time_s(d, cell_m=5.0):
-    """eq. 8-9 as a speed envelope: the horizontal part at cruise or the height change at the
-    climb or descent rate, whichever takes longer."""
-    h = cell_m * math.hypot(d[0], d[1]) / UAV.cruise_mps
-    v = cell_m * d[2] / UAV.ascent_mps if d[2] > 0 else -cell_m * d[2] / UAV.descent_mps
-    return max(h, v)
+    """The reference's eq. 8-9 move time (the speed envelope) for this UAV."""
+    return move_time_s(d, cell_m, UAV.cruise_mps, UAV.ascent_mps, UAV.descent_mps)
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 import naive_flight as naive
 from uavfire import mission, smoothing, validity
+from uavfire.flight_time import LEVEL_TOL_M
 from uavfire.uav import UAVSpec
 
 
@@ -75,7 +76,7 @@ def test_flight_kernels_on_random_polylines(n, seed, scale):
     assert all(np.array_equal(a, b) for a, b in zip(validity.turns_deg(p), naive.turns_deg(p)))
     assert validity.max_pitch_deg(p) == naive.max_pitch_deg(p)
     assert np.array_equal(mission.densify_m(p, scale / 3), naive.densify_m(p, scale / 3))
-    assert np.array_equal(smoothing._seg_times_s(p, UAV), naive.curve_segment_times_s(p, 23.0, 6.0, 5.0))
+    assert np.array_equal(UAV.segment_times_s(p), naive.curve_segment_times_s(p, 23.0, 6.0, 5.0))
 
 
 def test_piece_index_matches_the_spline_layout():
@@ -115,8 +116,8 @@ def test_resample_on_random_and_spline_polylines(n, seed, spacing_m, spline):
 @pytest.mark.parametrize("k", range(len(PATHS)))
 def test_curve_times_and_cell_units_match_numpy_bitwise(k):
     p = PATHS[k]
-    got = smoothing._seg_times_s(p, UAV)
-    ref = naive.curve_segment_times_s(p, UAV.cruise_mps, UAV.ascent_mps, UAV.descent_mps, smoothing.LEVEL_TOL_M)
+    got = UAV.segment_times_s(p)  # what smoothing retimes its curves with
+    ref = naive.curve_segment_times_s(p, UAV.cruise_mps, UAV.ascent_mps, UAV.descent_mps, LEVEL_TOL_M)
     assert np.array_equal(got, ref) and np.array_equal(np.signbit(got), np.signbit(ref))
     origin = np.array([-123.4, 5.25, 0.0])
     assert np.array_equal(smoothing._cell_units(np.ascontiguousarray(p), origin, 5.0), (p - origin) / 5.0)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from naive_motion import dijkstra_cost, legal, legal_mask, pitch_moves, swept_voxels
-from reference import GRID26, box_free, free_mask, rule_offsets, shortest_path, sweep_free
+from reference import GRID26, box_free, free_mask, move_time_s, rule_offsets, shortest_path, sweep_free
 from uavfire.errors import ConfigError
 from uavfire.grid import VoxelGrid
 from uavfire.motion import MAX_REACH, move_set, supercover
@@ -172,10 +172,8 @@ def test_eq16_weights_match_dijkstra_with_the_same_step_costs(seed):
 
     def step(d):
         length = math.sqrt(sum(c * c for c in d))
-        # per cell edge: eq. 16 with the eq. 8-9 speed envelope (horizontal run at cruise,
-        # height change at the climb or descent rate, whichever takes longer)
-        climb = d[2] / uav.ascent_mps if d[2] > 0 else -d[2] / uav.descent_mps
-        return a * length + b * max(math.hypot(d[0], d[1]) / uav.cruise_mps, climb)
+        # per cell edge: eq. 16 with the reference's eq. 8-9 move time (the speed envelope)
+        return a * length + b * move_time_s(d, 1.0, uav.cruise_mps, uav.ascent_mps, uav.descent_mps)
 
     code, _e, _d, cost, _p = _search(occ, s, t, ms, a0=a, b0=b)
     ref = dijkstra_cost(occ, s, t, {tuple(int(c) for c in d) for d in ms.moves}, cost=step)

@@ -19,6 +19,17 @@ from uavfire._numba import njit
 LEVEL_TOL_M = 1e-6
 
 
+@njit(inline="always")
+def envelope_time_s(dx, dy, dz, cruise_mps, ascent_mps, descent_mps, level_tol_m):
+    """The time of one segment ``(dx, dy, dz)`` (m) by the speed envelope of eq. 8-9: the rule
+    itself, which :func:`envelope_times_kernel` and the deconfliction's arrival kernel apply."""
+    h = math.hypot(dx, dy) / cruise_mps
+    if abs(dz) < level_tol_m:
+        dz = 0.0
+    v = dz / ascent_mps if dz > 0 else -dz / descent_mps
+    return h if (h > v or np.isnan(h)) else v  # a tie gives v: np.maximum(0.0, -0.0) is -0.0
+
+
 @njit
 def envelope_times_kernel(pts, cruise_mps, ascent_mps, descent_mps, level_tol_m):
     """Time of each segment of ``pts`` (n, 3), float64[n - 1]: the horizontal speed at most
@@ -34,12 +45,8 @@ def envelope_times_kernel(pts, cruise_mps, ascent_mps, descent_mps, level_tol_m)
     n = pts.shape[0]
     out = np.empty(max(n - 1, 0))
     for k in range(n - 1):
-        h = math.hypot(pts[k + 1, 0] - pts[k, 0], pts[k + 1, 1] - pts[k, 1]) / cruise_mps
-        dz = pts[k + 1, 2] - pts[k, 2]
-        if abs(dz) < level_tol_m:
-            dz = 0.0
-        v = dz / ascent_mps if dz > 0 else -dz / descent_mps
-        out[k] = h if (h > v or np.isnan(h)) else v  # a tie gives v: np.maximum(0.0, -0.0) is -0.0
+        out[k] = envelope_time_s(pts[k + 1, 0] - pts[k, 0], pts[k + 1, 1] - pts[k, 1], pts[k + 1, 2] - pts[k, 2],
+                                 cruise_mps, ascent_mps, descent_mps, level_tol_m)
     return out
 
 

@@ -24,8 +24,8 @@ Pipeline for one timed grid path:
    attempts the failing key interval keeps the polyline and the two sides are
    smoothed on their own.
 6. **Retime**: horizontal speed <= cruise, vertical <= ascent / descent per
-   sample segment (equal to eq. 9 on level and vertical segments; see
-   :func:`_seg_times_s`), waits kept at their anchors.
+   sample segment (equal to eq. 9 on level and vertical segments; the rule every
+   trajectory is timed by, :meth:`UAVSpec.segment_times_s`), waits kept at their anchors.
 """
 
 from __future__ import annotations
@@ -37,7 +37,6 @@ import numpy as np
 
 from uavfire._numba import njit
 from uavfire.grid import BLOCK_SHIFT, DIRTY_NONFREE, FREE, VoxelGrid, range_clean
-from uavfire.flight_time import LEVEL_TOL_M  # a sample whose height changes by less is level
 from uavfire.metrics import path_length_m
 from uavfire.uav import UAVSpec
 from uavfire.validity import VERTICAL_TOL_M, box_gap2, max_pitch_deg, max_yaw_deg, pitch_deg, turns_deg, vertical_segments
@@ -197,7 +196,7 @@ class SmoothResult:
     points_m : ndarray (m, 3)
         World points; a hover wait is a repeated point.
     times_s : ndarray (m,)
-        Time at each point (continuous eq. 9, :func:`_seg_times_s`, plus waits).
+        Time at each point (:meth:`UAVSpec.segment_times_s`, plus waits).
     before, after : PathStats
         The grid path and the smoothed curve.
     n_key_points : int
@@ -215,13 +214,6 @@ class SmoothResult:
     n_key_points: int = 0
     n_refined: int = 0
     n_polyline: int = 0
-
-
-def _seg_times_s(pts: np.ndarray, uav: UAVSpec) -> np.ndarray:
-    """Time of each sample segment of a smoothed curve: :meth:`UAVSpec.segment_times_s`, the
-    envelope rule every trajectory is timed by (``max(horizontal / v_cruise, climb / v_ascent,
-    drop / v_descent)``; a height change below :data:`LEVEL_TOL_M` is level)."""
-    return uav.segment_times_s(pts)
 
 
 def _basis(per_piece: int) -> np.ndarray:
@@ -506,7 +498,7 @@ def smooth_path(grid: VoxelGrid, path_vox, uav: UAVSpec, wait_s=None, t0_s: floa
         if b < n - 1 and wait[b] > 0:
             stops.append((out_len - 1, wait[b]))
     curve = np.vstack(pieces)
-    seg = _seg_times_s(curve, uav)
+    seg = uav.segment_times_s(curve)
     extra = np.zeros(len(curve))
     for k, w in stops:
         extra[k] = w

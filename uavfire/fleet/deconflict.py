@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uavfire._numba import njit
-from uavfire.flight_time import LEVEL_TOL_M
+from uavfire.flight_time import LEVEL_TOL_M, envelope_time_s
 from uavfire.grid import FREE, VoxelGrid
 from uavfire.motion import MoveSet, move_set
 from uavfire.planners.common import KernelCode
@@ -123,7 +123,7 @@ def _arrival_kernel(vox, wait_s, ready_s, ox, oy, oz, cell_m, ascent_mps, descen
 
     The same operations in the same order as the numpy version (tests keep it as the
     reference and compare to the bit): waypoint centres ``o + (v + 0.5) cell``, each
-    segment's time by the speed envelope of :func:`uavfire.flight_time.envelope_times_kernel`
+    segment's time by the speed envelope of :func:`uavfire.flight_time.envelope_time_s`
     (``max(hypot(dx, dy) / cruise, climb / ascent, drop / descent)``), then
     ``arr[k] = arr[0] + cumsum(seg + wait)[k - 1]`` with the wait of the waypoint each
     segment leaves (none at the base: ``wait_s[0]`` is already in ``arr[0]``).
@@ -139,14 +139,7 @@ def _arrival_kernel(vox, wait_s, ready_s, ox, oy, oz, cell_m, ascent_mps, descen
         x1 = ox + (np.float64(vox[k + 1, 0]) + 0.5) * cell_m
         y1 = oy + (np.float64(vox[k + 1, 1]) + 0.5) * cell_m
         z1 = oz + (np.float64(vox[k + 1, 2]) + 0.5) * cell_m
-        dx = x1 - x0
-        dy = y1 - y0
-        dz = z1 - z0
-        h = math.hypot(dx, dy) / cruise_mps
-        if abs(dz) < LEVEL_TOL_M:
-            dz = 0.0
-        v = dz / ascent_mps if dz > 0 else -dz / descent_mps
-        seg = h if (h > v or np.isnan(h)) else v
+        seg = envelope_time_s(x1 - x0, y1 - y0, z1 - z0, cruise_mps, ascent_mps, descent_mps, LEVEL_TOL_M)
         step = seg + (wait_s[k] if k > 0 else 0.0)
         acc = step if k == 0 else acc + step
         arr[k + 1] = arr[0] + acc
