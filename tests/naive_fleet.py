@@ -4,8 +4,10 @@ import uavfire.fleet kernels).
 - :func:`min_flight_time_s`: SIPP's optimum without reservations, the eq. 9 flight
   time minimised over the allowed moves (heapq Dijkstra of :mod:`reference`).
 - :class:`NaiveReservations`: a plain list of ``(voxel, lo, hi, owner)``; a flight
-  reserves every voxel of the grid whose centre is within the radius of a segment.
-- :func:`naive_first_conflict`: loops over segments and the whole list.
+  reserves every voxel of the grid whose centre is within the radius of a segment, for
+  the time it is within the radius on that segment (constant velocity per segment).
+- :func:`naive_first_conflict`: loops over segments, their ends (and a given cover), each
+  checked while the segment is within ``sqrt(3)/2`` cells of it, and the whole list.
 - :func:`naive_min_separation`: brute-force continuous-time pairwise distance.
 - :func:`numpy_expanded`: a timed path's arrivals and expanded entries with whole-array
   numpy (the code :meth:`uavfire.fleet.TimedPath.expanded` ran before its kernel).
@@ -63,19 +65,57 @@ class NaiveReservations:
             for z in range(self.nz):
                 for y in range(self.ny):
                     for x in range(self.nx):
-                        if _point_segment_distance(self.centre((x, y, z)), a, b) <= self.radius:
-                            self.items.append(((x, y, z), ta, tb, owner))
+                        c = self.centre((x, y, z))
+                        if _point_segment_distance(c, a, b) <= self.radius:
+                            lo, hi = _time_window(a, b, ta, tb, c, self.radius)
+                            self.items.append(((x, y, z), lo, hi, owner))
 
     def reserved(self, v, ta, tb, ignore):
         """Whether voxel ``v`` holds an interval of another owner overlapping (ta, tb)."""
         return any(w == v and lo < tb and ta < hi and owner not in ignore for (w, lo, hi, owner) in self.items)
 
 
-def naive_first_conflict(res: NaiveReservations, voxels, times, ignore=()):
-    """First segment index whose end voxels are reserved during it, or -1."""
+def _time_window(a, b, ta, tb, c, rho):
+    """When a point flying ``a -> b`` from ``ta`` to ``tb`` at constant velocity is within ``rho``
+    of ``c`` (the caller knows it comes that close): the roots of ``|a + s (b - a) - c| = rho``
+    clipped to ``[0, 1]``, as times. A hover, or a span without end, is the whole span."""
+    d = [b[i] - a[i] for i in range(3)]
+    ll = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    if ll == 0 or tb == math.inf:
+        return ta, tb
+    bb = (c[0] - a[0]) * d[0] + (c[1] - a[1]) * d[1] + (c[2] - a[2]) * d[2]
+    q = (a[0] - c[0]) ** 2 + (a[1] - c[1]) ** 2 + (a[2] - c[2]) ** 2 - rho * rho
+    root = math.sqrt(max(bb * bb - ll * q, 0.0))
+    s0 = min(1.0, max(0.0, (bb - root) / ll))
+    s1 = max(s0, min(1.0, (bb + root) / ll))
+    lo = ta + s0 * (tb - ta) if s0 > 0 else ta
+    hi = ta + s1 * (tb - ta) if s1 < 1 else tb
+    return lo, max(lo, hi)
+
+
+def naive_first_conflict(res: NaiveReservations, voxels, times, ignore=(), cover=lambda d: (), min_end_frac=0.0):
+    """First segment index one of whose voxels is reserved while the segment is near it, or -1.
+
+    The voxels of a segment are its ends and ``cover(d)`` (offsets from its start; none
+    for unit moves); each is checked while the segment (voxel centres, in cells) is within
+    ``sqrt(3)/2`` cells of its centre, an end at least ``min_end_frac`` of the span; a
+    hover for its whole span."""
+    rho = math.sqrt(0.75)
     for k in range(len(voxels) - 1):
-        if res.reserved(tuple(voxels[k]), times[k], times[k + 1], ignore) or \
-                res.reserved(tuple(voxels[k + 1]), times[k], times[k + 1], ignore):
+        a, b = tuple(voxels[k]), tuple(voxels[k + 1])
+        ta, tb = times[k], times[k + 1]
+        if a == b or tb == math.inf:
+            if res.reserved(a, ta, tb, ignore):
+                return k
+            continue
+        length = math.dist(a, b)
+        r = min(1.0, max(rho / length, min_end_frac))
+        checks = [(a, ta, tb if r >= 1 else ta + r * (tb - ta)), (b, ta if r >= 1 else tb - r * (tb - ta), tb)]
+        d = tuple(b[i] - a[i] for i in range(3))
+        for off in cover(d):
+            c = tuple(a[i] + off[i] for i in range(3))
+            checks.append((c, *_time_window(a, b, ta, tb, c, rho)))
+        if any(res.reserved(v, lo, hi, ignore) for v, lo, hi in checks):
             return k
     return -1
 

@@ -4,9 +4,11 @@ States are ``(voxel, safe interval)``, the safe intervals being the gaps between
 merged reserved windows of other flights at that voxel (a plain list, e.g.
 :class:`naive_fleet.NaiveReservations` items). A move ``d`` of duration ``tau(d)`` from
 ``u`` (reached at ``g`` in its interval ``I``) to ``w`` may leave at any ``dep >= g`` with
-``[dep, dep + tau]`` inside ``I``, inside a safe interval of ``w`` and overlapping no
-reserved window of the move's further cover voxels (``cover(d)``: offsets from ``u``);
-touching ends are allowed. Take-off may be held on the ground. The goal state needs the
+``[dep, dep + r tau]`` inside ``I``, ``[dep + (1 - r) tau, dep + tau]`` inside a safe
+interval of ``w`` (``r = min(1, sqrt(3/4) / |d|)``: the ends are checked while the move is
+within ``sqrt(3)/2`` cells of them) and each of the move's further cover voxels
+(``cover(d)``: offsets from ``u``) free of reserved windows while the move is within
+``sqrt(3)/2`` cells of its centre; touching ends are allowed. Take-off may be held on the ground. The goal state needs the
 interval that lasts for ever. A heapq Dijkstra over these states by arrival time (the
 earliest arrival dominates: a UAV may always wait) gives the earliest arrival.
 
@@ -39,16 +41,25 @@ def safe_intervals(windows) -> list[tuple[float, float]]:
     return out
 
 
-def earliest_clear(dep, tau, windows) -> float:
-    """Earliest ``d >= dep`` with ``[d, d + tau]`` overlapping no window (touching allowed)."""
+def earliest_clear(dep, windows) -> float:
+    """Earliest ``d >= dep`` with ``[d + a, d + b]`` overlapping no window ``(lo, hi)`` of
+    ``windows = [(lo, hi, a, b), ...]`` (touching allowed)."""
     moved = True
     while moved:
         moved = False
-        for lo, hi in windows:
-            if lo < dep + tau and hi > dep:
-                dep = hi
+        for lo, hi, a, b in windows:
+            if lo < dep + b and hi > dep + a:
+                dep = hi - a
                 moved = True
     return dep
+
+
+def chord(d, c):
+    """The parameter interval of the move ``s d`` (``s`` in [0, 1]) within ``sqrt(3)/2`` cells of ``c``."""
+    ll = sum(x * x for x in d)
+    b = sum(d[i] * c[i] for i in range(3))
+    root = math.sqrt(max(b * b - ll * (sum(x * x for x in c) - 0.75), 0.0))
+    return max(0.0, (b - root) / ll), min(1.0, (b + root) / ll)
 
 
 def turn_deg(a, b) -> float:
@@ -112,16 +123,15 @@ def sipp_earliest_arrival(occ, start, goal, moves, tau, windows_at, ready_s, all
                 continue
             w = (u[0] + d[0], u[1] + d[1], u[2] + d[2])
             t = tau(d)
-            cov = [win for c in cover(d) for win in windows_at((u[0] + c[0], u[1] + c[1], u[2] + c[2]))]
+            r = min(1.0, math.sqrt(0.75) / math.sqrt(sum(x * x for x in d)))
+            cov = []
+            for c in cover(d):
+                s0, s1 = chord(d, c)
+                cov += [(lo, hi, s0 * t, s1 * t) for lo, hi in windows_at((u[0] + c[0], u[1] + c[1], u[2] + c[2]))]
             for j, (lo, hi) in enumerate(intervals(w)):
-                dep = max(g, lo)
-                while True:  # clear of the cover and still inside w's interval
-                    d2 = earliest_clear(dep, t, cov)
-                    if d2 == dep:
-                        break
-                    dep = d2
+                dep = earliest_clear(max(g, lo - (1 - r) * t), cov)
                 arr = dep + t
-                if arr > hi or arr > hi_u:
+                if arr > hi or dep + r * t > hi_u:
                     continue
                 if arr < best.get((w, j, nh), math.inf):
                     best[(w, j, nh)] = arr

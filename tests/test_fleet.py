@@ -173,9 +173,90 @@ def test_long_chords_grow_the_table_by_their_tubes(seed):
                     merged[-1][1] = max(merged[-1][1], hi_s)
                 else:
                     merged.append([lo, hi_s])
-            assert sorted([lo, hi_s] for lo, hi_s, oo in got if oo == o) == merged
+            # the windows are roots of the same quadratic in the same order: equal up to an ulp
+            mine = sorted([lo, hi_s] for lo, hi_s, oo in got if oo == o)
+            assert len(mine) == len(merged)
+            np.testing.assert_allclose(np.array(mine).reshape(-1, 2), np.array(merged).reshape(-1, 2), rtol=1e-13)
     assert tiny.keys.size <= 8 * tiny.n_voxels  # 3.1-3.4x here; 25x when sized by the boxes
     assert tiny.lo_s.size <= 8 * tiny.n_intervals
+
+
+def _positions(t_s, p_m, at_s):
+    """Positions of a flight (linear between its points, holding its last point after) at times ``at_s``."""
+    return np.stack([np.interp(at_s, t_s, p_m[:, k]) for k in range(3)], axis=1)
+
+
+def _chord_flight(grid, rng, t0, n_pts):
+    """A flight of long chords between random voxel centres at cruise speed, with random hovers."""
+    nz, ny, nx = grid.shape
+    vox = rng.integers(0, [nx, ny, nz], (n_pts, 3))
+    pts = grid.voxel_to_world(vox)
+    t, p = [t0], [pts[0]]
+    for a, b in zip(pts[:-1], pts[1:]):
+        if rng.random() < 0.3:  # hover a while
+            t.append(t[-1] + float(rng.uniform(0.5, 4.0)))
+            p.append(a)
+        t.append(t[-1] + float(np.linalg.norm(b - a)) / UAV.cruise_mps)
+        p.append(b)
+    return vox, np.array(t), np.array(p)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_conflict_free_chords_keep_the_separation(seed):
+    """The soundness of the windows (reservations' docstring): a query of long chords (RRT*-like,
+    each voxel checked only while the chord is near it) that meets no reservation stays at
+    least D_min from every reserved flight at every moment, sampled finely; and the windows
+    are not the whole span: some queries pass that the whole-span rule refuses."""
+    rng = np.random.default_rng(40 + seed)
+    grid = open_grid(30, 24, 6)
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    flights = []
+    for owner in range(3):
+        _, t, p = _chord_flight(grid, rng, float(rng.uniform(0.0, 10.0)), 4)
+        res.insert(p, t, owner)  # then on station for ever
+        flights.append((t, p))
+    whole = Reservations(grid, res.radius_m)  # the same flights, each voxel held for a whole segment
+    for t, p in flights:
+        for k in range(len(t) - 1):
+            whole.insert(p[k : k + 2], [t[k], t[k]], 99, hold_end_s=t[k + 1])
+        whole.insert(p[-1:], t[-1:], 99)
+    passed = refused_by_whole = 0
+    for _ in range(150):
+        vox, t, p = _chord_flight(grid, rng, float(rng.uniform(0.0, 30.0)), int(rng.integers(2, 5)))
+        pv = res.padded_of_points(p)
+        if res.first_conflict(pv, t, ignore=(50, 50)) is not None:
+            continue
+        passed += 1
+        refused_by_whole += whole.first_conflict(pv, t, ignore=(50, 50)) is not None
+        at = np.linspace(t[0], t[-1], 4000)
+        mine = _positions(t, p, at)
+        for ft, fp in flights:
+            live = at >= ft[0]
+            if live.any():
+                assert np.linalg.norm(mine[live] - _positions(ft, fp, at[live]), axis=1).min() >= D_MIN - 1e-6
+    assert passed >= 20 and refused_by_whole >= 5
+
+
+def test_a_long_chord_holds_the_take_off_column_only_while_near_it():
+    """Two UAVs climb the same take-off column and fly nearly the same 250 m chord, the second launched
+    2 s after the first: it waits about the time the first needs to clear the column top (a
+    second or two), not the chord's 11 s as when each voxel was held for a whole segment; and
+    the two stay separated throughout."""
+    grid = open_grid(60, 12, 6)
+    path = np.array([(1, 1, 0), (1, 1, 3), (51, 6, 3)], np.int64)
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    first = timed(grid, path)
+    t_a, p_a = first.trajectory(grid, UAV)
+    res.insert(p_a, t_a, owner=0, hold_end_s=t_a[-1] + 60.0)
+    chord_s = t_a[-1] - t_a[1]
+    assert chord_s > 10.0
+    other = path.copy()
+    other[-1, 1] = 10  # its own station, 20 m from the first's
+    tp, st, ok, msg = resolve_conflicts(grid, UAV, res, 1, other, 2.0)
+    assert ok, msg
+    assert 0.0 < st.wait_s < 3.0 < chord_s
+    trajs = [(t_a, p_a), tp.trajectory(grid, UAV)]
+    assert naive_min_separation(trajs, dt=0.01) >= D_MIN - 1e-6
 
 
 def test_reservation_radius_guarantees_separation():

@@ -49,8 +49,10 @@ RUN_TABLES = schema.RUN_TABLES
 #: config differently, so that a sweep over an older results directory reruns those runs instead
 #: of keeping their rows beside new ones (a run of another version is treated as damaged:
 #: skipped by readers, rerun by the next ``bench``). 2: every trajectory timed by the speed
-#: envelope of eq. 8-9 (25 December 2026; docs/model.md). A manifest without the field is 1.
-MODEL_VERSION = 2
+#: envelope of eq. 8-9 (25 December 2026; docs/model.md). 3: each voxel reserved and checked
+#: only while a flight is near it, not for a whole segment (the same day; docs/fleet.md). A
+#: manifest without the field is 1.
+MODEL_VERSION = 3
 PARTITIONS = schema.PARTITIONS["missions"]
 
 

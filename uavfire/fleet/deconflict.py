@@ -215,10 +215,9 @@ def _try_wait(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: int,
     if i == n - 1:  # the hold on station conflicts: arrive later
         j = n - 2
     budget = max_wait_s - tp.total_wait_s
-    _, t_old, _ = tp.expanded(grid, uav, hold)
     while j >= j_min:
-        # the conflicting segment started at t_old[seg]: shift it past the window
-        d = conflict.hi_s - t_old[seg] + EPS_S
+        # shift the conflicting segment until each interval it met ends by its voxel's window
+        d = conflict.clear_s + EPS_S
         ok_j = False
         for _ in range(max_iter):
             if d > budget + 1e-9:
@@ -237,7 +236,7 @@ def _try_wait(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: int,
                 break
             if wp2[c.segment] == j and wp2[c.segment + 1] == j:
                 break  # hovering at j is reserved: wait earlier
-            d += c.hi_s - t[c.segment] + EPS_S
+            d += c.clear_s + EPS_S
         if ok_j:
             return cand, j, d
         j -= 1

@@ -503,7 +503,7 @@ def _smooth_fleet(legs: list, grid, uav, cfg: FleetConfig, res: Reservations) ->
         pv = res.padded_of_points(p)
         tt = np.append(t, np.inf)
         pv = np.append(pv, pv[-1])
-        lg.smoothed_used = res.first_conflict(pv, tt, ignore=(lo, hi)) is None
+        lg.smoothed_used = res.first_conflict(pv, tt, ignore=(lo, hi), sampled=True) is None
     while True:
         trajs = [lg.trajectory(grid, uav, smoothed=lg.smoothed_used) for lg in legs]
         viol = check_separation(trajs, cfg.d_min_m, grid)

@@ -8,28 +8,40 @@ Layout (all flat arrays, so kernels can read them):
 - a node pool of intervals: ``lo_s``, ``hi_s`` (closed interval, seconds),
   ``owner`` (int64, one id per flight) and ``nxt`` (next node or ``-1``).
 
-A flight reserves every voxel whose *centre* lies within ``radius_m`` of one of
-its segments, for the whole time it flies that segment; after its last waypoint
-it hovers there until the end of the mission (``hi_s = inf``). Consecutive
+A flight flies each segment at constant velocity (the speed envelope of eq. 8-9,
+:mod:`uavfire.flight_time`). It reserves every voxel whose *centre* lies within
+``radius_m`` of one of its segments, for the time it is within ``radius_m`` of that
+centre on that segment (its *window*: the chord of the segment inside the ball, a
+parameter interval ``[s0, s1]``, mapped to ``[t_a + s0 T, t_a + s1 T]``); after its last
+waypoint it hovers there until the end of the mission (``hi_s = inf``). Consecutive
 intervals of one owner on one voxel are merged on insertion, so a tube costs one
-node per voxel in the common case.
+node per voxel in the common case. (Until the eleventh sitting a voxel was held for
+the whole segment: a 200 m chord out of the take-off column held the column top for
+the chord's 20 s, and the next UAV waited for it on the ground; docs/fleet.md.)
 
 Conflict rule: a timed segment ``(v_a, t_a) -> (v_b, t_b)`` of a new flight
-conflicts when a voxel of its *cover* holds an interval ``[lo, hi]`` of another
-owner with ``lo < t_b`` and ``t_a < hi`` (touching ends do not conflict). The cover
-is ``v_a`` and ``v_b`` and, for a segment longer than one cell in some axis (a
-pitch-limited lattice move spans up to 3 cells), the fewest further voxels whose
-centres are, together with the ends, within ``sqrt(3)/2`` cells of every point of the
-segment (:func:`segment_cover`); each is checked for the segment's whole time span.
+conflicts when a voxel of its *cover*, during that voxel's window, holds an interval
+``[lo, hi]`` of another owner with ``lo < w_1`` and ``w_0 < hi`` (touching ends do not
+conflict). The cover is ``v_a`` and ``v_b`` and, for a segment longer than one cell in
+some axis (a pitch-limited lattice move spans up to 3 cells, an RRT* chord tens), the
+fewest further voxels whose centres are, together with the ends, within ``sqrt(3)/2``
+cells of every point of the segment (:func:`segment_cover`). A cover voxel's window is
+the time the segment is within ``sqrt(3)/2`` cells of its centre: ``[t_a, t_a + r T]``
+for ``v_a`` and ``[t_b - r T, t_b]`` for ``v_b`` with ``r = min(1, sqrt(3/4) / l)`` (``l``
+the length in cells), the chord's for the others; a hover (``v_a = v_b``) is checked
+for its whole span. :func:`segment_windows` computes them.
 
 Why this is sound: let the new UAV be at ``q`` on its segment at time ``t`` and
 an earlier one at ``p`` with ``|p - q| < D_min``. Some voxel ``c`` of the cover has
-its centre within ``sqrt(3)/2`` cells of ``q`` (for a segment of unit moves the
-nearer end does: it lies within ``l / 2 <= sqrt(3)/2`` cells); so
+its centre within ``sqrt(3)/2`` cells of ``q``, and ``t`` lies in ``c``'s window (the
+windows are where that holds, and the cover covers the segment); so
 ``|p - c| < D_min + sqrt(3)/2 * cell``. A radius at least that large reserves
-``c`` at time ``t``, and the conflict is seen. Points that are not voxel centres
-(a smoothed curve sampled every ``l`` metres) add ``l / 2``.
-:func:`required_radius_m` gives the radius.
+``c`` at time ``t`` (``p`` is within the radius then, so ``t`` is in its window), and
+the conflict is seen. Points that are not voxel centres (a smoothed curve sampled every
+``l`` metres, checked as the voxels it passes) add ``l / 2``: a point of the curve is
+within ``l / 2`` of the nearer sample, whose voxel is an end of the segment; so there
+each end's window covers at least half the segment (``min_end_frac = 0.5`` of
+:meth:`Reservations.first_conflict`). :func:`required_radius_m` gives the radius.
 """
 
 from __future__ import annotations
@@ -165,6 +177,30 @@ def _tube_bound(ax, ay, az, bx, by, bz, radius, cell, nbox):
     return min(nbox, int(vol / (cell * cell * cell) * (1.0 + 1e-9)) + 1)
 
 
+@njit(inline="always")
+def _ball_window(ax, ay, az, dx, dy, dz, ll, cx, cy, cz, r2, ta, tb):
+    """The times ``[wa, wb]`` within ``[ta, tb]`` at which a point flying ``a -> a + d`` at
+    constant velocity is within ``sqrt(r2)`` of ``c`` (the caller knows it comes that close).
+
+    The points ``a + s d`` with ``|a + s d - c|^2 <= r2`` are one parameter interval
+    (a line meets a ball in a chord): ``s = (b -+ sqrt(b^2 - ll (|a - c|^2 - r2))) / ll``
+    with ``b = (c - a) . d``. A hover (``ll = 0``) or an unbounded span (the hold on
+    station) is the whole span. Rounding never narrows it below the closest point: the
+    discriminant is clamped at 0.
+    """
+    if ll == 0.0 or not (tb < np.inf):
+        return ta, tb
+    b = (cx - ax) * dx + (cy - ay) * dy + (cz - az) * dz
+    q = (ax - cx) ** 2 + (ay - cy) ** 2 + (az - cz) ** 2 - r2
+    root = math.sqrt(max(b * b - ll * q, 0.0))
+    s0 = min(1.0, max(0.0, (b - root) / ll))
+    s1 = max(s0, min(1.0, (b + root) / ll))
+    span = tb - ta
+    wa = ta + s0 * span if s0 > 0.0 else ta
+    wb = ta + s1 * span if s1 < 1.0 else tb
+    return wa, max(wa, wb)
+
+
 @njit
 def _insert_kernel(keys, heads, nxt, lo_s, hi_s, own, meta, shift, pts, t_s, hold_end_s, owner,
                    radius, cell, ox, oy, oz, nx, ny, nz, k0):
@@ -174,6 +210,9 @@ def _insert_kernel(keys, heads, nxt, lo_s, hi_s, own, meta, shift, pts, t_s, hol
     until ``hold_end_s``. Voxels whose centre lies within ``radius`` of a
     segment get that segment's time span. ``meta = [n_keys, n_nodes]`` is
     updated in place.
+
+    Each voxel gets the segment's time span only while the flight is within ``radius`` of
+    its centre (:func:`_ball_window`, the module docstring).
 
     Returns
     -------
@@ -235,6 +274,7 @@ def _insert_kernel(keys, heads, nxt, lo_s, hi_s, own, meta, shift, pts, t_s, hol
                     ez = az + s * dz - cz
                     if ex * ex + ey * ey + ez * ez > r2:
                         continue
+                    wa, wb = _ball_window(ax, ay, az, dx, dy, dz, ll, cx, cy, cz, r2, ta, tb)
                     key = (x + 1) + px * ((y + 1) + py * (z + 1))
                     h = _hash_slot(keys, key, shift)
                     if keys[h] == -1:
@@ -244,12 +284,12 @@ def _insert_kernel(keys, heads, nxt, lo_s, hi_s, own, meta, shift, pts, t_s, hol
                     node = heads[h]
                     # a tube is inserted in time order: its previous interval on
                     # this voxel is the list head, so merging needs no search
-                    if node >= 0 and own[node] == owner and ta <= hi_s[node] and tb >= lo_s[node]:
-                        lo_s[node] = min(lo_s[node], ta)
-                        hi_s[node] = max(hi_s[node], tb)
+                    if node >= 0 and own[node] == owner and wa <= hi_s[node] and wb >= lo_s[node]:
+                        lo_s[node] = min(lo_s[node], wa)
+                        hi_s[node] = max(hi_s[node], wb)
                     else:
-                        lo_s[nnodes] = ta
-                        hi_s[nnodes] = tb
+                        lo_s[nnodes] = wa
+                        hi_s[nnodes] = wb
                         own[nnodes] = owner
                         nxt[nnodes] = node
                         heads[h] = nnodes
@@ -261,51 +301,93 @@ def _insert_kernel(keys, heads, nxt, lo_s, hi_s, own, meta, shift, pts, t_s, hol
 
 @njit
 def _first_conflict_kernel(keys, heads, nxt, lo_s, hi_s, own, shift, vox, t_s, cptr, cvox, k0, k1, ign_lo,
-                           ign_hi):
+                           ign_hi, px, py, min_end_frac):
     """First segment ``k`` in ``[k0, k1)`` of a timed voxel sequence that conflicts.
 
     Segment ``k`` joins ``(vox[k], t_s[k])`` and ``(vox[k + 1], t_s[k + 1])`` (padded
-    indices; equal voxels = hovering); the further voxels of its cover are
-    ``cvox[cptr[k]:cptr[k + 1]]``. Owners in ``[ign_lo, ign_hi]`` are ignored.
+    indices on a grid of ``px`` x ``py`` padded rows; equal voxels = hovering); the
+    further voxels of its cover are ``cvox[cptr[k]:cptr[k + 1]]``. Each voxel is checked
+    during its window (:func:`_cover_window`; the ends' windows at least
+    ``min_end_frac`` of the span). Owners in ``[ign_lo, ign_hi]`` are ignored.
 
     Returns
     -------
-    k, owner, lo, hi
+    k, owner, lo, hi, clear
         ``k = -1`` when there is no conflict; otherwise the owner of the first
-        overlapping interval found and the earliest ``lo`` / latest ``hi`` over
-        all intervals that overlap the segment on either voxel.
+        overlapping interval found, the earliest ``lo`` / latest ``hi`` over all
+        intervals that overlap the segment on its voxels, and ``clear``: the delay of
+        the segment after which every one of them ends by its voxel's window start.
     """
+    pxy = px * py
     for k in range(k0, k1):
         ta = t_s[k]
         tb = t_s[k + 1]
+        a = vox[k]
+        b = vox[k + 1]
+        ax, ay, az = a % px, (a // px) % py, a // pxy
+        dx, dy, dz = b % px - ax, (b // px) % py - ay, b // pxy - az
+        ll = float(dx * dx + dy * dy + dz * dz)
         found = False
         first_owner = -1
         lo_min = np.inf
         hi_max = -np.inf
+        clear = 0.0
         ne = 2 + cptr[k + 1] - cptr[k]
         for e in range(ne):
             if e < 2:
                 v = vox[k + e]
-                if e == 1 and v == vox[k]:
+                if e == 1 and v == a:
                     continue
             else:
                 v = cvox[cptr[k] + e - 2]
+            w0, w1 = _cover_window(e, v % px - ax, (v // px) % py - ay, v // pxy - az, dx, dy, dz, ll, ta, tb,
+                                   min_end_frac)
             h = _hash_slot(keys, v, shift)
             if keys[h] == -1:
                 continue
             node = heads[h]
             while node >= 0:
                 o = own[node]
-                if (o < ign_lo or o > ign_hi) and lo_s[node] < tb and ta < hi_s[node]:
+                if (o < ign_lo or o > ign_hi) and lo_s[node] < w1 and w0 < hi_s[node]:
                     if not found:
                         first_owner = o
                     found = True
                     lo_min = min(lo_min, lo_s[node])
                     hi_max = max(hi_max, hi_s[node])
+                    clear = max(clear, hi_s[node] - w0)
                 node = nxt[node]
         if found:
-            return k, first_owner, lo_min, hi_max
-    return -1, -1, 0.0, 0.0
+            return k, first_owner, lo_min, hi_max, clear
+    return -1, -1, 0.0, 0.0, 0.0
+
+
+@njit(inline="always")
+def _cover_window(e, cx, cy, cz, dx, dy, dz, ll, ta, tb, min_end_frac):
+    """The window ``[w0, w1]`` in which a segment ``0 -> d`` (cells, flown ``ta -> tb``) is within
+    ``sqrt(3)/2`` cells of its cover voxel ``c`` (offset from the start; ``e`` 0: the start,
+    1: the end, else a further voxel): the chord of the segment in that ball, mapped to time
+    (the module docstring). The ends' windows are at least ``min_end_frac`` of the span; a
+    hover (``ll = 0``) or an unbounded span (a hold) is checked whole."""
+    if ll == 0.0 or not (tb < np.inf):
+        return ta, tb
+    span = tb - ta
+    if e < 2:
+        r = max(math.sqrt(0.75 / ll), min_end_frac)
+        if r >= 1.0:
+            return ta, tb
+        if e == 0:
+            return ta, ta + r * span
+        return tb - r * span, tb
+    b = float(cx * dx + cy * dy + cz * dz)
+    disc = b * b - ll * (float(cx * cx + cy * cy + cz * cz) - 0.75)
+    if disc < 0.0:
+        return ta, tb  # not a chord voxel (cannot happen for a cover): the whole span, conservative
+    root = math.sqrt(disc)
+    s0 = max(0.0, (b - root) / ll)
+    s1 = min(1.0, (b + root) / ll)
+    w0 = ta + s0 * span if s0 > 0.0 else ta
+    w1 = ta + s1 * span if s1 < 1.0 else tb
+    return w0, max(w0, w1)
 
 
 @dataclass(frozen=True)
@@ -314,13 +396,16 @@ class Conflict:
 
     ``segment`` indexes the timed sequence passed to
     :meth:`Reservations.first_conflict`; ``lo_s`` / ``hi_s`` span every reserved
-    interval that overlaps it.
+    interval that overlaps it (on its voxels, during their windows).
     """
 
     segment: int
     owner: int
     lo_s: float
     hi_s: float
+    #: delay of the segment after which each of those intervals ends by the start of its
+    #: voxel's window (module docstring): at least what a hover-wait before it must add
+    clear_s: float = 0.0
 
 
 class Reservations:
@@ -466,11 +551,12 @@ class Reservations:
             self._reserve(int(need), int(need))
 
     def first_conflict(self, vox_padded, times_s, k0: int = 0, k1: int | None = None,
-                       ignore: tuple = (-1, -1)) -> Conflict | None:
+                       ignore: tuple = (-1, -1), sampled: bool = False) -> Conflict | None:
         """First conflicting segment of a timed sequence of padded voxel indices.
 
-        Each segment is checked on its cover (module docstring), so a lattice move
-        spanning several cells is checked along its whole length.
+        Each segment is checked on its cover, each voxel during its window (module
+        docstring), so a lattice move or chord spanning several cells is checked
+        along its whole length, and each part only while it is flown.
 
         Parameters
         ----------
@@ -481,18 +567,25 @@ class Reservations:
             Segments ``k0 <= k < k1`` are checked (default: all ``m - 1``).
         ignore : (int, int)
             Inclusive range of owner ids to ignore (the flight's own, or a fleet's).
+        sampled : bool
+            The voxels are those of points that are not voxel centres (a smoothed
+            curve's samples, :meth:`padded_of_points`): each end's window then covers
+            at least half its segment, which the radius slack of such points needs
+            (module docstring).
         """
         v = np.ascontiguousarray(vox_padded, dtype=np.int64)
         t = np.ascontiguousarray(times_s, dtype=np.float64)
         if k1 is None:
             k1 = len(v) - 1
         cptr, cvox = self.covers(v)
-        k, o, lo, hi = _first_conflict_kernel(self.keys, self.heads, self.nxt, self.lo_s, self.hi_s, self.owner,
-                                              self.shift, v, t, cptr, cvox, int(k0), int(k1), int(ignore[0]),
-                                              int(ignore[1]))
+        g = self.grid
+        k, o, lo, hi, clear = _first_conflict_kernel(self.keys, self.heads, self.nxt, self.lo_s, self.hi_s,
+                                                     self.owner, self.shift, v, t, cptr, cvox, int(k0), int(k1),
+                                                     int(ignore[0]), int(ignore[1]), int(g.nx) + 2, int(g.ny) + 2,
+                                                     0.5 if sampled else 0.0)
         if k < 0:
             return None
-        return Conflict(int(k), int(o), float(lo), float(hi))
+        return Conflict(int(k), int(o), float(lo), float(hi), float(clear))
 
     def covers(self, vox_padded) -> tuple[np.ndarray, np.ndarray]:
         """The cover voxels of each segment beyond its ends, as ``(ptr, padded voxels)``.

@@ -4,10 +4,11 @@ The state is ``(voxel, safe interval)``: a maximal time interval in which no
 other flight reserves the voxel. Reservations are few per voxel, so most voxels
 have one safe interval ``(-inf, inf)``. Moves and their durations are the grid's
 26 moves with eq. 9 speeds; a move ``u -> v`` taking ``tau`` may leave at any
-``d`` with ``[d, d + tau]`` inside the current interval of ``u`` and inside a safe
-interval of ``v`` -- exactly the conflict rule of
-:mod:`uavfire.fleet.reservations`, so a SIPP flight is conflict-free in the same
-sense as a resolved one. Waiting is part of the search (the UAV hovers at ``u``
+``d`` with ``[d, d + r tau]`` inside the current interval of ``u``, ``[d + (1 - r) tau,
+d + tau]`` inside a safe interval of ``v`` (``r = min(1, sqrt(3/4) / |u - v|)``, the
+ends' windows) and each further cover voxel clear during its window -- exactly the
+conflict rule of :mod:`uavfire.fleet.reservations`, so a SIPP flight is conflict-free
+in the same sense as a resolved one. Waiting is part of the search (the UAV hovers at ``u``
 until ``d``); take-off may be held on the ground at the base.
 
 Each state keeps its earliest arrival; because a UAV may always wait, earliest
@@ -59,7 +60,10 @@ _REQ_WORDS = np.ascontiguousarray(MOVE_REQUIRED.astype(np.uint64).reshape(-1, 1)
 _DX, _DY, _DZ = (np.ascontiguousarray(MOVES[:, k], dtype=np.int64) for k in range(3))
 _NO_COVER_PTR = np.zeros(len(MOVES) + 1, np.int64)
 _NO_COVER = np.zeros(0, np.int64)
+_NO_CWIN = np.zeros((0, 2), np.float64)
 _NOT_VERTICAL = np.zeros(len(MOVES), np.bool_)
+#: the 26 moves' end fractions (:func:`end_fractions`; set below, once it is defined)
+_RFRAC26: np.ndarray
 #: grid26: no yaw rule (as the lattice A*): every move may follow every move (and the start)
 _ALL_SUCC = np.tile(np.arange(len(MOVES), dtype=np.int64), (len(MOVES) + 1, 1))
 _ALL_NSUCC = np.full(len(MOVES) + 1, len(MOVES), np.int64)
@@ -339,9 +343,9 @@ def _room(st, ns, new_per_exp, tl, touches, hsize, hp, pushes):
 
 
 @njit
-def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, vert,
-                 vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, s, t, ready_s, max_exp, vmap, vg,
-                 vmv, near, chunks, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi):
+def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, cwin,
+                 rfrac, vert, vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, s, t, ready_s, max_exp,
+                 vmap, vg, vmv, near, chunks, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi):
     """SIPP over a move set from ``s`` to ``t`` (reservation indices), on the ground at ``ready_s``.
 
     States are keyed by the *reservation* index (one-voxel padding, that of
@@ -349,11 +353,12 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
     move set's padded bitset (border ``pad``). A move ``m`` from ``u``
     is legal when none of its block bits ``req[m]`` is blocked and, if vertical, it lies
     in the take-off column (``sx, sy``, up to layer ``top_z``) or in the goal's column
-    (or ``vert_anywhere``). Its departure ``d`` must keep ``[d, d + tau[m]]`` inside the
-    current safe interval of ``u``, a safe interval of the target, and clear of the
-    reservations of the further voxels of its cover (``coff[cptr[m]:cptr[m + 1]]``,
-    reservation-index offsets): the conflict rule of
-    :mod:`uavfire.fleet.reservations`. The 26 unit moves are the case ``pad = 1``,
+    (or ``vert_anywhere``). Its departure ``d`` must keep ``[d, d + rfrac[m] tau[m]]``
+    inside the current safe interval of ``u``, ``[d + (1 - rfrac[m]) tau[m], d + tau[m]]``
+    inside a safe interval of the target, and each further voxel of its cover
+    (``coff[cptr[m]:cptr[m + 1]]``, reservation-index offsets) clear of reservations from
+    ``d + cwin[c, 0] tau[m]`` to ``d + cwin[c, 1] tau[m]`` (:func:`end_fractions`,
+    :func:`cover_windows`): the conflict rule of :mod:`uavfire.fleet.reservations`. The 26 unit moves are the case ``pad = 1``,
     no covers, ``vert_anywhere``.
 
     This function holds the search's own arrays (records, heap, touched list), sets the
@@ -475,10 +480,10 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
     expansions = 0
     while True:
         code, goal, hsize, ns, expansions = _sipp_search(
-            bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, vert,
-            vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, t, tx, ty, tz, max_exp, vmap, vg, vmv,
-            near, ncx, ncy, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl, blocked, buf_lo,
-            buf_hi, cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions)
+            bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, cwin, rfrac,
+            vert, vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, t, tx, ty, tz, max_exp, vmap, vg,
+            vmv, near, ncx, ncy, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl, blocked,
+            buf_lo, buf_hi, cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions)
         if code != KernelCode.RUNNING:
             break
         # room for the next expansion's new records, touches and pushes
@@ -514,10 +519,10 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
 
 
 @njit
-def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, vert,
-                 vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, t, tx, ty, tz, max_exp, vmap, vg,
-                 vmv, near, ncx, ncy, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl, blocked,
-                 buf_lo, buf_hi, cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions):
+def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, cwin,
+                 rfrac, vert, vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, t, tx, ty, tz, max_exp,
+                 vmap, vg, vmv, near, ncx, ncy, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl,
+                 blocked, buf_lo, buf_hi, cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions):
     """The search loop of :func:`_sipp_kernel` (its arguments), on borrowed views (:func:`uavfire._numba.borrowed`)
     of every array, so that the helpers it calls count no references; it allocates nothing.
 
@@ -536,6 +541,8 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
     req = borrowed(req)
     cptr = borrowed(cptr)
     coff = borrowed(coff)
+    cwin = borrowed(cwin)
+    rfrac = borrowed(rfrac)
     vert = borrowed(vert)
     succ = borrowed(succ)
     nsucc = borrowed(nsucc)
@@ -636,7 +643,9 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
             if not _move_legal(m, vert, vert_anywhere, in_goal, in_start, uz, mdz, top_z, blocked, req, nwt):
                 continue
             dur = tau[m]
-            latest = end_u - dur - _EPS  # leave u before its interval closes
+            # u is held until the move is more than sqrt(3)/2 cells from it (reservations' windows):
+            # leave before its interval closes by then
+            latest = end_u - rfrac[m] * dur - _EPS
             if latest < gu:
                 continue
             wv = u + roff[m]
@@ -669,11 +678,14 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
                     rn = heads[h]
                     while rn >= 0:
                         o = own[rn]
-                        if (o < ign_lo or o > ign_hi) and hi_s[rn] > gu:
+                        # as the departures it blocks: the cover voxel is checked from
+                        # dep + cwin[c, 0] dur to dep + cwin[c, 1] dur (its window)
+                        if (o < ign_lo or o > ign_hi) and hi_s[rn] - cwin[c, 0] * dur > gu:
                             if nc == cov_lo.size:
                                 nc = -1
                                 break
-                            nc = _sorted_insert(cov_lo, cov_hi, nc, lo_s[rn], hi_s[rn])
+                            nc = _sorted_insert(cov_lo, cov_hi, nc, lo_s[rn] - cwin[c, 1] * dur,
+                                                hi_s[rn] - cwin[c, 0] * dur)
                         rn = nxt[rn]
                     if nc < 0:
                         break
@@ -690,7 +702,7 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
                 # one safe interval, (-inf, inf): the loop below with dep = max(gu, -inf + eps)
                 dep = gu
                 if nc > 0:
-                    dep = _earliest_clear(dep, dur, nc, cov_lo, cov_hi)
+                    dep = _earliest_clear(dep, 0.0, nc, cov_lo, cov_hi)
                 if dep > latest:
                     continue
                 arr = dep + dur
@@ -705,9 +717,10 @@ def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
             for j in range(si[_REC * q0 + _NINT]):
                 q = q0 + j
                 aq = _REC * q
-                dep = max(gu, st[aq + _LO] + _EPS)
+                # the target is checked from dep + (1 - rfrac) dur on: that must be inside its interval
+                dep = max(gu, st[aq + _LO] + _EPS - (1.0 - rfrac[m]) * dur)
                 if nc > 0:
-                    dep = _earliest_clear(dep, dur, nc, cov_lo, cov_hi)
+                    dep = _earliest_clear(dep, 0.0, nc, cov_lo, cov_hi)
                 if dep > latest:
                     break  # intervals are sorted and dep only grows with them: later ones start later still
                 arr = dep + dur
@@ -775,6 +788,32 @@ def _parent(q, vmap, vmv, si, roff):
     return p
 
 
+def end_fractions(moves) -> np.ndarray:
+    """Per move ``d``, the fraction ``r = min(1, sqrt(3/4) / |d|)`` of its duration during which
+    each end voxel is checked (the start's first, the target's last; the windows of
+    :mod:`uavfire.fleet.reservations`)."""
+    ll = np.sum(np.asarray(moves, dtype=np.float64) ** 2, axis=1)
+    return np.ascontiguousarray(np.minimum(1.0, np.sqrt(0.75 / ll)))
+
+
+def cover_windows(moves, covers) -> np.ndarray:
+    """The windows of the further cover voxels of each move, as fractions ``(s0, s1)`` of its
+    duration (k, 2), in the order of the covers' concatenation: the chord of the move inside
+    the ball of radius ``sqrt(3)/2`` cells around the voxel's centre (as
+    :func:`uavfire.fleet.reservations._cover_window`)."""
+    out = []
+    for d, cov in zip(np.asarray(moves, dtype=np.float64), covers):
+        ll = float(d @ d)
+        for c in np.asarray(cov, dtype=np.float64).reshape(-1, 3):
+            b = float(c @ d)
+            root = np.sqrt(max(b * b - ll * (float(c @ c) - 0.75), 0.0))
+            out.append((max(0.0, (b - root) / ll), min(1.0, (b + root) / ll)))
+    return np.ascontiguousarray(np.array(out, np.float64).reshape(-1, 2))
+
+
+_RFRAC26 = end_fractions(MOVES)
+
+
 def move_durations_s(cell_m: float, uav: UAVSpec) -> np.ndarray:
     """Duration of each of the 26 moves (eq. 8-9, the speed envelope of :meth:`UAVSpec.segment_times_s`)."""
     return uav.move_times_s(MOVES.astype(np.float64) * cell_m)
@@ -793,6 +832,8 @@ class _LatticeTables:
         self.cptr = np.concatenate([[0], np.cumsum([len(c) for c in covers])]).astype(np.int64)
         allc = np.vstack(covers) if self.cptr[-1] else np.zeros((0, 3), np.int64)
         self.coff = np.ascontiguousarray(allc[:, 0] + rpx * (allc[:, 1] + rpy * allc[:, 2]), dtype=np.int64)
+        self.cwin = cover_windows(m, covers)
+        self.rfrac = end_fractions(m)
         self.vert = np.ascontiguousarray(ms.vertical)
         # its turn tables (eq. 14) and the block read on the occupancy bitset: the lattice A*'s own
         self.lattice = LatticeTables(grid, ms)
@@ -882,7 +923,7 @@ def sipp_plan(grid: VoxelGrid, start, goal, uav: UAVSpec, res: Reservations, own
         W = cached_gauge(motion, tau, False)
         top = grid.nz if takeoff_top_z is None else int(takeoff_top_z)
         tables = (lt.bits, lt.rw, lt.py, motion.reach, lt.row_dy, lt.row_dz, lt.pad, rpx, rpy, tb.roff, tb.mdx, tb.mdy,
-                  tb.mdz, tb.req, tb.cptr, tb.coff, tb.vert, bool(motion.vertical_anywhere),
+                  tb.mdz, tb.req, tb.cptr, tb.coff, tb.cwin, tb.rfrac, tb.vert, bool(motion.vertical_anywhere),
                   *lt.successors(uav.max_yaw_deg), int(start[0]), int(start[1]), top, tau, 1, 0.0, 0.0, W)
     else:
         bits, rw = occupancy_bits(grid, 1)  # border 1: its flat index is the reservation index
@@ -891,8 +932,8 @@ def sipp_plan(grid: VoxelGrid, start, goal, uav: UAVSpec, res: Reservations, own
         hv = grid.cell_m / max(uav.ascent_mps, uav.descent_mps)
         roff = np.ascontiguousarray(_DX + rpx * (_DY + rpy * _DZ))
         tables = (bits, rw, rpy, 1, _ROW_DY26, _ROW_DZ26, 1, rpx, rpy, roff, _DX, _DY, _DZ, _REQ_WORDS, _NO_COVER_PTR,
-                  _NO_COVER, _NOT_VERTICAL, True, _ALL_SUCC, _ALL_NSUCC, int(start[0]), int(start[1]), grid.nz, tau, 0,
-                  hc, hv, _NO_GAUGE)
+                  _NO_COVER, _NO_CWIN, _RFRAC26, _NOT_VERTICAL, True, _ALL_SUCC, _ALL_NSUCC, int(start[0]),
+                  int(start[1]), grid.nz, tau, 0, hc, hv, _NO_GAUGE)
     buf = _buffers(grid)
     buf.dirty = True  # until the kernel returns (it clears vmap behind it)
     code, exp, pv, pa, pm = _sipp_kernel(
