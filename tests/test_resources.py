@@ -1,5 +1,7 @@
 """Per-run peak memory (uavfire.resources): the peak is this run's, not the worker's lifetime."""
 
+import os
+import subprocess
 import sys
 
 import numpy as np
@@ -56,3 +58,39 @@ def test_hold_and_release_gc():
     finally:
         gc.unfreeze()
         gc.enable()
+
+
+_HUGE_PAGE_PROBE = """
+import re, sys
+if sys.argv[1] == "numpy-first":
+    import numpy
+import uavfire
+import numpy as np
+def rss_mb():
+    return int(re.search(r"VmRSS:\\s+(\\d+)", open("/proc/self/status").read()).group(1)) / 1024
+a = np.empty(50_000_000)  # 400 MB, not touched
+before = rss_mb()
+a[::500_000] = 1.0  # 100 touches, 4 MB apart: 100 pages of 4 KB, or 100 huge pages of 2 MB
+print(np._core.multiarray._get_madvise_hugepage(), rss_mb() - before)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="transparent huge pages are Linux's")
+@pytest.mark.parametrize("order", ["uavfire-first", "numpy-first"])
+def test_sparse_touches_of_a_big_array_map_small_pages(order):
+    """After ``import uavfire`` numpy no longer asks for huge pages, whichever was imported
+    first: 100 scattered touches of a 400 MB array map about 0.4 MB, not 200 MB (on a
+    machine whose THP mode is ``madvise``; with ``never`` both ways map small pages)."""
+    env = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
+    out = subprocess.run([sys.executable, "-c", _HUGE_PAGE_PROBE, order], env=env, capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out[0] == "False"
+    assert float(out[1]) < 20.0
+
+
+def test_a_users_huge_page_choice_is_kept():
+    env = {**os.environ, "NUMPY_MADVISE_HUGEPAGE": "1"}
+    out = subprocess.run([sys.executable, "-c", "import uavfire, numpy as np; "
+                          "print(np._core.multiarray._get_madvise_hugepage())"], env=env, capture_output=True,
+                         text=True, check=True).stdout.strip()
+    assert out == "True"

@@ -18,9 +18,38 @@ Names are imported on first use, so ``import uavfire`` itself loads no numba.
 
 from __future__ import annotations
 
+import os
+import sys
 from typing import TYPE_CHECKING
 
 from uavfire._version import __version__
+
+
+def _numpy_without_huge_pages() -> None:
+    """Ask numpy not to back its arrays with transparent huge pages (unless the user chose).
+
+    numpy marks every array of 4 MB or more for 2 MB huge pages (``madvise``) where the kernel's
+    THP mode is ``madvise``. uavfire's large arrays are mostly touched sparsely (search state
+    on 100 M-voxel grids, reservations, fields), and a sweep worker runs 150 jobs in one
+    process, so 2 MB pages that one touched voxel or one surviving chunk keeps resident add
+    up: on the paper sweep (this machine, THP ``madvise``) the largest per-run peak fell from
+    1,153 MB to 940 MB, the large city's per-planner medians from 846-993 MB to 698-825 MB,
+    with the same planning time (docs/benchmarks.md, "Huge pages"). ``NUMPY_MADVISE_HUGEPAGE``
+    is read when numpy is imported and inherited by worker processes; if numpy came first,
+    its switch is turned off directly. A value the user set is kept.
+    """
+    if "NUMPY_MADVISE_HUGEPAGE" in os.environ:
+        return
+    os.environ["NUMPY_MADVISE_HUGEPAGE"] = "0"
+    np = sys.modules.get("numpy")
+    if np is not None:
+        core = getattr(np, "_core", None) or getattr(np, "core", None)
+        switch = getattr(getattr(core, "multiarray", None), "_set_madvise_hugepage", None)
+        if switch is not None:
+            switch(False)
+
+
+_numpy_without_huge_pages()
 
 #: public name -> the module that defines it (imported on first access, PEP 562)
 _API = {

@@ -340,6 +340,9 @@ def run_experiment(cfg: Config, config: dict, store: ResultStore, progress=None)
             out.append({"seed": seed, "run_id": run_id, "skipped": True, "missions": None})
             continue
         key = scenario_key(config, seed)
+        # the previous seed's scenario and tables: this loop's names held them through the next
+        # city's build (a 4-seed `large` run: each later run started 500 MB above the first)
+        sc = missions = legs = traj = traces = None
         _LastScenario.keep_only(key)
         per_run = reset_peak_rss()  # this run's peak, not an earlier run's in the same worker
         start_mb = rss_mb()  # what the process holds before the run: its interpreter, libraries, kernels
