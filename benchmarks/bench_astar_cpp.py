@@ -14,7 +14,10 @@ Two inputs, the same queries on both sides:
   fits in the L3 cache; the per-query Python wrapper counts);
 - the 50.3 M-voxel generated map of ``bench_large_grids.py`` (written in the
   MovingAI format into a temporary directory, 6 long queries: memory traffic per
-  expansion decides).
+  expansion decides);
+- the ``large`` city's planning grid (100.8 M voxels, 10.8 M blocked), written the same way
+  with 6 long queries by the MovingAI (grid26) rule, the rule the C++ side implements (the
+  city's missions fly the pitch-limited lattice, which the C++ side does not have).
 
 Each round runs one C++ pass and one numba pass over all queries of a map,
 alternating which goes first. Both sides are timed with CPU time (the C++ binary
@@ -39,7 +42,7 @@ from pathlib import Path
 
 import pytest
 
-from bench_large_grids import write_generated_map
+from bench_large_grids import write_city_map, write_generated_map
 from uavfire.io.movingai import read_benchmark
 from uavfire.planners.astar import AStar
 
@@ -152,3 +155,9 @@ def test_astar_vs_cpp_ratio_50m_voxels(benchmark, astar_ref_bin, tmp_path_factor
     map_path, scen_path = write_generated_map(tmp_path_factory.mktemp("movingai_large"), AStar())
     compare(benchmark, astar_ref_bin, map_path, scen_path, rounds=3, max_ratio=MAX_RATIO_LARGE,
             label="the generated 50.3 M-voxel map")
+
+
+def test_astar_vs_cpp_ratio_large_city(benchmark, astar_ref_bin, tmp_path_factory):
+    map_path, scen_path = write_city_map(tmp_path_factory.mktemp("movingai_city"), AStar())
+    compare(benchmark, astar_ref_bin, map_path, scen_path, rounds=3, max_ratio=MAX_RATIO_LARGE,
+            label="the large city's 100.8 M-voxel planning grid")

@@ -87,6 +87,27 @@ def long_queries(grid: VoxelGrid, planner: AStar, n: int, seed: int):
     return out
 
 
+def write_city_map(d, planner: AStar, n_queries: int = MAP_QUERIES):
+    """The ``large`` city's planning grid (seed 0; its inflated occupancy, 100.8 M voxels) as
+    ``large_city.3dmap`` with ``n_queries`` long grid26 queries in its ``.3dscen``, in
+    directory ``d``: the city searched by the MovingAI rule, so that the C++ reference
+    (which reads only that format) can search it too. Returns the two paths."""
+    import pandas as pd
+
+    cfg = resolve(compose(["city=large", "seed=0", "days=7"]))
+    occ = airspace(cfg, city_scenario(cfg, 0)).plan_grid.occ
+    grid = VoxelGrid(occ, cell_m=1.0)  # unit cells: MovingAI's costs
+    queries = long_queries(grid, planner, n_queries, MAP_SEED + 2)
+    map_path, scen_path = d / "large_city.3dmap", d / "large_city.3dmap.3dscen"
+    nz, ny, nx = occ.shape
+    z, y, x = np.nonzero(occ)
+    with open(map_path, "w") as f:  # write_3dmap's format; 10.8 M lines, written by pandas' C writer
+        f.write(f"voxel {nx} {ny} {nz}\n")
+        pd.DataFrame({"x": x, "y": y, "z": z}).to_csv(f, sep=" ", header=False, index=False)
+    write_3dscen(scen_path, "large_city.3dmap", queries)
+    return map_path, scen_path
+
+
 def write_generated_map(d, planner: AStar):
     """Write ``pillars.3dmap`` and its ``.3dscen`` into directory ``d``; returns their paths."""
     occ = pillar_map()
