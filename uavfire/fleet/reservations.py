@@ -16,8 +16,8 @@ parameter interval ``[s0, s1]``, mapped to ``[t_a + s0 T, t_a + s1 T]``); after 
 waypoint it hovers there until the end of the mission (``hi_s = inf``). Consecutive
 intervals of one owner on one voxel are merged on insertion, so a tube costs one
 node per voxel in the common case. (Until the eleventh sitting a voxel was held for
-the whole segment: a 200 m chord out of the take-off column held the column top for
-the chord's 20 s, and the next UAV waited for it on the ground; docs/fleet.md.)
+the whole segment: a 250 m chord out of the take-off column held the column top for
+the chord's 11 s, and the next UAV waited for it on the ground; docs/fleet.md.)
 
 Conflict rule: a timed segment ``(v_a, t_a) -> (v_b, t_b)`` of a new flight
 conflicts when a voxel of its *cover*, during that voxel's window, holds an interval
@@ -29,7 +29,7 @@ cells of every point of the segment (:func:`segment_cover`). A cover voxel's win
 the time the segment is within ``sqrt(3)/2`` cells of its centre: ``[t_a, t_a + r T]``
 for ``v_a`` and ``[t_b - r T, t_b]`` for ``v_b`` with ``r = min(1, sqrt(3/4) / l)`` (``l``
 the length in cells), the chord's for the others; a hover (``v_a = v_b``) is checked
-for its whole span. :func:`segment_windows` computes them.
+for its whole span (:func:`_cover_window`; the reserving side: :func:`_ball_window`).
 
 Why this is sound: let the new UAV be at ``q`` on its segment at time ``t`` and
 an earlier one at ``p`` with ``|p - q| < D_min``. Some voxel ``c`` of the cover has
