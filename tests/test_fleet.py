@@ -138,6 +138,40 @@ def test_tube_bound_counts_at_least_every_reserved_voxel(seed):
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
+def test_an_insert_reserves_exactly_the_voxels_within_the_radius(seed):
+    """The insert kernel scans each row's reachable x-range only (not a chord's whole box):
+    for random segments -- long diagonals, axis-aligned and vertical ones, hovers, ends
+    outside the grid -- and radii, the voxels it reserves are exactly those whose centres
+    are within the radius of the segment (brute force over every centre)."""
+    rng = np.random.default_rng(70 + seed)
+    grid = open_grid(24, 22, 9, cell=4.0)
+    idx = np.stack(np.meshgrid(*(np.arange(n) for n in (24, 22, 9)), indexing="ij"), -1).reshape(-1, 3)
+    centres = grid.voxel_to_world(idx)
+    for k in range(60):
+        radius = float(rng.uniform(0.3, 3.0)) * grid.cell_m
+        a = rng.uniform(-8.0, [104.0, 96.0, 44.0])
+        kind = k % 4
+        if kind == 0:
+            b = rng.uniform(-8.0, [104.0, 96.0, 44.0])  # a long chord, any direction
+        elif kind == 1:
+            b = a.copy()
+            b[int(rng.integers(3))] += float(rng.uniform(-60.0, 60.0))  # along one axis (vertical too)
+        elif kind == 2:
+            b = a.copy()  # a hover
+        else:
+            b = grid.voxel_to_world(rng.integers(0, [24, 22, 9], (1, 3)))[0]  # to a voxel centre
+            a = b + grid.cell_m * rng.integers(-3, 4, 3)
+        d = b - a
+        ll = float(d @ d)
+        s = np.clip(((centres - a) @ d) / ll, 0.0, 1.0) if ll > 0 else np.zeros(len(centres))
+        want = {tuple(v) for v in idx[np.linalg.norm(a + s[:, None] * d - centres, axis=1) <= radius]}
+        res = Reservations(grid, radius, capacity=16)
+        res.insert(np.array([a, b]), [0.0, 3.0], owner=0, hold_end_s=3.0)
+        got = {tuple(v) for v in idx if res.intervals(tuple(v))}
+        assert got == want
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
 def test_long_chords_grow_the_table_by_their_tubes(seed):
     """RRT*-like flights (long chords across the grid) reserve what the brute-force list
     reserves, whether the table grows in the middle of a flight (tiny capacity) or never

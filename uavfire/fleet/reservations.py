@@ -178,6 +178,19 @@ def _tube_bound(ax, ay, az, bx, by, bz, radius, cell, nbox):
 
 
 @njit(inline="always")
+def _axis_range(a, d, c, r, lo, hi):
+    """``[lo, hi]`` cut to the parameters ``s`` with ``|a + s d - c| <= r`` (one coordinate of
+    a segment against a slab around ``c``); empty (``lo > hi``) when none."""
+    if d == 0.0:
+        if abs(a - c) > r:
+            return 1.0, 0.0
+        return lo, hi
+    s1 = (c - r - a) / d
+    s2 = (c + r - a) / d
+    return max(lo, min(s1, s2)), min(hi, max(s1, s2))
+
+
+@njit(inline="always")
 def _ball_window(ax, ay, az, dx, dy, dz, ll, cx, cy, cz, r2, ta, tb):
     """The times ``[wa, wb]`` within ``[ta, tb]`` at which a point flying ``a -> a + d`` at
     constant velocity is within ``sqrt(r2)`` of ``c`` (the caller knows it comes that close).
@@ -258,11 +271,26 @@ def _insert_kernel(keys, heads, nxt, lo_s, hi_s, own, meta, shift, pts, t_s, hol
             meta[0] = nkeys
             meta[1] = nnodes
             return k, need
+        # row by row: only the x-range of a row that can reach the segment is scanned. The
+        # whole index box of a long diagonal chord grows with the cube of its length (an RRT*
+        # chord from the grid origin across a large city: 10^8 centres, seconds a leg), the
+        # rows only with its square and the scanned voxels with its tube
+        slack = 1e-9 * cell
         for z in range(l0, l1 + 1):
             cz = oz + (z + 0.5) * cell
+            zlo, zhi = _axis_range(az, dz, cz, radius + slack, 0.0, 1.0)
+            if zlo > zhi:
+                continue
             for y in range(j0, j1 + 1):
                 cy = oy + (y + 0.5) * cell
-                for x in range(i0, i1 + 1):
+                # the part of the segment within the radius of the row in y and in z
+                slo, shi = _axis_range(ay, dy, cy, radius + slack, zlo, zhi)
+                if slo > shi:
+                    continue
+                xa, xb = ax + slo * dx, ax + shi * dx
+                x0 = max(i0, int(math.ceil((min(xa, xb) - radius - slack - ox) / cell - 0.5)))
+                x1 = min(i1, int(math.floor((max(xa, xb) + radius + slack - ox) / cell - 0.5)))
+                for x in range(x0, x1 + 1):
                     cx = ox + (x + 0.5) * cell
                     # distance from the centre to the segment
                     s = 0.0
