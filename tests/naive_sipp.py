@@ -8,9 +8,10 @@ merged reserved windows of other flights at that voxel (a plain list, e.g.
 interval of ``w`` (``r = min(1, sqrt(3/4) / |d|)``: the ends are checked while the move is
 within ``sqrt(3)/2`` cells of them) and each of the move's further cover voxels
 (``cover(d)``: offsets from ``u``) free of reserved windows while the move is within
-``sqrt(3)/2`` cells of its centre; touching ends are allowed. Take-off may be held on the ground. The goal state needs the
-interval that lasts for ever. A heapq Dijkstra over these states by arrival time (the
-earliest arrival dominates: a UAV may always wait) gives the earliest arrival.
+``sqrt(3)/2`` cells of its centre; touching ends are allowed. Take-off may be held on the
+ground. The goal state needs the interval that lasts for ever. A heapq Dijkstra over these
+states by arrival time (the earliest arrival dominates: a UAV may always wait) gives the
+earliest arrival.
 
 With a yaw limit (``max_yaw_deg``, eq. 14) the state also holds the heading: the last
 non-vertical move flown (None before the first); a move may follow it only if the angle

@@ -62,8 +62,6 @@ _NO_COVER_PTR = np.zeros(len(MOVES) + 1, np.int64)
 _NO_COVER = np.zeros(0, np.int64)
 _NO_CWIN = np.zeros((0, 2), np.float64)
 _NOT_VERTICAL = np.zeros(len(MOVES), np.bool_)
-#: the 26 moves' end fractions (:func:`end_fractions`; set below, once it is defined)
-_RFRAC26: np.ndarray
 #: grid26: no yaw rule (as the lattice A*): every move may follow every move (and the start)
 _ALL_SUCC = np.tile(np.arange(len(MOVES), dtype=np.int64), (len(MOVES) + 1, 1))
 _ALL_NSUCC = np.full(len(MOVES) + 1, len(MOVES), np.int64)
@@ -358,8 +356,8 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
     inside a safe interval of the target, and each further voxel of its cover
     (``coff[cptr[m]:cptr[m + 1]]``, reservation-index offsets) clear of reservations from
     ``d + cwin[c, 0] tau[m]`` to ``d + cwin[c, 1] tau[m]`` (:func:`end_fractions`,
-    :func:`cover_windows`): the conflict rule of :mod:`uavfire.fleet.reservations`. The 26 unit moves are the case ``pad = 1``,
-    no covers, ``vert_anywhere``.
+    :func:`cover_windows`): the conflict rule of :mod:`uavfire.fleet.reservations`. The 26
+    unit moves are the case ``pad = 1``, no covers, ``vert_anywhere``.
 
     This function holds the search's own arrays (records, heap, touched list), sets the
     search up and traces the path; :func:`_sipp_search` runs the loop on them and
@@ -522,7 +520,8 @@ def _sipp_kernel(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, 
 def _sipp_search(bits, rw, py, reach, row_dy, row_dz, pad, rpx, rpy, roff, mdx, mdy, mdz, req, cptr, coff, cwin,
                  rfrac, vert, vert_anywhere, succ, nsucc, sx, sy, top_z, tau, hmode, hc, hv, W, t, tx, ty, tz, max_exp,
                  vmap, vg, vmv, near, ncx, ncy, keys, heads, nxt, lo_s, hi_s, own, shift, ign_lo, ign_hi, st, hp, tl,
-                 blocked, buf_lo, buf_hi, cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns, expansions):
+                 blocked, buf_lo, buf_hi, cov_lo, cov_hi, ilo, ihi, new_per_exp, touches, pushes, hsize, ns,
+                 expansions):
     """The search loop of :func:`_sipp_kernel` (its arguments), on borrowed views (:func:`uavfire._numba.borrowed`)
     of every array, so that the helpers it calls count no references; it allocates nothing.
 
@@ -811,6 +810,7 @@ def cover_windows(moves, covers) -> np.ndarray:
     return np.ascontiguousarray(np.array(out, np.float64).reshape(-1, 2))
 
 
+#: the 26 moves' end fractions (the grid26 search's; a lattice's are in its tables)
 _RFRAC26 = end_fractions(MOVES)
 
 
