@@ -111,3 +111,44 @@ def test_fleet_deconfliction_overhead(benchmark, mission):
           f"{sum(lg.n_shifts for lg in r.legs)}; C2 resolve {r.arrival_s:.1f} s, sipp {s.arrival_s:.1f} s; "
           f"expansions A* {sum(lg.iterations for lg in r.legs)}, SIPP {sum(lg.iterations for lg in s.legs)}")
     assert ratio < TARGET_RATIO, f"deconfliction adds {100 * (ratio - 1):.0f} % (target < 50 %)"
+
+
+def test_reservations_insert_long_chords(benchmark):
+    """Reserving a long diagonal chord costs about what the same path cut into 5 m segments
+    costs: the insert scans each row's reachable x-range, not a chord's whole index box
+    (which grows with the cube of its length). A 7 km RRT*-like path across a 6 x 6 km,
+    350 m grid, timed in CPU time in the same run both ways; the ratio long / short is the
+    result (a box scan made it about 30; docs/fleet.md)."""
+    from uavfire.fleet import Reservations, required_radius_m
+
+    grid = VoxelGrid(np.zeros((70, 1200, 1200), np.uint8), 5.0)
+    chords = np.array([[2.5, 2.5, 2.5], [2.5, 2.5, 40.0], [4000.0, 3000.0, 60.0], [5990.0, 5900.0, 80.0]])
+    t_chords = np.array([0.0, 6.0, 230.0, 330.0])
+    seg = np.linalg.norm(np.diff(chords, axis=0), axis=1)
+    n = np.maximum(1, np.ceil(seg / 5.0)).astype(int)  # the same path, 5 m segments
+    dense = np.vstack([chords[k] + np.outer(np.arange(n[k]) / n[k], chords[k + 1] - chords[k]) for k in range(3)]
+                      + [chords[-1:]])
+    t_dense = np.interp(np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))]),
+                        np.concatenate([[0.0], np.cumsum(seg)]), t_chords)
+    radius = required_radius_m(5.0, grid.cell_m)
+    Reservations(grid, radius).insert(chords[:2], t_chords[:2], 0)  # compile / load
+    cpu = {"long": [], "short": []}
+    tables = {}
+
+    def one_round():
+        for name, pts, t in (("long", chords, t_chords), ("short", dense, t_dense)):
+            res = Reservations(grid, radius, capacity=1 << 16)
+            t0 = time.process_time()
+            res.insert(pts, t, 0)
+            cpu[name].append(time.process_time() - t0)
+            tables[name] = res
+
+    benchmark.pedantic(one_round, rounds=5, iterations=1, warmup_rounds=1)
+    long_s, short_s = min(cpu["long"]), min(cpu["short"])
+    ratio = long_s / short_s
+    benchmark.extra_info.update(long_s=long_s, short_s=short_s, long_over_short=ratio,
+                                voxels=tables["long"].n_voxels, dense_segments=len(dense) - 1)
+    print(f"\nreserving a 7 km path: 3 chords {long_s * 1e3:.2f} ms, {len(dense) - 1} segments of 5 m "
+          f"{short_s * 1e3:.2f} ms CPU (x{ratio:.2f}); {tables['long'].n_voxels} voxels")
+    assert tables["long"].n_voxels == tables["short"].n_voxels  # the same tube
+    assert ratio < 3.0, f"a long chord costs {ratio:.1f}x its 5 m segments: the insert scans more than the tube"

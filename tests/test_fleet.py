@@ -10,6 +10,7 @@ from uavfire.config import compose, resolve
 from uavfire.errors import ConfigError
 from uavfire.fleet import (FleetConfig, Reservations, TimedPath, check_separation, plan_fleet,
                            required_radius_m, resolve_conflicts)
+from uavfire.fleet.reservations import segment_cover
 from uavfire.grid import VoxelGrid
 from uavfire.planners.astar import AStar
 from uavfire.problem import Problem, Status
@@ -235,6 +236,38 @@ def _chord_flight(grid, rng, t0, n_pts):
     return vox, np.array(t), np.array(p)
 
 
+def _whole_span_holds(grid, flights, radius):
+    """The rule before the windows, by brute force: each flight holds every voxel whose centre
+    is within ``radius`` of a segment for that segment's whole span, and its last point's
+    for ever after. Returns ``{voxel: [(lo, hi), ...]}``."""
+    nz, ny, nx = grid.shape
+    idx = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"), -1).reshape(-1, 3)
+    centres = grid.voxel_to_world(idx)
+    held = {}
+    for t, p in flights:
+        spans = [(p[k], p[k + 1], t[k], t[k + 1]) for k in range(len(t) - 1)] + [(p[-1], p[-1], t[-1], np.inf)]
+        for a, b, lo, hi in spans:
+            d = b - a
+            ll = float(d @ d)
+            s = np.clip(((centres - a) @ d) / ll, 0.0, 1.0) if ll > 0 else np.zeros(len(centres))
+            for v in idx[np.linalg.norm(a + s[:, None] * d - centres, axis=1) <= radius]:
+                held.setdefault(tuple(v), []).append((lo, hi))
+    return held
+
+
+def _whole_span_refuses(held, vox, t) -> bool:
+    """Whether the rule before the windows refuses a timed voxel sequence: a voxel of a segment
+    (its ends and its cover) held at any time of the segment's span."""
+    for k in range(len(vox) - 1):
+        a = tuple(int(c) for c in vox[k])
+        cover = [a, tuple(int(c) for c in vox[k + 1])]
+        offsets = segment_cover(tuple(int(c) for c in vox[k + 1] - vox[k]))
+        cover += [tuple(int(c) for c in vox[k] + off) for off in offsets]
+        if any(lo < t[k + 1] and t[k] < hi for v in cover for lo, hi in held.get(v, ())):
+            return True
+    return False
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_conflict_free_chords_keep_the_separation(seed):
     """The soundness of the windows (reservations' docstring): a query of long chords (RRT*-like,
@@ -249,11 +282,7 @@ def test_conflict_free_chords_keep_the_separation(seed):
         _, t, p = _chord_flight(grid, rng, float(rng.uniform(0.0, 10.0)), 4)
         res.insert(p, t, owner)  # then on station for ever
         flights.append((t, p))
-    whole = Reservations(grid, res.radius_m)  # the same flights, each voxel held for a whole segment
-    for t, p in flights:
-        for k in range(len(t) - 1):
-            whole.insert(p[k : k + 2], [t[k], t[k]], 99, hold_end_s=t[k + 1])
-        whole.insert(p[-1:], t[-1:], 99)
+    held = _whole_span_holds(grid, flights, res.radius_m)
     passed = refused_by_whole = 0
     for _ in range(150):
         vox, t, p = _chord_flight(grid, rng, float(rng.uniform(0.0, 30.0)), int(rng.integers(2, 5)))
@@ -261,7 +290,7 @@ def test_conflict_free_chords_keep_the_separation(seed):
         if res.first_conflict(pv, t, ignore=(50, 50)) is not None:
             continue
         passed += 1
-        refused_by_whole += whole.first_conflict(pv, t, ignore=(50, 50)) is not None
+        refused_by_whole += _whole_span_refuses(held, grid.world_to_voxel(p), t)
         at = np.linspace(t[0], t[-1], 4000)
         mine = _positions(t, p, at)
         for ft, fp in flights:

@@ -406,16 +406,10 @@ def _cover_window(e, cx, cy, cz, dx, dy, dz, ll, ta, tb, min_end_frac):
         if e == 0:
             return ta, ta + r * span
         return tb - r * span, tb
-    b = float(cx * dx + cy * dy + cz * dz)
-    disc = b * b - ll * (float(cx * cx + cy * cy + cz * cz) - 0.75)
-    if disc < 0.0:
-        return ta, tb  # not a chord voxel (cannot happen for a cover): the whole span, conservative
-    root = math.sqrt(disc)
-    s0 = max(0.0, (b - root) / ll)
-    s1 = min(1.0, (b + root) / ll)
-    w0 = ta + s0 * span if s0 > 0.0 else ta
-    w1 = ta + s1 * span if s1 < 1.0 else tb
-    return w0, max(w0, w1)
+    # a further voxel: the segment's chord in its ball, as a reserving flight's window (the
+    # covers are chosen among the voxels whose ball the segment meets, so the chord exists)
+    return _ball_window(0.0, 0.0, 0.0, float(dx), float(dy), float(dz), ll, float(cx), float(cy), float(cz), 0.75,
+                        ta, tb)
 
 
 @dataclass(frozen=True)

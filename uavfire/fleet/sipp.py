@@ -45,7 +45,7 @@ from uavfire.planners.heap import (entry_heap_fits, entry_heap_grow, entry_heap_
                                   entry_heap_push)
 from uavfire.planners.lattice import LatticeTables, cached_gauge, gauge_h, occupancy_bits, read_block
 from uavfire.uav import UAVSpec
-from uavfire.fleet.reservations import Reservations, _hash_slot, segment_cover
+from uavfire.fleet.reservations import Reservations, _ball_window, _hash_slot, segment_cover
 
 #: safe intervals kept per voxel (the state key holds the interval in 8 bits)
 MAX_INTERVALS = 256
@@ -799,14 +799,13 @@ def cover_windows(moves, covers) -> np.ndarray:
     """The windows of the further cover voxels of each move, as fractions ``(s0, s1)`` of its
     duration (k, 2), in the order of the covers' concatenation: the chord of the move inside
     the ball of radius ``sqrt(3)/2`` cells around the voxel's centre (as
-    :func:`uavfire.fleet.reservations._cover_window`)."""
+    the further voxels' branch of :func:`uavfire.fleet.reservations._cover_window`)."""
     out = []
     for d, cov in zip(np.asarray(moves, dtype=np.float64), covers):
         ll = float(d @ d)
         for c in np.asarray(cov, dtype=np.float64).reshape(-1, 3):
-            b = float(c @ d)
-            root = np.sqrt(max(b * b - ll * (float(c @ c) - 0.75), 0.0))
-            out.append((max(0.0, (b - root) / ll), min(1.0, (b + root) / ll)))
+            # the query side's own rule over a unit span (its Python form: no compile for a table)
+            out.append(_ball_window.py_func(0.0, 0.0, 0.0, *map(float, d), ll, *map(float, c), 0.75, 0.0, 1.0))
     return np.ascontiguousarray(np.array(out, np.float64).reshape(-1, 2))
 
 
