@@ -157,6 +157,43 @@ def test_altitude_shift_ramps_within_the_pitch_limit():
 
 
 
+@pytest.mark.parametrize("corner", [False, True])
+def test_a_chord_flight_is_never_shifted_by_ramps_across_its_chords(monkeypatch, corner):
+    """RRT*'s flights are chords between far waypoints. Shifted, a chord is still no move of
+    the set (the candidate is refused), and a single corner waypoint shifted needs ramps
+    from the chord's far end: a lattice search across the chord's whole box (12 s for one
+    return chord into the take-off shaft from the grid origin). Neither is searched now: a
+    hover that ends is waited out, one for ever fails with the shift named, both at once."""
+    from uavfire.fleet import deconflict as D
+
+    calls = []
+    real = D._search_ramp
+    monkeypatch.setattr(D, "_search_ramp", lambda *a: calls.append(a) or real(*a))
+    grid = VoxelGrid(np.zeros((9, 40, 60), np.uint8), 5.0)
+    path = np.array([(1, 4, 3), (50, 4, 3), (50, 30, 3)])
+    res = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    where = (50, 12, 3) if corner else (25, 4, 3)  # on the second chord (the corner is the stretch) or the first
+    station = grid.voxel_to_world(np.array([where, where]))
+    res.insert(station, [0.0, 30.0], owner=0, hold_end_s=30.0)
+    tp, st, ok, msg = resolve_conflicts(grid, UAV, res, 1, path, 0.0, motion=MS)
+    assert ok, msg
+    assert st.n_waits >= 1 and st.n_shifts == 0
+    t, p = tp.trajectory(grid, UAV)
+    assert check_separation([(np.array([0.0, 30.0]), station), (t, p)], D_MIN, grid, hold_s=0.0) == []
+    res_ever = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    res_ever.insert(station[:1], [0.0], owner=0)  # on station for ever: no wait ends it
+    _tp, _st, ok_ever, msg_ever = resolve_conflicts(grid, UAV, res_ever, 1, path, 0.0, motion=MS)
+    assert not ok_ever and "no altitude shift" in msg_ever
+    assert calls == []
+    # a lattice flight along the same route still ramps round the station for ever
+    lattice = np.array([(x, 4, 3) for x in range(1, 51)])
+    res_line = Reservations(grid, required_radius_m(D_MIN, grid.cell_m))
+    res_line.insert(grid.voxel_to_world(np.array([(25, 4, 3)])), [0.0], owner=0)
+    tp_l, st_l, ok_l, msg_l = resolve_conflicts(grid, UAV, res_line, 1, lattice, 0.0, motion=MS)
+    assert ok_l and st_l.n_shifts >= 1 and calls, msg_l
+    assert_legal(grid.occ, tp_l.vox)
+
+
 def test_ramps_are_remembered_per_grid_and_equal_a_fresh_search(monkeypatch):
     """The resolution asks for the same ramps again after each wait or shift: a remembered
     ramp is the one a fresh search finds (or its None), read-only, per grid, and the memo

@@ -398,8 +398,8 @@ def _ramp(grid: VoxelGrid, ms: MoveSet, uav: UAVSpec, a, b, margin: int):
     """Shortest legal lattice path from voxel ``a`` to ``b`` without vertical moves, or None.
 
     Searched on the box around both ends widened by ``margin`` cells (outside it
-    counts as blocked, so the result is legal on the whole grid), so it costs little
-    however large the city is.
+    counts as blocked, so the result is legal on the whole grid); :func:`_shifted` asks
+    only for ends about a ramp's run apart, so it costs little however large the city is.
     """
     a = np.asarray(a, np.int64)
     b = np.asarray(b, np.int64)
@@ -465,7 +465,11 @@ def _shifted(tp: TimedPath, a: int, b: int, m: int, grid: VoxelGrid | None = Non
     ``|m| / tan(steepest climb)`` cells from ``v[a]`` horizontally to the shifted
     ``v[a]``, and from the shifted ``v[b]`` to the first such waypoint ``q > b``;
     the waypoints strictly between ``p`` and ``a`` and between ``b`` and ``q`` are
-    replaced (with their waits; the caller re-checks the whole changed part).
+    replaced (with their waits; the caller re-checks the whole changed part). A
+    stretch holding a chord (a step that is no move of the set: RRT*'s continuous
+    paths), or whose ``p`` or ``q`` lies farther than ``run`` and one move, is not
+    shifted (None): the candidate would not be a lattice flight, or its ramp a search
+    across a chord's whole box.
     Returns ``(TimedPath, index of the last changed waypoint)``, None when a ramp
     cannot be found.
     """
@@ -481,11 +485,25 @@ def _shifted(tp: TimedPath, a: int, b: int, m: int, grid: VoxelGrid | None = Non
         # the returned waypoint v[b] (last of `back`) keeps no wait: the stretch's waits moved up
         return TimedPath(vox, w, tp.ready_s), a + k + (b - a + 1) + k - 1
     n = len(v)
+    if not _lattice_steps(motion, v, a, b):
+        # a step of the stretch is a chord (an any-angle planner's path, RRT*): shifted, it is still
+        # no move of the set, so the caller's legality check (Motion.path_legal) refuses the
+        # candidate whatever the ramps; their searches, across the km-long box of a chord's far end,
+        # were the resolution's largest cost on RRT* flights from the grid origin
+        return None
     run = k / math.tan(math.radians(max(motion.ms.steepest_deg, 1e-6)))  # horizontal cells a k-layer ramp needs
     far = np.flatnonzero(np.hypot(*(v[:a, :2] - v[a, :2]).T) >= run - 1e-9)
     p = int(far[-1]) if len(far) else 0
     far = np.flatnonzero(np.hypot(*(v[b + 1 :, :2] - v[b, :2]).T) >= run - 1e-9)
     q = b + 1 + int(far[0]) if len(far) else n - 1
+    # A ramp is local: on a lattice path its far end is less than one move's horizontal part
+    # beyond `run` (every later waypoint is nearer than `run`). Farther, the waypoint ends a chord
+    # (RRT*'s continuous paths): the ramp would replace the whole chord by a lattice search across
+    # its box (12 s on a 1 km return chord into the take-off shaft, which it cannot reach without
+    # vertical moves), so such a stretch is not shifted; its conflicts are waited out
+    step_h = math.hypot(motion.ms.reach, motion.ms.reach) + 1e-9
+    if math.dist(v[p, :2], v[a, :2]) > run + step_h or math.dist(v[q, :2], v[b, :2]) > run + step_h:
+        return None
     margin = int(math.ceil(run)) + 2
     r1 = _ramp(grid, motion.ms, uav, v[p], stretch[0], margin)
     r2 = _ramp(grid, motion.ms, uav, stretch[-1], v[q], margin) if r1 is not None else None
@@ -495,6 +513,15 @@ def _shifted(tp: TimedPath, a: int, b: int, m: int, grid: VoxelGrid | None = Non
     w = np.concatenate([tp.wait_s[: p + 1], np.zeros(len(r1) - 2), tp.wait_s[a : b + 1], np.zeros(len(r2) - 2),
                         tp.wait_s[q:]])
     return TimedPath(vox, w, tp.ready_s), p + (len(r1) - 2) + (b - a + 1) + (len(r2) - 2)
+
+
+def _lattice_steps(motion: Motion, v: np.ndarray, a: int, b: int) -> bool:
+    """Whether every step between waypoints ``a .. b`` is a hover in place or a move of ``motion``'s set."""
+    for i in range(a, b):
+        d = v[i + 1] - v[i]
+        if d.any() and motion.move_id(d) < 0:
+            return False
+    return True
 
 
 def _try_shifts(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: int, wp: np.ndarray,
