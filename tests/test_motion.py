@@ -539,3 +539,52 @@ def test_lattice_search_refuses_a_voxel_off_the_grid():
     for s, t in (((12, 0, 0), (1, 1, 1)), ((1, 1, 1), (0, -1, 0)), ((1, 1, 1), (0, 0, 6))):
         with pytest.raises(ValueError, match="outside the grid"):
             lattice_search(tables, lattice_buffers(tables), s, t, UAVSpec())
+
+
+def test_released_buffers_read_zero_and_search_as_fresh_ones(monkeypatch):
+    """:meth:`LatticeBuffers.release` gives the per-voxel pages back (they read as zeros) and
+    drops a grown heap; every later query, exact or eq. 16 with the coupled time term, finds
+    what it finds on fresh buffers. A planner's searcher releases after a large query when
+    the process is resident beyond the bound (both lowered to 0 here)."""
+    import uavfire.planners.lattice as lattice
+    from uavfire.planners.improved_astar import ImprovedAStar
+    from uavfire.problem import Problem
+
+    rng = np.random.default_rng(3)
+    occ = (rng.random((16, 100, 100)) < 0.15).astype(np.uint8)  # per-voxel arrays past lazy_zeros' 1 MB
+    grid = VoxelGrid(occ, 5.0)
+    ms = move_set("pitch_limited", 30.0, 2)
+    tables = LatticeTables(grid, ms)
+    free = np.argwhere(occ == 0)[:, ::-1]
+    queries = [tuple(tuple(int(c) for c in v) for v in free[rng.choice(len(free), 2, replace=False)])
+               for _ in range(4)]
+    improved = dict(a0=1.0, b0=0.0, a1=0.5, b1=11.5, reduced=True, cone_deg=135.0, penalty_cells=50.0,
+                    last_arrival_s=20.0, h_now=True)
+
+    def run_all(buf):
+        return [lattice_search(tables, buf, s, t, UAVSpec(), max_yaw_deg=90.0, **kw)
+                for s, t in queries for kw in ({}, improved)]
+
+    monkeypatch.setattr(lattice, "EXACT_HEAP_START", 4)  # the heap grows, so the release drops it
+    buf = lattice_buffers(tables)
+    first = run_all(buf)
+    arrays = {name: buf.__dict__[name] for name in ("word", "g", "gword", "ggt")}
+    assert all(isinstance(a.base.obj, lattice.mmap.mmap) for a in arrays.values())  # lazily mapped
+    assert all(a.any() for a in arrays.values()) and "heap" in buf.__dict__
+    buf.release()
+    assert not any(a.any() for a in arrays.values()) and "heap" not in buf.__dict__
+    again = run_all(buf)
+    fresh = run_all(lattice_buffers(tables))
+    for got, want, before in zip(again, fresh, first):
+        assert got[:4] == want[:4] == before[:4]
+        assert np.array_equal(got[4], want[4]) and np.array_equal(got[4], before[4])
+    assert sum(r[0] == KernelCode.OK for r in fresh) >= 4
+
+    monkeypatch.setattr(lattice, "RELEASE_EXPANSIONS", 0)
+    monkeypatch.setattr(lattice, "RELEASE_RSS_MB", 0.0)
+    planner = ImprovedAStar()
+    s, t = queries[0]
+    r = planner.plan(Problem(grid, s, t, UAVSpec(), motion=ms))
+    assert r.ok and not planner._lattice._buf.gword.any()  # released after the query
+    r2 = planner.plan(Problem(grid, s, t, UAVSpec(), motion=ms))
+    assert r2.ok and np.array_equal(r2.path, r.path) and r2.iterations == r.iterations

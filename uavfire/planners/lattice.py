@@ -35,6 +35,7 @@ import numpy as np
 
 from uavfire._numba import borrowed, max_dot3_8, njit, prefetch
 from uavfire.planners import gauge_store
+from uavfire.resources import rss_mb
 from uavfire.planners.common import KernelCode
 from uavfire.planners.heap import (POS_BITS, POS_MASK, split_heap_cap, split_heap_clear, split_heap_decrease,
                                   split_heap_grow, split_heap_new, split_heap_pop, split_heap_push, split_heap_update)
@@ -1172,6 +1173,25 @@ class LatticeBuffers:
             arr = self.__dict__[name] = lazy_zeros(self.n * per_voxel, dtype)
         return arr
 
+    def release(self) -> None:
+        """Give the pages of the per-voxel arrays back to the system, and drop a grown heap.
+
+        The arrays stay where they are and read as zeros again (``MADV_DONTNEED`` on their
+        private anonymous mappings, :func:`lazy_zeros`); a zero word is no query's (every tag
+        a kernel uses is at least 2), so the next query runs as on fresh arrays and maps
+        only the pages it touches. Without it the pages a job's searches touched add up: from
+        the grid origin the `large` city's floods cover the whole city box, and an improved
+        A* job kept 1.46 GB resident (median of 20 seeds; 0.64 GB from the centre).
+        """
+        for name, arr in list(self.__dict__.items()):
+            if name == "heap":
+                if split_heap_cap(arr[1]) > EXACT_HEAP_START:
+                    del self.__dict__["heap"]  # made again at its first size by the next query
+                continue
+            mm = getattr(getattr(arr, "base", None), "obj", None)
+            if isinstance(mm, mmap.mmap) and hasattr(mmap, "MADV_DONTNEED"):
+                mm.madvise(mmap.MADV_DONTNEED)
+
 
 def lattice_buffers(tables: LatticeTables, n_nodes: int = 0) -> LatticeBuffers:
     """The per-voxel search state of :func:`lattice_kernel` and :func:`lattice_exact_kernel`
@@ -1424,6 +1444,13 @@ def _exact_search(tables: LatticeTables, buf: LatticeBuffers, start, goal, top: 
     return code, exp, cost, path
 
 
+#: a planner's query that expanded at least this many states releases its buffers' pages after it
+#: (:meth:`LatticeBuffers.release`): queries from the city centre rarely do, from the grid origin most
+RELEASE_EXPANSIONS = 500_000
+#: ... when the process is resident beyond this (MiB): a release costs the next queries their page faults
+RELEASE_RSS_MB = 700.0
+
+
 class LatticeSearcher:
     """Tables and buffers for one (grid, move set), kept across a planner's queries."""
 
@@ -1439,6 +1466,10 @@ class LatticeSearcher:
         if self._buf is None or self._buf.grid is not grid or self._buf.pad != ms.pad:
             self._buf = None  # drop the old buffers before allocating new ones
             self._buf = lattice_buffers(self._tables)
-        return lattice_search(self._tables, self._buf, problem.start, problem.goal, problem.uav,
-                              takeoff_top_z=problem.takeoff_top_z, t0_s=problem.t0_s,
-                              max_yaw_deg=problem.uav.max_yaw_deg, **kw)
+        out = lattice_search(self._tables, self._buf, problem.start, problem.goal, problem.uav,
+                             takeoff_top_z=problem.takeoff_top_z, t0_s=problem.t0_s,
+                             max_yaw_deg=problem.uav.max_yaw_deg, **kw)
+        if out[1] >= RELEASE_EXPANSIONS and (rss_mb() or 0.0) > RELEASE_RSS_MB:
+            # the floods' pages add up; give them back, and the next query maps its own
+            self._buf.release()
+        return out
