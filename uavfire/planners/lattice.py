@@ -35,10 +35,10 @@ import numpy as np
 
 from uavfire._numba import borrowed, max_dot3_8, njit, prefetch
 from uavfire.planners import gauge_store
-from uavfire.resources import rss_mb
 from uavfire.planners.common import KernelCode
 from uavfire.planners.heap import (POS_BITS, POS_MASK, split_heap_cap, split_heap_clear, split_heap_decrease,
                                   split_heap_grow, split_heap_new, split_heap_pop, split_heap_push, split_heap_update)
+from uavfire.resources import rss_mb
 
 # ---------------------------------------------------------------------------
 # Where a kernel keeps a voxel's search state: bricks of 8 x 8 x 4 voxels (x, y, z).
@@ -1180,8 +1180,8 @@ class LatticeBuffers:
         private anonymous mappings, :func:`lazy_zeros`); a zero word is no query's (every tag
         a kernel uses is at least 2), so the next query runs as on fresh arrays and maps
         only the pages it touches. Without it the pages a job's searches touched add up: from
-        the grid origin the `large` city's floods cover the whole city box, and an improved
-        A* job kept 1.46 GB resident (median of 20 seeds; 0.64 GB from the centre).
+        the grid origin the `large` city's floods cover most of the city box, and an improved
+        A* job kept 1.46 GB resident (median of 20 seeds; seed 0 from the centre: 675 MB).
         """
         for name, arr in list(self.__dict__.items()):
             if name == "heap":
