@@ -466,10 +466,9 @@ def _shifted(tp: TimedPath, a: int, b: int, m: int, grid: VoxelGrid | None = Non
     ``v[a]``, and from the shifted ``v[b]`` to the first such waypoint ``q > b``;
     the waypoints strictly between ``p`` and ``a`` and between ``b`` and ``q`` are
     replaced (with their waits; the caller re-checks the whole changed part). A
-    stretch holding a chord (a step that is no move of the set: RRT*'s continuous
-    paths), or whose ``p`` or ``q`` lies farther than ``run`` and one move, is not
-    shifted (None): the candidate would not be a lattice flight, or its ramp a search
-    across a chord's whole box.
+    stretch whose ``p`` or ``q`` lies farther than ``run`` and one move (the end of a
+    chord) is not shifted (None): its ramp would be a search across the chord's whole
+    box. (A stretch holding a chord the caller does not pass: :func:`_try_shifts`.)
     Returns ``(TimedPath, index of the last changed waypoint)``, None when a ramp
     cannot be found.
     """
@@ -485,12 +484,6 @@ def _shifted(tp: TimedPath, a: int, b: int, m: int, grid: VoxelGrid | None = Non
         # the returned waypoint v[b] (last of `back`) keeps no wait: the stretch's waits moved up
         return TimedPath(vox, w, tp.ready_s), a + k + (b - a + 1) + k - 1
     n = len(v)
-    if not _lattice_steps(motion, v, a, b):
-        # a step of the stretch is a chord (an any-angle planner's path, RRT*): shifted, it is still
-        # no move of the set, so the caller's legality check (Motion.path_legal) refuses the
-        # candidate whatever the ramps; their searches, across the km-long box of a chord's far end,
-        # were the resolution's largest cost on RRT* flights from the grid origin
-        return None
     run = k / math.tan(math.radians(max(motion.ms.steepest_deg, 1e-6)))  # horizontal cells a k-layer ramp needs
     far = np.flatnonzero(np.hypot(*(v[:a, :2] - v[a, :2]).T) >= run - 1e-9)
     p = int(far[-1]) if len(far) else 0
@@ -542,7 +535,11 @@ def _try_shifts(tp: TimedPath, grid, uav, res: Reservations, owner: int, seg: in
         b = min(int(wp[e + 1]), n - 2)
         e += 1
     a = max(a, 1)
-    if a > b:
+    if a > b or not _lattice_steps(motion, tp.vox, a, b):
+        # a step of the stretch is a chord (an any-angle planner's path, RRT*): shifted by any
+        # number of layers it is still no move of the set, so the legality check below refuses
+        # every candidate; their ramp searches, across the km-long box of a chord's far end, were
+        # the resolution's largest cost on RRT* flights from the grid origin
         return []
     out = []
     for k in range(1, max_layers + 1):
